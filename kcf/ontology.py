@@ -1,0 +1,486 @@
+"""Load the kcf ontologies offline: follow ``owl:imports`` through the Protégé catalog, parse each file.
+
+The entry point is :func:`load_ontologies`. It starts from ``kcf.ttl`` (the umbrella ontology Protégé opens),
+reads ``catalog-v001.xml`` in the same folder (the OASIS XML catalog Protégé writes) and follows every
+``owl:imports`` recursively, never touching the network. Each file is parsed into its own graph first, so that
+an error about an element can name the file the element came from; the union is :attr:`OntologySet.merged`.
+
+Errors (a syntax error, an import missing from the catalog, a catalog entry pointing to no file) are raised as
+:class:`~kcf.errors.OntologyError` naming the file and, when known, the line.
+
+>>> from kcf.paths import ONTOLOGY_DIR
+>>> ontologies = load_ontologies(ONTOLOGY_DIR)
+>>> sorted(path.name for path in ontologies.graphs)
+['actions.ttl', 'agents.ttl', 'core.ttl', 'kcf.ttl', 'states.ttl']
+>>> ontologies.source_of("https://w3id.org/kcf/agents#hunter1").name
+'agents.ttl'
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ElementTree
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from rdflib import Graph, Literal, URIRef
+from rdflib.namespace import OWL, RDF
+from rdflib.plugins.parsers.notation3 import BadSyntax
+
+from kcf.errors import OntologyError
+from kcf.model import ActionSpec, AgentType, StateSlot, TaskSpec
+from kcf.paths import ONTOLOGY_DIR
+from kcf.sparql import rows
+
+CATALOG_NAME = "catalog-v001.xml"
+ROOT_FILE = "kcf.ttl"
+CATALOG_NAMESPACE = "urn:oasis:names:tc:entity:xmlns:xml:catalog"
+
+#: rdflib parser format by file suffix (Protégé can save any of these).
+FORMATS = {".ttl": "turtle", ".owl": "xml", ".rdf": "xml", ".nt": "nt", ".n3": "n3", ".jsonld": "json-ld"}
+
+
+@dataclass(frozen=True)
+class OntologySet:
+    """The ontologies reachable from the root file, one graph per file, and their union.
+
+    Attributes:
+        directory: the folder holding the ontologies and the catalog.
+        catalog: path of the catalog file.
+        root: path of the root ontology file (``kcf.ttl``).
+        files: ontology IRI -> file, for every ontology loaded.
+        graphs: file -> its parsed graph, in load order (root first).
+        merged: the union of all graphs (not closed under reasoning).
+    """
+
+    directory: Path
+    catalog: Path
+    root: Path
+    files: dict[str, Path]
+    graphs: dict[Path, Graph]
+    merged: Graph
+
+    def source_of(self, iri: str) -> Path | None:
+        """The file in which ``iri`` is described (is the subject of a triple), or None.
+
+        When several files describe it, the first in load order wins.
+        """
+        subject = URIRef(iri)
+        for path, graph in self.graphs.items():
+            if (subject, None, None) in graph:
+                return path
+        return None
+
+
+def read_catalog(catalog: Path) -> dict[str, Path]:
+    """Parse a Protégé XML catalog into ``{ontology IRI: local file}``.
+
+    Args:
+        catalog: path of ``catalog-v001.xml``; relative ``uri`` attributes are resolved against its folder.
+
+    Raises:
+        OntologyError: the catalog is missing or is not well-formed XML.
+    """
+    if not catalog.is_file():
+        raise OntologyError(
+            "catalog not found",
+            file=str(catalog),
+            hint="every ontology folder needs a Protégé catalog-v001.xml",
+        )
+    try:
+        tree = ElementTree.parse(catalog)
+    except ElementTree.ParseError as err:
+        line = err.position[0] if err.position else None
+        raise OntologyError(f"catalog is not well-formed XML ({err})", file=str(catalog), line=line) from err
+    entries: dict[str, Path] = {}
+    for element in tree.getroot().iter():
+        if element.tag in (f"{{{CATALOG_NAMESPACE}}}uri", "uri"):
+            name, uri = element.get("name"), element.get("uri")
+            if name and uri:
+                location = uri.removeprefix("file:")
+                entries[name] = (catalog.parent / location).resolve()
+    return entries
+
+
+def parse_file(path: Path) -> Graph:
+    """Parse one ontology file into a new graph.
+
+    Raises:
+        OntologyError: the file is missing, has an unknown suffix, or has a syntax error (with its line).
+    """
+    if not path.is_file():
+        raise OntologyError("ontology file not found", file=str(path))
+    rdf_format = FORMATS.get(path.suffix.lower())
+    if rdf_format is None:
+        raise OntologyError(
+            f"unknown ontology file type {path.suffix!r}; use one of {sorted(FORMATS)}", file=str(path)
+        )
+    graph = Graph()
+    try:
+        graph.parse(path, format=rdf_format)
+    except BadSyntax as err:
+        line = getattr(err, "lines", None)
+        reason = getattr(err, "_why", None) or str(err).splitlines()[0]
+        raise OntologyError(
+            f"syntax error: {reason}", file=str(path), line=(line + 1) if isinstance(line, int) else None
+        ) from err
+    except Exception as err:  # rdflib's other parsers raise assorted SAX/JSON/value errors
+        line = getattr(err, "getLineNumber", lambda: None)()
+        raise OntologyError(f"cannot parse: {err}", file=str(path), line=line) from err
+    return graph
+
+
+def ontology_iri(graph: Graph, path: Path) -> str:
+    """The IRI of the single ``owl:Ontology`` declared in ``graph`` (parsed from ``path``)."""
+    iris = [str(subject) for subject in graph.subjects(RDF.type, OWL.Ontology) if isinstance(subject, URIRef)]
+    if len(iris) != 1:
+        raise OntologyError(
+            f"expected exactly one owl:Ontology declaration, found {len(iris)}", file=str(path)
+        )
+    return iris[0]
+
+
+def load_ontologies(directory: Path | None = None, root: str = ROOT_FILE) -> OntologySet:
+    """Load the root ontology of ``directory`` and, recursively, everything it imports, offline.
+
+    Args:
+        directory: the ontology folder (default: the shipped ``ontologies/``).
+        root: the root file's name inside ``directory``.
+
+    Raises:
+        OntologyError: missing catalog/file, syntax error, or an ``owl:imports`` IRI the catalog does not map.
+    """
+    directory = Path(directory) if directory is not None else ONTOLOGY_DIR
+    catalog_path = directory / CATALOG_NAME
+    catalog = read_catalog(catalog_path)
+    root_path = (directory / root).resolve()
+    graphs: dict[Path, Graph] = {}
+    files: dict[str, Path] = {}
+    pending: list[Path] = [root_path]
+    while pending:
+        path = pending.pop(0)
+        if path in graphs:
+            continue
+        graph = parse_file(path)
+        graphs[path] = graph
+        files[ontology_iri(graph, path)] = path
+        for imported in graph.objects(None, OWL.imports):
+            target = catalog.get(str(imported))
+            if target is None:
+                raise OntologyError(
+                    f"owl:imports <{imported}> is not in the catalog {catalog_path}",
+                    file=str(path),
+                    element=str(imported),
+                    hint=f'add <uri name="{imported}" uri="FILE.ttl"/> to {catalog_path.name}',
+                )
+            if not target.is_file():
+                raise OntologyError(
+                    f"the catalog maps <{imported}> to {target}, which does not exist",
+                    file=str(catalog_path),
+                    element=str(imported),
+                )
+            pending.append(target)
+    merged = Graph()
+    for graph in graphs.values():
+        merged += graph
+    for prefix, namespace in next(iter(graphs.values())).namespaces():
+        merged.bind(prefix, namespace, override=False)
+    return OntologySet(
+        directory=directory, catalog=catalog_path, root=root_path, files=files, graphs=graphs, merged=merged
+    )
+
+
+# ----------------------------------------------------------------------------------------------------
+# Reading the model (kcf.model dataclasses) out of a closed graph, through the queries in queries/
+# ----------------------------------------------------------------------------------------------------
+
+KCF = "https://w3id.org/kcf/core#"
+ACTION_TOP = KCF + "Action"
+STATE_TOP = KCF + "StateVariable"
+SIGHT_METRICS = ("chebyshev", "manhattan", "euclidean")
+SLOT_KINDS = ("self", "hunter", "prey")
+
+
+def local_name(iri: str) -> str:
+    """The part of an IRI after its last ``#`` or ``/``.
+
+    >>> local_name("https://w3id.org/kcf/actions#hunter3_long_right")
+    'hunter3_long_right'
+    """
+    return iri.rsplit("#", 1)[-1] if "#" in iri else iri.rstrip("/").rsplit("/", 1)[-1]
+
+
+@dataclass(frozen=True)
+class ClassHierarchy:
+    """The named classes below a top class and their levels (longest subclass chain up to the top, top = 1).
+
+    Build it with :meth:`from_pairs` from the subclass axioms of a graph (``queries/class_hierarchy.rq``); the
+    axioms may be the full transitive closure (owlrl), only the direct ones (HermiT), or the asserted ones. A
+    class equivalent to another (a cycle of subclass axioms) has that class's level.
+
+    >>> pairs = [("A", "T"), ("B", "A"), ("D", "B"), ("D", "C"), ("C", "T")]
+    >>> hierarchy = ClassHierarchy.from_pairs("T", pairs)
+    >>> hierarchy.levels["T"], hierarchy.levels["A"], hierarchy.levels["D"]
+    (1, 2, 4)
+    >>> hierarchy.level("Unrelated") is None
+    True
+    """
+
+    top: str
+    levels: dict[str, int]
+
+    @classmethod
+    def from_pairs(cls, top: str, pairs: Iterable[tuple[str, str]]) -> ClassHierarchy:
+        """Compute the levels from ``(class, superclass)`` pairs."""
+        direct: dict[str, set[str]] = {}
+        for sub, sup in pairs:
+            if sub != sup:
+                direct.setdefault(sub, set()).add(sup)
+        reach: dict[str, set[str]] = {}
+        for start in direct:
+            seen: set[str] = set()
+            stack = list(direct[start])
+            while stack:
+                node = stack.pop()
+                if node not in seen:
+                    seen.add(node)
+                    stack.extend(direct.get(node, ()))
+            seen.discard(start)
+            reach[start] = seen
+        levels: dict[str, int] = {top: 1}
+
+        def level_of(name: str) -> int:
+            if name not in levels:
+                strict = [sup for sup in reach.get(name, ()) if name not in reach.get(sup, ())]
+                levels[name] = 1 + max(
+                    level_of(sup) for sup in strict if sup == top or top in reach.get(sup, ())
+                )
+            return levels[name]
+
+        for name, supers in reach.items():
+            if name != top and top in supers:
+                level_of(name)
+        return cls(top=top, levels=levels)
+
+    def level(self, iri: str) -> int | None:
+        """The level of a class, or None if it is not below the top class."""
+        return self.levels.get(iri)
+
+
+def read_hierarchy(graph: Graph, top: str) -> ClassHierarchy:
+    """The hierarchy below ``top`` of ``graph`` (through ``queries/class_hierarchy.rq``)."""
+    pairs = [(str(row["class"]), str(row["superClass"])) for row in rows(graph, "class_hierarchy")]
+    return ClassHierarchy.from_pairs(top, pairs)
+
+
+def _where(ontologies: OntologySet, iri: str) -> str | None:
+    path = ontologies.source_of(iri)
+    return str(path) if path else None
+
+
+def _value(row: dict, key: str, kind: type, ontologies: OntologySet, element: str, what: str) -> Any:
+    """``row[key]`` converted to ``kind``; an OntologyError naming the element, its file and the property."""
+    term = row.get(key)
+    if term is None:
+        raise OntologyError(f"missing {what}", file=_where(ontologies, element), element=local_name(element))
+    value = term.toPython() if isinstance(term, Literal) else str(term)
+    if kind is int and (isinstance(value, bool) or not isinstance(value, int)):
+        try:
+            value = int(str(term))
+        except ValueError:
+            raise OntologyError(
+                f"{what} must be an integer, not {str(term)!r}",
+                file=_where(ontologies, element),
+                element=local_name(element),
+            ) from None
+    return kind(value)
+
+
+def _first_per(results: list[dict], key: str) -> dict[str, dict]:
+    """The first solution for each value of ``key`` (labels in several languages give several rows)."""
+    first: dict[str, dict] = {}
+    for row in results:
+        first.setdefault(str(row[key]), row)
+    return first
+
+
+def element_classes(graph: Graph, hierarchy: ClassHierarchy) -> dict[str, tuple[str, ...]]:
+    """IRI of each action/slot -> the classes below the hierarchy's top typing it, most specific first."""
+    found: dict[str, set[str]] = {}
+    for row in rows(graph, "element_classes", {"top": URIRef(hierarchy.top)}):
+        if hierarchy.level(str(row["class"])) is not None:
+            found.setdefault(str(row["element"]), set()).add(str(row["class"]))
+    return {
+        element: tuple(sorted(classes, key=lambda c: (-(hierarchy.level(c) or 0), c)))
+        for element, classes in found.items()
+    }
+
+
+def check_asserted_types(ontologies: OntologySet) -> None:
+    """Every action and slot must have an asserted class (other than owl:NamedIndividual and the top classes).
+
+    Raises:
+        OntologyError: naming the first element without one and its file.
+    """
+    for row in rows(ontologies.merged, "asserted_types"):
+        if row["class"] is None:
+            element = str(row["element"])
+            raise OntologyError(
+                "has no class: give this individual an abstract action class (e.g. act:MoveRight) or a state "
+                "class (e.g. st:PreyCoordinates) as its type",
+                file=_where(ontologies, element),
+                element=local_name(element),
+            )
+
+
+def read_agent_types(
+    ontologies: OntologySet, graph: Graph, hierarchy: ClassHierarchy
+) -> dict[str, AgentType]:
+    """The agent types of the closed ``graph``, keyed by ``kcf:agentName``, validated for the simulator.
+
+    Raises:
+        OntologyError: a missing name/role/sight/action value, an unknown sight metric, duplicate names, or
+            action indices that are not exactly 0..n-1 — naming the element and its file.
+    """
+    classes = element_classes(graph, hierarchy)
+    actions_by_agent: dict[str, list[ActionSpec]] = {}
+    for iri, row in _first_per(rows(graph, "agent_actions"), "action").items():
+        agent = str(row["agent"])
+        actions_by_agent.setdefault(agent, []).append(
+            ActionSpec(
+                iri=iri,
+                name=local_name(iri),
+                label=str(row["label"] or local_name(iri)),
+                index=_value(row, "actionIndex", int, ontologies, iri, "kcf:actionIndex"),
+                dx=_value(row, "dx", int, ontologies, iri, "kcf:dx"),
+                dy=_value(row, "dy", int, ontologies, iri, "kcf:dy"),
+                classes=classes.get(iri, ()),
+            )
+        )
+    agent_types: dict[str, AgentType] = {}
+    for iri, row in _first_per(rows(graph, "agent_types"), "agent").items():
+        name = _value(row, "agentName", str, ontologies, iri, "kcf:agentName")
+        roles = [role for role in (row["hunterRole"], row["preyRole"]) if role is not None]
+        if len(roles) != 1:
+            raise OntologyError(
+                "must be typed kcf:HunterType or kcf:PreyType (exactly one)",
+                file=_where(ontologies, iri),
+                element=local_name(iri),
+            )
+        metric = _value(row, "sightMetric", str, ontologies, iri, "kcf:sightMetric")
+        if metric not in SIGHT_METRICS:
+            raise OntologyError(
+                f"unknown kcf:sightMetric {metric!r}; use one of {', '.join(SIGHT_METRICS)}",
+                file=_where(ontologies, iri),
+                element=local_name(iri),
+            )
+        if name in agent_types:
+            raise OntologyError(
+                f"kcf:agentName {name!r} is used by two agent types ({agent_types[name].iri})",
+                file=_where(ontologies, iri),
+                element=local_name(iri),
+            )
+        actions = tuple(sorted(actions_by_agent.get(iri, []), key=lambda action: action.index))
+        _check_indices(
+            ontologies, iri, [action.index for action in actions], "kcf:actionIndex of its actions"
+        )
+        agent_types[name] = AgentType(
+            iri=iri,
+            name=name,
+            label=str(row["label"] or name),
+            role=str(roles[0]),
+            actions=actions,  # type: ignore[arg-type]
+            sight_metric=metric,
+            sight_radius=_value(row, "sightRadius", int, ontologies, iri, "kcf:sightRadius"),  # type: ignore[arg-type]
+        )
+    return agent_types
+
+
+def _check_indices(ontologies: OntologySet, iri: str, indices: list[int], what: str) -> None:
+    """``indices`` (sorted) must be exactly 0..n-1 and not empty."""
+    if not indices:
+        raise OntologyError(
+            f"has no {what.split(' of ')[-1]}", file=_where(ontologies, iri), element=local_name(iri)
+        )
+    if indices != list(range(len(indices))):
+        raise OntologyError(
+            f"{what} must be 0..{len(indices) - 1} without duplicates or gaps, found {indices}",
+            file=_where(ontologies, iri),
+            element=local_name(iri),
+        )
+
+
+def read_tasks(ontologies: OntologySet, graph: Graph, hierarchy: ClassHierarchy) -> dict[str, TaskSpec]:
+    """The tasks of the closed ``graph``, keyed by ``kcf:taskName``, validated for the simulator.
+
+    Raises:
+        OntologyError: a missing value, an unknown slot kind, slot indices that are not 0..n-1 with self at 0,
+            or slots that do not match the task's hunter and prey counts — naming the element and its file.
+    """
+    classes = element_classes(graph, hierarchy)
+    results = rows(graph, "task_slots")
+    tasks: dict[str, TaskSpec] = {}
+    for iri, row in _first_per(results, "task").items():
+        name = _value(row, "taskName", str, ontologies, iri, "kcf:taskName")
+        slots = []
+        for slot_iri, slot_row in _first_per(
+            [r for r in results if str(r["task"]) == iri and r["slot"]], "slot"
+        ).items():
+            kind = _value(slot_row, "slotKind", str, ontologies, slot_iri, "kcf:slotKind")
+            if kind not in SLOT_KINDS:
+                raise OntologyError(
+                    f"unknown kcf:slotKind {kind!r}; use one of {', '.join(SLOT_KINDS)}",
+                    file=_where(ontologies, slot_iri),
+                    element=local_name(slot_iri),
+                )
+            slots.append(
+                StateSlot(
+                    iri=slot_iri,
+                    name=local_name(slot_iri),
+                    label=str(slot_row["slotLabel"] or local_name(slot_iri)),
+                    index=_value(slot_row, "slotIndex", int, ontologies, slot_iri, "kcf:slotIndex"),
+                    kind=kind,  # type: ignore[arg-type]
+                    ordinal=_value(slot_row, "slotOrdinal", int, ontologies, slot_iri, "kcf:slotOrdinal"),
+                    classes=classes.get(slot_iri, ()),
+                )
+            )
+        slots.sort(key=lambda slot: slot.index)
+        if name in tasks:
+            raise OntologyError(
+                f"kcf:taskName {name!r} is used by two tasks ({tasks[name].iri})",
+                file=_where(ontologies, iri),
+                element=local_name(iri),
+            )
+        task = TaskSpec(
+            iri=iri,
+            name=name,
+            label=str(row["label"] or name),
+            n_hunters=_value(row, "hunterCount", int, ontologies, iri, "kcf:hunterCount"),
+            n_prey=_value(row, "preyCount", int, ontologies, iri, "kcf:preyCount"),
+            slots=tuple(slots),
+        )
+        _check_slots(ontologies, task)
+        tasks[name] = task
+    return tasks
+
+
+def _check_slots(ontologies: OntologySet, task: TaskSpec) -> None:
+    """Slots 0..n-1, self at 0, then n_hunters - 1 hunter slots and n_prey prey slots with ordinals 0..k-1."""
+    _check_indices(ontologies, task.iri, [slot.index for slot in task.slots], "kcf:slotIndex of its slots")
+    expected = {"self": 1, "hunter": task.n_hunters - 1, "prey": task.n_prey}
+    for kind, count in expected.items():
+        ordinals = sorted(slot.ordinal for slot in task.slots if slot.kind == kind)
+        if ordinals != list(range(count)):
+            raise OntologyError(
+                f"expects {count} {kind} slot(s) with kcf:slotOrdinal 0..{count - 1} "
+                f"(kcf:hunterCount {task.n_hunters}, kcf:preyCount {task.n_prey}), found ordinals {ordinals}",
+                file=_where(ontologies, task.iri),
+                element=local_name(task.iri),
+            )
+    if task.slots[0].kind != "self":
+        raise OntologyError(
+            'slot 0 must be the self location (kcf:slotKind "self")',
+            file=_where(ontologies, task.iri),
+            element=local_name(task.slots[0].iri),
+        )
