@@ -19,6 +19,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from itertools import product
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,16 +30,14 @@ from kcf.model import AgentType, Mapping, Match, TaskSpec
 from kcf.ontology import (
     ACTION_TOP,
     STATE_TOP,
-    ClassHierarchy,
     OntologySet,
     check_asserted_types,
     load_ontologies,
     local_name,
     read_agent_types,
-    read_hierarchy,
     read_tasks,
 )
-from kcf.reasoning import Reasoner, close_graph
+from kcf.reasoning import ClassHierarchy, Reasoner, close_graph, read_hierarchy
 from kcf.sparql import rows
 
 #: Above this many ways of filling the source slots, resolution stops (a badly designed state ontology).
@@ -259,6 +258,36 @@ def compile_states(
     combos = [combo for combo in valid if sum(t >= 0 for t in combo) == best]
     state_combos = np.array(combos, dtype=np.int32).reshape(len(combos), len(source.slots))
     return state_combos, np.full(len(combos), 1.0 / len(combos), dtype=np.float64)
+
+
+def mapping_as_dict(mapping: Mapping) -> dict[str, Any]:
+    """A JSON-ready dict of a mapping: names, the match tables, the compiled arrays as lists, the warnings."""
+
+    def table(matches: Sequence[Match]) -> list[dict[str, Any]]:
+        return [
+            {
+                "target": match.target,
+                "sources": list(match.sources),
+                "weights": list(match.weights),
+                "meet_classes": list(match.meet_classes),
+                "level": match.level,
+            }
+            for match in matches
+        ]
+
+    return {
+        "source_agent": mapping.source_agent,
+        "target_agent": mapping.target_agent,
+        "source_task": mapping.source_task,
+        "target_task": mapping.target_task,
+        "action_matches": table(mapping.action_matches),
+        "slot_matches": table(mapping.slot_matches),
+        "action_sources": mapping.action_sources.tolist(),
+        "action_weights": mapping.action_weights.tolist(),
+        "state_combos": mapping.state_combos.tolist(),
+        "state_weights": mapping.state_weights.tolist(),
+        "warnings": list(mapping.warnings),
+    }
 
 
 def load_knowledge_base(ontology_dir: Path | None = None, reasoner: Reasoner = "owlrl") -> KnowledgeBase:

@@ -57,6 +57,17 @@ def prefix_block(query_dir: Path | None = None) -> str:
         raise QueryError(f"cannot read the shared prefixes: {err}", file=str(path)) from err
 
 
+def prefix_map(query_dir: Path | None = None) -> dict[str, str]:
+    """The shared prefixes as ``{prefix: namespace}``.
+
+    >>> prefix_map()["agt"]
+    'https://w3id.org/kcf/agents#'
+    """
+    return dict(
+        re.findall(r"^\s*PREFIX\s+([\w-]*):\s*<([^>]*)>", prefix_block(query_dir), flags=re.MULTILINE)
+    )
+
+
 def resolve_query_path(name_or_path: str | Path, query_dir: Path | None = None) -> Path:
     """``action_mapping`` -> ``queries/action_mapping.rq``; an existing path is returned as it is."""
     candidate = Path(name_or_path)

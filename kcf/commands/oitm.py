@@ -1,0 +1,261 @@
+"""``kcf agents``, ``kcf resolve`` and ``kcf query``: the ontology side of kcf on the command line.
+
+- ``kcf agents [--json]``: the agent types read from the ontology, their sight and actions.
+- ``kcf resolve --source hunter1 --target hunter3 [--source-task 2v1 --target-task 3v1] [--json]``: the
+  mapping table (target element -> source elements, the class where they met and its level) and its warnings.
+- ``kcf query FILE.rq --bind target=hunter3 [--json | --csv]``: any SPARQL query, run on the closed ontology.
+
+Each takes ``--ontologies DIR`` (default: the shipped ``ontologies/``) and ``--reasoner owlrl|hermit|none``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import re
+import shutil
+import sys
+from pathlib import Path
+from typing import Any
+
+from rdflib import BNode, Literal, URIRef
+from rdflib.term import Node
+from rich.console import Console
+from rich.table import Table
+
+from kcf.errors import ExitStatus, QueryError
+from kcf.oitm import KnowledgeBase, load_knowledge_base, mapping_as_dict
+from kcf.ontology import local_name
+from kcf.reasoning import REASONERS
+from kcf.sparql import LoadedQuery, load_query, prefix_map, rows
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``agents``, ``resolve`` and ``query`` to the ``kcf`` command."""
+    agents = subparsers.add_parser("agents", help="list the agent types and their actions from the ontology")
+    _common(agents)
+    agents.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    agents.set_defaults(handler=agents_command)
+
+    resolve = subparsers.add_parser("resolve", help="resolve the inter-task mapping between two agent types")
+    _common(resolve)
+    resolve.add_argument("--source", required=True, help="source agent type (whose knowledge is reused)")
+    resolve.add_argument("--target", required=True, help="target agent type (who reuses it)")
+    resolve.add_argument(
+        "--source-task", default="2v1", help="task the knowledge was learned in (default 2v1)"
+    )
+    resolve.add_argument(
+        "--target-task", default=None, help="task it is reused in (default: the source task)"
+    )
+    resolve.add_argument("--json", action="store_true", help="print JSON (with the compiled arrays)")
+    resolve.set_defaults(handler=resolve_command)
+
+    query = subparsers.add_parser(
+        "query", help="run a SPARQL query file on the ontology closed under reasoning"
+    )
+    _common(query)
+    query.add_argument("file", help="a .rq file, or the name of one in queries/ (e.g. action_mapping)")
+    query.add_argument(
+        "--bind",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="bind a variable: VALUE is a CURIE (agt:hunter3), an <IRI>, an agent/task name, or a literal",
+    )
+    output = query.add_mutually_exclusive_group()
+    output.add_argument("--json", action="store_true", help="print the solutions as JSON")
+    output.add_argument("--csv", action="store_true", help="print the solutions as CSV")
+    query.set_defaults(handler=query_command)
+
+
+def _common(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--ontologies", type=Path, default=None, metavar="DIR", help="ontology folder")
+    parser.add_argument("--reasoner", choices=REASONERS, default="owlrl", help="reasoner (default owlrl)")
+
+
+def _console() -> Console:
+    width = shutil.get_terminal_size((160, 40)).columns if sys.stdout.isatty() else 160
+    return Console(file=sys.stdout, width=max(width, 100), highlight=False)
+
+
+def agents_command(args: argparse.Namespace) -> ExitStatus:
+    """Print the agent types: role, sight, and each action's index, displacement and classes."""
+    kb = load_knowledge_base(args.ontologies, args.reasoner)
+    if args.json:
+        listing = [
+            {
+                "name": agent.name,
+                "iri": agent.iri,
+                "label": agent.label,
+                "role": agent.role,
+                "sight_metric": agent.sight_metric,
+                "sight_radius": agent.sight_radius,
+                "actions": [
+                    {
+                        "index": action.index,
+                        "name": action.name,
+                        "label": action.label,
+                        "dx": action.dx,
+                        "dy": action.dy,
+                        "classes": [local_name(c) for c in action.classes],
+                    }
+                    for action in agent.actions
+                ],
+            }
+            for agent in kb.agent_types.values()
+        ]
+        print(json.dumps(listing, indent=2))
+        return ExitStatus.OK
+    console = _console()
+    for agent in kb.agent_types.values():
+        table = Table(
+            title=f"{agent.name} ({agent.role}; sight {agent.sight_metric} <= {agent.sight_radius})"
+        )
+        for column in ("index", "action", "dx", "dy", "classes (most specific first)"):
+            table.add_column(column)
+        for action in agent.actions:
+            classes = ", ".join(local_name(c) for c in action.classes)
+            table.add_row(str(action.index), action.name, str(action.dx), str(action.dy), classes)
+        console.print(table)
+    return ExitStatus.OK
+
+
+def resolve_command(args: argparse.Namespace) -> ExitStatus:
+    """Print the χ_A and χ_S mapping tables, with meeting classes, levels and warnings."""
+    kb = load_knowledge_base(args.ontologies, args.reasoner)
+    mapping = kb.resolve(args.source, args.target, args.source_task, args.target_task)
+    if args.json:
+        print(json.dumps(mapping_as_dict(mapping) | {"reasoner": kb.reasoner}, indent=2))
+        return ExitStatus.OK
+    console = _console()
+    for title, matches in (
+        (
+            f"actions: {mapping.target_agent} (target) <- {mapping.source_agent} (source)",
+            mapping.action_matches,
+        ),
+        (
+            f"state slots: {mapping.target_task} (target) <- {mapping.source_task} (source)",
+            mapping.slot_matches,
+        ),
+    ):
+        table = Table(title=title)
+        for column in ("target", "source(s)", "weight(s)", "met at", "level"):
+            table.add_column(column)
+        for match in matches:
+            table.add_row(
+                match.target,
+                ", ".join(match.sources) or "(none: no transfer)",
+                ", ".join(f"{weight:g}" for weight in match.weights),
+                ", ".join(match.meet_classes),
+                "" if match.level is None else str(match.level),
+            )
+        console.print(table)
+    console.print(f"state combos (target slot filling each source slot): {mapping.state_combos.tolist()}")
+    for warning in mapping.warnings:
+        console.print(f"warning: {warning}", markup=False)
+    return ExitStatus.OK
+
+
+def query_command(args: argparse.Namespace) -> ExitStatus:
+    """Run a query file with ``--bind`` values on the closed graph and print its solutions."""
+    query = load_query(args.file)
+    kb = load_knowledge_base(args.ontologies, args.reasoner)
+    bindings = dict(parse_binding(text, query, kb) for text in args.bind)
+    solutions = rows(kb.graph, query, bindings)
+    columns = [name.lstrip("?") for name in query.variables] or sorted(
+        {key for row in solutions for key in row}
+    )
+    if args.json:
+        print(json.dumps([{key: _plain(row.get(key)) for key in columns} for row in solutions], indent=2))
+    elif args.csv:
+        writer = csv.writer(sys.stdout, lineterminator="\n")
+        writer.writerow(columns)
+        for row in solutions:
+            writer.writerow(["" if row.get(key) is None else _show(row.get(key)) for key in columns])
+    else:
+        table = Table(title=f"{query.path.name}: {len(solutions)} solution(s)")
+        for key in columns:
+            table.add_column(key)
+        for row in solutions:
+            table.add_row(*("" if row.get(key) is None else _show(row.get(key)) for key in columns))
+        _console().print(table)
+    return ExitStatus.OK
+
+
+def query_variables(query: LoadedQuery) -> list[str]:
+    """Every variable name the query text uses (comments and strings ignored), in order of appearance."""
+    text = re.sub(r'"(?:[^"\\]|\\.)*"|#[^\n]*', " ", query.text)
+    names: list[str] = []
+    for name in re.findall(r"[?$]([A-Za-z_]\w*)", text):
+        if name not in names:
+            names.append(name)
+    return names
+
+
+def parse_binding(text: str, query: LoadedQuery, kb: KnowledgeBase) -> tuple[str, Node]:
+    """``NAME=VALUE`` -> (variable, RDF term).
+
+    NAME is a variable of the query or a unique prefix of one; ``source``/``target`` given an agent type
+    (task) name bind ``?sourceAgent``/``?targetAgent`` (``?sourceTask``/``?targetTask``). VALUE is a CURIE
+    with a known prefix, a full ``<IRI>``, an agent type or task name (its IRI), or else a literal.
+
+    Raises:
+        QueryError: no ``=``, or NAME matches no variable of the query (or several).
+    """
+    name, separator, value = text.partition("=")
+    name = name.strip().lstrip("?$")
+    if not separator or not name:
+        raise QueryError(f"--bind expects NAME=VALUE, got {text!r}", file=str(query.path))
+    term, kind = _term(value.strip(), kb)
+    variables = query_variables(query)
+    if name in variables:
+        return name, term
+    candidates = [variable for variable in variables if variable.startswith(name)]
+    if len(candidates) > 1 and kind is not None:
+        candidates = [variable for variable in candidates if variable == name + kind]
+    if len(candidates) != 1:
+        raise QueryError(
+            f"--bind {name}: the query has {'several' if candidates else 'no'} such variable; "
+            f"its variables: {', '.join('?' + variable for variable in variables)}",
+            file=str(query.path),
+            element=name,
+        )
+    return candidates[0], term
+
+
+def _term(value: str, kb: KnowledgeBase) -> tuple[Node, str | None]:
+    """The RDF term for a --bind value and, for an agent/task name, ``"Agent"``/``"Task"``."""
+    if value.startswith("<") and value.endswith(">"):
+        return URIRef(value[1:-1]), None
+    prefix, colon, rest = value.partition(":")
+    prefixes = prefix_map()
+    if colon and prefix in prefixes and not rest.startswith("//"):
+        return URIRef(prefixes[prefix] + rest), None
+    if value in kb.agent_types:
+        return URIRef(kb.agent_types[value].iri), "Agent"
+    if value in kb.tasks:
+        return URIRef(kb.tasks[value].iri), "Task"
+    return Literal(value), None
+
+
+def _show(term: Node | None) -> str:
+    """A term for a table: CURIE for a known namespace, the lexical form of a literal."""
+    if isinstance(term, URIRef):
+        for prefix, namespace in prefix_map().items():
+            if str(term).startswith(namespace):
+                return f"{prefix}:{str(term)[len(namespace) :]}"
+        return f"<{term}>"
+    if isinstance(term, BNode):
+        return f"_:{term}"
+    return str(term)
+
+
+def _plain(term: Node | None) -> Any:
+    """A term for JSON: IRIs as strings, literals as their Python value when JSON can hold it."""
+    if term is None:
+        return None
+    if isinstance(term, Literal):
+        value = term.toPython()
+        return value if isinstance(value, str | int | float | bool) else str(term)
+    return str(term)
