@@ -1,0 +1,386 @@
+"""The experiment file (``experiments/*.yaml``): a strict, typed schema and its loader.
+
+An experiment names a source task (inline or a reference to another YAML file), a target task with its
+hunters, the transfer directions, and the learning/game/metric options. Loading checks the structure only:
+unknown keys (with the near match), wrong types, out-of-range values, directions pointing outside the hunter
+lists. Names are checked against the knowledge base later, by :func:`kcf.experiment.build_plan`, which
+reports through :meth:`ExperimentFile.error` with the same file/key path/line precision.
+
+Every error is a :class:`~kcf.errors.ConfigError` naming the file, the key path and, when it can be found in
+the YAML node tree, the line.
+
+>>> text = "name: demo\\nsource: {task: 2v1, hunters: [hunter1, hunter2]}\\n" \\
+...        "target: {task: 2v1, hunters: [hunter1, hunter2]}\\nepisodes: 200\\nseeds: 2\\n" \\
+...        "transfer: [{target: 0, source: 0}]\\ngame: {preset: calibrated, step_cap: 5000}\\n"
+>>> loaded = parse_experiment(text, file="demo.yaml")
+>>> loaded.config.game.adjacency, loaded.config.game.step_cap, loaded.config.seed_values
+(4, 5000, (0, 1))
+>>> parse_experiment(text.replace("episodes", "episode"), file="demo.yaml")
+Traceback (most recent call last):
+...
+kcf.errors.ConfigError: demo.yaml:4: episode: unknown key; did you mean 'episodes'?
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import Field
+
+from kcf.config import GAME_PRESETS, GameConfig, LearningConfig, StrictModel, validate_model
+from kcf.errors import ConfigError
+
+PaperRow = Literal["self_transfer", "different_action_space", "different_state_space", "heterogeneous"]
+
+
+class TeamConfig(StrictModel):
+    """A task and the agents that play it."""
+
+    task: str
+    """Task name in the state ontology (``kcf:taskName``), e.g. ``2v1``."""
+    hunters: list[str] = Field(min_length=1)
+    """Hunter agent type names (``kcf:agentName``) in play order; the same type may appear twice."""
+    prey: str = "prey"
+    """The prey's agent type name."""
+
+
+class SourceConfig(TeamConfig):
+    """The source task whose learned Q-tables are transferred. Unset options inherit the experiment's."""
+
+    name: str | None = None
+    """A label for the source (e.g. ``source_2v1``); defaults to the file name or ``source``."""
+    episodes: int | None = Field(None, ge=1)
+    """Episodes learned in the source task (default: the experiment's ``episodes``)."""
+    learning: LearningConfig | None = None
+    """Learning parameters of the source task (default: the experiment's ``learning``)."""
+    game: GameConfig | None = None
+    """Game rules of the source task (default: the experiment's ``game``)."""
+    game_preset: str | None = None
+    """Set by the loader from ``game: {preset: ...}``; do not write it."""
+
+
+class Direction(StrictModel):
+    """A transfer direction: target hunter ``target`` reuses the knowledge of source hunter(s) ``source``."""
+
+    target: int = Field(ge=0)
+    """Position of the target hunter in ``target.hunters`` (0-based)."""
+    source: int | list[int]
+    """Position(s) of the source hunter(s) in ``source.hunters`` (several: each is a transfer source)."""
+    tau: float | None = Field(None, gt=0.0, lt=1.0)
+    """Weight of this source's knowledge (default: ``learning.tau``)."""
+
+    @property
+    def sources(self) -> tuple[int, ...]:
+        return (self.source,) if isinstance(self.source, int) else tuple(self.source)
+
+
+class MetricsConfig(StrictModel):
+    """Options of the metrics beyond the window (see :mod:`kcf.metrics`)."""
+
+    confidence: float = Field(0.95, gt=0.0, lt=1.0)
+    """Level of the two-sided confidence intervals over seeds."""
+    threshold_steps: float | None = Field(None, gt=0.0)
+    """Time to threshold: the steps-per-episode level to reach. Default: ``threshold_factor`` times the
+    without-transfer arm's asymptotic level."""
+    threshold_factor: float = Field(1.5, gt=0.0)
+    """Used when ``threshold_steps`` is not set."""
+
+
+class ExperimentConfig(StrictModel):
+    """One transfer experiment (a condition of Table I), as resolved from its YAML file."""
+
+    name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$")
+    """Condition name; names the run directory and the rows of the report."""
+    description: str = ""
+    """Free text shown in the report."""
+    paper_row: PaperRow | None = None
+    """Row of Table II this experiment reproduces (its values are shown beside ours)."""
+    source: SourceConfig
+    """The source task: inline, or the path of a YAML file (relative to this file) holding it."""
+    target: TeamConfig
+    """The target task and its hunters."""
+    transfer: list[Direction] = Field(default_factory=list)
+    """Transfer directions; a target hunter without one learns from scratch in both arms."""
+    learning: LearningConfig = Field(default_factory=LearningConfig)
+    """Q-learning and transfer parameters (paper defaults)."""
+    episodes: int = Field(10_000, ge=1)
+    """Episodes learned in the target task, per arm and seed."""
+    seeds: int | list[Annotated[int, Field(ge=0)]] = 20
+    """Number of seeds (0..n-1) or an explicit list of experiment seeds."""
+    window: int = Field(100, ge=1)
+    """Episodes at the start (JS, RJS) and at the end (DCS, RDCS) of a curve that the metrics use."""
+    metrics: MetricsConfig = Field(default_factory=MetricsConfig)
+    """Further metric options."""
+    game: GameConfig = Field(default_factory=GameConfig)
+    """Game rules; written as ``game: {preset: NAME, <GameConfig key>: value, ...}``."""
+    game_preset: str | None = None
+    """Set by the loader from ``game: {preset: ...}``; do not write it."""
+    reasoner: Literal["owlrl", "hermit", "none"] = "owlrl"
+    """Reasoner applied to the ontologies before the mappings are resolved."""
+    ontology: Path | None = None
+    """Ontology directory (relative to this file); default: the shipped ``ontologies/``."""
+    allow_gaps: bool = False
+    """Accept mappings with unmatched target actions or slots (they get no transferred value)."""
+
+    @property
+    def seed_values(self) -> tuple[int, ...]:
+        """The experiment seeds, in order."""
+        return tuple(range(self.seeds)) if isinstance(self.seeds, int) else tuple(self.seeds)
+
+    @property
+    def source_episodes(self) -> int:
+        return self.source.episodes or self.episodes
+
+    @property
+    def source_learning(self) -> LearningConfig:
+        return self.source.learning or self.learning
+
+    @property
+    def source_game(self) -> GameConfig:
+        return self.source.game or self.game
+
+
+class YamlLocator:
+    """Finds the line of a key path (``transfer.1.source``) in a YAML document's node tree."""
+
+    def __init__(self, text: str) -> None:
+        try:
+            self._root = yaml.compose(text)
+        except yaml.YAMLError:
+            self._root = None
+
+    def line(self, path: Sequence[str | int]) -> int | None:
+        """1-based line of the deepest node of ``path`` found (the key of a mapping entry)."""
+        node, line = self._root, None
+        for part in path:
+            if isinstance(node, yaml.MappingNode):
+                match = [(k, v) for k, v in node.value if str(k.value) == str(part)]
+                if not match:
+                    break
+                line, node = match[0][0].start_mark.line + 1, match[0][1]
+            elif isinstance(node, yaml.SequenceNode) and str(part).isdigit() and int(part) < len(node.value):
+                node = node.value[int(part)]
+                line = node.start_mark.line + 1
+            else:
+                break
+        return line
+
+
+def split_path(key_path: str) -> list[str | int]:
+    """``"transfer.1.source"`` -> ``["transfer", 1, "source"]``."""
+    return [int(p) if p.isdigit() else p for p in key_path.split(".") if p]
+
+
+@dataclass(frozen=True)
+class Origin:
+    """Where an experiment's keys are written: its file and, for a source given by reference, that file."""
+
+    path: Path | None
+    locator: YamlLocator
+    source_path: Path | None = None
+    source_locator: YamlLocator | None = None
+
+    def error(self, key_path: str, message: str, hint: str | None = None) -> ConfigError:
+        """A ConfigError at ``key_path`` with the file and line where that key is written."""
+        parts = split_path(key_path)
+        if self.source_path is not None and self.source_locator is not None and parts[:1] == ["source"]:
+            file, line = str(self.source_path), self.source_locator.line(parts[1:])
+            element = ".".join(str(p) for p in parts[1:]) or "source"
+        else:
+            file, line, element = str(self.path) if self.path else None, self.locator.line(parts), key_path
+        return ConfigError(message, file=file, line=line, element=element or None, hint=hint)
+
+
+@dataclass(frozen=True)
+class ExperimentFile:
+    """A loaded experiment: its resolved config and where each key came from (for error messages)."""
+
+    config: ExperimentConfig
+    origin: Origin
+
+    @property
+    def path(self) -> Path | None:
+        return self.origin.path
+
+    def error(self, key_path: str, message: str, hint: str | None = None) -> ConfigError:
+        """A ConfigError at ``key_path`` with the file and line where that key is written."""
+        return self.origin.error(key_path, message, hint)
+
+
+def _read_yaml(path: Path) -> tuple[str, Any]:
+    """Text and parsed data of a YAML file; unreadable or malformed -> ConfigError with the line."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as err:
+        raise ConfigError(f"cannot read the experiment file: {err.strerror}", file=str(path)) from None
+    return text, _parse_yaml(text, str(path))
+
+
+def _parse_yaml(text: str, file: str | None) -> Any:
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        line = mark.line + 1 if mark is not None else None
+        problem = getattr(err, "problem", None) or str(err)
+        raise ConfigError(f"invalid YAML: {problem}", file=file, line=line) from None
+
+
+def _with_line(err: ConfigError, locator: YamlLocator) -> ConfigError:
+    """``err`` with the line of its key path added."""
+    if err.element and err.line is None:
+        err.line = locator.line(split_path(err.element))
+    return err
+
+
+def resolve_game(raw: Any, *, file: str | None, prefix: str) -> tuple[str | None, GameConfig]:
+    """``{preset: NAME, key: value...}`` -> (preset name, GameConfig of that preset with the overrides)."""
+    if raw is None:
+        return None, GameConfig()
+    if not isinstance(raw, dict):
+        raise ConfigError(f"expected a mapping, got {type(raw).__name__}", file=file, element=prefix)
+    overrides = dict(raw)
+    preset = overrides.pop("preset", None)
+    if preset is not None and preset not in GAME_PRESETS:
+        raise ConfigError(
+            f"unknown game preset {preset!r}; known: {', '.join(sorted(GAME_PRESETS))}",
+            file=file,
+            element=f"{prefix}.preset",
+        )
+    base = dict(GAME_PRESETS[preset]) if preset else {}
+    return preset, validate_model(GameConfig, {**base, **overrides}, file=file, prefix=prefix)
+
+
+def _source_section(raw: Any, base_dir: Path | None, file: str | None) -> tuple[Any, Path | None, str]:
+    """The source mapping (read from its own file when ``source`` is a path), that file, its text."""
+    if not isinstance(raw, str):
+        return raw, None, ""
+    path = Path(raw) if Path(raw).is_absolute() or base_dir is None else base_dir / raw
+    if not path.is_file():
+        raise ConfigError(f"source file {raw!r} not found (looked for {path})", file=file, element="source")
+    text, data = _read_yaml(path)
+    if isinstance(data, dict) and "name" not in data:
+        data = {**data, "name": path.stem}
+    return data, path, text
+
+
+def _prepare_game(section: dict[str, Any], file: str | None, locator: YamlLocator, prefix: str) -> None:
+    """Replace ``section['game']`` by a GameConfig (in place) and record the preset name."""
+    if "game_preset" in section:
+        error = ConfigError("unknown key; write game: {preset: NAME}", file=file, element=prefix)
+        raise _with_line(error, locator)
+    if "game" in section:
+        try:
+            preset, game = resolve_game(section["game"], file=file, prefix="game")
+        except ConfigError as err:
+            raise _with_line(err, locator) from None
+        section["game"], section["game_preset"] = game, preset
+
+
+def parse_experiment(text: str, *, file: str | None = None, base_dir: Path | None = None) -> ExperimentFile:
+    """Load an experiment from YAML text (``base_dir`` resolves the source file and the ontology dir)."""
+    data = _parse_yaml(text, file)
+    locator = YamlLocator(text)
+    if not isinstance(data, dict):
+        raise ConfigError("an experiment file must be a YAML mapping of keys", file=file, line=1)
+    data = dict(data)
+    source, source_path, source_text = _source_section(data.get("source"), base_dir, file)
+    source_locator = YamlLocator(source_text) if source_path else None
+    if isinstance(source, dict):
+        source = dict(source)
+        if source_path is None:
+            source.setdefault("name", "source")
+        src_file = str(source_path) if source_path else file
+        _prepare_game(source, src_file, source_locator or locator, "source.game_preset")
+        data["source"] = source
+    _prepare_game(data, file, locator, "game_preset")
+    if base_dir is not None and isinstance(data.get("ontology"), str):
+        data["ontology"] = str((base_dir / data["ontology"]).resolve())
+    origin = Origin(Path(file) if file else None, locator, source_path, source_locator)
+    try:
+        config = validate_model(ExperimentConfig, data, file=file)
+    except ConfigError as err:
+        raise origin.error(err.element or "", err.message, err.hint) from None
+    loaded = ExperimentFile(config, origin)
+    check_experiment(loaded)
+    return loaded
+
+
+def check_experiment(loaded: ExperimentFile) -> None:
+    """Checks across keys: seeds, the window against the episodes, the directions' positions."""
+    config, seen = loaded.config, set()
+    if isinstance(config.seeds, int) and config.seeds < 1:
+        raise loaded.error("seeds", f"need at least one seed, got {config.seeds}")
+    if isinstance(config.seeds, list) and (not config.seeds or len(set(config.seeds)) != len(config.seeds)):
+        raise loaded.error("seeds", "need a non-empty list of distinct seeds")
+    if config.window > config.episodes:
+        raise loaded.error(
+            "window",
+            f"the window ({config.window} episodes) is longer than the curve ({config.episodes} episodes)",
+            hint="lower `window` or raise `episodes`",
+        )
+    for number, direction in enumerate(config.transfer):
+        if direction.target >= len(config.target.hunters):
+            raise loaded.error(
+                f"transfer.{number}.target",
+                f"target position {direction.target} is out of range: target.hunters has "
+                f"{len(config.target.hunters)} hunters (positions 0..{len(config.target.hunters) - 1})",
+            )
+        for source in direction.sources:
+            if source >= len(config.source.hunters):
+                raise loaded.error(
+                    f"transfer.{number}.source",
+                    f"source position {source} is out of range: source.hunters has "
+                    f"{len(config.source.hunters)} hunters (positions 0..{len(config.source.hunters) - 1})",
+                )
+            if (direction.target, source) in seen:
+                message = f"direction {source} -> {direction.target} is given twice"
+                raise loaded.error(f"transfer.{number}", message)
+            seen.add((direction.target, source))
+
+
+def load_experiment(path: str | Path) -> ExperimentFile:
+    """Load and structurally validate an experiment file (see the module docstring)."""
+    path = Path(path)
+    text, _ = _read_yaml(path)
+    return parse_experiment(text, file=str(path), base_dir=path.resolve().parent)
+
+
+def with_overrides(
+    loaded: ExperimentFile,
+    *,
+    seeds: int | None = None,
+    episodes: int | None = None,
+    source_episodes: int | None = None,
+    game_preset: str | None = None,
+    window: int | None = None,
+) -> ExperimentFile:
+    """The experiment with command-line overrides applied and re-validated (``--seeds``, ``--episodes``...).
+
+    ``game_preset`` replaces the game rules of the experiment and of its source by that preset (the
+    experiment's own overrides on top of its preset are dropped: a preset comparison compares presets).
+    """
+    data = loaded.config.model_dump()
+    if seeds is not None:
+        data["seeds"] = seeds
+    if episodes is not None:
+        data["episodes"] = episodes
+    if source_episodes is not None:
+        data["source"]["episodes"] = source_episodes
+    if window is not None:
+        data["window"] = window
+    if game_preset is not None:
+        _, game = resolve_game({"preset": game_preset}, file=None, prefix="game")
+        data["game"], data["game_preset"] = game, game_preset
+        data["source"]["game"], data["source"]["game_preset"] = None, None
+    try:
+        config = validate_model(ExperimentConfig, data, file=str(loaded.path) if loaded.path else None)
+    except ConfigError as err:
+        raise loaded.error(err.element or "", err.message, err.hint) from None
+    updated = ExperimentFile(config, loaded.origin)
+    check_experiment(updated)
+    return updated
