@@ -22,8 +22,8 @@ from kcf.rng import next_index, next_uniform
 CHEBYSHEV, MANHATTAN, EUCLIDEAN = 0, 1, 2
 
 
-@njit(cache=True)
-def _sees(metric: int, radius: int, dx: int, dy: int) -> bool:
+@njit(cache=True, inline="always", _nrt=False)
+def _sees(metric, radius, dx, dy):
     if metric == CHEBYSHEV:
         return max(abs(dx), abs(dy)) <= radius
     if metric == MANHATTAN:
@@ -31,8 +31,8 @@ def _sees(metric: int, radius: int, dx: int, dy: int) -> bool:
     return dx * dx + dy * dy <= radius * radius
 
 
-@njit(cache=True)
-def _observe(hunter, pos, slot_agents, n_slots, metric, radius, n, obs):
+@njit(cache=True, inline="always", _nrt=False)
+def _observe(hunter, pos, slot_agents, n_slots, agents_int, n, obs):
     """Fill ``obs`` with the slot values and return the state code."""
     n_cells = n * n
     sx, sy = pos[hunter, 0], pos[hunter, 1]
@@ -42,21 +42,22 @@ def _observe(hunter, pos, slot_agents, n_slots, metric, radius, n, obs):
         other = slot_agents[hunter, slot]
         ox, oy = pos[other, 0], pos[other, 1]
         value = n_cells
-        if _sees(metric[hunter], radius[hunter], ox - sx, oy - sy):
+        if _sees(agents_int[hunter, 1], agents_int[hunter, 2], ox - sx, oy - sy):
             value = ox * n + oy
         obs[slot] = value
         code = code * (n_cells + 1) + value
     return code
 
 
-@njit(cache=True)
-def _move_result(agent, action, pos, occ, n, steps, ux, uy, all_or_nothing):
-    """The cell code where ``agent`` would end up (its own if blocked)."""
+@njit(cache=True, inline="always", _nrt=False)
+def _move_result(agent, action, pos, occ, n, moves, all_or_nothing):
+    """The cell code where ``agent`` would end up (its own if blocked). ``moves``: dx, dy, steps, ux, uy."""
     x, y = pos[agent, 0], pos[agent, 1]
     rx, ry = x, y
-    for step in range(1, steps[agent, action] + 1):
-        cx = x + ux[agent, action] * step
-        cy = y + uy[agent, action] * step
+    ux, uy = moves[3, agent, action], moves[4, agent, action]
+    for step in range(1, moves[2, agent, action] + 1):
+        cx = x + ux * step
+        cy = y + uy * step
         if cx < 0 or cy < 0 or cx >= n or cy >= n or occ[cx * n + cy] != 0:
             if all_or_nothing:
                 return x * n + y
@@ -65,16 +66,16 @@ def _move_result(agent, action, pos, occ, n, steps, ux, uy, all_or_nothing):
     return rx * n + ry
 
 
-@njit(cache=True)
-def _move(agent, action, pos, occ, n, steps, ux, uy, all_or_nothing):
-    target = _move_result(agent, action, pos, occ, n, steps, ux, uy, all_or_nothing)
+@njit(cache=True, inline="always", _nrt=False)
+def _move(agent, action, pos, occ, n, moves, all_or_nothing):
+    target = _move_result(agent, action, pos, occ, n, moves, all_or_nothing)
     occ[pos[agent, 0] * n + pos[agent, 1]] = 0
     pos[agent, 0] = target // n
     pos[agent, 1] = target % n
     occ[target] = agent + 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always", _nrt=False)
 def _captured(pos, n_hunters, adjacency):
     px, py = pos[n_hunters, 0], pos[n_hunters, 1]
     for h in range(n_hunters):
@@ -87,7 +88,7 @@ def _captured(pos, n_hunters, adjacency):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always", _nrt=False)
 def _nearest(x, y, pos, seen, n_seen):
     best = 1 << 60
     for i in range(n_seen):
@@ -96,37 +97,37 @@ def _nearest(x, y, pos, seen, n_seen):
     return best
 
 
-@njit(cache=True)
-def _prey_action(rng, pos, occ, n, n_hunters, n_actions, dx, dy, steps, ux, uy, metric, radius, rules, work):
-    """The prey's action (one uniform draw), as :meth:`kcf.game.PursuitGame.prey_candidates` chooses it."""
-    prey = n_hunters
-    flee, choose_free, all_or_nothing = rules[0], rules[1], rules[2]
+@njit(cache=True, _nrt=False)
+def _prey_options(
+    pos, occ, n, prey, agents_int, moves, choose_free, all_or_nothing, seen, n_seen, cand, dist
+):
+    """Fill ``cand``/``dist`` with the moves the prey may consider and their distance to the nearest."""
     x, y = pos[prey, 0], pos[prey, 1]
-    seen, cand, dist = work[0], work[1], work[2]
-    n_seen = 0
-    for h in range(n_hunters):
-        if _sees(metric[prey], radius[prey], pos[h, 0] - x, pos[h, 1] - y):
-            seen[n_seen] = h
-            n_seen += 1
-    count = n_actions[prey]
-    if not flee or n_seen == 0:
-        return next_index(rng, count)
     n_options = 0
-    for a in range(count):
-        tx, ty = x + dx[prey, a], y + dy[prey, a]
+    for a in range(agents_int[prey, 0]):
+        tx, ty = x + moves[0, prey, a], y + moves[1, prey, a]
         if tx < 0 or ty < 0 or tx >= n or ty >= n:
             continue
-        if choose_free and _move_result(prey, a, pos, occ, n, steps, ux, uy, all_or_nothing) != tx * n + ty:
+        if choose_free and _move_result(prey, a, pos, occ, n, moves, all_or_nothing) != tx * n + ty:
             continue
         cand[n_options] = a
         dist[n_options] = _nearest(tx, ty, pos, seen, n_seen)
         n_options += 1
+    return n_options
+
+
+@njit(cache=True, _nrt=False)
+def _flee(pos, occ, n, prey, agents_int, moves, choose_free, all_or_nothing, seen, n_seen, cand, dist):
+    """The number of flee candidates left at the front of ``cand`` (as ``PursuitGame.prey_candidates``)."""
+    n_options = _prey_options(
+        pos, occ, n, prey, agents_int, moves, choose_free, all_or_nothing, seen, n_seen, cand, dist
+    )
     chosen = 0
     if n_seen > 1:
-        now = _nearest(x, y, pos, seen, n_seen)
+        now = _nearest(pos[prey, 0], pos[prey, 1], pos, seen, n_seen)
         for i in range(n_options):
             a = cand[i]
-            if (dx[prey, a] != 0 or dy[prey, a] != 0) and dist[i] > now:
+            if (moves[0, prey, a] != 0 or moves[1, prey, a] != 0) and dist[i] > now:
                 cand[chosen] = a
                 chosen += 1
     if chosen == 0:
@@ -137,10 +138,28 @@ def _prey_action(rng, pos, occ, n, n_hunters, n_actions, dx, dy, steps, ux, uy, 
             if dist[i] == best:
                 cand[chosen] = cand[i]
                 chosen += 1
+    return chosen
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _prey_action(rng, pos, occ, n, n_hunters, agents_int, moves, game_int, seen, cand, dist):
+    """The prey's action for one uniform draw, as :meth:`kcf.game.PursuitGame.prey_action` chooses it."""
+    prey = n_hunters
+    x, y = pos[prey, 0], pos[prey, 1]
+    n_seen = 0
+    for h in range(n_hunters):
+        if _sees(agents_int[prey, 1], agents_int[prey, 2], pos[h, 0] - x, pos[h, 1] - y):
+            seen[n_seen] = h
+            n_seen += 1
+    if game_int[4] == 0 or n_seen == 0:
+        return next_index(rng, agents_int[prey, 0])
+    chosen = _flee(
+        pos, occ, n, prey, agents_int, moves, game_int[5] != 0, game_int[6] != 0, seen, n_seen, cand, dist
+    )
     return cand[next_index(rng, chosen)]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always", _nrt=False)
 def boltzmann(values, count, temperature, rng, weights):
     """Eq. 3 with the maximum subtracted; all-equal values take the uniform shortcut (same distribution)."""
     top = values[0]
@@ -153,8 +172,11 @@ def boltzmann(values, count, temperature, rng, weights):
         return int(u * count)
     total = 0.0
     for a in range(count):
-        weights[a] = math.exp((values[a] - top) / temperature)
-        total += weights[a]
+        # exp(0) = 1 and exp(x < -746) = 0 exactly: skipping those calls leaves every bit unchanged
+        exponent = (values[a] - top) / temperature
+        weight = 1.0 if exponent == 0.0 else 0.0 if exponent < -746.0 else math.exp(exponent)
+        weights[a] = weight
+        total += weight
     threshold = u * total
     cumulative = 0.0
     last = 0
@@ -167,7 +189,7 @@ def boltzmann(values, count, temperature, rng, weights):
     return last
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always", _nrt=False)
 def _source_base(k, combo, obs, combos, source_int, n_cells):
     """Flat index of the source row that combo ``combo`` of source ``k`` builds from the target slots."""
     code = 0
@@ -178,15 +200,32 @@ def _source_base(k, combo, obs, combos, source_int, n_cells):
     return source_int[k, 0] + code * source_int[k, 1]
 
 
-@njit(cache=True)
-def blend(hunter, row, count, obs, q, transfer, n_cells, out, bases):
+@njit(cache=True, _nrt=False)
+def blend(
+    hunter,
+    row,
+    count,
+    obs,
+    q,
+    n_cells,
+    out,
+    bases,
+    hunter_sources,
+    keep,
+    source_int,
+    source_float,
+    src_q,
+    combos,
+    combo_w,
+    act_src,
+    act_w,
+):
     """Eq. 8: ``out[a] = (1 - Σ τ_k) Q_t(s,a) + Σ_k τ_k · T_k(s,a)`` over the hunter's sources ``k``.
 
     ``T_k(s,a)`` aggregates ``Q_k`` over the state combos and the matched source actions: the weighted mean
     (state weight × action weight) or the max; a target action without a source uses ``Q_t(s,a)``.
-    ``transfer`` is the tuple packed by :func:`kcf.learner.pack_transfer`.
+    The transfer arrays are those packed by :func:`kcf.learner.pack_transfer`.
     """
-    hunter_sources, keep, source_int, source_float, src_q, combos, combo_w, act_src, act_w = transfer
     for a in range(count):
         out[a] = keep[hunter] * np.float64(q[row + a])
     for k in range(hunter_sources[hunter, 0], hunter_sources[hunter, 1]):
@@ -215,88 +254,19 @@ def blend(hunter, row, count, obs, q, transfer, n_cells, out, bases):
             out[a] += tau * value
 
 
-@njit(cache=True)
-def _hunter_turn(h, ctx, transfer, rng, learn_float):
-    """One agent-step of hunter ``h``: observe, update the previous pair (reward 0), select, move."""
-    q, q_offset, agents_int, moves, slot_agents, pos, occ, game_int, prev, work, fwork = ctx
-    n, n_slots = game_int[0], game_int[8]
-    count = agents_int[h, 0]
-    obs = work[3]
-    state = _observe(h, pos, slot_agents, n_slots, agents_int[:, 1], agents_int[:, 2], n, obs)
-    row = q_offset[h] + state * count
-    alpha, gamma, temperature = learn_float[0], learn_float[1], learn_float[3]
-    if prev[h] >= 0:
-        best = np.float64(q[row])
-        for a in range(1, count):
-            best = max(best, np.float64(q[row + a]))
-        old = np.float64(q[prev[h]])
-        q[prev[h]] = np.float32(old + alpha * (gamma * best - old))
-    values = fwork[0]
-    if transfer[0][h, 1] > transfer[0][h, 0]:
-        blend(h, row, count, obs, q, transfer, n * n, values, work[4])
-    else:
-        for a in range(count):
-            values[a] = np.float64(q[row + a])
-    action = boltzmann(values, count, temperature, rng, fwork[1])
-    prev[h] = row + action
-    _move(h, action, pos, occ, n, moves[2], moves[3], moves[4], game_int[6] != 0)
+@njit(cache=True, inline="always", _nrt=False)
+def _q_update(q, index, target, alpha):
+    """Eq. 1 at flat ``index``: ``Q + α (target - Q)`` in float64, stored as float32."""
+    old = np.float64(q[index])
+    q[index] = np.float32(old + alpha * (target - old))
 
 
-@njit(cache=True)
-def _episode(ctx, transfer, rng, learn_float, starts):
-    """One episode from the start cells; returns (steps, captured, agent_steps)."""
-    q, q_offset, agents_int, moves, slot_agents, pos, occ, game_int, prev, work, fwork = ctx
-    n, n_hunters, adjacency, each_move, step_cap = (
-        game_int[0],
-        game_int[1],
-        game_int[2],
-        game_int[3],
-        game_int[7],
-    )
-    occ[:] = 0
-    for agent in range(n_hunters + 1):
-        pos[agent, 0], pos[agent, 1] = starts[agent, 0], starts[agent, 1]
-        occ[starts[agent, 0] * n + starts[agent, 1]] = agent + 1
-        if agent < n_hunters:
-            prev[agent] = -1
-    steps = 0
-    turns = 0
-    captured = False
-    while steps < step_cap and not captured:
-        steps += 1
-        for h in range(n_hunters):
-            _hunter_turn(h, ctx, transfer, rng, learn_float)
-            turns += 1
-            if each_move != 0 and _captured(pos, n_hunters, adjacency):
-                captured = True
-                break
-        if not captured:
-            action = _prey_action(
-                rng,
-                pos,
-                occ,
-                n,
-                n_hunters,
-                agents_int[:, 0],
-                moves[0],
-                moves[1],
-                moves[2],
-                moves[3],
-                moves[4],
-                agents_int[:, 1],
-                agents_int[:, 2],
-                game_int[4:7],
-                work,
-            )
-            _move(n_hunters, action, pos, occ, n, moves[2], moves[3], moves[4], game_int[6] != 0)
-            captured = _captured(pos, n_hunters, adjacency)
-    if captured:
-        alpha, reward = learn_float[0], learn_float[2]
-        for h in range(n_hunters):
-            if prev[h] >= 0:
-                old = np.float64(q[prev[h]])
-                q[prev[h]] = np.float32(old + alpha * (reward - old))
-    return steps, captured, turns
+@njit(cache=True, inline="always", _nrt=False)
+def _row_max(q, row, count):
+    best = np.float64(q[row])
+    for a in range(1, count):
+        best = max(best, np.float64(q[row + a]))
+    return best
 
 
 @njit(cache=True)
@@ -309,7 +279,15 @@ def run_learning(
     starts,
     game_int,
     learn_float,
-    transfer,
+    hunter_sources,
+    keep,
+    source_int,
+    source_float,
+    src_q,
+    combos,
+    combo_w,
+    act_src,
+    act_w,
     episodes,
     rng,
     steps_out,
@@ -326,26 +304,147 @@ def run_learning(
         game_int: N, n_hunters, adjacency, capture after each move, flee, choose_free, all_or_nothing,
             step cap, n_slots.
         learn_float: alpha, gamma, reward, temperature.
-        transfer: the tuple packed by :func:`kcf.learner.pack_transfer`.
+        hunter_sources ... act_w: the eq. 8 arrays packed by :func:`kcf.learner.pack_transfer`.
         episodes: number of episodes.
         rng: SplitMix64 state (advanced in place).
         steps_out: int64 array receiving the steps of each episode.
     """
-    n_agents = agents_int.shape[0]
-    max_actions = moves.shape[2]
-    pos = np.zeros((n_agents, 2), dtype=np.int64)
-    occ = np.zeros(game_int[0] * game_int[0], dtype=np.int64)
-    prev = np.full(n_agents, -1, dtype=np.int64)
-    size = max(n_agents, max_actions, game_int[8], transfer[5].shape[1] if transfer[5].ndim == 3 else 1) + 1
-    work = np.zeros((5, size), dtype=np.int64)
-    fwork = np.zeros((2, max_actions), dtype=np.float64)
-    ctx = (q, q_offset, agents_int, moves, slot_agents, pos, occ, game_int, prev, work, fwork)
+    n_hunters = game_int[1]
+    size = max(n_hunters + 1, moves.shape[2], game_int[8], combos.shape[1]) + 1
+    pos, occ = np.zeros((n_hunters + 1, 2), dtype=np.int64), np.zeros(game_int[0] ** 2, dtype=np.int64)
+    ints = np.zeros((7, size), dtype=np.int64)  # prev, obs, seen, cand, dist, bases
+    floats = np.zeros((2, size), dtype=np.float64)  # values, weights
+    # The work arrays are arguments of the loop function so that numba does not reference-count them per use.
+    return _run_episodes(
+        q,
+        q_offset,
+        agents_int,
+        moves,
+        slot_agents,
+        starts,
+        game_int,
+        learn_float,
+        hunter_sources,
+        keep,
+        source_int,
+        source_float,
+        src_q,
+        combos,
+        combo_w,
+        act_src,
+        act_w,
+        episodes,
+        rng,
+        steps_out,
+        pos,
+        occ,
+        ints[0],
+        ints[1],
+        ints[2],
+        ints[3],
+        ints[4],
+        ints[5],
+        floats[0],
+        floats[1],
+    )
+
+
+@njit(cache=True, _nrt=False)
+def _run_episodes(
+    q,
+    q_offset,
+    agents_int,
+    moves,
+    slot_agents,
+    starts,
+    game_int,
+    learn_float,
+    hunter_sources,
+    keep,
+    source_int,
+    source_float,
+    src_q,
+    combos,
+    combo_w,
+    act_src,
+    act_w,
+    episodes,
+    rng,
+    steps_out,
+    pos,
+    occ,
+    prev,
+    obs,
+    seen,
+    cand,
+    dist,
+    bases,
+    values,
+    weights,
+):
+    """The episode loop of :func:`run_learning` (work arrays passed in)."""
+    n, n_hunters, adjacency, each_move = game_int[0], game_int[1], game_int[2], game_int[3] != 0
+    all_or_nothing, step_cap, n_slots = game_int[6] != 0, game_int[7], game_int[8]
+    alpha, gamma, reward, temperature = learn_float[0], learn_float[1], learn_float[2], learn_float[3]
     capped = 0
-    agent_steps = 0
+    turns = 0
     for episode in range(episodes):
-        steps, captured, turns = _episode(ctx, transfer, rng, learn_float, starts)
-        steps_out[episode] = steps
-        agent_steps += turns
-        if not captured:
+        occ[:] = 0
+        for agent in range(n_hunters + 1):
+            pos[agent, 0], pos[agent, 1] = starts[agent, 0], starts[agent, 1]
+            occ[starts[agent, 0] * n + starts[agent, 1]] = agent + 1
+            prev[agent] = -1
+        steps = 0
+        captured = False
+        while steps < step_cap and not captured:
+            steps += 1
+            for h in range(n_hunters):
+                count = agents_int[h, 0]
+                state = _observe(h, pos, slot_agents, n_slots, agents_int, n, obs)
+                row = q_offset[h] + state * count
+                if prev[h] >= 0:
+                    _q_update(q, prev[h], gamma * _row_max(q, row, count), alpha)
+                if hunter_sources[h, 1] > hunter_sources[h, 0]:
+                    blend(
+                        h,
+                        row,
+                        count,
+                        obs,
+                        q,
+                        n * n,
+                        values,
+                        bases,
+                        hunter_sources,
+                        keep,
+                        source_int,
+                        source_float,
+                        src_q,
+                        combos,
+                        combo_w,
+                        act_src,
+                        act_w,
+                    )
+                else:
+                    for a in range(count):
+                        values[a] = np.float64(q[row + a])
+                action = boltzmann(values, count, temperature, rng, weights)
+                prev[h] = row + action
+                _move(h, action, pos, occ, n, moves, all_or_nothing)
+                turns += 1
+                if each_move and _captured(pos, n_hunters, adjacency):
+                    captured = True
+                    break
+            if not captured:
+                action = _prey_action(
+                    rng, pos, occ, n, n_hunters, agents_int, moves, game_int, seen, cand, dist
+                )
+                _move(n_hunters, action, pos, occ, n, moves, all_or_nothing)
+                captured = _captured(pos, n_hunters, adjacency)
+        if captured:
+            for h in range(n_hunters):
+                if prev[h] >= 0:
+                    _q_update(q, prev[h], reward, alpha)
+        else:
             capped += 1
-    return capped, agent_steps
+        steps_out[episode] = steps
+    return capped, turns

@@ -273,7 +273,7 @@ def learn(
         packed["starts"],
         packed["game_int"],
         learn_float,
-        transfer,
+        *transfer,
         episodes,
         new_state(seed),
         steps,

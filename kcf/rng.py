@@ -43,7 +43,7 @@ def new_state(seed: int) -> NDArray[np.uint64]:
     return np.array([seed & MASK64], dtype=np.uint64)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def next_u64(state: NDArray[np.uint64]) -> np.uint64:
     """Advance ``state`` and return the next 64-bit output."""
     z = state[0] + _GOLDEN_U
@@ -53,13 +53,13 @@ def next_u64(state: NDArray[np.uint64]) -> np.uint64:
     return z ^ (z >> _S31)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def next_uniform(state: NDArray[np.uint64]) -> float:
     """A uniform float in [0, 1) with 53 random bits."""
-    return float(next_u64(state) >> _S11) * TWO_POW_MINUS_53
+    return float(np.int64(next_u64(state) >> _S11)) * TWO_POW_MINUS_53  # < 2**53: exact, fast signed convert
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def next_index(state: NDArray[np.uint64], n: int) -> int:
     """A uniform integer in ``range(n)``, ``n >= 1``: ``int(uniform * n)``."""
     return int(next_uniform(state) * n)
