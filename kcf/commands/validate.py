@@ -1,0 +1,86 @@
+"""``kcf validate``: check ontologies, queries and experiments; exit 0 clean, 1 findings, 2 usage error.
+
+A thin shell over :func:`kcf.validate.validate`: it parses the options, renders the report in the chosen
+format (to stdout, or atomically to ``--output``) and maps it to an :class:`~kcf.errors.ExitStatus`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+from pathlib import Path
+
+from kcf.errors import ExitStatus, KcfError
+from kcf.validate import CHECKS, validate
+from kcf.validate.formats import FORMATS, render
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    parser = subparsers.add_parser(
+        "validate",
+        help="check the ontologies, queries and experiments (syntax, imports, OWL 2 DL, HTL, SHACL)",
+        description="Check ontologies for CI and Protégé users. Exit 0: clean; 1: findings at or above "
+        "--fail-on; 2: usage error or unreadable input. Checks: " + ", ".join(CHECKS) + ".",
+    )
+    parser.add_argument(
+        "paths",
+        nargs="*",
+        type=Path,
+        metavar="PATHS",
+        help="files or folders (default: ontologies/ queries/ experiments/ of the project)",
+    )
+    parser.add_argument(
+        "--reasoner",
+        choices=("hermit", "pellet", "owlrl"),
+        default="hermit",
+        help="DL reasoner for consistency and unsatisfiable classes (default: hermit)",
+    )
+    parser.add_argument(
+        "--format",
+        dest="output_format",
+        choices=FORMATS,
+        default="text",
+        help="text (table), json, junit (XML) or github (Actions annotations)",
+    )
+    parser.add_argument(
+        "--fail-on",
+        choices=("error", "warning"),
+        default="error",
+        help="lowest severity that makes the exit status 1 (default: error)",
+    )
+    parser.add_argument(
+        "--output", type=Path, metavar="FILE", help="write the report to FILE (atomically) instead of stdout"
+    )
+    parser.add_argument(
+        "--skip",
+        action="append",
+        default=[],
+        metavar="CHECK",
+        help="a check identifier not to run (repeatable), e.g. KCF-DL-PROFILE",
+    )
+    parser.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> ExitStatus:
+    report = validate(args.paths or None, reasoner=args.reasoner, skip=args.skip)
+    text = render(report, args.output_format, fail_on=args.fail_on)
+    if args.output:
+        write_atomically(args.output, text + "\n")
+        if args.output_format != "text":
+            print(f"kcf validate: {len(report.findings)} finding(s); report written to {args.output}")
+    else:
+        print(text)
+    return ExitStatus.VIOLATIONS if report.exit_code(args.fail_on) else ExitStatus.OK
+
+
+def write_atomically(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file in the same folder and os.replace."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+        with os.fdopen(handle, "w", encoding="utf-8") as stream:
+            stream.write(text)
+        os.replace(temporary, path)
+    except OSError as error:
+        raise KcfError(f"cannot write the report: {error}", file=str(path)) from error

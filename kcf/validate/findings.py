@@ -1,0 +1,228 @@
+"""What a validation run finds: :class:`Finding`, the catalogue of checks, and :class:`ValidationReport`.
+
+Every check has an identifier (``KCF-SYNTAX``, ``KCF-UNSAT``...), a default severity, a one-line description
+and a hint on how to fix it (the table in docs/validate.md is this catalogue).
+
+>>> finding = Finding("KCF-LABEL", "error", "no rdfs:label", element="act:hunter9_jump",
+...                   file="ontologies/actions.ttl", line=12)
+>>> finding.location
+'ontologies/actions.ttl:12'
+>>> report = ValidationReport(findings=(finding,), checks_run=("KCF-LABEL", "KCF-CYCLE"))
+>>> report.counts()
+{'error': 1, 'warning': 0, 'info': 0}
+>>> report.exit_code(fail_on="error"), report.exit_code(fail_on="warning")
+(1, 1)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from typing import Literal
+
+Severity = Literal["error", "warning", "info"]
+SEVERITY_RANK: dict[str, int] = {"info": 0, "warning": 1, "error": 2}
+
+
+@dataclass(frozen=True)
+class CheckInfo:
+    """One kind of check: identifier, default severity, what it verifies and how to fix a finding."""
+
+    check_id: str
+    severity: Severity
+    what: str
+    fix: str
+
+
+CHECKS: dict[str, CheckInfo] = {
+    info.check_id: info
+    for info in (
+        CheckInfo(
+            "KCF-SYNTAX",
+            "error",
+            "every .ttl/.owl/.rdf ontology, .rq query, catalog and experiment file parses",
+            "fix the file at the line given (Protégé: reopen the file and read its parser message)",
+        ),
+        CheckInfo(
+            "KCF-IMPORT",
+            "error",
+            "every owl:imports resolves offline through ontologies/catalog-v001.xml",
+            'add <uri name="IRI" uri="file.ttl"/> to catalog-v001.xml or fix the imported IRI',
+        ),
+        CheckInfo(
+            "KCF-DL-PROFILE",
+            "error",
+            "the ontologies are in the OWL 2 DL profile (OWL API OWL2DLProfile)",
+            "declare the entity, or remove the construct DL reasoners cannot handle",
+        ),
+        CheckInfo(
+            "KCF-INCONSISTENT",
+            "error",
+            "the ontologies are consistent (DL reasoner)",
+            "remove one axiom of the explanation (e.g. one of two disjoint types of the individual)",
+        ),
+        CheckInfo(
+            "KCF-UNSAT",
+            "error",
+            "no class is unsatisfiable (DL reasoner)",
+            "remove one axiom of the explanation (e.g. a subclass axiom under two disjoint classes)",
+        ),
+        CheckInfo(
+            "KCF-ACTION-CLASS",
+            "error",
+            "every concrete action is typed by an abstract action class (a subclass of kcf:Action)",
+            "add rdf:type act:MoveFront (or another action class) to the action",
+        ),
+        CheckInfo(
+            "KCF-ACTION-DISPLACEMENT",
+            "error",
+            "every concrete action has one integer kcf:dx and kcf:dy",
+            "add kcf:dx and kcf:dy (cells, x = right, y = front) to the action",
+        ),
+        CheckInfo(
+            "KCF-AGENT-ACTIONS",
+            "error",
+            "every agent type has a name, a sight range and a complete "
+            "action set (kcf:actionIndex 0..n-1, each once)",
+            "give each kcf:hasAction action a distinct kcf:actionIndex from 0 to n-1",
+        ),
+        CheckInfo(
+            "KCF-SLOTS",
+            "error",
+            "every task has complete state slots: self at index 0, one slot per other "
+            "hunter and per prey, indexes 0..n-1 and ordinals 0..k-1",
+            "add or renumber the task's kcf:hasSlot individuals",
+        ),
+        CheckInfo(
+            "KCF-CYCLE",
+            "error",
+            "no cycle in the rdfs:subClassOf hierarchy (levels must be finite)",
+            "remove one rdfs:subClassOf of the cycle (use owl:equivalentClass if they are the same)",
+        ),
+        CheckInfo(
+            "KCF-LABEL",
+            "error",
+            "every class, property and individual has an rdfs:label",
+            'add rdfs:label "..."@en (Protégé: Annotations, +)',
+        ),
+        CheckInfo(
+            "KCF-COMMENT",
+            "warning",
+            "every class, property and individual has an rdfs:comment",
+            'add rdfs:comment "..."@en',
+        ),
+        CheckInfo(
+            "KCF-MAPPING-GAP",
+            "error",
+            "every transfer direction in experiments/*.yaml maps every target "
+            "action and state slot to a source (unless the experiment allows gaps)",
+            "type the action/slot by a class the source agent also uses, or set allow_gaps: true",
+        ),
+        CheckInfo(
+            "KCF-SHACL",
+            "error",
+            "the SHACL shapes of ontologies/shapes.ttl hold (pySHACL)",
+            "give the focus node the value the shape's message asks for",
+        ),
+        CheckInfo(
+            "KCF-USER-CHECK",
+            "error",
+            "every query in queries/checks/*.rq returns no row (as ROBOT verify)",
+            "fix the element the row names, or the query",
+        ),
+    )
+}
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One problem found.
+
+    Attributes:
+        check: the check identifier (a key of :data:`CHECKS`, or the ``# id:`` of a query check).
+        severity: ``error``, ``warning`` or ``info``.
+        message: what is wrong, in one sentence.
+        element: the element concerned, compact (``act:hunter1_front``), if any.
+        file: the file concerned (relative to the working directory when possible), if any.
+        line: the 1-based line in ``file``, if known.
+        iri: the element's full IRI, if it has one.
+        explanation: axioms or facts explaining the finding (a reasoner justification, a cycle), if any.
+    """
+
+    check: str
+    severity: Severity
+    message: str
+    element: str | None = None
+    file: str | None = None
+    line: int | None = None
+    iri: str | None = None
+    explanation: tuple[str, ...] = ()
+
+    @property
+    def location(self) -> str:
+        """``file:line``, ``file`` or ``''``."""
+        if not self.file:
+            return ""
+        return f"{self.file}:{self.line}" if self.line else self.file
+
+    def to_dict(self) -> dict[str, object]:
+        """A JSON-ready dict (None fields kept, so the keys are always the same)."""
+        return {
+            "check": self.check,
+            "severity": self.severity,
+            "message": self.message,
+            "element": self.element,
+            "iri": self.iri,
+            "file": self.file,
+            "line": self.line,
+            "explanation": list(self.explanation),
+        }
+
+
+@dataclass(frozen=True)
+class ValidationReport:
+    """The result of :func:`kcf.validate.validate`: the findings and which checks ran.
+
+    Attributes:
+        findings: every finding, sorted by file, line, check.
+        checks_run: identifiers of the checks that ran (a check with no finding passed).
+        skipped: check identifier -> why it did not run (e.g. "syntax errors first").
+        files: the files that were read.
+        elapsed_s: wall time of the run in seconds.
+    """
+
+    findings: tuple[Finding, ...] = ()
+    checks_run: tuple[str, ...] = ()
+    skipped: dict[str, str] = field(default_factory=dict)
+    files: tuple[str, ...] = ()
+    elapsed_s: float = 0.0
+
+    def counts(self) -> dict[str, int]:
+        """Number of findings per severity."""
+        counts = {"error": 0, "warning": 0, "info": 0}
+        for finding in self.findings:
+            counts[finding.severity] += 1
+        return counts
+
+    def failing(self, fail_on: Severity = "error") -> list[Finding]:
+        """The findings at or above ``fail_on``."""
+        threshold = SEVERITY_RANK[fail_on]
+        return [f for f in self.findings if SEVERITY_RANK[f.severity] >= threshold]
+
+    def exit_code(self, fail_on: Severity = "error") -> int:
+        """0 when nothing at or above ``fail_on`` was found, else 1 (2 is for errors raised earlier)."""
+        return 1 if self.failing(fail_on) else 0
+
+    def by_check(self) -> dict[str, list[Finding]]:
+        """Findings grouped by check identifier, every check that ran present (possibly empty)."""
+        groups: dict[str, list[Finding]] = {check: [] for check in self.checks_run}
+        for finding in self.findings:
+            groups.setdefault(finding.check, []).append(finding)
+        return groups
+
+
+def sort_findings(findings: Iterable[Finding]) -> tuple[Finding, ...]:
+    """Findings in a stable, readable order: by file, line, check, element."""
+    return tuple(
+        sorted(findings, key=lambda f: (f.file or "~", f.line or 0, f.check, f.element or "", f.message))
+    )

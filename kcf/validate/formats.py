@@ -1,0 +1,144 @@
+"""Render a :class:`~kcf.validate.findings.ValidationReport` as text (a rich table), JSON, JUnit XML or GitHub
+Actions annotations.
+
+>>> from kcf.validate.findings import Finding, ValidationReport
+>>> report = ValidationReport((Finding("KCF-LABEL", "error", "Class has no rdfs:label", element="act:Jump",
+...                                    file="ontologies/actions.ttl", line=7),), ("KCF-LABEL",))
+>>> print(render_github(report, fail_on="error"))
+::error file=ontologies/actions.ttl,line=7,title=KCF-LABEL::act:Jump: Class has no rdfs:label
+::notice title=kcf validate::1 error(s), 0 warning(s), 0 info in 1 checks
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import xml.etree.ElementTree as ElementTree
+
+from rich.console import Console
+from rich.table import Table
+
+from kcf.validate.findings import CHECKS, SEVERITY_RANK, Finding, Severity, ValidationReport
+
+FORMATS = ("text", "json", "junit", "github")
+
+
+def summary(report: ValidationReport) -> str:
+    counts = report.counts()
+    return (
+        f"{counts['error']} error(s), {counts['warning']} warning(s), {counts['info']} info "
+        f"in {len(report.checks_run)} checks"
+    )
+
+
+def headline(finding: Finding) -> str:
+    return f"{finding.element}: {finding.message}" if finding.element else finding.message
+
+
+def render_text(report: ValidationReport, fail_on: Severity = "error", width: int = 140) -> str:
+    """A readable table of the findings (or a one-line all-clear), then the summary."""
+    buffer = io.StringIO()
+    console = Console(file=buffer, width=width, no_color=True, highlight=False, soft_wrap=False)
+    if report.findings:
+        table = Table(show_lines=False, header_style="bold")
+        for column in ("severity", "check", "where", "element", "message"):
+            table.add_column(column, overflow="fold")
+        for finding in report.findings:
+            message = finding.message + "".join(f"\n  because: {line}" for line in finding.explanation)
+            table.add_row(finding.severity, finding.check, finding.location, finding.element or "", message)
+        console.print(table)
+    else:
+        console.print("kcf validate: no problem found")
+    for check, reason in sorted(report.skipped.items()):
+        console.print(f"skipped {check}: {reason}")
+    verdict = "FAILED" if report.exit_code(fail_on) else "passed"
+    console.print(
+        f"{verdict}: {summary(report)} ({len(report.files)} files, {report.elapsed_s:.1f} s; "
+        f"fails on {fail_on} and above)"
+    )
+    return buffer.getvalue().rstrip("\n")
+
+
+def render_json(report: ValidationReport, fail_on: Severity = "error") -> str:
+    document = {
+        "passed": report.exit_code(fail_on) == 0,
+        "fail_on": fail_on,
+        "counts": report.counts(),
+        "checks_run": list(report.checks_run),
+        "skipped": report.skipped,
+        "files": list(report.files),
+        "elapsed_s": round(report.elapsed_s, 3),
+        "findings": [finding.to_dict() for finding in report.findings],
+    }
+    return json.dumps(document, indent=2, ensure_ascii=False)
+
+
+def render_github(report: ValidationReport, fail_on: Severity = "error") -> str:
+    """GitHub Actions workflow commands: one ``::error``/``::warning``/``::notice`` annotation per finding."""
+    lines = []
+    command = {"error": "error", "warning": "warning", "info": "notice"}
+    for finding in report.findings:
+        properties = []
+        if finding.file:
+            properties.append(f"file={escape_property(finding.file)}")
+        if finding.line:
+            properties.append(f"line={finding.line}")
+        properties.append(f"title={escape_property(finding.check)}")
+        body = headline(finding) + "".join(f"\n  because: {line}" for line in finding.explanation)
+        lines.append(f"::{command[finding.severity]} {','.join(properties)}::{escape_data(body)}")
+    lines.append(f"::notice title=kcf validate::{escape_data(summary(report))}")
+    return "\n".join(lines)
+
+
+def escape_data(text: str) -> str:
+    return text.replace("%", "%25").replace("\r", "%0D").replace("\n", "%0A")
+
+
+def escape_property(text: str) -> str:
+    return escape_data(text).replace(":", "%3A").replace(",", "%2C")
+
+
+def render_junit(report: ValidationReport, fail_on: Severity = "error") -> str:
+    """JUnit XML: one testcase per check that ran (or was skipped); a failure per finding at or above
+    ``fail_on``, lower findings in the testcase's system-out."""
+    groups = report.by_check()
+    suite = ElementTree.Element("testsuite", name="kcf validate", time=f"{report.elapsed_s:.3f}")
+    failures = skipped = 0
+    for check in [*groups, *[c for c in report.skipped if c not in groups]]:
+        case = ElementTree.SubElement(suite, "testcase", classname="kcf.validate", name=check)
+        info = CHECKS.get(check)
+        if check in report.skipped and not groups.get(check):
+            ElementTree.SubElement(case, "skipped", message=report.skipped[check])
+            skipped += 1
+            continue
+        quiet = []
+        for finding in groups.get(check, []):
+            if SEVERITY_RANK[finding.severity] >= SEVERITY_RANK[fail_on]:
+                failure = ElementTree.SubElement(
+                    case,
+                    "failure",
+                    type=finding.severity,
+                    message=f"{finding.location} {headline(finding)}".strip(),
+                )
+                failure.text = "\n".join(
+                    [headline(finding), *finding.explanation, *([f"fix: {info.fix}"] if info else [])]
+                )
+                failures += 1
+            else:
+                quiet.append(f"{finding.severity}: {finding.location} {headline(finding)}")
+        if quiet:
+            ElementTree.SubElement(case, "system-out").text = "\n".join(quiet)
+    suite.set("tests", str(len(suite)))
+    suite.set("failures", str(failures))
+    suite.set("errors", "0")
+    suite.set("skipped", str(skipped))
+    ElementTree.indent(suite)
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ElementTree.tostring(suite, encoding="unicode")
+
+
+RENDERERS = {"text": render_text, "json": render_json, "junit": render_junit, "github": render_github}
+
+
+def render(report: ValidationReport, output_format: str, fail_on: Severity = "error") -> str:
+    """The report in ``output_format`` (one of :data:`FORMATS`)."""
+    return RENDERERS[output_format](report, fail_on=fail_on)  # type: ignore[operator]

@@ -1,0 +1,174 @@
+"""The Java tools of ``kcf validate``: compiled at first use into a cache folder, run as subprocesses.
+
+- ``tools/owlapi/ProfileCheck.java``: the OWL 2 DL profile check of the OWL API 5 (Debian ``libowlapi-java``).
+- ``tools/hermit/HermitCheck.java``: consistency, unsatisfiable classes and justifications with HermiT (the
+  ``HermiT.jar`` bundled with owlready2, which carries its own OWL API 3: a separate JVM).
+
+Each is compiled once per source version into ``~/.cache/kcf/java/<name>-<hash>/`` (the hash covers the source
+and the classpath), atomically, so concurrent runs never see half a compile.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import json
+import os
+import shutil
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from kcf.errors import KcfError
+from kcf.paths import PROJECT_ROOT
+
+TOOLS_DIR = PROJECT_ROOT / "tools"
+DEBIAN_JAVA_DIR = Path("/usr/share/java")
+OWLAPI_JARS = (
+    "owlapi-distribution.jar",
+    "guava.jar",
+    "caffeine.jar",
+    "commons-io.jar",
+    "commons-codec.jar",
+    "slf4j-api.jar",
+    "slf4j-nop.jar",
+    "xz.jar",
+    "jsr305.jar",
+    "atinject-jsr330-api.jar",
+    "hppcrt.jar",
+    "commons-rdf-api.jar",
+)
+DEBIAN_PACKAGES = "default-jdk-headless libowlapi-java libslf4j-java"
+DEFAULT_CACHE = Path.home() / ".cache" / "kcf" / "java"
+
+
+@dataclass(frozen=True)
+class JavaTool:
+    """A compiled tool: its main class, the folder holding the classes and the classpath to run it."""
+
+    main_class: str
+    classpath: tuple[str, ...]
+
+    def command(self, arguments: list[str], memory_mb: int = 1024) -> list[str]:
+        return [
+            "java",
+            f"-Xmx{memory_mb}m",
+            "-cp",
+            os.pathsep.join(self.classpath),
+            self.main_class,
+            *arguments,
+        ]
+
+
+def require_java() -> None:
+    """Raise a KcfError naming the Debian packages when ``java`` or ``javac`` is missing."""
+    missing = [tool for tool in ("java", "javac") if shutil.which(tool) is None]
+    if missing:
+        raise KcfError(
+            f"{' and '.join(missing)} not found; the OWL 2 DL profile and HermiT checks need a JDK",
+            hint=f"apt-get install {DEBIAN_PACKAGES}  (or skip them: --skip KCF-DL-PROFILE --reasoner owlrl)",
+        )
+
+
+def owlapi_classpath(java_dir: Path = DEBIAN_JAVA_DIR) -> tuple[str, ...]:
+    """The OWL API 5 jars of Debian's libowlapi-java and its dependencies; KcfError if one is missing."""
+    missing = [jar for jar in OWLAPI_JARS if not (java_dir / jar).is_file()]
+    if missing:
+        raise KcfError(
+            f"OWL API jars not found in {java_dir}: {', '.join(missing)}",
+            hint=f"apt-get install {DEBIAN_PACKAGES}",
+        )
+    return tuple(str(java_dir / jar) for jar in OWLAPI_JARS)
+
+
+def hermit_jar() -> Path:
+    """owlready2's bundled HermiT.jar."""
+    spec = importlib.util.find_spec("owlready2")
+    if spec is None or spec.origin is None:
+        raise KcfError("owlready2 is not installed; it provides HermiT", hint="pip install owlready2")
+    jar = Path(spec.origin).parent / "hermit" / "HermiT.jar"
+    if not jar.is_file():
+        raise KcfError(f"HermiT.jar not found at {jar}", hint="reinstall owlready2")
+    return jar
+
+
+def compile_tool(source: Path, classpath: tuple[str, ...], cache_dir: Path = DEFAULT_CACHE) -> JavaTool:
+    """Compile ``source`` (once per version) and return the tool; KcfError if javac fails."""
+    require_java()
+    digest = hashlib.sha256(source.read_bytes() + "\0".join(classpath).encode()).hexdigest()[:16]
+    target = cache_dir / f"{source.stem}-{digest}"
+    tool = JavaTool(source.stem, (str(target), *classpath))
+    if (target / f"{source.stem}.class").is_file():
+        return tool
+    cache_dir.mkdir(parents=True, exist_ok=True)
+    scratch = Path(tempfile.mkdtemp(prefix=f".{source.stem}-", dir=cache_dir))
+    result = subprocess.run(
+        [
+            "javac",
+            "-nowarn",
+            "-encoding",
+            "UTF-8",
+            "-d",
+            str(scratch),
+            "-cp",
+            os.pathsep.join(classpath),
+            str(source),
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    if result.returncode != 0:
+        shutil.rmtree(scratch, ignore_errors=True)
+        raise KcfError(
+            f"cannot compile {source.name}: {result.stderr.strip()[:500]}",
+            file=str(source),
+            hint=f"apt-get install {DEBIAN_PACKAGES}",
+        )
+    try:
+        os.replace(scratch, target)
+    except OSError:  # another run compiled it first
+        shutil.rmtree(scratch, ignore_errors=True)
+    return tool
+
+
+def profile_tool(cache_dir: Path = DEFAULT_CACHE) -> JavaTool:
+    return compile_tool(TOOLS_DIR / "owlapi" / "ProfileCheck.java", owlapi_classpath(), cache_dir)
+
+
+def hermit_tool(cache_dir: Path = DEFAULT_CACHE) -> JavaTool:
+    return compile_tool(TOOLS_DIR / "hermit" / "HermitCheck.java", (str(hermit_jar()),), cache_dir)
+
+
+def start(tool: JavaTool, arguments: list[str]) -> subprocess.Popen[str]:
+    """Start the tool; collect its JSON lines with :func:`collect`."""
+    return subprocess.Popen(
+        tool.command(arguments), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+
+
+def collect(process: subprocess.Popen[str], name: str, timeout_s: float = 300.0) -> list[dict[str, object]]:
+    """Wait for a started tool and parse its JSON lines; KcfError if it crashed or timed out."""
+    try:
+        stdout, stderr = process.communicate(timeout=timeout_s)
+    except subprocess.TimeoutExpired as error:
+        process.kill()
+        process.communicate()
+        raise KcfError(f"{name} did not finish in {timeout_s:.0f} s") from error
+    if process.returncode != 0:
+        raise KcfError(f"{name} failed (exit {process.returncode}): {stderr.strip()[-500:]}")
+    records = []
+    for line in stdout.splitlines():
+        line = line.strip()
+        if line.startswith("{"):
+            records.append(json.loads(line))
+    return records
+
+
+def map_arguments(import_map: dict[str, Path]) -> list[str]:
+    """``--map IRI=PATH`` arguments for both tools."""
+    arguments: list[str] = []
+    for iri, path in sorted(import_map.items()):
+        arguments += ["--map", f"{iri}={path.resolve()}"]
+    return arguments

@@ -1,0 +1,284 @@
+"""Description-logic checks: the OWL 2 DL profile (KCF-DL-PROFILE, OWL API) and consistency / unsatisfiable
+classes (KCF-INCONSISTENT, KCF-UNSAT) with HermiT, or with OWL RL (owlrl) as a Java-free fallback.
+
+The two Java tools run in parallel (:func:`start_java_checks`, then :func:`finish_java_checks`) so that
+their JVM start-up overlaps with the Python checks.
+"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from rdflib import BNode, Graph, URIRef
+from rdflib.namespace import OWL, RDF, RDFS
+
+from kcf.errors import KcfError
+from kcf.validate import java
+from kcf.validate.findings import Finding
+from kcf.validate.sources import Locator, Sources, display_path
+
+IRI_IN_TEXT = re.compile(r"<([^<>\s]+)>")
+ERROR_NS = "http://www.daml.org/2002/03/agents/agent-ont#"
+REASONERS = ("hermit", "pellet", "owlrl")
+
+
+@dataclass
+class JavaRuns:
+    """The started Java processes (None when a check is skipped)."""
+
+    profile: subprocess.Popen[str] | None = None
+    hermit: subprocess.Popen[str] | None = None
+    files: list[Path] = field(default_factory=list)
+
+
+def humanize(name: str) -> str:
+    """``UseOfUndeclaredClass`` -> ``use of undeclared class``.
+
+    >>> humanize("UseOfNonSimplePropertyInCardinalityRestriction")
+    'use of non simple property in cardinality restriction'
+    """
+    return re.sub(r"(?<!^)(?=[A-Z])", " ", name).lower()
+
+
+def compact_axiom(text: str, locator: Locator) -> str:
+    """An OWL API axiom string with ``<IRI>`` written ``prefix:local``."""
+    return IRI_IN_TEXT.sub(lambda match: locator.compact(match.group(1)), text)
+
+
+def pellet_unavailable_reason() -> str:
+    """Why Pellet cannot run here: owlready2 0.51's Pellet bundle needs a newer Java."""
+    return (
+        "owlready2's Pellet bundle includes classes compiled for Java 25 (class file 69) and fails on older "
+        "Java runtimes with UnsupportedClassVersionError; use --reasoner hermit (default) or owlrl"
+    )
+
+
+def start_java_checks(sources: Sources, profile: bool, reasoner: str, cache_dir: Path) -> JavaRuns:
+    """Compile (at first use) and start the profile and HermiT tools on the parsed ontology files."""
+    runs = JavaRuns(files=sorted(sources.ontology_graphs))
+    if not runs.files:
+        return runs
+    arguments = java.map_arguments(sources.import_map) + [str(path) for path in runs.files]
+    if profile:
+        runs.profile = java.start(java.profile_tool(cache_dir), arguments)
+    if reasoner == "hermit":
+        runs.hermit = java.start(java.hermit_tool(cache_dir), arguments)
+    return runs
+
+
+def finish_java_checks(runs: JavaRuns, sources: Sources) -> list[Finding]:
+    """Collect the Java tools' output as findings."""
+    locator = sources.locator()
+    findings: list[Finding] = []
+    if runs.profile is not None:
+        findings += profile_findings(java.collect(runs.profile, "OWL API profile check"), locator)
+    if runs.hermit is not None:
+        findings += hermit_findings(java.collect(runs.hermit, "HermiT"), sources, locator)
+    return findings
+
+
+def element_fields(iri: str | None, locator: Locator) -> dict[str, object]:
+    if not iri:
+        return {}
+    path, line = locator.locate(iri)
+    return {
+        "element": locator.compact(iri),
+        "iri": iri,
+        "file": display_path(path) if path else None,
+        "line": line,
+    }
+
+
+def profile_findings(records: list[dict[str, object]], locator: Locator) -> list[Finding]:
+    findings = []
+    for record in records:
+        if record["kind"] == "parse-error":
+            findings.append(
+                Finding(
+                    "KCF-SYNTAX",
+                    "error",
+                    f"the OWL API cannot parse it: {record['message']}",
+                    file=display_path(Path(str(record["file"]))),
+                    line=record.get("line"),
+                )
+            )  # type: ignore[arg-type]
+        elif record["kind"] == "violation":
+            entities = [str(e) for e in record.get("entities", [])]  # type: ignore[union-attr]
+            axiom = compact_axiom(str(record.get("axiom", "")), locator)
+            message = f"OWL 2 DL: {humanize(str(record['type']))}" + (f" in {axiom}" if axiom else "")
+            where = element_fields(entities[-1] if entities else None, locator)
+            findings.append(Finding("KCF-DL-PROFILE", "error", message, **where))  # type: ignore[arg-type]
+    return findings
+
+
+def hermit_findings(records: list[dict[str, object]], sources: Sources, locator: Locator) -> list[Finding]:
+    findings = []
+    for record in records:
+        explanation = tuple(compact_axiom(str(a), locator) for a in record.get("explanation", []))  # type: ignore[union-attr]
+        if record["kind"] == "error":
+            raise KcfError(f"HermiT could not reason over the ontologies: {record['message']}")
+        if record["kind"] == "inconsistent":
+            individuals = [str(i) for i in record.get("individuals", [])] or [None]  # type: ignore[union-attr]
+            for individual in individuals:
+                findings.append(
+                    Finding(
+                        "KCF-INCONSISTENT",
+                        "error",
+                        "the ontologies are inconsistent"
+                        + (f": no model has {locator.compact(individual)} as stated" if individual else "")
+                        + " (HermiT)",
+                        explanation=explanation,
+                        **element_fields(individual, locator),
+                    )
+                )  # type: ignore[arg-type]
+            findings += disjoint_type_findings(sources.merged(), locator, skip={str(i) for i in individuals})
+        elif record["kind"] == "unsatisfiable":
+            iri = str(record["class"])
+            findings.append(
+                Finding(
+                    "KCF-UNSAT",
+                    "error",
+                    f"class {locator.compact(iri)} is unsatisfiable: it can have no member (HermiT)",
+                    explanation=explanation,
+                    **element_fields(iri, locator),
+                )
+            )  # type: ignore[arg-type]
+    return findings
+
+
+def superclasses(graph: Graph, cls: URIRef) -> dict[URIRef, tuple[URIRef, ...]]:
+    """Every asserted named superclass of ``cls`` (itself included) with the chain that reaches it; follows
+    rdfs:subClassOf and the members of an owl:equivalentClass intersection."""
+    paths: dict[URIRef, tuple[URIRef, ...]] = {cls: (cls,)}
+    stack = [cls]
+    while stack:
+        current = stack.pop()
+        parents = [p for p in graph.objects(current, RDFS.subClassOf) if isinstance(p, URIRef)]
+        for equivalent in graph.objects(current, OWL.equivalentClass):
+            for members in graph.objects(equivalent, OWL.intersectionOf):
+                parents += [m for m in graph.items(members) if isinstance(m, URIRef)]
+        for parent in parents:
+            if parent not in paths:
+                paths[parent] = (*paths[current], parent)
+                stack.append(parent)
+    return paths
+
+
+def disjoint_pairs(graph: Graph) -> set[frozenset[URIRef]]:
+    """Pairs of named classes declared disjoint (owl:disjointWith, owl:AllDisjointClasses)."""
+    pairs = {
+        frozenset((a, b))
+        for a, b in graph.subject_objects(OWL.disjointWith)
+        if isinstance(a, URIRef) and isinstance(b, URIRef)
+    }
+    for group in graph.subjects(RDF.type, OWL.AllDisjointClasses):
+        for members in graph.objects(group, OWL.members):
+            items = [m for m in graph.items(members) if isinstance(m, URIRef)]
+            pairs |= {frozenset((a, b)) for i, a in enumerate(items) for b in items[i + 1 :]}
+    return pairs
+
+
+def disjoint_type_findings(graph: Graph, locator: Locator, skip: set[str] = frozenset()) -> list[Finding]:  # type: ignore[assignment]
+    """KCF-INCONSISTENT for every individual asserted (through its classes' superclasses) in two disjoint
+    classes, with the chain of subclass axioms as the explanation."""
+    pairs = disjoint_pairs(graph)
+    findings = []
+    individuals = {s for s in graph.subjects(RDF.type, OWL.NamedIndividual) if isinstance(s, URIRef)}
+    for individual in sorted(individuals - {URIRef(s) for s in skip}):
+        chains: dict[URIRef, tuple[URIRef, ...]] = {}
+        for cls in graph.objects(individual, RDF.type):
+            if isinstance(cls, URIRef) and cls != OWL.NamedIndividual:
+                for superclass, chain in superclasses(graph, cls).items():
+                    chains.setdefault(superclass, chain)
+        clash = next((pair for pair in sorted(pairs, key=sorted) if pair <= set(chains)), None)
+        if clash is None:
+            continue
+        first, second = sorted(clash)
+        explanation = tuple(
+            f"{locator.compact(str(individual))} a {' ⊑ '.join(locator.compact(str(c)) for c in chains[c])}"
+            for c in (first, second)
+        ) + (f"{locator.compact(str(first))} disjoint with {locator.compact(str(second))}",)
+        findings.append(
+            Finding(
+                "KCF-INCONSISTENT",
+                "error",
+                f"{locator.compact(str(individual))} is a member of the disjoint classes "
+                f"{locator.compact(str(first))} "
+                f"and {locator.compact(str(second))}",
+                explanation=explanation,
+                **element_fields(str(individual), locator),
+            )
+        )  # type: ignore[arg-type]
+    return findings
+
+
+def owlrl_findings(sources: Sources) -> list[Finding]:
+    """KCF-INCONSISTENT / KCF-UNSAT by the OWL RL closure (owlrl): its clash messages become findings.
+
+    OWL RL only detects a clash that involves individuals; a class with no member is never found unsatisfiable
+    unless the closure states ``C rdfs:subClassOf owl:Nothing``.
+    """
+    import owlrl
+
+    locator = sources.locator()
+    graph = sources.merged()
+    closure = Graph()
+    closure += graph
+    owlrl.DeductiveClosure(owlrl.OWLRL_Semantics).expand(closure)
+    findings: list[Finding] = []
+    errors = [
+        str(m)
+        for node in closure.subjects(RDF.type, URIRef(ERROR_NS + "ErrorMessage"))
+        for m in closure.objects(node, URIRef(ERROR_NS + "error"))
+    ]
+    named = {str(s) for s in graph.subjects(RDF.type, OWL.NamedIndividual)}
+    for message in sorted(errors):
+        iris = re.findall(r"https?://[^\s,()'\"]+", message)
+        individual = next((iri for iri in reversed(iris) if iri in named), iris[-1] if iris else None)
+        findings.append(
+            Finding(
+                "KCF-INCONSISTENT",
+                "error",
+                f"OWL RL clash: {compact_text(message, locator)}",
+                **element_fields(individual, locator),
+            )
+        )  # type: ignore[arg-type]
+    if errors:
+        explained = disjoint_type_findings(graph, locator)
+        by_element = {f.element: f for f in explained}
+        findings = [
+            Finding(
+                f.check,
+                f.severity,
+                f.message,
+                f.element,
+                f.file,
+                f.line,
+                f.iri,
+                by_element[f.element].explanation,
+            )
+            if f.element in by_element
+            else f
+            for f in findings
+        ]
+    for cls in sorted(
+        set(closure.subjects(RDFS.subClassOf, OWL.Nothing))
+        | set(closure.subjects(OWL.equivalentClass, OWL.Nothing))
+    ):
+        if isinstance(cls, URIRef) and cls != OWL.Nothing and not isinstance(cls, BNode):
+            findings.append(
+                Finding(
+                    "KCF-UNSAT",
+                    "error",
+                    f"class {locator.compact(str(cls))} is unsatisfiable (OWL RL)",
+                    **element_fields(str(cls), locator),
+                )
+            )  # type: ignore[arg-type]
+    return findings
+
+
+def compact_text(text: str, locator: Locator) -> str:
+    return re.sub(r"https?://[^\s,()'\"]+", lambda m: locator.compact(m.group(0)), text)

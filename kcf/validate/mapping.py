@@ -1,0 +1,147 @@
+"""KCF-MAPPING-GAP: every transfer direction of ``experiments/*.yaml`` resolves a source for every target
+action and state slot, unless the experiment says ``allow_gaps: true``.
+
+The experiment files are read leniently here (their full schema is :mod:`kcf.schema`'s job): ``source`` is
+an inline mapping or the path of a YAML file (relative to the experiment) with ``task`` and ``hunters``;
+``target`` has ``task`` and ``hunters``; each ``transfer`` entry names a ``target`` and ``source`` hunter by
+position (or by agent name); ``ontology`` (relative to the file) picks the ontology folder. The mapping itself
+is resolved by the OITM of :mod:`kcf.oitm`, exactly as an experiment run resolves it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from kcf.errors import KcfError
+from kcf.validate.findings import Finding
+from kcf.validate.sources import Locator, display_path
+
+
+def yaml_line(text: str, keys: list[str | int]) -> int | None:
+    """1-based line of a key path in a YAML text (None if absent)."""
+    try:
+        node = yaml.compose(text)
+    except yaml.YAMLError:
+        return None
+    line = None
+    for key in keys:
+        if isinstance(node, yaml.MappingNode):
+            match = [(k, v) for k, v in node.value if str(k.value) == str(key)]
+            if not match:
+                break
+            line, node = match[0][0].start_mark.line + 1, match[0][1]
+        elif isinstance(node, yaml.SequenceNode) and isinstance(key, int) and key < len(node.value):
+            node = node.value[key]
+            line = node.start_mark.line + 1
+        else:
+            break
+    return line
+
+
+def pick(hunters: list[str], which: Any) -> str:
+    if isinstance(which, int) and 0 <= which < len(hunters):
+        return hunters[which]
+    if isinstance(which, str) and which in hunters:
+        return which
+    raise KcfError(f"no hunter {which!r} among {hunters}")
+
+
+def directions(document: dict[str, Any], path: Path) -> list[tuple[int, str, str, str, str]]:
+    """(transfer entry number, source agent, target agent, source task, target task) for every direction."""
+    source = document.get("source")
+    if isinstance(source, str):
+        loaded = yaml.safe_load((path.parent / source).read_text(encoding="utf-8"))
+        source = loaded if isinstance(loaded, dict) else {}
+    source = source if isinstance(source, dict) else {}
+    target = document.get("target") if isinstance(document.get("target"), dict) else {}
+    source_hunters = [str(h) for h in source.get("hunters", [])]
+    target_hunters = [str(h) for h in target.get("hunters", [])]  # type: ignore[union-attr]
+    found = []
+    for number, entry in enumerate(document.get("transfer") or []):
+        if not isinstance(entry, dict):
+            continue
+        sources = entry.get("source")
+        for one in sources if isinstance(sources, list) else [sources]:
+            found.append(
+                (
+                    number,
+                    pick(source_hunters, one),
+                    pick(target_hunters, entry.get("target")),
+                    str(source.get("task")),
+                    str(target.get("task")),
+                )
+            )  # type: ignore[union-attr]
+    return found
+
+
+def mapping_gap_findings(
+    experiments: dict[Path, object], texts: dict[Path, str], default_ontology: Path | None
+) -> list[Finding]:
+    """One KCF-MAPPING-GAP finding per unmatched target action or slot of each configured direction
+    (severity info when the experiment allows gaps)."""
+    from kcf.oitm import load_knowledge_base
+
+    bases: dict[tuple[Path | None, str], Any] = {}
+    findings: list[Finding] = []
+    for path, document in sorted(experiments.items()):
+        if not isinstance(document, dict) or not document.get("transfer"):
+            continue
+        text = texts.get(path, "")
+        allow = bool(document.get("allow_gaps", False))
+        folder = (
+            (path.parent / str(document["ontology"])).resolve()
+            if document.get("ontology")
+            else default_ontology
+        )
+        try:
+            reasoner = str(document.get("reasoner", "owlrl"))
+            if (folder, reasoner) not in bases:
+                bases[folder, reasoner] = load_knowledge_base(folder, reasoner=reasoner)  # type: ignore[arg-type]
+            base = bases[folder, reasoner]
+            for number, source_agent, target_agent, source_task, target_task in directions(document, path):
+                mapping = base.resolve(source_agent, target_agent, source_task, target_task)
+                line = yaml_line(text, ["transfer", number])
+                findings += gaps(mapping, base, display_path(path), line, allow)
+        except (KcfError, OSError, yaml.YAMLError) as error:
+            findings.append(
+                Finding(
+                    "KCF-MAPPING-GAP",
+                    "error",
+                    f"cannot resolve the transfer mappings: {error}",
+                    file=display_path(path),
+                    line=yaml_line(text, ["transfer"]),
+                )
+            )
+    return findings
+
+
+def gaps(mapping: Any, base: Any, file: str, line: int | None, allow: bool) -> list[Finding]:
+    """Findings for the unmatched targets of one resolved mapping (elements named by IRI when known)."""
+    direction = (
+        f"{mapping.source_agent}@{mapping.source_task} -> {mapping.target_agent}@{mapping.target_task}"
+    )
+    severity = "info" if allow else "error"
+    iris = {a.name: a.iri for a in base.agent(mapping.target_agent).actions}
+    iris.update({s.name: s.iri for s in base.task(mapping.target_task).slots})
+    locator = Locator({})
+    findings = []
+    for kind, matches in (("action", mapping.action_matches), ("state slot", mapping.slot_matches)):
+        for match in matches:
+            if not match.sources:
+                iri = iris.get(match.target)
+                findings.append(
+                    Finding(
+                        "KCF-MAPPING-GAP",
+                        severity,  # type: ignore[arg-type]
+                        f"{direction}: target {kind} {match.target} maps to no source {kind}"
+                        + (" (allowed: allow_gaps is true)" if allow else ""),
+                        element=locator.compact(iri) if iri else match.target,
+                        iri=iri,
+                        file=file,
+                        line=line,
+                    )
+                )
+    return findings

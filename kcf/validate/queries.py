@@ -1,0 +1,130 @@
+"""Query checks (``queries/checks/*.rq``, as ROBOT ``verify``: any row returned is a violation) and the SHACL
+shapes of ``ontologies/shapes.ttl`` (pySHACL).
+
+A check query may start with header comments that name its check and severity::
+
+    # id: KCF-ACTION-CLASS
+    # severity: error
+    # title: concrete action without an abstract action class
+
+Without ``# id:`` the check is ``KCF-USER-CHECK``; without ``# severity:`` it is an error. The row's
+``?element`` (or its first variable) is the element reported, ``?message`` (if selected) the message; every
+other bound variable is appended to the message. The shared ``queries/prefixes.rq`` is prepended, as for every
+kcf query.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from rdflib import BNode, Graph, Literal, URIRef
+from rdflib.namespace import RDF
+from rdflib.plugins.sparql import prepareQuery
+
+from kcf.errors import QueryError
+from kcf.validate.findings import Finding
+from kcf.validate.sources import SHACL, Locator, display_path, query_with_prefixes
+
+HEADER = re.compile(r"^#\s*(id|severity|title)\s*:\s*(.+?)\s*$", re.MULTILINE)
+SEVERITIES = ("error", "warning", "info")
+
+
+def query_header(text: str) -> dict[str, str]:
+    """The ``# key: value`` header of a check query.
+
+    >>> query_header("# id: KCF-LABEL\\n# severity: warning\\nSELECT ...")
+    {'id': 'KCF-LABEL', 'severity': 'warning'}
+    """
+    return {key: value for key, value in HEADER.findall(text)}
+
+
+def term_text(term: object, locator: Locator) -> str:
+    if isinstance(term, URIRef):
+        return locator.compact(str(term))
+    if isinstance(term, BNode):
+        return "[]"
+    return str(term)
+
+
+def run_check_query(path: Path, text: str, graph: Graph, locator: Locator) -> list[Finding]:
+    """Run one check query over ``graph``; one finding per returned row."""
+    header = query_header(text)
+    check = header.get("id", "KCF-USER-CHECK")
+    severity = header.get("severity", "error").lower()
+    if severity not in SEVERITIES:
+        raise QueryError(f"severity must be one of {', '.join(SEVERITIES)}, not {severity!r}", file=str(path))
+    title = header.get("title", path.stem.replace("-", " ").replace("_", " "))
+    full, _ = query_with_prefixes(path, text)
+    try:
+        result = graph.query(prepareQuery(full))
+    except Exception as error:  # a parsed query can still fail at evaluation (bad function arguments...)
+        raise QueryError(f"check query failed: {error}", file=str(path)) from error
+    findings = []
+    names = [str(v) for v in (result.vars or [])]
+    for row in result:
+        values = dict(zip(names, row, strict=False))  # type: ignore[arg-type]
+        element = values.get("element", row[0] if names else None)  # type: ignore[index]
+        message = str(values["message"]) if values.get("message") is not None else title
+        extras = [
+            f"{name}={term_text(value, locator)}"
+            for name, value in values.items()
+            if value is not None and name not in ("element", "message") and value != element
+        ]
+        if extras:
+            message += f" ({', '.join(extras)})"
+        where: dict[str, object] = {"file": display_path(path)}
+        if isinstance(element, URIRef):
+            found, line = locator.locate(str(element))
+            where = {
+                "element": locator.compact(str(element)),
+                "iri": str(element),
+                "file": display_path(found) if found else display_path(path),
+                "line": line,
+            }
+        elif element is not None:
+            where["element"] = term_text(element, locator)
+        findings.append(Finding(check, severity, f"{message} [{path.name}]", **where))  # type: ignore[arg-type]
+    return findings
+
+
+def check_query_paths(given: list[Path], shipped_dir: Path) -> list[Path]:
+    """The shipped check queries, with a given file of the same name replacing the shipped one."""
+    chosen = {path.name: path for path in sorted(shipped_dir.glob("*.rq"))} if shipped_dir.is_dir() else {}
+    for path in given:
+        chosen[path.name] = path
+    return [chosen[name] for name in sorted(chosen)]
+
+
+def shacl_findings(data: Graph, shapes: Graph, locator: Locator, shapes_file: Path) -> list[Finding]:
+    """KCF-SHACL: pySHACL's results (sh:Violation = error, sh:Warning = warning, sh:Info = info)."""
+    import pyshacl
+
+    _, results, _ = pyshacl.validate(
+        data, shacl_graph=shapes, inference="none", advanced=True, allow_warnings=True, allow_infos=True
+    )
+    severity_of = {
+        URIRef(SHACL + "Violation"): "error",
+        URIRef(SHACL + "Warning"): "warning",
+        URIRef(SHACL + "Info"): "info",
+    }
+    findings = []
+    for result in results.subjects(RDF.type, URIRef(SHACL + "ValidationResult")):
+        focus = results.value(result, URIRef(SHACL + "focusNode"))
+        path = results.value(result, URIRef(SHACL + "resultPath"))
+        message = results.value(result, URIRef(SHACL + "resultMessage"))
+        severity = severity_of.get(results.value(result, URIRef(SHACL + "resultSeverity")), "error")  # type: ignore[arg-type]
+        text = str(message) if isinstance(message, Literal) else "violates a shape"
+        if isinstance(path, URIRef):
+            text = f"{locator.compact(str(path))}: {text}"
+        where: dict[str, object] = {"file": display_path(shapes_file)}
+        if isinstance(focus, URIRef):
+            found, line = locator.locate(str(focus))
+            where = {
+                "element": locator.compact(str(focus)),
+                "iri": str(focus),
+                "file": display_path(found) if found else None,
+                "line": line,
+            }
+        findings.append(Finding("KCF-SHACL", severity, text, **where))  # type: ignore[arg-type]
+    return findings

@@ -1,0 +1,164 @@
+"""Run every check of ``kcf validate`` and return one :class:`~kcf.validate.findings.ValidationReport`.
+
+Order: read and parse everything (KCF-SYNTAX) and follow the imports (KCF-IMPORT); if those found errors, stop
+there (the other checks would only report their consequences). Otherwise start the Java tools (OWL 2 DL
+profile, HermiT) in the background, run the Python checks meanwhile (domain checks, query checks, SHACL,
+mapping gaps), then collect the Java results.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from kcf.errors import KcfError
+from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR, QUERY_DIR
+from kcf.validate import domain, java, logic, mapping, queries
+from kcf.validate.findings import CHECKS, Finding, ValidationReport, sort_findings
+from kcf.validate.sources import Sources, display_path, load_sources, parse_ontology
+
+DEFAULT_PATHS = (ONTOLOGY_DIR, QUERY_DIR, EXPERIMENT_DIR)
+SHIPPED_CHECKS = QUERY_DIR / "checks"
+SHIPPED_SHAPES = ONTOLOGY_DIR / "shapes.ttl"
+
+
+def validate(
+    paths: Sequence[Path] | None = None,
+    *,
+    reasoner: str = "hermit",
+    skip: Sequence[str] = (),
+    cache_dir: Path = java.DEFAULT_CACHE,
+    shipped_checks: Path = SHIPPED_CHECKS,
+    shipped_shapes: Path = SHIPPED_SHAPES,
+) -> ValidationReport:
+    """Validate the ontologies, queries and experiments under ``paths``.
+
+    Args:
+        paths: files or folders; default ``ontologies/``, ``queries/``, ``experiments/`` of the project.
+        reasoner: ``hermit`` (OWL 2 DL, with justifications), ``owlrl`` (OWL RL, no Java) or ``pellet``
+            (refused: owlready2's Pellet does not run on this Java).
+        skip: check identifiers not to run (e.g. ``KCF-DL-PROFILE`` where no JDK is installed).
+        cache_dir: where the Java tools are compiled at first use.
+        shipped_checks: the shipped ``queries/checks`` folder, always run (a check file of the same name under
+            ``paths`` replaces the shipped one).
+        shipped_shapes: the SHACL shapes used when ``paths`` hold none.
+
+    Raises:
+        KcfError: a path does not exist, the reasoner is unknown or unavailable, a Java tool cannot run.
+    """
+    start = time.perf_counter()
+    if reasoner not in logic.REASONERS:
+        raise KcfError(f"unknown reasoner {reasoner!r}; known: {', '.join(logic.REASONERS)}")
+    if reasoner == "pellet":
+        raise KcfError("--reasoner pellet is not available: " + logic.pellet_unavailable_reason())
+    unknown = sorted(set(skip) - set(CHECKS))
+    if unknown:
+        raise KcfError(f"unknown check {', '.join(unknown)} in --skip; known: {', '.join(CHECKS)}")
+    sources = load_sources(list(paths) if paths else list(DEFAULT_PATHS))
+    findings: list[Finding] = [f for f in sources.findings if f.check not in skip]
+    ran = ["KCF-SYNTAX", "KCF-IMPORT"]
+    skipped: dict[str, str] = {}
+    blocking = [f for f in findings if f.severity == "error"]
+    later = [c for c in CHECKS if c not in ran]
+    if blocking or not sources.ontology_graphs:
+        reason = "syntax or import errors: fix them first" if blocking else "no ontology file given"
+        skipped = {check: reason for check in later}
+    else:
+        findings += run_semantic_checks(
+            sources, reasoner, set(skip), cache_dir, shipped_checks, shipped_shapes, ran, skipped
+        )
+    return ValidationReport(
+        findings=sort_findings(f for f in findings if f.check not in skip),
+        checks_run=tuple(c for c in dict.fromkeys(ran) if c not in skip),
+        skipped={**skipped, **{check: "--skip" for check in skip}},
+        files=tuple(display_path(p) for p in sources.texts),
+        elapsed_s=time.perf_counter() - start,
+    )
+
+
+def run_semantic_checks(
+    sources: Sources,
+    reasoner: str,
+    skip: set[str],
+    cache_dir: Path,
+    shipped_checks: Path,
+    shipped_shapes: Path,
+    ran: list[str],
+    skipped: dict[str, str],
+) -> list[Finding]:
+    """Every check after syntax and imports; appends to ``ran`` and ``skipped``."""
+    runs = logic.start_java_checks(
+        sources,
+        profile="KCF-DL-PROFILE" not in skip,
+        reasoner=reasoner if not {"KCF-INCONSISTENT", "KCF-UNSAT"} <= skip else "none",
+        cache_dir=cache_dir,
+    )
+    findings: list[Finding] = []
+    try:
+        graph = sources.merged()
+        locator = sources.locator()
+        python_checks: list[tuple[str, Callable[[], list[Finding]]]] = [
+            ("KCF-AGENT-ACTIONS", lambda: domain.check_agent_actions(graph, locator)),
+            ("KCF-SLOTS", lambda: domain.check_slots(graph, locator)),
+            ("KCF-CYCLE", lambda: domain.check_cycles(graph, locator)),
+        ]
+        for check, run in python_checks:
+            ran.append(check)
+            findings += run()
+        findings += run_query_checks(sources, graph, shipped_checks, ran)
+        findings += run_shacl(sources, graph, shipped_shapes, ran, skipped)
+        findings += run_mapping(sources, ran, skipped)
+        if reasoner == "owlrl":
+            findings += logic.owlrl_findings(sources)
+        findings += logic.finish_java_checks(runs, sources)
+    finally:
+        for process in (runs.profile, runs.hermit):
+            if process is not None and process.poll() is None:
+                process.kill()
+                process.communicate()
+    if "KCF-DL-PROFILE" not in skip:
+        ran.append("KCF-DL-PROFILE")
+    ran += ["KCF-INCONSISTENT", "KCF-UNSAT"]
+    return findings
+
+
+def run_query_checks(sources: Sources, graph: object, shipped_checks: Path, ran: list[str]) -> list[Finding]:
+    locator = sources.locator()
+    findings: list[Finding] = []
+    for path in queries.check_query_paths(sources.check_queries, shipped_checks):
+        text = sources.queries.get(path) or path.read_text(encoding="utf-8")
+        header = queries.query_header(text)
+        ran.append(header.get("id", "KCF-USER-CHECK"))
+        findings += queries.run_check_query(path, text, graph, locator)  # type: ignore[arg-type]
+    ran.append("KCF-USER-CHECK")
+    return findings
+
+
+def run_shacl(
+    sources: Sources, graph: object, shipped_shapes: Path, ran: list[str], skipped: dict[str, str]
+) -> list[Finding]:
+    shapes = dict(sources.shapes_graphs)
+    if not shapes and shipped_shapes.is_file():
+        extra = Sources()
+        parsed = parse_ontology(extra, shipped_shapes)
+        if parsed is not None:
+            shapes[shipped_shapes] = parsed
+    if not shapes:
+        skipped["KCF-SHACL"] = "no SHACL shapes file"
+        return []
+    ran.append("KCF-SHACL")
+    locator = sources.locator()
+    findings: list[Finding] = []
+    for path, shapes_graph in sorted(shapes.items()):
+        findings += queries.shacl_findings(graph, shapes_graph, locator, path)  # type: ignore[arg-type]
+    return findings
+
+
+def run_mapping(sources: Sources, ran: list[str], skipped: dict[str, str]) -> list[Finding]:
+    if not sources.experiments:
+        skipped["KCF-MAPPING-GAP"] = "no experiment file given"
+        return []
+    ran.append("KCF-MAPPING-GAP")
+    folders = sorted({path.parent for path in sources.ontology_graphs}, key=lambda p: (len(p.parts), str(p)))
+    return mapping.mapping_gap_findings(sources.experiments, sources.texts, folders[0] if folders else None)

@@ -1,0 +1,422 @@
+"""The files a validation run reads, their syntax (KCF-SYNTAX) and their imports (KCF-IMPORT).
+
+:func:`load_sources` collects the ontology, shapes, query, catalog and experiment files under the given paths,
+parses each one (a parse error is a finding with file and line, not an exception), follows every
+``owl:imports`` through the ``catalog-v001.xml`` beside the importing file (offline, as Protégé does) and
+returns a :class:`Sources` with one graph per ontology file and a :class:`Locator` that finds the file and
+line where an element is defined.
+"""
+
+from __future__ import annotations
+
+import re
+import xml.etree.ElementTree as ElementTree
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+from rdflib import Graph, URIRef
+from rdflib.namespace import OWL, RDF
+from rdflib.plugins.parsers.notation3 import BadSyntax
+
+from kcf.errors import KcfError
+from kcf.validate.findings import Finding
+
+CATALOG_NAME = "catalog-v001.xml"
+PREFIX_FILE = "prefixes.rq"
+ONTOLOGY_FORMATS = {".ttl": "turtle", ".owl": "xml", ".rdf": "xml", ".nt": "nt"}
+SHACL = "http://www.w3.org/ns/shacl#"
+STANDARD_PREFIXES = {
+    "owl": str(OWL),
+    "rdf": str(RDF),
+    "rdfs": "http://www.w3.org/2000/01/rdf-schema#",
+    "xsd": "http://www.w3.org/2001/XMLSchema#",
+    "sh": SHACL,
+}
+PREFIX_LINE = re.compile(r"^\s*(?:@prefix|PREFIX)\s+([\w.-]*):\s*<([^>]*)>", re.IGNORECASE | re.MULTILINE)
+XMLNS = re.compile(r"xmlns:([\w.-]+)=\"([^\"]+)\"")
+LINE_NUMBER = re.compile(r"line[ :]*(\d+)", re.IGNORECASE)
+
+
+@dataclass
+class Sources:
+    """Everything read: parsed graphs, query texts, experiment documents, the import map.
+
+    Attributes:
+        ontology_graphs: ontology file -> its graph (files that parsed; shapes files excluded).
+        shapes_graphs: SHACL shapes file -> its graph.
+        queries: every .rq file -> its text (parsed or not).
+        check_queries: the .rq files under a ``checks`` folder (user checks) that parsed.
+        experiments: experiment YAML file -> its parsed document (files that parsed).
+        import_map: ontology IRI -> local file, for every IRI the catalogs or the files resolve.
+        texts: file -> its text, for locating lines.
+        findings: KCF-SYNTAX and KCF-IMPORT findings.
+        syntax_failed: files that did not parse.
+    """
+
+    ontology_graphs: dict[Path, Graph] = field(default_factory=dict)
+    shapes_graphs: dict[Path, Graph] = field(default_factory=dict)
+    queries: dict[Path, str] = field(default_factory=dict)
+    check_queries: list[Path] = field(default_factory=list)
+    experiments: dict[Path, object] = field(default_factory=dict)
+    import_map: dict[str, Path] = field(default_factory=dict)
+    texts: dict[Path, str] = field(default_factory=dict)
+    findings: list[Finding] = field(default_factory=list)
+    syntax_failed: list[Path] = field(default_factory=list)
+
+    def merged(self) -> Graph:
+        """The union of the ontology graphs (shapes excluded), not closed under reasoning."""
+        union = Graph()
+        for graph in self.ontology_graphs.values():
+            for prefix, namespace in graph.namespaces():
+                union.bind(prefix, namespace, override=False)
+            union += graph
+        return union
+
+    def locator(self) -> Locator:
+        return Locator(self.texts)
+
+
+def display_path(path: Path) -> str:
+    """``path`` relative to the working directory when it is below it, else absolute."""
+    try:
+        return str(path.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
+class Locator:
+    """Finds the file and line where an IRI is defined (its first line as a subject), and compacts IRIs.
+
+    >>> text = "@prefix act: <urn:a#> .\\n\\nact:jump a act:Move ;\\n  act:dx 1 .\\n"
+    >>> locator = Locator({Path("a.ttl"): text})
+    >>> locator.compact("urn:a#jump")
+    'act:jump'
+    >>> locator.locate("urn:a#jump")
+    (PosixPath('a.ttl'), 3)
+    """
+
+    def __init__(self, texts: dict[Path, str]) -> None:
+        self.texts = texts
+        self.lines = {path: text.splitlines() for path, text in texts.items()}
+        self.prefixes: dict[str, str] = dict(STANDARD_PREFIXES)
+        for text in texts.values():
+            for pattern in (PREFIX_LINE, XMLNS):
+                for prefix, namespace in pattern.findall(text):
+                    if prefix and namespace not in self.prefixes.values():
+                        self.prefixes.setdefault(prefix, namespace)
+
+    def compact(self, iri: str) -> str:
+        """``prefix:local`` for the longest matching namespace, else the IRI itself."""
+        best = ""
+        for prefix, namespace in self.prefixes.items():
+            if iri.startswith(namespace) and len(namespace) > len(self.prefixes.get(best, "")):
+                local = iri[len(namespace) :]
+                if re.fullmatch(r"[\w.-]*", local):
+                    best = prefix
+        return f"{best}:{iri[len(self.prefixes[best]) :]}" if best else iri
+
+    def tokens(self, iri: str) -> list[str]:
+        """The spellings of ``iri`` in Turtle and RDF/XML files."""
+        tokens = [f"<{iri}>", f'"{iri}"']
+        for prefix, namespace in self.prefixes.items():
+            if iri.startswith(namespace) and len(iri) > len(namespace):
+                tokens.append(f"{prefix}:{iri[len(namespace) :]}")
+        if "#" in iri:
+            tokens.append(f'"#{iri.rsplit("#", 1)[1]}"')
+        return tokens
+
+    def locate(self, iri: str, prefer: Path | None = None) -> tuple[Path | None, int | None]:
+        """The (file, line) where ``iri`` first appears as a subject, else where it first appears at all."""
+        patterns = [
+            re.compile(r"(?<![\w:/#-])" + re.escape(token) + r"(?![\w-])") for token in self.tokens(iri)
+        ]
+        files = sorted(self.lines, key=lambda path: path != prefer)
+        fallback: tuple[Path | None, int | None] = (None, None)
+        for path in files:
+            for number, line in enumerate(self.lines[path], start=1):
+                stripped = line.lstrip()
+                if stripped.startswith("#"):
+                    continue
+                for pattern in patterns:
+                    match = pattern.search(line)
+                    if not match:
+                        continue
+                    if match.start() == len(line) - len(stripped) or "rdf:about" in line:
+                        return path, number
+                    if fallback == (None, None):
+                        fallback = (path, number)
+        return fallback
+
+    def line_of(self, path: Path, text: str) -> int | None:
+        """The first line of ``path`` that contains ``text``."""
+        for number, line in enumerate(self.lines.get(path, ()), start=1):
+            if text in line:
+                return number
+        return None
+
+
+def collect_files(paths: Sequence[Path]) -> list[Path]:
+    """Every file under ``paths`` (recursively, hidden folders skipped); a missing path is a KcfError."""
+    files: list[Path] = []
+    for path in paths:
+        if not path.exists():
+            raise KcfError("no such file or directory", file=str(path))
+        if path.is_file():
+            files.append(path)
+            continue
+        for child in sorted(path.rglob("*")):
+            relative = child.relative_to(path).parts
+            if child.is_file() and not any(part.startswith(".") for part in relative):
+                files.append(child)
+    seen: set[Path] = set()
+    unique = []
+    for file in files:
+        if file.resolve() not in seen:
+            seen.add(file.resolve())
+            unique.append(file)
+    return unique
+
+
+def is_experiment(path: Path) -> bool:
+    return path.suffix in (".yaml", ".yml") and "experiments" in path.parts
+
+
+def load_sources(paths: Sequence[Path]) -> Sources:
+    """Read and parse every file under ``paths``; follow imports through the catalogs."""
+    sources = Sources()
+    files = collect_files(paths)
+    for path in files:
+        if path.suffix in ONTOLOGY_FORMATS:
+            parse_ontology(sources, path)
+        elif path.suffix == ".rq":
+            parse_query(sources, path)
+        elif is_experiment(path):
+            parse_experiment(sources, path)
+    resolve_imports(sources, {p.parent for p in files if p.suffix in ONTOLOGY_FORMATS})
+    return sources
+
+
+def read_text(sources: Sources, path: Path) -> str | None:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        sources.findings.append(
+            Finding("KCF-SYNTAX", "error", f"cannot read the file: {error}", file=display_path(path))
+        )
+        sources.syntax_failed.append(path)
+        return None
+    sources.texts[path] = text
+    return text
+
+
+def syntax_finding(sources: Sources, path: Path, error: Exception | str, line: int | None = None) -> None:
+    message = " ".join(str(error).split())
+    message = re.sub(r"\s*\(at char \d+\),? ?\(line:\d+, col:(\d+)\)", r" (column \1)", message)
+    if line is None:
+        found = LINE_NUMBER.search(str(error))
+        line = int(found.group(1)) if found else None
+    sources.findings.append(
+        Finding("KCF-SYNTAX", "error", f"does not parse: {message[:300]}", file=display_path(path), line=line)
+    )
+    sources.syntax_failed.append(path)
+
+
+def rdf_error_position(error: Exception, text: str) -> tuple[str, int | None]:
+    """A short message and the 1-based line of an rdflib parse error (Turtle BadSyntax or RDF/XML SAX)."""
+    if isinstance(error, BadSyntax):
+        data: bytes = getattr(error, "_str", b"")
+        index: int = getattr(error, "_i", 0)
+        line = data[:index].count(b"\n") + 1
+        near = data[index : index + 40].decode("utf-8", "replace").split("\n")[0].strip()
+        why = getattr(error, "_why", "bad syntax")
+        return (f"{why} (near {near!r})" if near else why), min(line, text.count("\n") + 1)
+    if hasattr(error, "getLineNumber"):
+        return str(getattr(error, "getMessage", lambda: error)()), error.getLineNumber()
+    found = LINE_NUMBER.search(str(error))
+    return str(error), int(found.group(1)) if found else None
+
+
+def parse_ontology(sources: Sources, path: Path) -> Graph | None:
+    """Parse one ontology or shapes file; a parse error is a KCF-SYNTAX finding."""
+    text = read_text(sources, path)
+    if text is None:
+        return None
+    graph = Graph()
+    try:
+        graph.parse(data=text, format=ONTOLOGY_FORMATS[path.suffix], publicID=path.resolve().as_uri())
+    except Exception as error:  # rdflib raises many types (BadSyntax, SAXParseException, ValueError...)
+        message, line = rdf_error_position(error, text)
+        syntax_finding(sources, path, message, line)
+        return None
+    if (None, RDF.type, URIRef(SHACL + "NodeShape")) in graph or (
+        None,
+        RDF.type,
+        URIRef(SHACL + "PropertyShape"),
+    ) in graph:
+        sources.shapes_graphs[path] = graph
+    else:
+        sources.ontology_graphs[path] = graph
+    return graph
+
+
+def prefix_file_for(query: Path) -> Path | None:
+    """The shared ``prefixes.rq`` for a query: beside it, one folder up, or the shipped one."""
+    from kcf.paths import QUERY_DIR
+
+    for directory in (query.parent, query.parent.parent, QUERY_DIR):
+        candidate = directory / PREFIX_FILE
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def query_with_prefixes(path: Path, text: str) -> tuple[str, int]:
+    """The query text with the shared prefixes prepended, and the number of lines prepended."""
+    prefix_path = prefix_file_for(path)
+    if prefix_path is None or prefix_path.resolve() == path.resolve():
+        return text, 0
+    block = prefix_path.read_text(encoding="utf-8").rstrip("\n") + "\n"
+    return block + text, block.count("\n")
+
+
+def parse_query(sources: Sources, path: Path) -> None:
+    """Parse one SPARQL file with rdflib's parser (shared prefixes prepended, as kcf runs it); a parse error
+    is a KCF-SYNTAX finding with its line, counted in the file itself."""
+    from rdflib.plugins.sparql import prepareQuery
+
+    text = read_text(sources, path)
+    if text is None:
+        return
+    sources.queries[path] = text
+    full, offset = query_with_prefixes(path, text)
+    if path.name == PREFIX_FILE:
+        full += "\nASK {}\n"
+    try:
+        prepareQuery(full)
+    except Exception as error:  # pyparsing ParseException carries lineno; rdflib raises others
+        line = getattr(error, "lineno", None)
+        line = line - offset if isinstance(line, int) and line > offset else None
+        unknown = re.search(r"Unknown namespace prefix : (\w*)", str(error))
+        if unknown:
+            line = next(
+                (
+                    n
+                    for n, row in enumerate(text.splitlines(), 1)
+                    if re.search(rf"(?<![\w:]){unknown.group(1)}:", row) and not row.lstrip().startswith("#")
+                ),
+                None,
+            )
+        syntax_finding(sources, path, error, line)
+        return
+    if path.parent.name == "checks":
+        sources.check_queries.append(path)
+
+
+def parse_experiment(sources: Sources, path: Path) -> None:
+    text = read_text(sources, path)
+    if text is None:
+        return
+    try:
+        sources.experiments[path] = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        syntax_finding(sources, path, error, mark.line + 1 if mark is not None else None)
+
+
+def read_catalog(sources: Sources, directory: Path) -> dict[str, Path]:
+    """The IRI -> file entries of ``directory/catalog-v001.xml`` ({} if there is none)."""
+    catalog = directory / CATALOG_NAME
+    if not catalog.is_file():
+        return {}
+    try:
+        root = ElementTree.parse(catalog).getroot()
+    except ElementTree.ParseError as error:
+        syntax_finding(sources, catalog, error, error.position[0])
+        return {}
+    entries: dict[str, Path] = {}
+    for element in root.iter():
+        if element.tag.rsplit("}", 1)[-1] == "uri" and element.get("name") and element.get("uri"):
+            target = element.get("uri", "")
+            target = target[len("file:") :] if target.startswith("file:") else target
+            entries[element.get("name", "")] = (directory / target).resolve()
+    sources.texts.setdefault(catalog, catalog.read_text(encoding="utf-8"))
+    return entries
+
+
+def declared_iris(graph: Graph) -> Iterable[str]:
+    for ontology in graph.subjects(RDF.type, OWL.Ontology):
+        if isinstance(ontology, URIRef):
+            yield str(ontology)
+            for version in graph.objects(ontology, OWL.versionIRI):
+                yield str(version)
+
+
+def resolve_imports(sources: Sources, directories: set[Path]) -> None:
+    """Follow every owl:imports through the catalog beside the importing file; parse imported files."""
+    catalogs = {directory: read_catalog(sources, directory) for directory in directories}
+    declared = {iri: path for path, graph in sources.ontology_graphs.items() for iri in declared_iris(graph)}
+    for catalog in catalogs.values():
+        for iri, target in catalog.items():
+            if target.is_file():
+                sources.import_map.setdefault(iri, target)
+    done: set[Path] = set()
+    while True:
+        pending = [path for path in sources.ontology_graphs if path not in done]
+        if not pending:
+            return
+        for path in pending:
+            done.add(path)
+            directory = path.parent
+            if directory not in catalogs:
+                catalogs[directory] = read_catalog(sources, directory)
+            for _, _, imported in sources.ontology_graphs[path].triples((None, OWL.imports, None)):
+                check_import(sources, path, str(imported), catalogs[directory], declared)
+
+
+def check_import(
+    sources: Sources, path: Path, iri: str, catalog: dict[str, Path], declared: dict[str, Path]
+) -> None:
+    locator_line = next(
+        (n for n, line in enumerate(sources.texts.get(path, "").splitlines(), 1) if iri in line), None
+    )
+    where = {"file": display_path(path), "line": locator_line, "element": f"<{iri}>", "iri": iri}
+    target = catalog.get(iri)
+    if target is None:
+        if iri in declared:
+            sources.findings.append(
+                Finding(
+                    "KCF-IMPORT",
+                    "warning",
+                    f"import {iri} is not in {CATALOG_NAME}; kcf found it in "
+                    f"{display_path(declared[iri])}, but Protégé will look for it on the web",
+                    **where,
+                )
+            )
+            sources.import_map.setdefault(iri, declared[iri].resolve())
+            return
+        sources.findings.append(
+            Finding(
+                "KCF-IMPORT",
+                "error",
+                f"import {iri} does not resolve: no entry in {display_path(path.parent / CATALOG_NAME)}"
+                " and no local file declares it",
+                **where,
+            )
+        )
+        return
+    if not target.is_file():
+        sources.findings.append(
+            Finding(
+                "KCF-IMPORT",
+                "error",
+                f"import {iri} maps to {display_path(target)} in the catalog, which does not exist",
+                **where,
+            )
+        )
+        return
+    if not any(p.resolve() == target for p in [*sources.ontology_graphs, *sources.syntax_failed]):
+        graph = parse_ontology(sources, target)
+        if graph is not None:
+            declared.update({declared_iri: target for declared_iri in declared_iris(graph)})

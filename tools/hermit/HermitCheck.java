@@ -1,0 +1,242 @@
+/*
+ * kcf validate: consistency and unsatisfiable classes with HermiT, with one justification per problem.
+ *
+ * Compiled against owlready2's HermiT.jar, which bundles HermiT 1.3.8 and the OWL API 3 it was built for
+ * (HermiT does not run under the OWL API 5 of ProfileCheck, hence a separate program and JVM).
+ *
+ * Usage: java -cp HermiT.jar:<dir> HermitCheck [--map IRI=PATH]... [--max-explanations N] FILE...
+ *   Loads every FILE with its imports (mapped IRIs only, never the network), reasons over the union of their
+ *   imports closures and prints one JSON object per line:
+ *     {"kind":"inconsistent","explanation":[axiom...],"individuals":[IRI...]}
+ *     {"kind":"unsatisfiable","class":IRI,"explanation":[axiom...]}
+ *     {"kind":"done","consistent":true|false,"axioms":N,"checks":N}
+ *     {"kind":"error","message":...}
+ * A justification is a minimal set of the ontology's axioms that still has the problem, found with
+ * QuickXplain (Junker 2004) by re-running HermiT on subsets.
+ */
+
+import java.io.File;
+import java.util.ArrayList;
+import java.util.Collections;
+import java.util.Comparator;
+import java.util.HashSet;
+import java.util.LinkedHashSet;
+import java.util.List;
+import java.util.Set;
+import java.util.function.Predicate;
+
+import org.semanticweb.HermiT.Configuration;
+import org.semanticweb.HermiT.Reasoner;
+import org.semanticweb.owlapi.apibinding.OWLManager;
+import org.semanticweb.owlapi.model.IRI;
+import org.semanticweb.owlapi.model.OWLAxiom;
+import org.semanticweb.owlapi.model.OWLClass;
+import org.semanticweb.owlapi.model.OWLNamedIndividual;
+import org.semanticweb.owlapi.model.OWLOntology;
+import org.semanticweb.owlapi.model.OWLOntologyIRIMapper;
+import org.semanticweb.owlapi.model.OWLOntologyManager;
+import org.semanticweb.owlapi.util.SimpleIRIMapper;
+
+public final class HermitCheck {
+
+    private static int checks = 0;
+    private static final int MAX_CHECKS_PER_EXPLANATION = 400;
+
+    private HermitCheck() {
+    }
+
+    public static void main(String[] args) {
+        List<File> files = new ArrayList<>();
+        List<OWLOntologyIRIMapper> mappers = new ArrayList<>();
+        int maxExplanations = 10;
+        for (int i = 0; i < args.length; i++) {
+            if (args[i].equals("--map") && i + 1 < args.length) {
+                String pair = args[++i];
+                int eq = pair.indexOf('=');
+                mappers.add(new SimpleIRIMapper(IRI.create(pair.substring(0, eq)),
+                        IRI.create(new File(pair.substring(eq + 1)).getAbsoluteFile())));
+            } else if (args[i].equals("--max-explanations") && i + 1 < args.length) {
+                maxExplanations = Integer.parseInt(args[++i]);
+            } else {
+                files.add(new File(args[i]));
+            }
+        }
+        try {
+            run(files, mappers, maxExplanations);
+        } catch (Exception error) {
+            System.out.println("{\"kind\":\"error\",\"message\":" + json(String.valueOf(error)) + "}");
+        }
+        System.out.flush();
+    }
+
+    private static void run(List<File> files, List<OWLOntologyIRIMapper> mappers, int maxExplanations)
+            throws Exception {
+        OWLOntologyManager manager = OWLManager.createOWLOntologyManager();
+        manager.clearIRIMappers();
+        manager.addIRIMapper(iri -> IRI.create(new File("/nonexistent-kcf-offline/" + Math.abs(iri.hashCode()))));
+        for (OWLOntologyIRIMapper mapper : mappers) {
+            manager.addIRIMapper(mapper);
+        }
+        manager.setSilentMissingImportsHandling(true);
+        Set<OWLAxiom> all = new LinkedHashSet<>();
+        for (File file : files) {
+            IRI document = IRI.create(file.getAbsoluteFile());
+            OWLOntology loaded = null;
+            for (OWLOntology known : manager.getOntologies()) {
+                if (document.equals(manager.getOntologyDocumentIRI(known))) {
+                    loaded = known;
+                }
+            }
+            if (loaded == null) {
+                loaded = manager.loadOntologyFromOntologyDocument(file.getAbsoluteFile());
+            }
+            for (OWLOntology ontology : manager.getImportsClosure(loaded)) {
+                all.addAll(ontology.getAxioms());
+            }
+        }
+        List<OWLAxiom> logical = new ArrayList<>();
+        for (OWLAxiom axiom : all) {
+            if (axiom.isLogicalAxiom()) {
+                logical.add(axiom);
+            }
+        }
+        logical.sort(Comparator.comparing(OWLAxiom::toString));
+        OWLOntologyManager scratch = OWLManager.createOWLOntologyManager();
+        boolean consistent = isConsistent(scratch, logical);
+        if (!consistent) {
+            List<OWLAxiom> why = explain(logical, subset -> !isConsistent(scratch, subset));
+            Set<String> individuals = new LinkedHashSet<>();
+            for (OWLAxiom axiom : why) {
+                for (OWLNamedIndividual individual : axiom.getIndividualsInSignature()) {
+                    individuals.add(individual.getIRI().toString());
+                }
+            }
+            System.out.println("{\"kind\":\"inconsistent\",\"explanation\":" + axiomList(why) + ",\"individuals\":"
+                    + stringList(individuals) + "}");
+        } else {
+            OWLOntology ontology = scratch.createOntology(new HashSet<>(logical));
+            Reasoner reasoner = new Reasoner(configuration(), ontology);
+            List<OWLClass> unsatisfiable = new ArrayList<>(reasoner.getUnsatisfiableClasses().getEntitiesMinusBottom());
+            reasoner.dispose();
+            scratch.removeOntology(ontology);
+            unsatisfiable.sort(Comparator.comparing(c -> c.getIRI().toString()));
+            int explained = 0;
+            for (OWLClass unsat : unsatisfiable) {
+                List<OWLAxiom> why = Collections.emptyList();
+                if (explained++ < maxExplanations) {
+                    why = explain(logical, subset -> !isSatisfiable(scratch, subset, unsat));
+                }
+                System.out.println("{\"kind\":\"unsatisfiable\",\"class\":" + json(unsat.getIRI().toString())
+                        + ",\"explanation\":" + axiomList(why) + "}");
+            }
+        }
+        System.out.println("{\"kind\":\"done\",\"consistent\":" + consistent + ",\"axioms\":" + logical.size()
+                + ",\"checks\":" + checks + "}");
+    }
+
+    private static Configuration configuration() {
+        Configuration configuration = new Configuration();
+        configuration.ignoreUnsupportedDatatypes = true;
+        configuration.throwInconsistentOntologyException = false;
+        return configuration;
+    }
+
+    private static boolean isConsistent(OWLOntologyManager scratch, List<OWLAxiom> axioms) {
+        checks++;
+        try {
+            OWLOntology ontology = scratch.createOntology(new HashSet<>(axioms));
+            Reasoner reasoner = new Reasoner(configuration(), ontology);
+            boolean result = reasoner.isConsistent();
+            reasoner.dispose();
+            scratch.removeOntology(ontology);
+            return result;
+        } catch (Exception error) {
+            throw new IllegalStateException(error);
+        }
+    }
+
+    private static boolean isSatisfiable(OWLOntologyManager scratch, List<OWLAxiom> axioms, OWLClass cls) {
+        checks++;
+        try {
+            OWLOntology ontology = scratch.createOntology(new HashSet<>(axioms));
+            Reasoner reasoner = new Reasoner(configuration(), ontology);
+            boolean result = !reasoner.isConsistent() || reasoner.isSatisfiable(cls);
+            reasoner.dispose();
+            scratch.removeOntology(ontology);
+            return result;
+        } catch (Exception error) {
+            throw new IllegalStateException(error);
+        }
+    }
+
+    /** One minimal subset of axioms for which bad holds (QuickXplain); empty if the budget runs out. */
+    private static List<OWLAxiom> explain(List<OWLAxiom> axioms, Predicate<List<OWLAxiom>> bad) {
+        int start = checks;
+        try {
+            return quickXplain(new ArrayList<>(), false, axioms, bad, start);
+        } catch (BudgetExceeded exceeded) {
+            return Collections.emptyList();
+        }
+    }
+
+    private static final class BudgetExceeded extends RuntimeException {
+        private static final long serialVersionUID = 1L;
+    }
+
+    private static List<OWLAxiom> quickXplain(List<OWLAxiom> background, boolean added, List<OWLAxiom> candidates,
+            Predicate<List<OWLAxiom>> bad, int start) {
+        if (checks - start > MAX_CHECKS_PER_EXPLANATION) {
+            throw new BudgetExceeded();
+        }
+        if (added && bad.test(background)) {
+            return new ArrayList<>();
+        }
+        if (candidates.size() == 1) {
+            return new ArrayList<>(candidates);
+        }
+        int half = candidates.size() / 2;
+        List<OWLAxiom> first = candidates.subList(0, half);
+        List<OWLAxiom> second = candidates.subList(half, candidates.size());
+        List<OWLAxiom> withFirst = new ArrayList<>(background);
+        withFirst.addAll(first);
+        List<OWLAxiom> fromSecond = quickXplain(withFirst, !first.isEmpty(), second, bad, start);
+        List<OWLAxiom> withSecond = new ArrayList<>(background);
+        withSecond.addAll(fromSecond);
+        List<OWLAxiom> fromFirst = quickXplain(withSecond, !fromSecond.isEmpty(), first, bad, start);
+        fromFirst.addAll(fromSecond);
+        return fromFirst;
+    }
+
+    private static String axiomList(List<OWLAxiom> axioms) {
+        List<String> texts = new ArrayList<>();
+        for (OWLAxiom axiom : axioms) {
+            texts.add(axiom.toString());
+        }
+        Collections.sort(texts);
+        return stringList(texts);
+    }
+
+    private static String stringList(Iterable<String> items) {
+        StringBuilder out = new StringBuilder("[");
+        for (String item : items) {
+            out.append(out.length() > 1 ? "," : "").append(json(item));
+        }
+        return out.append(']').toString();
+    }
+
+    static String json(String text) {
+        StringBuilder out = new StringBuilder("\"");
+        for (char c : text.toCharArray()) {
+            if (c == '"' || c == '\\') {
+                out.append('\\').append(c);
+            } else if (c == '\n') {
+                out.append("\\n");
+            } else if (c < 0x20) {
+                out.append(String.format("\\u%04x", (int) c));
+            } else {
+                out.append(c);
+            }
+        }
+        return out.append('"').toString();
+    }
+}

@@ -1,0 +1,184 @@
+/*
+ * kcf validate: OWL 2 DL profile check with the OWL API (the library Protégé is built on).
+ *
+ * Usage: java -cp <owlapi jars> ProfileCheck [--map IRI=PATH]... FILE...
+ *   Loads every FILE (Turtle, RDF/XML, OWL/XML, functional or Manchester syntax) with its imports resolved
+ *   through the --map pairs only (never the network: an import that is not mapped is skipped silently; kcf's
+ *   import check reports it), runs OWL2DLProfile over each ontology's imports closure and prints one JSON
+ *   object per line on stdout:
+ *     {"kind":"violation","file":...,"ontology":...,"type":...,"axiom":...,"entities":[...],"message":...}
+ *     {"kind":"parse-error","file":...,"line":N,"message":...}
+ *     {"kind":"ok","file":...,"ontology":...,"axioms":N}
+ * Exit status: 0 (the violations are data, not a failure), 3 on a usage error.
+ *
+ * Debian's libowlapi-java (OWL API 5.1.20) registers its parsers through rdf4j/Guice injection; without the
+ * full injection set OWLManager's parser list holds null entries, so the native parsers are registered here.
+ */
+
+import java.io.File;
+import java.util.ArrayList;
+import java.util.LinkedHashSet;
+import java.util.List;
+import java.util.Set;
+import java.util.regex.Matcher;
+import java.util.regex.Pattern;
+
+import org.semanticweb.owlapi.apibinding.OWLManager;
+import org.semanticweb.owlapi.functional.parser.OWLFunctionalSyntaxOWLParserFactory;
+import org.semanticweb.owlapi.io.FileDocumentSource;
+import org.semanticweb.owlapi.manchestersyntax.parser.ManchesterOWLSyntaxOntologyParserFactory;
+import org.semanticweb.owlapi.model.IRI;
+import org.semanticweb.owlapi.model.MissingImportHandlingStrategy;
+import org.semanticweb.owlapi.model.OWLAxiom;
+import org.semanticweb.owlapi.model.OWLEntity;
+import org.semanticweb.owlapi.model.OWLOntology;
+import org.semanticweb.owlapi.model.OWLOntologyIRIMapper;
+import org.semanticweb.owlapi.model.OWLOntologyLoaderConfiguration;
+import org.semanticweb.owlapi.model.OWLOntologyManager;
+import org.semanticweb.owlapi.owlxml.parser.OWLXMLParserFactory;
+import org.semanticweb.owlapi.profiles.OWL2DLProfile;
+import org.semanticweb.owlapi.profiles.OWLProfileReport;
+import org.semanticweb.owlapi.profiles.OWLProfileViolation;
+import org.semanticweb.owlapi.rdf.rdfxml.parser.RDFXMLParserFactory;
+import org.semanticweb.owlapi.rdf.turtle.parser.TurtleOntologyParserFactory;
+import org.semanticweb.owlapi.util.SimpleIRIMapper;
+
+public final class ProfileCheck {
+
+    private static final Pattern LINE = Pattern.compile("[Ll]ine[ :=]*(\\d+)");
+
+    private ProfileCheck() {
+    }
+
+    public static void main(String[] args) {
+        List<File> files = new ArrayList<>();
+        OWLOntologyManager manager = OWLManager.createOWLOntologyManager();
+        manager.getOntologyParsers().clear();
+        manager.getOntologyParsers().add(new TurtleOntologyParserFactory());
+        manager.getOntologyParsers().add(new RDFXMLParserFactory());
+        manager.getOntologyParsers().add(new OWLXMLParserFactory());
+        manager.getOntologyParsers().add(new OWLFunctionalSyntaxOWLParserFactory());
+        manager.getOntologyParsers().add(new ManchesterOWLSyntaxOntologyParserFactory());
+        manager.getIRIMappers().clear();
+        List<OWLOntologyIRIMapper> mappers = new ArrayList<>();
+        for (int i = 0; i < args.length; i++) {
+            if (args[i].equals("--map") && i + 1 < args.length) {
+                String pair = args[++i];
+                int eq = pair.indexOf('=');
+                if (eq < 0) {
+                    usage("--map wants IRI=PATH, got " + pair);
+                }
+                IRI iri = IRI.create(pair.substring(0, eq));
+                mappers.add(new SimpleIRIMapper(iri, IRI.create(new File(pair.substring(eq + 1)).getAbsoluteFile())));
+            } else {
+                files.add(new File(args[i]));
+            }
+        }
+        if (files.isEmpty()) {
+            usage("no ontology file given");
+        }
+        // Offline: any IRI that is not mapped goes to a file that does not exist (a silent missing import).
+        manager.getIRIMappers().add(iri -> IRI.create(new File("/nonexistent-kcf-offline/" + Math.abs(iri.hashCode()))));
+        for (OWLOntologyIRIMapper mapper : mappers) {
+            manager.getIRIMappers().add(mapper); // added last = consulted first
+        }
+        OWLOntologyLoaderConfiguration config = new OWLOntologyLoaderConfiguration()
+                .setMissingImportHandlingStrategy(MissingImportHandlingStrategy.SILENT)
+                .setReportStackTraces(false);
+        OWL2DLProfile profile = new OWL2DLProfile();
+        for (File file : files) {
+            check(manager, config, profile, file);
+        }
+        System.out.flush();
+    }
+
+    private static void check(OWLOntologyManager manager, OWLOntologyLoaderConfiguration config,
+            OWL2DLProfile profile, File file) {
+        OWLOntology ontology;
+        try {
+            IRI document = IRI.create(file.getAbsoluteFile());
+            ontology = manager.getOntology(document);
+            if (ontology == null) {
+                for (OWLOntology loaded : manager.getOntologies()) {
+                    if (document.equals(manager.getOntologyDocumentIRI(loaded))) {
+                        ontology = loaded;
+                    }
+                }
+            }
+            if (ontology == null) {
+                ontology = manager.loadOntologyFromOntologyDocument(new FileDocumentSource(file), config);
+            }
+        } catch (Exception error) {
+            String message = String.valueOf(error.getMessage());
+            Matcher line = LINE.matcher(message);
+            String firstLine = message.strip().split("\n")[0];
+            System.out.println("{\"kind\":\"parse-error\",\"file\":" + json(file.getPath()) + ",\"line\":"
+                    + (line.find() ? line.group(1) : "null") + ",\"message\":" + json(firstLine) + "}");
+            return;
+        }
+        String ontologyIri = ontology.getOntologyID().getOntologyIRI().map(IRI::toString).orElse("");
+        OWLProfileReport report = profile.checkOntology(ontology);
+        Set<String> seen = new LinkedHashSet<>();
+        for (OWLProfileViolation violation : report.getViolations()) {
+            OWLAxiom axiom = violation.getAxiom();
+            String axiomText = axiom == null ? "" : axiom.toString();
+            String message = violation.toString().strip().replace("\n", " ");
+            if (!seen.add(violation.getClass().getSimpleName() + "|" + axiomText + "|" + message)) {
+                continue;
+            }
+            Set<String> entities = new LinkedHashSet<>();
+            if (axiom != null) {
+                for (OWLEntity entity : axiom.getSignature()) {
+                    if (!entity.isBuiltIn()) {
+                        entities.add(entity.getIRI().toString());
+                    }
+                }
+            }
+            Object expression = violation.getExpression();
+            if (expression instanceof OWLEntity && !((OWLEntity) expression).isBuiltIn()) {
+                entities.add(((OWLEntity) expression).getIRI().toString());
+            } else if (expression instanceof IRI) {
+                entities.add(expression.toString());
+            }
+            System.out.println("{\"kind\":\"violation\",\"file\":" + json(file.getPath()) + ",\"ontology\":"
+                    + json(ontologyIri) + ",\"type\":" + json(violation.getClass().getSimpleName()) + ",\"axiom\":"
+                    + json(axiomText) + ",\"entities\":" + jsonList(entities) + ",\"message\":" + json(message) + "}");
+        }
+        System.out.println("{\"kind\":\"ok\",\"file\":" + json(file.getPath()) + ",\"ontology\":" + json(ontologyIri)
+                + ",\"axioms\":" + ontology.getAxiomCount() + "}");
+    }
+
+    private static void usage(String message) {
+        System.err.println("ProfileCheck: " + message);
+        System.err.println("usage: ProfileCheck [--map IRI=PATH]... FILE...");
+        System.exit(3);
+    }
+
+    static String jsonList(Set<String> items) {
+        StringBuilder out = new StringBuilder("[");
+        for (String item : items) {
+            out.append(out.length() > 1 ? "," : "").append(json(item));
+        }
+        return out.append(']').toString();
+    }
+
+    static String json(String text) {
+        StringBuilder out = new StringBuilder("\"");
+        for (char c : text.toCharArray()) {
+            switch (c) {
+                case '"': out.append("\\\""); break;
+                case '\\': out.append("\\\\"); break;
+                case '\n': out.append("\\n"); break;
+                case '\r': out.append("\\r"); break;
+                case '\t': out.append("\\t"); break;
+                default:
+                    if (c < 0x20) {
+                        out.append(String.format("\\u%04x", (int) c));
+                    } else {
+                        out.append(c);
+                    }
+            }
+        }
+        return out.append('"').toString();
+    }
+}
