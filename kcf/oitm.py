@@ -78,6 +78,7 @@ class KnowledgeBase:
         self.action_hierarchy = action_hierarchy
         self.state_hierarchy = state_hierarchy
         self._mappings: dict[tuple[str, str, str, str], Mapping] = {}
+        self._rows: dict[tuple[str, str, str], list[dict]] = {}
 
     def agent(self, name: str) -> AgentType:
         """The agent type called ``name``; UnknownNameError listing the known names otherwise."""
@@ -115,17 +116,53 @@ class KnowledgeBase:
             self._mappings[key] = self._resolve(*key)
         return self._mappings[key]
 
+    def resolve_all(self) -> dict[tuple[str, str, str, str], Mapping]:
+        """Every mapping: all (source agent, target agent, source task, target task) combinations.
+
+        Runs each mapping query once, unbound, for all pairs (a few seconds in all, instead of about half a
+        second per pair and query), and caches the results, so later :meth:`resolve` calls are free.
+        """
+        for query, source_key, target_key, iris in (
+            (
+                "action_mapping",
+                "sourceAgent",
+                "targetAgent",
+                [agent.iri for agent in self.agent_types.values()],
+            ),
+            ("state_mapping", "sourceTask", "targetTask", [task.iri for task in self.tasks.values()]),
+        ):
+            grouped: dict[tuple[str, str, str], list[dict]] = {
+                (query, source, target): [] for source in iris for target in iris
+            }
+            for row in rows(self.graph, query):
+                grouped.setdefault((query, str(row[source_key]), str(row[target_key])), []).append(row)
+            self._rows.update(grouped)
+        return {
+            (source, target, source_task, target_task): self.resolve(source, target, source_task, target_task)
+            for source in self.agent_types
+            for target in self.agent_types
+            for source_task in self.tasks
+            for target_task in self.tasks
+        }
+
+    def _query_rows(
+        self, query: str, source_key: str, target_key: str, source: str, target: str
+    ) -> list[dict]:
+        """The rows of a mapping query for one (source, target) pair, bound with initBindings, cached."""
+        key = (query, source, target)
+        if key not in self._rows:
+            self._rows[key] = rows(
+                self.graph, query, {source_key: URIRef(source), target_key: URIRef(target)}
+            )
+        return self._rows[key]
+
     def _resolve(self, source_agent: str, target_agent: str, source_task: str, target_task: str) -> Mapping:
         source, target = self.agent(source_agent), self.agent(target_agent)
         source_spec, target_spec = self.task(source_task), self.task(target_task)
-        found = rows(
-            self.graph,
-            "action_mapping",
-            {"sourceAgent": URIRef(source.iri), "targetAgent": URIRef(target.iri)},
-        )
+        found = self._query_rows("action_mapping", "sourceAgent", "targetAgent", source.iri, target.iri)
         source_index = {action.iri: action.index for action in source.actions}
         action_matches, action_warnings = _matches(
-            [(action.iri, action.name) for action in target.actions],
+            [(action.iri, action.name, action.classes) for action in target.actions],
             source_index,
             found,
             "targetAction",
@@ -134,14 +171,12 @@ class KnowledgeBase:
             f"{target.name} action",
             f"any action of {source.name}",
         )
-        found = rows(
-            self.graph,
-            "state_mapping",
-            {"sourceTask": URIRef(source_spec.iri), "targetTask": URIRef(target_spec.iri)},
+        found = self._query_rows(
+            "state_mapping", "sourceTask", "targetTask", source_spec.iri, target_spec.iri
         )
         slot_index = {slot.iri: slot.index for slot in source_spec.slots}
         slot_matches, slot_warnings = _matches(
-            [(slot.iri, slot.name) for slot in target_spec.slots],
+            [(slot.iri, slot.name, slot.classes) for slot in target_spec.slots],
             slot_index,
             found,
             "targetSlot",
@@ -168,7 +203,7 @@ class KnowledgeBase:
 
 
 def _matches(
-    targets: Sequence[tuple[str, str]],
+    targets: Sequence[tuple[str, str, tuple[str, ...]]],
     source_index: dict[str, int],
     found: list[dict],
     target_key: str,
@@ -177,27 +212,41 @@ def _matches(
     target_what: str,
     source_what: str,
 ) -> tuple[tuple[Match, ...], list[str]]:
-    """One :class:`Match` per target element (in index order) from the rows of a mapping query."""
+    """One :class:`Match` per target element (iri, name, classes; in index order) from a mapping query's rows.
+
+    An element that meets itself (self-transfer) is at the instance level: one below its most specific class.
+    """
     matches: list[Match] = []
     warnings: list[str] = []
-    for iri, name in targets:
+    top = f"kcf:{local_name(hierarchy.top)}"
+    for iri, name, classes in targets:
+        instance_level = 1 + max((hierarchy.level(c) or 0 for c in classes), default=0)
+
+        def level_of(node: str, iri: str = iri, instance_level: int = instance_level) -> int | None:
+            return instance_level if node == iri else hierarchy.level(node)
+
         mine = [row for row in found if str(row[target_key]) == iri and str(row[source_key]) in source_index]
         sources = sorted({str(row[source_key]) for row in mine}, key=lambda source: source_index[source])
-        meets = sorted({str(row["meetClass"]) for row in mine}, key=lambda c: (-(hierarchy.level(c) or 0), c))
+        meets = sorted({str(row["meetClass"]) for row in mine}, key=lambda c: (-(level_of(c) or 0), c))
         if not sources:
             warnings.append(
-                f"{target_what} {name} shares no class below kcf:{local_name(hierarchy.top)} with "
-                f"{source_what}: no knowledge is transferred for it"
+                f"{target_what} {name} shares no class below {top} with {source_what}: "
+                "no knowledge is transferred for it"
             )
             matches.append(Match(target=name, sources=(), meet_classes=(), level=None, weights=()))
             continue
-        levels = [hierarchy.level(c) for c in meets]
+        level = max((lvl for lvl in map(level_of, meets) if lvl is not None), default=None)
+        if level == 1:
+            warnings.append(
+                f"{target_what} {name} meets {source_what} only at the top class {top}: it receives the "
+                f"mean of {len(sources)} source values; give it a more specific class"
+            )
         matches.append(
             Match(
                 target=name,
                 sources=tuple(local_name(source) for source in sources),
                 meet_classes=tuple(local_name(c) for c in meets),
-                level=max((level for level in levels if level is not None), default=None),
+                level=level,
                 weights=tuple(1.0 / len(sources) for _ in sources),
             )
         )
