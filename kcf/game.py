@@ -290,8 +290,9 @@ class PursuitGame:
 
         ``random``, or ``flee`` with no hunter in sight: all its actions. ``flee`` with one seen hunter: the
         moves that maximise the squared Euclidean distance to it. With several: the "escape" moves, which
-        increase the distance to the nearest seen hunter; if none does, those that maximise it. Moves off the
-        grid are never considered; with ``choose_free`` neither are moves that would be blocked.
+        increase the distance to the nearest seen hunter; if none does, those that maximise it. A move is
+        judged by the cell it aims at: with ``stay`` the prey ignores walls and agents (a blocked choice then
+        fails and it stays), with ``choose_free`` it only considers moves that would succeed.
         """
         prey = self.rules.prey_index
         actions = self.rules.agents[prey].actions
@@ -308,8 +309,6 @@ class PursuitGame:
         options = []
         for spec in actions:
             target = (x + spec.dx, y + spec.dy)
-            if not self.inside(target):
-                continue
             if self.rules.prey_choose_free and self.move_result(prey, spec.index) != target:
                 continue
             options.append((spec.index, nearest(target), (spec.dx, spec.dy) != (0, 0)))
@@ -325,6 +324,18 @@ class PursuitGame:
         """The prey's action for one uniform draw in [0, 1)."""
         candidates = self.prey_candidates()
         return candidates[int(uniform * len(candidates))]
+
+    def play_round(self, hunter_actions: Sequence[int], prey_uniform: float) -> bool:
+        """One step: every hunter's action in agent order, then the prey's; returns whether it is captured.
+
+        With ``capture_check = after_each_move`` the round stops at the first move that captures.
+        """
+        for hunter, action in enumerate(hunter_actions):
+            self.move(hunter, action)
+            if self.rules.capture_each_move and self.captured():
+                return True
+        self.move(self.rules.prey_index, self.prey_action(prey_uniform))
+        return self.captured()
 
     def render(self) -> str:
         """The grid as text, front row on top: ``1``.. hunters, ``P`` prey, ``.`` empty."""

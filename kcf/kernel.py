@@ -106,10 +106,10 @@ def _prey_options(
     n_options = 0
     for a in range(agents_int[prey, 0]):
         tx, ty = x + moves[0, prey, a], y + moves[1, prey, a]
-        if tx < 0 or ty < 0 or tx >= n or ty >= n:
-            continue
-        if choose_free and _move_result(prey, a, pos, occ, n, moves, all_or_nothing) != tx * n + ty:
-            continue
+        if choose_free:
+            inside = 0 <= tx < n and 0 <= ty < n
+            if not inside or _move_result(prey, a, pos, occ, n, moves, all_or_nothing) != tx * n + ty:
+                continue
         cand[n_options] = a
         dist[n_options] = _nearest(tx, ty, pos, seen, n_seen)
         n_options += 1

@@ -1,0 +1,185 @@
+"""The learning API (kcf.learner): results users rely on, learning progress, and bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from sim_specs import COMBOS_3V1_TO_2V1, H1_TO_H2, agent, identity_mapping, mapping, task
+
+from kcf.config import GameConfig, LearningConfig
+from kcf.errors import ConfigError, KnowledgeError, MappingError, UnknownNameError
+from kcf.learner import HunterSetup, TransferSource, learn, simulate
+
+CALIBRATED = GameConfig.preset("calibrated")
+
+
+def pair(*sources_per_hunter, names=("hunter1", "hunter2")):
+    sources = list(sources_per_hunter) + [()] * (len(names) - len(sources_per_hunter))
+    return [HunterSetup(agent(name), tuple(s)) for name, s in zip(names, sources, strict=True)]
+
+
+def test_result_shapes_and_counts():
+    result = learn(
+        task(2), pair(names=("hunter1", "hunter3")), agent("prey"), CALIBRATED, LearningConfig(), 50, 0
+    )
+    assert result.steps.shape == (50,) and result.steps.dtype == np.int64
+    assert (result.steps >= 1).all()
+    assert [t.shape for t in result.q_tables] == [(49 * 50 * 50, 5), (49 * 50 * 50, 6)]
+    assert all(t.dtype == np.float32 for t in result.q_tables)
+    # capture checked at the end of the round: every step is one turn of each hunter
+    assert result.agent_steps == 2 * int(result.steps.sum())
+    assert result.capped == 0 and result.elapsed_s > 0
+
+
+def test_capped_episodes_are_counted():
+    result = learn(task(2), pair(), agent("prey"), GameConfig(step_cap=5), LearningConfig(), 30, 0)
+    assert result.steps.max() <= 5
+    assert result.capped == int((result.steps == 5).sum()) > 0
+
+
+def test_learning_shortens_episodes_on_2v1():
+    result = learn(task(2), pair(), agent("prey"), CALIBRATED, LearningConfig(), 2000, 0)
+    first, last = result.steps[:200].mean(), result.steps[-200:].mean()
+    # random hunters need about 300 steps here; after 2000 episodes the hunters are well below that
+    assert last < 0.75 * first, (first, last)
+
+
+def test_self_transfer_helps_at_the_start():
+    source = learn(task(2), pair(), agent("prey"), CALIBRATED, LearningConfig(), 2000, 0).q_tables
+    plain = learn(task(2), pair(), agent("prey"), CALIBRATED, LearningConfig(), 200, 5)
+    hunters = pair(
+        [TransferSource(source[0], identity_mapping("hunter1"))],
+        [TransferSource(source[1], identity_mapping("hunter2"))],
+    )
+    reused = learn(task(2), hunters, agent("prey"), CALIBRATED, LearningConfig(), 200, 5)
+    assert reused.steps.mean() < 0.75 * plain.steps.mean()
+
+
+def test_the_source_table_is_not_modified():
+    source = learn(task(2), pair(), agent("prey"), CALIBRATED, LearningConfig(), 100, 0).q_tables[0]
+    before = source.copy()
+    learn(
+        task(2),
+        pair([TransferSource(source, identity_mapping("hunter1"))]),
+        agent("prey"),
+        CALIBRATED,
+        LearningConfig(),
+        100,
+        1,
+    )
+    np.testing.assert_array_equal(source, before)
+
+
+def zeros(n_slots=3, n_actions=5, n=7):
+    cells = n * n
+    return np.zeros((cells * (cells + 1) ** (n_slots - 1), n_actions), dtype=np.float32)
+
+
+@pytest.mark.parametrize("tau", [0.0, 1.0, -0.2, 1.5])
+def test_tau_outside_the_open_unit_interval(tau):
+    hunters = pair([TransferSource(zeros(), identity_mapping("hunter1"), tau)])
+    with pytest.raises(ConfigError, match="must lie in"):
+        learn(task(2), hunters, agent("prey"), CALIBRATED, LearningConfig(), 1, 0)
+
+
+def test_taus_of_several_sources_must_sum_below_one():
+    sources = [TransferSource(zeros(), identity_mapping("hunter1"), 0.5)] * 2
+    with pytest.raises(ConfigError, match="sum to 1"):
+        learn(task(2), pair(sources), agent("prey"), CALIBRATED, LearningConfig(), 1, 0)
+
+
+def test_a_source_table_of_the_wrong_shape():
+    hunters = pair([TransferSource(zeros(n=5), identity_mapping("hunter1"))])
+    with pytest.raises(KnowledgeError, match=r"shape \(16900, 5\); the mapping needs \(122500, >= 5\)"):
+        learn(task(2), hunters, agent("prey"), CALIBRATED, LearningConfig(), 1, 0)
+    few_actions = pair([TransferSource(zeros(n_actions=3), identity_mapping("hunter1"))])
+    with pytest.raises(KnowledgeError, match="hunter1"):
+        learn(task(2), few_actions, agent("prey"), CALIBRATED, LearningConfig(), 1, 0)
+
+
+def test_a_mapping_for_another_agent_or_task():
+    wrong_agent = pair([TransferSource(zeros(), mapping("hunter1", "hunter2", H1_TO_H2))])
+    with pytest.raises(MappingError, match="targets hunter2/2v1, not hunter1/2v1"):
+        learn(task(2), wrong_agent, agent("prey"), CALIBRATED, LearningConfig(), 1, 0)
+    chi = mapping("hunter1", "hunter1", [[a] for a in range(5)], "2v1", "3v1", COMBOS_3V1_TO_2V1)
+    wrong_task = pair([TransferSource(zeros(), chi)])
+    with pytest.raises(MappingError, match="not hunter1/2v1"):
+        learn(task(2), wrong_task, agent("prey"), CALIBRATED, LearningConfig(), 1, 0)
+
+
+def test_a_3v1_mapping_onto_a_2v1_source_runs():
+    chi = mapping("hunter1", "hunter1", [[a] for a in range(5)], "2v1", "3v1", COMBOS_3V1_TO_2V1)
+    game = GameConfig.preset("calibrated", grid_size=4)
+    hunters = [
+        HunterSetup(agent("hunter1"), (TransferSource(zeros(n=4), chi),)),
+        HunterSetup(agent("hunter2")),
+        HunterSetup(agent("hunter3")),
+    ]
+    result = learn(task(3), hunters, agent("prey"), game, LearningConfig(), 20, 0)
+    assert result.steps.shape == (20,)
+
+
+@pytest.fixture(scope="module")
+def kb():
+    from kcf.oitm import load_knowledge_base
+
+    return load_knowledge_base()
+
+
+def test_simulate_from_names(kb):
+    result = simulate(task="2v1", hunters=("hunter1", "hunter2"), episodes=30, seed=3, game=CALIBRATED, kb=kb)
+    again = learn(
+        kb.task("2v1"),
+        [HunterSetup(kb.agent("hunter1")), HunterSetup(kb.agent("hunter2"))],
+        kb.agent("prey"),
+        CALIBRATED,
+        LearningConfig(),
+        30,
+        3,
+    )
+    np.testing.assert_array_equal(result.steps, again.steps)
+
+
+def test_the_ontology_agents_behave_like_the_hand_made_ones(kb):
+    from_ontology = simulate(
+        task="3v1",
+        hunters=("hunter1", "hunter2", "hunter3"),
+        episodes=20,
+        seed=9,
+        game=GameConfig.preset("calibrated", grid_size=4),
+        kb=kb,
+    )
+    by_hand = learn(
+        task(3),
+        pair(names=("hunter1", "hunter2", "hunter3")),
+        agent("prey"),
+        GameConfig.preset("calibrated", grid_size=4),
+        LearningConfig(),
+        20,
+        9,
+    )
+    np.testing.assert_array_equal(from_ontology.steps, by_hand.steps)
+
+
+def test_transfer_with_a_resolved_mapping(kb):
+    source = simulate(episodes=200, seed=1, game=CALIBRATED, kb=kb).q_tables
+    chi = kb.resolve("hunter1", "hunter2", "2v1", "2v1")
+    hunters = [
+        HunterSetup(kb.agent("hunter2"), (TransferSource(source[0], chi),)),
+        HunterSetup(kb.agent("hunter3")),
+    ]
+    result = learn(kb.task("2v1"), hunters, kb.agent("prey"), CALIBRATED, LearningConfig(), 20, 0)
+    assert result.steps.shape == (20,)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"), [({"hunters": ("hunter1", "hunter9")}, "hunter9"), ({"task": "5v1"}, "5v1")]
+)
+def test_unknown_names(kb, kwargs, name):
+    with pytest.raises(UnknownNameError, match=name):
+        simulate(episodes=1, kb=kb, **kwargs)
+
+
+def test_wrong_number_of_hunters_for_the_task(kb):
+    with pytest.raises(ConfigError, match="has 3 hunters, got 2"):
+        simulate(task="3v1", hunters=("hunter1", "hunter2"), episodes=1, kb=kb)
