@@ -1,0 +1,229 @@
+"""``kcf run``, ``kcf report`` and ``kcf reproduce``: transfer experiments from YAML, reports, the paper.
+
+>>> parser = __import__("argparse").ArgumentParser()
+>>> sub = parser.add_subparsers()
+>>> register(sub)
+>>> parser.parse_args(["run", "x.yaml", "--seeds", "3"]).seeds
+3
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from kcf.errors import ConfigError, ExitStatus
+from kcf.paths import EXPERIMENT_DIR
+
+PAPER_EXPERIMENTS = ("self_transfer", "different_action_space", "different_state_space", "heterogeneous")
+QUICK = {"seeds": 2, "episodes": 300, "source_episodes": 1000, "window": 50}
+
+
+class RichProgress:
+    """A rich progress bar: runs and episodes done, elapsed and remaining time (stderr)."""
+
+    def __init__(self, enabled: bool = True) -> None:
+        self.enabled = enabled
+        self._progress: Any = None
+        self._task: Any = None
+        self._runs = 0
+        self._total_runs = 0
+
+    def __enter__(self) -> RichProgress:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._progress is not None:
+            self._progress.stop()
+
+    def start(self, total_runs: int, total_episodes: int) -> None:
+        if not self.enabled or total_runs == 0:
+            return
+        from rich.console import Console
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
+
+        self._total_runs = total_runs
+        self._progress = Progress(
+            TextColumn("{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("episodes"),
+            TextColumn("[dim]{task.fields[runs]}"),
+            TimeElapsedColumn(),
+            TextColumn("left"),
+            TimeRemainingColumn(),
+            console=Console(stderr=True),
+        )
+        self._progress.start()
+        self._task = self._progress.add_task("learning", total=total_episodes, runs=f"runs 0/{total_runs}")
+
+    def advance(self, label: str, episodes: int) -> None:
+        if self._progress is None:
+            return
+        self._runs += 1
+        runs = f"runs {self._runs}/{self._total_runs} (last: {label})"
+        self._progress.update(self._task, advance=episodes, runs=runs)
+
+
+def _positive(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def _add_execution(parser: argparse.ArgumentParser) -> None:
+    """Options shared by ``run`` and ``reproduce``."""
+    parser.add_argument("--seeds", type=_positive, help="number of seeds (overrides the file)")
+    parser.add_argument("--episodes", type=_positive, help="target episodes per run (overrides the file)")
+    parser.add_argument(
+        "--source-episodes", type=_positive, help="source-task episodes (default: the file's)"
+    )
+    parser.add_argument(
+        "--jobs", type=_positive, default=os.cpu_count() or 1, help="parallel runs (default: cores)"
+    )
+    parser.add_argument("--backend", choices=("local", "ray"), default="local", help="where runs execute")
+    parser.add_argument("--address", help="Ray cluster address (default: a local instance on 127.0.0.1)")
+    parser.add_argument(
+        "--knowledge", type=Path, help="knowledge store (default: knowledge/ beside the runs)"
+    )
+    parser.add_argument("--resume", action="store_true", help="continue an interrupted run in --out")
+    parser.add_argument("--force", action="store_true", help="delete a previous run in --out and start over")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def register(subparsers: Any) -> None:
+    """Add ``run``, ``report`` and ``reproduce`` to the ``kcf`` command."""
+    run = subparsers.add_parser("run", help="run a transfer experiment from a YAML file")
+    run.add_argument("file", type=Path, help="experiment file, e.g. experiments/heterogeneous.yaml")
+    run.add_argument("--out", type=Path, help="run directory (default: runs/<experiment name>)")
+    run.add_argument(
+        "--dry-run", action="store_true", help="print the resolved plan and mapping tables, run nothing"
+    )
+    run.add_argument("--no-report", action="store_true", help="write curves and metrics but no report")
+    _add_execution(run)
+    run.set_defaults(handler=run_command)
+
+    report = subparsers.add_parser("report", help="write report.md/.html and figures for run directories")
+    report.add_argument("runs", nargs="+", type=Path, help="run directories (or a directory holding several)")
+    report.add_argument(
+        "--out", type=Path, help="where to write (default: the run dir or their common parent)"
+    )
+    report.set_defaults(handler=report_command)
+
+    reproduce = subparsers.add_parser(
+        "reproduce", help="run the paper's four conditions and compare with Table II"
+    )
+    reproduce.add_argument("--quick", action="store_true", help="a small budget (2 seeds, 300 episodes)")
+    reproduce.add_argument(
+        "--preset", choices=("text", "calibrated"), default="calibrated", help="game rules"
+    )
+    reproduce.add_argument(
+        "--out", type=Path, help="root directory (default: runs/reproduce-<preset>[-quick])"
+    )
+    _add_execution(reproduce)
+    reproduce.set_defaults(handler=reproduce_command)
+
+
+def _execute(loaded: list[Any], run_paths: list[Path], args: argparse.Namespace, report: bool) -> list[Path]:
+    from kcf.experiment import load_plans
+    from kcf.runner import run_experiments
+
+    plans = load_plans(loaded)
+    with RichProgress(enabled=not args.quiet and sys.stderr.isatty()) as progress:
+        return run_experiments(
+            plans,
+            run_paths,
+            knowledge_root=args.knowledge,
+            backend=args.backend,
+            jobs=args.jobs,
+            address=args.address,
+            resume=args.resume,
+            force=args.force,
+            progress=progress,
+            report=report,
+        )
+
+
+def _overridden(path: Path, args: argparse.Namespace, **extra: Any) -> Any:
+    from kcf.schema import load_experiment, with_overrides
+
+    return with_overrides(
+        load_experiment(path),
+        seeds=args.seeds,
+        episodes=args.episodes,
+        source_episodes=args.source_episodes,
+        **extra,
+    )
+
+
+def run_command(args: argparse.Namespace) -> ExitStatus:
+    """``kcf run FILE``: validate, plan, then learn (or with --dry-run, print the plan)."""
+    from kcf.experiment import format_plan, load_plans
+
+    if args.resume and args.force:
+        raise ConfigError("--resume and --force exclude each other", element="--resume")
+    loaded = _overridden(args.file, args)
+    if args.dry_run:
+        print(format_plan(load_plans([loaded])[0]))
+        return ExitStatus.OK
+    out = args.out or Path("runs") / loaded.config.name
+    started = time.perf_counter()
+    (path,) = _execute([loaded], [out], args, report=not args.no_report)
+    print(f"{loaded.config.name}: done in {time.perf_counter() - started:.1f} s; results in {path}")
+    _print_metrics(path)
+    return ExitStatus.OK
+
+
+def _print_metrics(path: Path) -> None:
+    import json
+
+    metrics = json.loads((path / "metrics.json").read_text(encoding="utf-8"))
+    for name, values in metrics.items():
+        parts = [f"{key} {values[key]['mean']:.2f}" for key in ("JS", "RJS", "DCS", "RDCS")]
+        print(f"  {name}: " + ", ".join(parts))
+
+
+def report_command(args: argparse.Namespace) -> ExitStatus:
+    """``kcf report RUN_DIR...``."""
+    from kcf.report import write_report
+
+    written = write_report(args.runs, args.out)
+    print(f"wrote {written[0]} and {written[1]} ({len(written) - 2} figures)")
+    return ExitStatus.OK
+
+
+def reproduce_command(args: argparse.Namespace) -> ExitStatus:
+    """``kcf reproduce``: the four conditions of Table I sharing their source runs, then the report."""
+    from kcf.report import write_report
+
+    if args.resume and args.force:
+        raise ConfigError("--resume and --force exclude each other", element="--resume")
+    if args.quick:
+        args.seeds = args.seeds or QUICK["seeds"]
+        args.episodes = args.episodes or QUICK["episodes"]
+        args.source_episodes = args.source_episodes or QUICK["source_episodes"]
+    extra = {"game_preset": args.preset, "window": QUICK["window"] if args.quick else None}
+    loaded = [_overridden(EXPERIMENT_DIR / f"{name}.yaml", args, **extra) for name in PAPER_EXPERIMENTS]
+    root = args.out or Path("runs") / f"reproduce-{args.preset}{'-quick' if args.quick else ''}"
+    started = time.perf_counter()
+    paths = _execute(loaded, [root / item.config.name for item in loaded], args, report=True)
+    written = write_report(paths, root)
+    print(
+        f"reproduce ({args.preset}{', quick' if args.quick else ''}): {time.perf_counter() - started:.1f} s; "
+        f"report {written[0]}"
+    )
+    for path in paths:
+        _print_metrics(path)
+    return ExitStatus.OK

@@ -1,0 +1,269 @@
+"""The run directory of one experiment (condition): snapshot, per-seed results, curves and metrics.
+
+Layout (see docs/experiments.md)::
+
+    RUN_DIR/run.json          marker: kcf version, the run's identity hash (resume checks it)
+    RUN_DIR/config.yaml       the resolved experiment config (source included)
+    RUN_DIR/plan.json         teams, seeds and derived run seeds, every direction's mapping tables
+    RUN_DIR/mappings.json     the mapping tables alone
+    RUN_DIR/versions.json     Python and package versions
+    RUN_DIR/seeds/<arm>-<seed>.npz   one learning run's curve, written atomically when it finishes
+    RUN_DIR/curves.csv        long format: condition, arm, seed, episode, steps (episodes from 1)
+    RUN_DIR/metrics.json      per condition: JS, RJS, DCS, RDCS, Taylor & Stone metrics, capped episodes
+
+Every file is written to a temporary file beside it and moved into place with ``os.replace``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import platform
+import shutil
+import tempfile
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from numpy.typing import NDArray
+
+from kcf import __version__
+from kcf.errors import ConfigError
+from kcf.experiment import ARMS, Arm, ExperimentPlan, plan_summary
+from kcf.knowledge import code_fingerprint, content_key
+from kcf.metrics import MetricOptions, condition_metrics, pooled_ratios, threshold_for
+
+PACKAGES = (
+    "numpy",
+    "numba",
+    "pydantic",
+    "pyyaml",
+    "rdflib",
+    "owlrl",
+    "owlready2",
+    "matplotlib",
+    "rich",
+    "ray",
+)
+OUTPUT_FILES = ("curves.csv", "metrics.json", "report.md", "report.html")
+
+
+def write_atomic(path: Path, write: Callable[[Any], None], *, binary: bool = False) -> None:
+    """Call ``write(file)`` on a temporary file beside ``path``, then move it into place."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(handle, "wb" if binary else "w", **({} if binary else {"encoding": "utf-8"})) as file:
+            write(file)
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+
+
+def write_text(path: Path, text: str) -> None:
+    write_atomic(path, lambda file: file.write(text))
+
+
+def write_json(path: Path, data: Any) -> None:
+    write_text(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
+
+
+def package_versions() -> dict[str, str]:
+    """Python, kcf and the installed versions of the packages results depend on."""
+    versions = {"python": platform.python_version(), "kcf": __version__, "platform": platform.platform()}
+    for name in PACKAGES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            continue
+    return versions
+
+
+@dataclass(frozen=True)
+class SeedResult:
+    """One finished target learning run."""
+
+    arm: Arm
+    seed: int
+    run_seed: int
+    steps: NDArray[np.int64]
+    capped: int
+    elapsed_s: float
+    agent_steps: int
+
+
+def run_identity(plan: ExperimentPlan) -> str:
+    """Hash of what the results depend on, except the seed list (a resumed run may add seeds)."""
+    config = plan.config.model_dump(mode="json", exclude={"seeds"})
+    summary = plan_summary(plan)
+    summary.pop("seeds")
+    return content_key({"config": config, "plan": summary, "kcf": __version__, "code": code_fingerprint()})
+
+
+class RunDirectory:
+    """One condition's run directory (see the module docstring)."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+
+    @property
+    def seeds_dir(self) -> Path:
+        return self.path / "seeds"
+
+    def seed_path(self, arm: Arm, seed: int) -> Path:
+        return self.seeds_dir / f"{arm}-{seed}.npz"
+
+    def has_seed(self, arm: Arm, seed: int) -> bool:
+        return self.seed_path(arm, seed).is_file()
+
+    def prepare(self, plan: ExperimentPlan, *, resume: bool = False, force: bool = False) -> None:
+        """Create the directory and its snapshot; an existing run is refused unless ``resume`` or ``force``.
+
+        ``resume`` continues a run of the same experiment (same identity; the seed list may grow);
+        ``force`` deletes the previous results first.
+        """
+        marker = self.path / "run.json"
+        identity = run_identity(plan)
+        if marker.is_file():
+            previous = json.loads(marker.read_text(encoding="utf-8")).get("identity")
+            if force:
+                self.clear()
+            elif not resume:
+                raise ConfigError(
+                    "the run directory already holds a run",
+                    file=str(self.path),
+                    hint="use --resume to continue it, --force to start over, or --out for another directory",
+                )
+            elif previous != identity:
+                raise ConfigError(
+                    "cannot resume: the run directory holds a run of a different experiment "
+                    "(its config, mappings or the simulator code changed)",
+                    file=str(self.path),
+                    hint="use --force to start over, or --out for another directory",
+                )
+        elif self.path.exists() and any(self.path.iterdir()):
+            raise ConfigError(
+                "the directory exists and is not a kcf run directory",
+                file=str(self.path),
+                hint="choose another --out",
+            )
+        self.seeds_dir.mkdir(parents=True, exist_ok=True)
+        self._write_snapshot(plan, identity)
+
+    def clear(self) -> None:
+        """Delete this run's results (only the files kcf writes)."""
+        shutil.rmtree(self.seeds_dir, ignore_errors=True)
+        shutil.rmtree(self.path / "figures", ignore_errors=True)
+        for name in OUTPUT_FILES:
+            (self.path / name).unlink(missing_ok=True)
+
+    def _write_snapshot(self, plan: ExperimentPlan, identity: str) -> None:
+        summary = plan_summary(plan)
+        config = plan.config.model_dump(mode="json")
+        write_text(self.path / "config.yaml", yaml.safe_dump(config, sort_keys=False))
+        write_json(self.path / "plan.json", summary)
+        write_json(self.path / "mappings.json", [d["mapping"] for d in summary["directions"]])
+        write_json(self.path / "versions.json", package_versions())
+        write_json(self.path / "run.json", {"kcf": __version__, "identity": identity, "name": plan.name})
+
+    def write_seed(self, result: SeedResult) -> None:
+        """Store one finished run atomically (``seeds/<arm>-<seed>.npz``)."""
+
+        def save(file: Any) -> None:
+            np.savez(
+                file,
+                steps=np.asarray(result.steps, dtype=np.int64),
+                capped=result.capped,
+                run_seed=np.uint64(result.run_seed),
+                elapsed_s=result.elapsed_s,
+                agent_steps=result.agent_steps,
+            )
+
+        write_atomic(self.seed_path(result.arm, result.seed), save, binary=True)
+
+    def read_seed(self, arm: Arm, seed: int) -> SeedResult:
+        path = self.seed_path(arm, seed)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                return SeedResult(
+                    arm,
+                    seed,
+                    int(data["run_seed"]),
+                    data["steps"].astype(np.int64),
+                    int(data["capped"]),
+                    float(data["elapsed_s"]),
+                    int(data["agent_steps"]),
+                )
+        except (OSError, KeyError, ValueError) as err:
+            raise ConfigError(f"cannot read a seed result: {err}", file=str(path)) from None
+
+    def missing(self, seeds: Sequence[int]) -> list[tuple[Arm, int]]:
+        return [(arm, seed) for seed in seeds for arm in ARMS if not self.has_seed(arm, seed)]
+
+    def finalize(self, plan: ExperimentPlan) -> dict[str, Any]:
+        """Write ``curves.csv`` and ``metrics.json`` from the seed results; returns the metrics."""
+        missing = self.missing(plan.seeds)
+        if missing:
+            raise ConfigError(
+                f"{len(missing)} seed results are missing, e.g. {missing[0]}",
+                file=str(self.path),
+                hint="run again with --resume",
+            )
+        results = {arm: [self.read_seed(arm, seed) for seed in plan.seeds] for arm in ARMS}
+        write_atomic(self.path / "curves.csv", lambda file: file.write(curves_csv(plan.name, results)))
+        metrics = {plan.name: summarize(plan, results)}
+        write_json(self.path / "metrics.json", metrics)
+        return metrics
+
+
+def curves_csv(condition: str, results: dict[Arm, list[SeedResult]]) -> str:
+    """The long-format table ``condition, arm, seed, episode, steps`` (episodes from 1)."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(["condition", "arm", "seed", "episode", "steps"])
+    for arm in ARMS:
+        for result in results[arm]:
+            for episode, steps in enumerate(result.steps.tolist(), start=1):
+                writer.writerow((condition, arm, result.seed, episode, steps))
+    return buffer.getvalue()
+
+
+def summarize(plan: ExperimentPlan, results: dict[Arm, list[SeedResult]]) -> dict[str, Any]:
+    """Metrics of one condition (JSON-ready): estimates, pooled ratios, capped episodes, options."""
+    config = plan.config
+    options = MetricOptions(
+        config.window,
+        config.metrics.confidence,
+        config.metrics.threshold_steps,
+        config.metrics.threshold_factor,
+    )
+    with_curves = [r.steps for r in results["with_transfer"]]
+    without_curves = [r.steps for r in results["without_transfer"]]
+    estimates = condition_metrics(with_curves, without_curves, options)
+    return {
+        **{name: estimate.to_json() for name, estimate in estimates.items()},
+        "pooled": pooled_ratios(with_curves, without_curves, config.window),
+        "capped": {arm: [r.capped for r in results[arm]] for arm in ARMS},
+        "step_cap": config.game.step_cap,
+        "threshold_steps": threshold_for(without_curves, options),
+        "window": config.window,
+        "confidence": config.metrics.confidence,
+        "episodes": config.episodes,
+        "seeds": list(plan.seeds),
+        "paper_row": config.paper_row,
+        "game_preset": config.game_preset,
+        "elapsed_s": {arm: sum(r.elapsed_s for r in results[arm]) for arm in ARMS},
+    }
+
+
+def load_curves(run_dir: Path, seeds: Sequence[int]) -> dict[Arm, NDArray[np.int64]]:
+    """Per arm, a ``(n_seeds, episodes)`` array of the seed results in ``run_dir``."""
+    directory = RunDirectory(run_dir)
+    return {arm: np.stack([directory.read_seed(arm, seed).steps for seed in seeds]) for arm in ARMS}

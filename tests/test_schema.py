@@ -1,0 +1,186 @@
+"""Experiment-file validation, one error at a time: each names the file, the key path and the line."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from kcf.errors import ConfigError
+from kcf.experiment import build_plan
+from kcf.oitm import load_knowledge_base
+from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR
+from kcf.schema import load_experiment, parse_experiment, with_overrides
+
+# A valid experiment; the tests below break one line of it at a time. Line numbers matter: see the asserts.
+VALID = f"""\
+name: demo
+source: {EXPERIMENT_DIR / "source_2v1.yaml"}
+target:
+  task: 3v1
+  hunters: [hunter1, hunter2, hunter3]
+transfer:
+  - {{target: 0, source: 1}}
+  - {{target: 1, source: 0}}
+learning: {{alpha: 0.1, tau: 0.5}}
+episodes: 200
+seeds: 2
+window: 100
+game:
+  preset: calibrated
+reasoner: owlrl
+ontology: {ONTOLOGY_DIR}
+"""
+
+
+@pytest.fixture(scope="module")
+def kb():
+    return load_knowledge_base(ONTOLOGY_DIR)
+
+
+def write(tmp_path: Path, text: str, name: str = "demo.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def error_of(tmp_path: Path, text: str, kb=None) -> ConfigError:
+    path = write(tmp_path, text)
+    with pytest.raises(ConfigError) as caught:
+        loaded = load_experiment(path)
+        build_plan(loaded, kb)
+    return caught.value
+
+
+def test_the_valid_experiment_loads_with_its_values(tmp_path: Path, kb) -> None:
+    loaded = load_experiment(write(tmp_path, VALID))
+    config = loaded.config
+    assert config.target.hunters == ["hunter1", "hunter2", "hunter3"]
+    assert config.source.name == "source_2v1" and config.source.hunters == ["hunter1", "hunter2"]
+    assert config.seed_values == (0, 1)
+    assert config.game.adjacency == 4 and config.game_preset == "calibrated"  # the calibrated preset
+    assert config.learning.gamma == 0.99  # unset: the paper's default
+    assert config.source_episodes == 200  # the source inherits the experiment's episodes
+    plan = build_plan(loaded, kb)
+    assert [(d.target_position, d.source_position) for d in plan.directions] == [(0, 1), (1, 0)]
+    assert plan.directions[0].mapping.target_agent == "hunter1"
+    assert plan.directions[0].mapping.source_agent == "hunter2"
+
+
+def test_unknown_top_level_key_suggests_the_near_match(tmp_path: Path) -> None:
+    error = error_of(tmp_path, VALID.replace("episodes: 200", "episode: 200"))
+    assert error.file == str(tmp_path / "demo.yaml") and error.line == 10
+    assert error.element == "episode" and "did you mean 'episodes'" in error.message
+
+
+def test_unknown_nested_key_names_the_key_path(tmp_path: Path) -> None:
+    error = error_of(tmp_path, VALID.replace("alpha: 0.1", "alfa: 0.1"))
+    assert (error.element, error.line) == ("learning.alfa", 9)
+    assert "did you mean 'alpha'" in error.message
+
+
+def test_unknown_game_rule_beside_the_preset_suggests_the_rule(tmp_path: Path) -> None:
+    error = error_of(tmp_path, VALID.replace("  preset: calibrated", "  preset: calibrated\n  adjacenci: 4"))
+    assert (error.element, error.line) == ("game.adjacenci", 15)
+    assert "did you mean 'adjacency'" in error.message
+
+
+def test_unknown_preset_lists_the_known_ones(tmp_path: Path) -> None:
+    error = error_of(tmp_path, VALID.replace("preset: calibrated", "preset: paper"))
+    assert (error.element, error.line) == ("game.preset", 14)
+    assert "calibrated" in error.message and "text" in error.message
+
+
+def test_wrong_type_names_the_key_and_line(tmp_path: Path) -> None:
+    error = error_of(tmp_path, VALID.replace("episodes: 200", "episodes: many"))
+    assert (error.element, error.line) == ("episodes", 10)
+    assert "integer" in error.message
+
+
+def test_a_list_given_as_a_string_is_a_type_error(tmp_path: Path) -> None:
+    error = error_of(tmp_path, VALID.replace("[hunter1, hunter2, hunter3]", "hunter1"))
+    assert (error.element, error.line) == ("target.hunters", 5)
+    assert "list" in error.message
+
+
+def test_out_of_range_value_is_an_error(tmp_path: Path) -> None:
+    error = error_of(tmp_path, VALID.replace("tau: 0.5", "tau: 1.5"))
+    assert (error.element, error.line) == ("learning.tau", 9)
+
+
+def test_window_longer_than_the_episodes_is_an_error(tmp_path: Path) -> None:
+    error = error_of(tmp_path, VALID.replace("episodes: 200", "episodes: 50"))
+    assert (error.element, error.line) == ("window", 12)
+    assert "longer than the curve" in error.message
+
+
+def test_direction_to_a_missing_target_position(tmp_path: Path) -> None:
+    error = error_of(tmp_path, VALID.replace("{target: 1, source: 0}", "{target: 3, source: 0}"))
+    assert (error.element, error.line) == ("transfer.1.target", 8)
+    assert "out of range" in error.message
+
+
+def test_direction_from_a_missing_source_position(tmp_path: Path) -> None:
+    error = error_of(tmp_path, VALID.replace("{target: 1, source: 0}", "{target: 1, source: 2}"))
+    assert (error.element, error.line) == ("transfer.1.source", 8)
+
+
+def test_unknown_agent_is_checked_against_the_ontology(tmp_path: Path, kb) -> None:
+    error = error_of(tmp_path, VALID.replace("hunter2, hunter3]", "hunter9, hunter3]"), kb)
+    assert (error.element, error.line) == ("target.hunters.1", 5)
+    assert "unknown agent type 'hunter9'" in error.message and "hunter3" in error.message
+
+
+def test_unknown_task_is_checked_against_the_ontology(tmp_path: Path, kb) -> None:
+    error = error_of(tmp_path, VALID.replace("task: 3v1", "task: 4v1"), kb)
+    assert (error.element, error.line) == ("target.task", 4)
+    assert "unknown task '4v1'" in error.message and "2v1" in error.message
+
+
+def test_hunter_count_must_fit_the_task(tmp_path: Path, kb) -> None:
+    error = error_of(tmp_path, VALID.replace("task: 3v1", "task: 2v1"), kb)
+    assert error.element == "target.hunters" and "2 hunters" in error.message
+
+
+def test_an_error_in_a_referenced_source_file_names_that_file(tmp_path: Path, kb) -> None:
+    source = write(tmp_path, "task: 2v1\nhunters: [hunter1, hunterX]\n", "my_source.yaml")
+    error = error_of(tmp_path, VALID.replace(str(EXPERIMENT_DIR / "source_2v1.yaml"), str(source)), kb)
+    assert (error.file, error.element, error.line) == (str(source), "hunters.1", 2)
+
+
+def test_a_missing_source_file_is_an_error(tmp_path: Path) -> None:
+    error = error_of(tmp_path, VALID.replace(str(EXPERIMENT_DIR / "source_2v1.yaml"), "nowhere.yaml"))
+    assert error.element == "source" and "not found" in error.message
+
+
+def test_a_mapping_with_gaps_is_refused_unless_allowed(tmp_path: Path) -> None:
+    # Without reasoning, hunter 2's diagonal classes (defined, not asserted) sit nowhere in the action
+    # hierarchy: hunter2 <- hunter1 leaves its four diagonal moves without a source action.
+    no_reasoning = VALID.replace("reasoner: owlrl", "reasoner: none")
+    kb_none = load_knowledge_base(ONTOLOGY_DIR, reasoner="none")
+    with pytest.raises(ConfigError) as caught:
+        build_plan(load_experiment(write(tmp_path, no_reasoning)), kb_none)
+    assert (caught.value.element, caught.value.line) == ("transfer.1", 8)  # hunter2 <- hunter1
+    assert "gaps" in caught.value.message and "hunter2_upper_right" in caught.value.message
+    allowed = build_plan(load_experiment(write(tmp_path, no_reasoning + "allow_gaps: true\n")), kb_none)
+    assert [m.sources for m in allowed.directions[1].mapping.action_matches][0] == ()
+
+
+def test_invalid_yaml_reports_the_line(tmp_path: Path) -> None:
+    error = error_of(tmp_path, VALID.replace("transfer:\n", "transfer: [\n"))
+    assert error.line is not None and error.message.startswith("invalid YAML")
+
+
+def test_overrides_are_validated_too(tmp_path: Path) -> None:
+    loaded = load_experiment(write(tmp_path, VALID))
+    assert with_overrides(loaded, seeds=5, episodes=300).config.seed_values == (0, 1, 2, 3, 4)
+    with pytest.raises(ConfigError, match="longer than the curve"):
+        with_overrides(loaded, episodes=10)
+    preset = with_overrides(loaded, game_preset="text").config
+    assert preset.game.prey_policy == "flee" and preset.source_game.prey_policy == "flee"
+
+
+def test_seed_lists_must_be_distinct(tmp_path: Path) -> None:
+    error = error_of(tmp_path, VALID.replace("seeds: 2", "seeds: [3, 3]"))
+    assert (error.element, error.line) == ("seeds", 11)
+    assert parse_experiment(VALID.replace("seeds: 2", "seeds: [7, 3]")).config.seed_values == (7, 3)
