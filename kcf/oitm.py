@@ -86,7 +86,10 @@ class KnowledgeBase:
             return self.agent_types[name]
         except KeyError:
             raise UnknownNameError(
-                "agent type", name, list(self.agent_types), file=str(self.ontologies.root)
+                "agent type",
+                name,
+                list(self.agent_types),
+                hint=f"agent types are the kcf:agentName values in {self.ontologies.directory}",
             ) from None
 
     def task(self, name: str) -> TaskSpec:
@@ -94,7 +97,12 @@ class KnowledgeBase:
         try:
             return self.tasks[name]
         except KeyError:
-            raise UnknownNameError("task", name, list(self.tasks), file=str(self.ontologies.root)) from None
+            raise UnknownNameError(
+                "task",
+                name,
+                list(self.tasks),
+                hint=f"tasks are the kcf:taskName values in {self.ontologies.directory}",
+            ) from None
 
     def resolve(
         self, source_agent: str, target_agent: str, source_task: str = "2v1", target_task: str | None = None

@@ -109,7 +109,7 @@ def load_query(name_or_path: str | Path, query_dir: Path | None = None) -> Loade
 
 def _guess_line(text: str, message: str) -> int | None:
     """The first line of ``text`` containing the prefixed name an rdflib message complains about, if any."""
-    match = re.search(r"[Pp]refix[^'\"]*['\"]([\w-]*)['\"]", message)
+    match = re.search(r"[Pp]refix\s*:?\s*['\"]?([\w-]+)", message)
     if not match:
         return None
     for number, line in enumerate(text.splitlines(), start=1):

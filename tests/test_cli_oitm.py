@@ -1,0 +1,190 @@
+"""``kcf agents``, ``kcf resolve`` and ``kcf query``, run in-process through kcf.cli.main."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from kcf.cli import main
+from kcf.paths import ONTOLOGY_DIR
+
+
+def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    status = main(list(argv))
+    captured = capsys.readouterr()
+    return status, captured.out, captured.err
+
+
+def test_agents_json_lists_actions_with_displacements_and_classes(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, _ = run(capsys, "agents", "--json")
+    assert status == 0
+    agents = {agent["name"]: agent for agent in json.loads(out)}
+    assert sorted(agents) == ["hunter1", "hunter2", "hunter3", "prey"]
+    assert (agents["hunter1"]["role"], agents["prey"]["role"]) == ("hunter", "prey")
+    assert (agents["hunter1"]["sight_metric"], agents["hunter1"]["sight_radius"]) == ("manhattan", 3)
+    long_right = agents["hunter3"]["actions"][1]
+    assert (long_right["index"], long_right["name"], long_right["dx"], long_right["dy"]) == (
+        1,
+        "hunter3_long_right",
+        2,
+        0,
+    )
+    assert long_right["classes"][0] == "MoveRight"
+    assert agents["hunter2"]["actions"][0]["classes"][:3] == ["MoveFrontRight", "MoveFront", "MoveRight"]
+
+
+def test_agents_table(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, _ = run(capsys, "agents")
+    assert status == 0
+    assert "hunter3 (hunter; sight chebyshev <= 4)" in out and "hunter3_long_left" in out and "-2" in out
+
+
+def test_resolve_prints_the_table_with_meeting_classes(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, _ = run(
+        capsys,
+        "resolve",
+        "--source",
+        "hunter1",
+        "--target",
+        "hunter3",
+        "--source-task",
+        "2v1",
+        "--target-task",
+        "3v1",
+    )
+    assert status == 0
+    lines = out.splitlines()
+    long_right = next(line for line in lines if "hunter3_long_right" in line)
+    assert "hunter1_right" in long_right and "MoveRight" in long_right and "3" in long_right
+    third = next(line for line in lines if "s3v1_third_hunter" in line)
+    assert "s2v1_second_hunter" in third and "CooperativeAgentCoordinates" in third
+    assert "[[0, 1, 3], [0, 2, 3]]" in out and "warning" not in out
+
+
+def test_resolve_json_has_the_compiled_arrays(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, _ = run(capsys, "resolve", "--source", "hunter1", "--target", "hunter2", "--json")
+    assert status == 0
+    mapping = json.loads(out)
+    assert (mapping["source_task"], mapping["target_task"], mapping["reasoner"]) == ("2v1", "2v1", "owlrl")
+    assert mapping["action_sources"] == [[0, 2], [1, 2], [1, 3], [0, 3], [4, -1]]
+    assert mapping["action_matches"][0]["sources"] == ["hunter1_front", "hunter1_right"]
+    assert mapping["state_combos"] == [[0, 1, 2]] and mapping["warnings"] == []
+
+
+def test_resolve_without_reasoning_warns(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, _ = run(
+        capsys, "resolve", "--source", "hunter1", "--target", "hunter2", "--reasoner", "none"
+    )
+    assert status == 0
+    assert out.count("warning: hunter2 action hunter2_") == 4 and "no transfer" in out
+
+
+def test_resolve_unknown_agent_lists_known_names(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, err = run(capsys, "resolve", "--source", "hunter1", "--target", "hunter9")
+    assert status == 2 and out == ""
+    assert "unknown agent type 'hunter9'" in err and "hunter1, hunter2, hunter3, prey" in err
+    assert "Traceback" not in err
+
+
+def test_resolve_unknown_task(capsys: pytest.CaptureFixture[str]) -> None:
+    status, _, err = run(
+        capsys, "resolve", "--source", "hunter1", "--target", "hunter1", "--target-task", "9v9"
+    )
+    assert status == 2 and "unknown task '9v9'" in err and "2v1, 3v1" in err
+
+
+def test_resolve_on_an_edited_copy(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    directory = tmp_path / "ontologies"
+    shutil.copytree(ONTOLOGY_DIR, directory)
+    agents = directory / "agents.ttl"
+    agents.write_text(agents.read_text().replace('kcf:agentName "hunter3"', 'kcf:agentName "scout"'))
+    status, out, _ = run(
+        capsys,
+        "resolve",
+        "--ontologies",
+        str(directory),
+        "--source",
+        "hunter1",
+        "--target",
+        "scout",
+        "--json",
+    )
+    assert status == 0 and json.loads(out)["target_agent"] == "scout"
+
+
+def test_query_binds_names_curies_and_prints_csv(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, _ = run(
+        capsys,
+        "query",
+        "queries/action_mapping.rq",
+        "--bind",
+        "source=hunter2",
+        "--bind",
+        "targetAgent=agt:hunter3",
+        "--csv",
+    )
+    assert status == 0
+    table = list(csv.DictReader(io.StringIO(out)))
+    pairs = {(row["targetAction"], row["sourceAction"]) for row in table}
+    assert pairs == {
+        ("act:hunter3_long_front", "act:hunter2_upper_right"),
+        ("act:hunter3_long_front", "act:hunter2_upper_left"),
+        ("act:hunter3_long_right", "act:hunter2_upper_right"),
+        ("act:hunter3_long_right", "act:hunter2_lower_right"),
+        ("act:hunter3_lower_right", "act:hunter2_lower_right"),
+        ("act:hunter3_lower_left", "act:hunter2_lower_left"),
+        ("act:hunter3_long_left", "act:hunter2_lower_left"),
+        ("act:hunter3_long_left", "act:hunter2_upper_left"),
+        ("act:hunter3_stop", "act:hunter2_stop"),
+    }
+    assert {row["meetClass"] for row in table if row["targetAction"] == "act:hunter3_lower_left"} == {
+        "act:MoveBackLeft"
+    }
+
+
+def test_query_by_name_with_full_iri_and_json(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, _ = run(
+        capsys, "query", "agent_actions", "--bind", "agent=<https://w3id.org/kcf/agents#prey>", "--json"
+    )
+    assert status == 0
+    solutions = json.loads(out)
+    assert [row["actionIndex"] for row in solutions] == [0, 1, 2, 3, 4]
+    assert solutions[2]["action"] == "https://w3id.org/kcf/actions#prey_right" and solutions[2]["dx"] == 1
+
+
+def test_query_table_output(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, _ = run(capsys, "query", "task_slots", "--bind", "task=3v1")
+    assert status == 0 and "4 solution(s)" in out and "st:s3v1_third_hunter" in out
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["query", "queries/action_mapping.rq", "--bind", "nothing=hunter1"], "no such variable"),
+        (["query", "queries/action_mapping.rq", "--bind", "hunter1"], "NAME=VALUE"),
+        (["query", "no_such_query"], "known: action_mapping"),
+    ],
+)
+def test_query_usage_errors(capsys: pytest.CaptureFixture[str], argv: list[str], needle: str) -> None:
+    status, _, err = run(capsys, *argv)
+    assert status == 2 and needle in err and "Traceback" not in err
+
+
+def test_query_syntax_error_names_file_and_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "mine.rq"
+    path.write_text("SELECT ?agent\nWHERE {\n  ?agent kcf:agentName ?name .\n  FILTER (?name = \n}\n")
+    status, _, err = run(capsys, "query", str(path))
+    assert status == 2 and f"{path}:4:" in err  # the FILTER that starts on line 4 is never closed
+
+
+def test_ontology_syntax_error_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    directory = tmp_path / "ontologies"
+    shutil.copytree(ONTOLOGY_DIR, directory)
+    (directory / "states.ttl").write_text("@prefix kcf: <https://w3id.org/kcf/core#> .\nkcf:a kcf:b \n")
+    status, _, err = run(capsys, "agents", "--ontologies", str(directory))
+    assert status == 2 and "states.ttl:" in err and "syntax error" in err

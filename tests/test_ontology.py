@@ -1,0 +1,265 @@
+"""The shipped ontologies (OWL 2 DL hygiene, offline imports, consistency) and the errors on broken copies."""
+
+from __future__ import annotations
+
+import shutil
+from io import BytesIO
+from pathlib import Path
+
+import owlready2
+import pytest
+from rdflib import BNode, Graph, Literal, Namespace, URIRef
+from rdflib.namespace import OWL, RDF, RDFS
+
+from kcf.errors import OntologyError, QueryError
+from kcf.oitm import load_knowledge_base
+from kcf.ontology import load_ontologies, read_catalog
+from kcf.paths import ONTOLOGY_DIR
+from kcf.reasoning import ClassHierarchy, close_graph
+from kcf.sparql import load_query
+
+KCF = Namespace("https://w3id.org/kcf/core#")
+ACT = Namespace("https://w3id.org/kcf/actions#")
+AGT = Namespace("https://w3id.org/kcf/agents#")
+ST = Namespace("https://w3id.org/kcf/states#")
+FILES = ["core.ttl", "actions.ttl", "states.ttl", "agents.ttl", "kcf.ttl"]
+ENTITY_TYPES = (
+    OWL.Class,
+    OWL.ObjectProperty,
+    OWL.DatatypeProperty,
+    OWL.AnnotationProperty,
+    OWL.NamedIndividual,
+)
+
+
+@pytest.fixture(scope="module")
+def merged() -> Graph:
+    return load_ontologies().merged
+
+
+@pytest.mark.parametrize("name", FILES)
+def test_each_file_parses_and_declares_a_versioned_ontology(name: str) -> None:
+    graph = Graph().parse(ONTOLOGY_DIR / name, format="turtle")
+    ontologies = list(graph.subjects(RDF.type, OWL.Ontology))
+    assert len(ontologies) == 1
+    version = graph.value(ontologies[0], OWL.versionIRI)
+    assert (
+        version is not None and str(version).startswith(str(ontologies[0])) and str(version).endswith("0.1.0")
+    )
+    assert graph.value(ontologies[0], RDFS.label) and graph.value(ontologies[0], RDFS.comment)
+
+
+def test_catalog_maps_every_import_to_a_local_file() -> None:
+    catalog = read_catalog(ONTOLOGY_DIR / "catalog-v001.xml")
+    assert {path.name for path in catalog.values()} == set(FILES)
+    for name in FILES:
+        graph = Graph().parse(ONTOLOGY_DIR / name, format="turtle")
+        for imported in graph.objects(None, OWL.imports):
+            assert str(imported) in catalog and catalog[str(imported)].is_file()
+    ontologies = load_ontologies()
+    assert {path.name for path in ontologies.graphs} == set(FILES)
+
+
+def test_every_kcf_entity_is_declared_labelled_and_commented(merged: Graph) -> None:
+    namespaces = tuple(str(ns) for ns in (KCF, ACT, AGT, ST))
+    used = {
+        term
+        for triple in merged
+        for term in triple
+        if isinstance(term, URIRef) and str(term).startswith(namespaces)
+    }
+    assert len(used) > 60
+    for term in used:
+        types = set(merged.objects(term, RDF.type))
+        assert types & set(ENTITY_TYPES), f"{term} is not declared"
+        assert merged.value(term, RDFS.label) is not None, f"{term} has no rdfs:label"
+        assert merged.value(term, RDFS.comment) is not None, f"{term} has no rdfs:comment"
+
+
+def test_diagonal_classes_are_defined_not_placed(merged: Graph) -> None:
+    for diagonal in (ACT.MoveFrontRight, ACT.MoveBackRight, ACT.MoveBackLeft, ACT.MoveFrontLeft):
+        assert (diagonal, RDFS.subClassOf, None) not in merged  # only a reasoner places them
+        definition = merged.value(diagonal, OWL.equivalentClass)
+        assert isinstance(definition, BNode) and merged.value(definition, OWL.intersectionOf) is not None
+
+
+def test_owlready2_loads_it_and_hermit_finds_it_consistent(merged: Graph) -> None:
+    without_imports = Graph()
+    for triple in merged:
+        if triple[1] != OWL.imports:
+            without_imports.add(triple)
+    world = owlready2.World()
+    ontology = world.get_ontology("http://kcf/test").load(
+        fileobj=BytesIO(without_imports.serialize(format="nt", encoding="utf-8")), format="ntriples"
+    )
+    assert ontology.search_one(iri=str(AGT.hunter3)) is not None
+    owlready2.sync_reasoner(world, infer_property_values=False, debug=0)  # raises if inconsistent
+    assert set(world.inconsistent_classes()) == set()
+    front_right = world[str(ACT.MoveFrontRight)]
+    assert {world[str(ACT.MoveFront)], world[str(ACT.MoveRight)]} <= set(front_right.is_a)
+    world.close()
+
+
+def test_owlrl_closure_places_the_diagonals_and_none_does_not(merged: Graph) -> None:
+    assert (ACT.MoveFrontRight, RDFS.subClassOf, ACT.MoveRight) in close_graph(merged, "owlrl")
+    assert (ACT.hunter2_upper_right, RDF.type, ACT.MoveFront) in close_graph(merged, "owlrl")
+    assert (ACT.hunter2_upper_right, RDF.type, ACT.MoveFront) not in close_graph(merged, "none")
+
+
+def test_class_hierarchy_levels_on_an_equivalence_cycle() -> None:
+    # A and B are equivalent (subclass of each other): same level; C below both
+    hierarchy = ClassHierarchy.from_pairs("T", [("A", "T"), ("A", "B"), ("B", "A"), ("B", "T"), ("C", "A")])
+    assert (hierarchy.level("A"), hierarchy.level("B"), hierarchy.level("C")) == (2, 2, 3)
+
+
+# ---- broken copies -------------------------------------------------------------------------------
+
+
+@pytest.fixture
+def copy(tmp_path: Path) -> Path:
+    target = tmp_path / "ontologies"
+    shutil.copytree(ONTOLOGY_DIR, target)
+    return target
+
+
+def _edit(path: Path, add: list[tuple] = (), remove: list[tuple] = ()) -> None:
+    graph = Graph().parse(path, format="turtle")
+    for triple in remove:
+        graph.remove(triple)
+    for triple in add:
+        graph.add(triple)
+    graph.serialize(path, format="turtle")
+
+
+def _error(directory: Path, reasoner: str = "owlrl") -> OntologyError:
+    with pytest.raises(OntologyError) as caught:
+        load_knowledge_base(directory, reasoner)  # type: ignore[arg-type]
+    return caught.value
+
+
+def test_syntax_error_names_file_and_line(copy: Path) -> None:
+    path = copy / "agents.ttl"
+    lines = path.read_text().splitlines()
+    number = next(i for i, line in enumerate(lines, start=1) if 'kcf:agentName "hunter2"' in line)
+    lines[number - 1] = '    kcf:agentName "hunter2 ;'  # unterminated string
+    path.write_text("\n".join(lines) + "\n")
+    error = _error(copy)
+    assert error.file == str(path) and error.line == number
+    assert f"agents.ttl:{number}:" in str(error) and "syntax error" in str(error)
+
+
+def test_missing_import_names_the_iri_and_the_catalog(copy: Path) -> None:
+    catalog = copy / "catalog-v001.xml"
+    catalog.write_text(
+        "\n".join(line for line in catalog.read_text().splitlines() if "states.ttl" not in line)
+    )
+    error = _error(copy)
+    assert "https://w3id.org/kcf/states" in str(error) and str(catalog) in str(error)
+    assert error.element == "https://w3id.org/kcf/states" and error.hint and "<uri name=" in error.hint
+
+
+def test_catalog_entry_to_a_missing_file(copy: Path) -> None:
+    (copy / "states.ttl").unlink()
+    error = _error(copy)
+    assert "states.ttl" in str(error) and "does not exist" in str(error)
+
+
+def test_missing_catalog(copy: Path) -> None:
+    (copy / "catalog-v001.xml").unlink()
+    assert "catalog not found" in str(_error(copy))
+
+
+def test_action_without_class_names_it_and_its_file(copy: Path) -> None:
+    _edit(copy / "actions.ttl", remove=[(ACT.hunter3_long_right, RDF.type, ACT.MoveRight)])
+    error = _error(copy)
+    assert error.element == "hunter3_long_right" and error.file == str(copy / "actions.ttl")
+    assert "has no class" in str(error)
+
+
+@pytest.mark.parametrize(
+    ("edit", "element", "needle"),
+    [
+        ({"remove": [(ACT.hunter1_back, KCF.dx, None)]}, "hunter1_back", "missing kcf:dx"),
+        ({"remove": [(ACT.prey_stop, KCF.actionIndex, None)]}, "prey_stop", "missing kcf:actionIndex"),
+        (
+            {
+                "remove": [(ACT.hunter3_stop, KCF.actionIndex, None)],
+                "add": [(ACT.hunter3_stop, KCF.actionIndex, Literal(7))],
+            },
+            "hunter3",
+            "[0, 1, 2, 3, 4, 7]",
+        ),
+        (
+            {
+                "remove": [(ACT.hunter2_stop, KCF.actionIndex, None)],
+                "add": [(ACT.hunter2_stop, KCF.actionIndex, Literal(0))],
+            },
+            "hunter2",
+            "without duplicates or gaps",
+        ),
+        (
+            {
+                "remove": [(ACT.hunter1_left, KCF.dy, None)],
+                "add": [(ACT.hunter1_left, KCF.dy, Literal("up"))],
+            },
+            "hunter1_left",
+            "kcf:dy must be an integer",
+        ),
+    ],
+    ids=["missing-dx", "missing-index", "gapped-indices", "duplicate-indices", "non-integer-dy"],
+)
+def test_actions_the_simulator_cannot_use(copy: Path, edit: dict, element: str, needle: str) -> None:
+    _edit(copy / "actions.ttl", **edit)
+    error = _error(copy)
+    assert error.element == element and needle in str(error)
+    assert error.file in (str(copy / "actions.ttl"), str(copy / "agents.ttl"))
+
+
+def test_unknown_sight_metric(copy: Path) -> None:
+    _edit(
+        copy / "agents.ttl",
+        remove=[(AGT.hunter2, KCF.sightMetric, None)],
+        add=[(AGT.hunter2, KCF.sightMetric, Literal("hexagonal"))],
+    )
+    error = _error(copy)
+    assert error.element == "hunter2" and error.file == str(copy / "agents.ttl")
+    assert "hexagonal" in str(error) and "chebyshev" in str(error)
+
+
+def test_task_slots_must_match_its_counts(copy: Path) -> None:
+    _edit(
+        copy / "states.ttl",
+        remove=[(ST.task3v1, KCF.hunterCount, None)],
+        add=[(ST.task3v1, KCF.hunterCount, Literal(4))],
+    )
+    error = _error(copy)
+    assert error.element == "task3v1" and error.file == str(copy / "states.ttl")
+    assert "expects 3 hunter slot(s)" in str(error)
+
+
+@pytest.mark.parametrize("reasoner", ["owlrl", "hermit"])
+def test_inconsistent_ontology_is_reported(copy: Path, reasoner: str) -> None:
+    # act:MoveFront and act:MoveBack are disjoint: an action cannot be both
+    _edit(copy / "actions.ttl", add=[(ACT.hunter1_front, RDF.type, ACT.MoveBack)])
+    error = _error(copy, reasoner)
+    assert "inconsistent" in str(error)
+
+
+def test_query_syntax_error_names_file_and_line(tmp_path: Path) -> None:
+    path = tmp_path / "broken.rq"
+    path.write_text(
+        "# lists actions\nSELECT ?action\nWHERE {\n  ?agent kcf:hasAction ?action\n  FILTER (?action = )\n}\n"
+    )
+    with pytest.raises(QueryError) as caught:
+        load_query(path)
+    assert caught.value.file == str(path) and caught.value.line == 5
+    path.write_text("SELECT ?x\nWHERE {\n  ?x nope:thing ?y\n}\n")
+    with pytest.raises(QueryError) as caught:
+        load_query(path)
+    assert caught.value.line == 3 and "nope" in str(caught.value)
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in (ONTOLOGY_DIR.parent / "queries").glob("*.rq")))
+def test_every_shipped_query_parses(name: str) -> None:
+    if name != "prefixes":
+        assert load_query(name).variables
