@@ -72,18 +72,15 @@ def integers(graph: Graph, node: object, prop: URIRef) -> list[int | None]:
 
 
 def single_int(report: Reporter, graph: Graph, node: object, prop: URIRef, what: str) -> int | None:
+    """The one integer value of ``prop`` on ``node``; a missing value is reported here, several values or a
+    non-integer by the SHACL shapes (KCF-SHACL), so one fault gives one finding."""
     values = integers(graph, node, prop)
     if not values:
         report.error(node, f"{report.name(node)} has no {report.name(prop)} ({what})")
-    elif len(values) > 1:
-        report.error(
-            node, f"{report.name(node)} has {len(values)} values of {report.name(prop)}; it needs one"
-        )
-    elif values[0] is None or values[0] < 0:
-        report.error(node, f"{report.name(node)}: {report.name(prop)} must be a non-negative integer")
-    else:
-        return values[0]
-    return None
+        return None
+    if len(values) > 1 or values[0] is None or values[0] < 0:
+        return None
+    return values[0]
 
 
 def check_numbering(report: Reporter, owner: object, numbers: dict[object, int], what: str) -> None:
@@ -119,22 +116,17 @@ def check_agent_actions(graph: Graph, locator: Locator) -> list[Finding]:
     names: dict[str, list[str]] = {}
     for agent in sorted(agent_types(graph)):
         agent_names = [str(n) for n in graph.objects(agent, KCF.agentName)]
-        if len(agent_names) != 1:
+        if not agent_names:
             report.error(
-                agent, f"{report.name(agent)} needs exactly one kcf:agentName, has {len(agent_names)}"
+                agent, f"{report.name(agent)} has no kcf:agentName (its name in YAML and on the CLI)"
             )
         for name in agent_names:
             names.setdefault(name, []).append(report.name(agent))
-        roles = {c for c in graph.objects(agent, RDF.type) if c in (KCF.HunterType, KCF.PreyType)}
-        if len(roles) != 1:
-            report.error(
-                agent, f"{report.name(agent)} must be typed by exactly one of kcf:HunterType, kcf:PreyType"
-            )
-        metrics = [str(m) for m in graph.objects(agent, KCF.sightMetric)]
-        if len(metrics) != 1 or metrics[0] not in SIGHT_METRICS:
-            report.error(
-                agent, f"{report.name(agent)} needs one kcf:sightMetric among {', '.join(SIGHT_METRICS)}"
-            )
+        if not any(c in (KCF.HunterType, KCF.PreyType) for c in graph.objects(agent, RDF.type)):
+            # typed by both is a clash of disjoint classes: the reasoner reports it (KCF-INCONSISTENT)
+            report.error(agent, f"{report.name(agent)} is typed by neither kcf:HunterType nor kcf:PreyType")
+        if not list(graph.objects(agent, KCF.sightMetric)):
+            report.error(agent, f"{report.name(agent)} has no kcf:sightMetric ({', '.join(SIGHT_METRICS)})")
         single_int(report, graph, agent, KCF.sightRadius, "sight radius in cells")
         actions = sorted(graph.objects(agent, KCF.hasAction))
         if not actions:
@@ -169,8 +161,8 @@ def check_slots(graph: Graph, locator: Locator) -> list[Finding]:
     """KCF-SLOTS: every task observes itself (slot 0), each other hunter and each prey, numbered 0..n-1."""
     report = Reporter("KCF-SLOTS", locator)
     for task in sorted(tasks(graph)):
-        if len(list(graph.objects(task, KCF.taskName))) != 1:
-            report.error(task, f"{report.name(task)} needs exactly one kcf:taskName")
+        if not list(graph.objects(task, KCF.taskName)):
+            report.error(task, f"{report.name(task)} has no kcf:taskName (its name in YAML)")
         hunters = single_int(report, graph, task, KCF.hunterCount, "number of hunters")
         prey = single_int(report, graph, task, KCF.preyCount, "number of prey")
         slots = sorted(graph.objects(task, KCF.hasSlot))
@@ -182,11 +174,9 @@ def check_slots(graph: Graph, locator: Locator) -> list[Finding]:
             index = single_int(report, graph, slot, KCF.slotIndex, "its position in the observation")
             ordinal = single_int(report, graph, slot, KCF.slotOrdinal, "its rank among slots of its kind")
             kind = [str(k) for k in graph.objects(slot, KCF.slotKind)]
-            if len(kind) != 1 or kind[0] not in SLOT_KINDS:
-                report.error(
-                    slot, f"{report.name(slot)} needs one kcf:slotKind among {', '.join(SLOT_KINDS)}"
-                )
-            elif ordinal is not None:
+            if not kind:
+                report.error(slot, f"{report.name(slot)} has no kcf:slotKind ({', '.join(SLOT_KINDS)})")
+            elif len(kind) == 1 and kind[0] in SLOT_KINDS and ordinal is not None:
                 kinds[kind[0]][slot] = ordinal
             if index is not None:
                 indexes[slot] = index

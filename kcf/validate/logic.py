@@ -69,15 +69,19 @@ def start_java_checks(sources: Sources, profile: bool, reasoner: str, cache_dir:
     return runs
 
 
-def finish_java_checks(runs: JavaRuns, sources: Sources) -> list[Finding]:
-    """Collect the Java tools' output as findings."""
+def finish_java_checks(runs: JavaRuns, sources: Sources) -> tuple[list[Finding], str | None]:
+    """Collect the Java tools' output as findings; the second value says why the reasoner's answer was
+    dropped (the ontologies are outside OWL 2 DL, where a DL reasoner's answer is undefined), else None."""
     locator = sources.locator()
     findings: list[Finding] = []
     if runs.profile is not None:
         findings += profile_findings(java.collect(runs.profile, "OWL API profile check"), locator)
     if runs.hermit is not None:
-        findings += hermit_findings(java.collect(runs.hermit, "HermiT"), sources, locator)
-    return findings
+        records = java.collect(runs.hermit, "HermiT")
+        if any(f.check == "KCF-DL-PROFILE" for f in findings):
+            return findings, "outside OWL 2 DL (see KCF-DL-PROFILE): a DL reasoner's answer is undefined"
+        findings += hermit_findings(records, sources, locator)
+    return findings, None
 
 
 def element_fields(iri: str | None, locator: Locator) -> dict[str, object]:
@@ -109,7 +113,9 @@ def profile_findings(records: list[dict[str, object]], locator: Locator) -> list
             entities = [str(e) for e in record.get("entities", [])]  # type: ignore[union-attr]
             axiom = compact_axiom(str(record.get("axiom", "")), locator)
             message = f"OWL 2 DL: {humanize(str(record['type']))}" + (f" in {axiom}" if axiom else "")
-            where = element_fields(entities[-1] if entities else None, locator)
+            # the offending entity is the first one the OWL API names before the "[axiom in ontology]" part
+            named = IRI_IN_TEXT.findall(str(record.get("message", "")).split(" [")[0])
+            where = element_fields(next(iter(named), entities[0] if entities else None), locator)
             findings.append(Finding("KCF-DL-PROFILE", "error", message, **where))  # type: ignore[arg-type]
     return findings
 

@@ -78,7 +78,7 @@ def directions(document: dict[str, Any], path: Path) -> list[tuple[int, str, str
 
 
 def mapping_gap_findings(
-    experiments: dict[Path, object], texts: dict[Path, str], default_ontology: Path | None
+    experiments: dict[Path, object], locator: Locator, default_ontology: Path | None
 ) -> list[Finding]:
     """One KCF-MAPPING-GAP finding per unmatched target action or slot of each configured direction
     (severity info when the experiment allows gaps)."""
@@ -89,7 +89,7 @@ def mapping_gap_findings(
     for path, document in sorted(experiments.items()):
         if not isinstance(document, dict) or not document.get("transfer"):
             continue
-        text = texts.get(path, "")
+        text = locator.texts.get(path, "")
         allow = bool(document.get("allow_gaps", False))
         folder = (
             (path.parent / str(document["ontology"])).resolve()
@@ -104,7 +104,7 @@ def mapping_gap_findings(
             for number, source_agent, target_agent, source_task, target_task in directions(document, path):
                 mapping = base.resolve(source_agent, target_agent, source_task, target_task)
                 line = yaml_line(text, ["transfer", number])
-                findings += gaps(mapping, base, display_path(path), line, allow)
+                findings += gaps(mapping, base, locator, display_path(path), line, allow)
         except (KcfError, OSError, yaml.YAMLError) as error:
             findings.append(
                 Finding(
@@ -118,7 +118,9 @@ def mapping_gap_findings(
     return findings
 
 
-def gaps(mapping: Any, base: Any, file: str, line: int | None, allow: bool) -> list[Finding]:
+def gaps(
+    mapping: Any, base: Any, locator: Locator, file: str, line: int | None, allow: bool
+) -> list[Finding]:
     """Findings for the unmatched targets of one resolved mapping (elements named by IRI when known)."""
     direction = (
         f"{mapping.source_agent}@{mapping.source_task} -> {mapping.target_agent}@{mapping.target_task}"
@@ -126,22 +128,30 @@ def gaps(mapping: Any, base: Any, file: str, line: int | None, allow: bool) -> l
     severity = "info" if allow else "error"
     iris = {a.name: a.iri for a in base.agent(mapping.target_agent).actions}
     iris.update({s.name: s.iri for s in base.task(mapping.target_task).slots})
-    locator = Locator({})
     findings = []
+    tops = {"action": "kcf:Action", "state slot": "kcf:StateVariable"}
     for kind, matches in (("action", mapping.action_matches), ("state slot", mapping.slot_matches)):
         for match in matches:
+            if match.sources and match.level != 1:
+                continue
             if not match.sources:
-                iri = iris.get(match.target)
-                findings.append(
-                    Finding(
-                        "KCF-MAPPING-GAP",
-                        severity,  # type: ignore[arg-type]
-                        f"{direction}: target {kind} {match.target} maps to no source {kind}"
-                        + (" (allowed: allow_gaps is true)" if allow else ""),
-                        element=locator.compact(iri) if iri else match.target,
-                        iri=iri,
-                        file=file,
-                        line=line,
-                    )
+                what = f"maps to no source {kind}"
+            else:
+                what = (
+                    f"meets the source {kind}s only at the top class {tops[kind]} (no shared class below "
+                    f"it): the transfer would average all {len(match.sources)} source values"
                 )
+            iri = iris.get(match.target)
+            findings.append(
+                Finding(
+                    "KCF-MAPPING-GAP",
+                    severity,  # type: ignore[arg-type]
+                    f"{direction}: target {kind} {match.target} {what}"
+                    + (" (allowed: allow_gaps is true)" if allow else ""),
+                    element=locator.compact(iri) if iri else match.target,
+                    iri=iri,
+                    file=file,
+                    line=line,
+                )
+            )
     return findings

@@ -20,11 +20,10 @@ from pathlib import Path
 
 from rdflib import BNode, Graph, Literal, URIRef
 from rdflib.namespace import RDF
-from rdflib.plugins.sparql import prepareQuery
 
 from kcf.errors import QueryError
 from kcf.validate.findings import Finding
-from kcf.validate.sources import SHACL, Locator, display_path, query_with_prefixes
+from kcf.validate.sources import SHACL, Locator, display_path, prepare_query, query_with_prefixes
 
 HEADER = re.compile(r"^#\s*(id|severity|title)\s*:\s*(.+?)\s*$", re.MULTILINE)
 SEVERITIES = ("error", "warning", "info")
@@ -57,7 +56,7 @@ def run_check_query(path: Path, text: str, graph: Graph, locator: Locator) -> li
     title = header.get("title", path.stem.replace("-", " ").replace("_", " "))
     full, _ = query_with_prefixes(path, text)
     try:
-        result = graph.query(prepareQuery(full))
+        result = graph.query(prepare_query(full))
     except Exception as error:  # a parsed query can still fail at evaluation (bad function arguments...)
         raise QueryError(f"check query failed: {error}", file=str(path)) from error
     findings = []
@@ -115,7 +114,10 @@ def shacl_findings(data: Graph, shapes: Graph, locator: Locator, shapes_file: Pa
         message = results.value(result, URIRef(SHACL + "resultMessage"))
         severity = severity_of.get(results.value(result, URIRef(SHACL + "resultSeverity")), "error")  # type: ignore[arg-type]
         text = str(message) if isinstance(message, Literal) else "violates a shape"
-        if isinstance(path, URIRef):
+        value = results.value(result, URIRef(SHACL + "value"))
+        if value is not None and value != focus:
+            text += f" (found {term_text(value, locator)!r})"
+        if isinstance(path, URIRef) and not text.startswith(locator.compact(str(path))):
             text = f"{locator.compact(str(path))}: {text}"
         where: dict[str, object] = {"file": display_path(shapes_file)}
         if isinstance(focus, URIRef):

@@ -111,7 +111,8 @@ def run_semantic_checks(
         findings += run_mapping(sources, ran, skipped)
         if reasoner == "owlrl":
             findings += logic.owlrl_findings(sources)
-        findings += logic.finish_java_checks(runs, sources)
+        java_findings, dropped = logic.finish_java_checks(runs, sources)
+        findings += java_findings
     finally:
         for process in (runs.profile, runs.hermit):
             if process is not None and process.poll() is None:
@@ -119,7 +120,10 @@ def run_semantic_checks(
                 process.communicate()
     if "KCF-DL-PROFILE" not in skip:
         ran.append("KCF-DL-PROFILE")
-    ran += ["KCF-INCONSISTENT", "KCF-UNSAT"]
+    if dropped:
+        skipped.update({"KCF-INCONSISTENT": dropped, "KCF-UNSAT": dropped})
+    else:
+        ran += ["KCF-INCONSISTENT", "KCF-UNSAT"]
     return findings
 
 
@@ -161,4 +165,6 @@ def run_mapping(sources: Sources, ran: list[str], skipped: dict[str, str]) -> li
         return []
     ran.append("KCF-MAPPING-GAP")
     folders = sorted({path.parent for path in sources.ontology_graphs}, key=lambda p: (len(p.parts), str(p)))
-    return mapping.mapping_gap_findings(sources.experiments, sources.texts, folders[0] if folders else None)
+    return mapping.mapping_gap_findings(
+        sources.experiments, sources.locator(), folders[0] if folders else None
+    )

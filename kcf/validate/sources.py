@@ -9,6 +9,7 @@ line where an element is defined.
 
 from __future__ import annotations
 
+import functools
 import re
 import xml.etree.ElementTree as ElementTree
 from collections.abc import Iterable, Sequence
@@ -19,6 +20,8 @@ import yaml
 from rdflib import Graph, URIRef
 from rdflib.namespace import OWL, RDF
 from rdflib.plugins.parsers.notation3 import BadSyntax
+from rdflib.plugins.sparql import prepareQuery
+from rdflib.plugins.sparql.sparql import Query
 
 from kcf.errors import KcfError
 from kcf.validate.findings import Finding
@@ -272,6 +275,13 @@ def prefix_file_for(query: Path) -> Path | None:
     return None
 
 
+@functools.lru_cache(maxsize=256)
+def prepare_query(text: str) -> Query:
+    """rdflib's parse of a full query text, cached: the parser (pyparsing) is the slow part of a query check,
+    and a query is parsed for the syntax check and again to run it."""
+    return prepareQuery(text)
+
+
 def query_with_prefixes(path: Path, text: str) -> tuple[str, int]:
     """The query text with the shared prefixes prepended, and the number of lines prepended."""
     prefix_path = prefix_file_for(path)
@@ -284,8 +294,6 @@ def query_with_prefixes(path: Path, text: str) -> tuple[str, int]:
 def parse_query(sources: Sources, path: Path) -> None:
     """Parse one SPARQL file with rdflib's parser (shared prefixes prepended, as kcf runs it); a parse error
     is a KCF-SYNTAX finding with its line, counted in the file itself."""
-    from rdflib.plugins.sparql import prepareQuery
-
     text = read_text(sources, path)
     if text is None:
         return
@@ -294,7 +302,7 @@ def parse_query(sources: Sources, path: Path) -> None:
     if path.name == PREFIX_FILE:
         full += "\nASK {}\n"
     try:
-        prepareQuery(full)
+        prepare_query(full)
     except Exception as error:  # pyparsing ParseException carries lineno; rdflib raises others
         line = getattr(error, "lineno", None)
         line = line - offset if isinstance(line, int) and line > offset else None

@@ -46,6 +46,8 @@ import org.semanticweb.owlapi.util.SimpleIRIMapper;
 public final class ProfileCheck {
 
     private static final Pattern LINE = Pattern.compile("[Ll]ine[ :=]*(\\d+)");
+    /** Violations already printed: an imported ontology's violation is reported once, not per importer. */
+    private static final Set<String> SEEN = new LinkedHashSet<>();
 
     private ProfileCheck() {
     }
@@ -118,12 +120,11 @@ public final class ProfileCheck {
         }
         String ontologyIri = ontology.getOntologyID().getOntologyIRI().map(IRI::toString).orElse("");
         OWLProfileReport report = profile.checkOntology(ontology);
-        Set<String> seen = new LinkedHashSet<>();
         for (OWLProfileViolation violation : report.getViolations()) {
             OWLAxiom axiom = violation.getAxiom();
             String axiomText = axiom == null ? "" : axiom.toString();
             String message = violation.toString().strip().replace("\n", " ");
-            if (!seen.add(violation.getClass().getSimpleName() + "|" + axiomText + "|" + message)) {
+            if (!SEEN.add(violation.getClass().getSimpleName() + "|" + axiomText + "|" + message)) {
                 continue;
             }
             Set<String> entities = new LinkedHashSet<>();

@@ -1,0 +1,100 @@
+"""The broken-ontology corpus of ``kcf validate`` (tests/data/broken/*/expected.json, found by glob, no filter)
+and the shipped project passing clean.
+
+Each case folder is a small copy of the shipped ontologies (and, where the fault needs them, queries or
+experiments) with ONE fault; its expected.json was written by hand from what the fault means: the check that
+must fire, the element and file it must name (the line where the fault was introduced, when given), the exact
+set of checks that report errors (so a fault does not also trip unrelated checks) and the exit status.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from kcf.cli import main
+from kcf.paths import PROJECT_ROOT
+
+BROKEN = Path(__file__).parent / "data" / "broken"
+CASES = sorted(path.parent for path in BROKEN.glob("*/expected.json"))
+
+
+def run_validate(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, dict]:
+    status = main(["validate", *argv, "--format", "json"])
+    captured = capsys.readouterr()
+    return status, json.loads(captured.out)
+
+
+def case_runs() -> list[tuple[Path, str]]:
+    runs = []
+    for case in CASES:
+        expected = json.loads((case / "expected.json").read_text(encoding="utf-8"))
+        runs += [(case, reasoner) for reasoner in expected.get("reasoners", ["hermit"])]
+    return runs
+
+
+def test_every_case_folder_has_an_expected_file() -> None:
+    folders = sorted(path for path in BROKEN.iterdir() if path.is_dir())
+    assert folders == CASES
+    assert len(CASES) >= 12
+
+
+def matches(finding: dict, wanted: dict) -> bool:
+    for key in ("check", "element", "file", "line", "severity"):
+        if key in wanted and finding[key] != wanted[key]:
+            return False
+    if any(text not in finding["message"] for text in wanted.get("message_mentions", [])):
+        return False
+    explanation = " ".join(finding["explanation"])
+    return all(text in explanation for text in wanted.get("explanation_mentions", []))
+
+
+@pytest.mark.parametrize(
+    ("case", "reasoner"), case_runs(), ids=lambda v: v.name if isinstance(v, Path) else v
+)
+def test_broken_case(
+    case: Path, reasoner: str, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    expected = json.loads((case / "expected.json").read_text(encoding="utf-8"))
+    monkeypatch.chdir(case)
+    status, report = run_validate(capsys, ".", "--reasoner", reasoner)
+    findings = report["findings"]
+    assert status == expected["exit"], findings
+    assert {f["check"] for f in findings if f["severity"] == "error"} == set(expected["errors"]), findings
+    for wanted in expected["findings"]:
+        assert any(matches(f, wanted) for f in findings), (wanted, findings)
+
+
+def test_shipped_project_passes_clean(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(PROJECT_ROOT)
+    status, report = run_validate(capsys)
+    assert status == 0
+    assert [f for f in report["findings"] if f["severity"] in ("error", "warning")] == []
+    every_check = {
+        "KCF-SYNTAX",
+        "KCF-IMPORT",
+        "KCF-DL-PROFILE",
+        "KCF-INCONSISTENT",
+        "KCF-UNSAT",
+        "KCF-ACTION-CLASS",
+        "KCF-ACTION-DISPLACEMENT",
+        "KCF-AGENT-ACTIONS",
+        "KCF-SLOTS",
+        "KCF-CYCLE",
+        "KCF-LABEL",
+        "KCF-MAPPING-GAP",
+        "KCF-SHACL",
+        "KCF-USER-CHECK",
+    }
+    assert every_check <= set(report["checks_run"])
+    assert report["skipped"] == {}
+
+
+def test_shipped_ontologies_pass_with_owlrl(capsys: pytest.CaptureFixture[str]) -> None:
+    status, report = run_validate(capsys, str(PROJECT_ROOT / "ontologies"), "--reasoner", "owlrl")
+    assert status == 0
+    assert report["counts"]["error"] == 0
