@@ -1,4 +1,4 @@
-"""The broken-ontology corpus of ``kcf validate`` (tests/data/broken/*/expected.json, found by glob, no filter)
+"""The broken-ontology corpus of ``kcf validate`` (tests/data/broken/*/expected.json, by glob, no filter)
 and the shipped project passing clean.
 
 Each case folder is a small copy of the shipped ontologies (and, where the fault needs them, queries or

@@ -1,0 +1,138 @@
+"""``kcf validate`` on the command line (in-process, kcf.cli.main): output formats, --fail-on, --output,
+--skip and the usage errors (exit 2)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import xml.etree.ElementTree as ElementTree
+from pathlib import Path
+
+import pytest
+
+from kcf.cli import main
+from kcf.paths import ONTOLOGY_DIR
+
+BROKEN = Path(__file__).parent / "data" / "broken"
+
+
+@pytest.fixture
+def action_without_class(monkeypatch: pytest.MonkeyPatch) -> Path:
+    """Work inside the corpus case where act:hunter1_front lost its action class (line 88 of actions.ttl)."""
+    case = BROKEN / "action-without-class"
+    monkeypatch.chdir(case)
+    return case
+
+
+def test_text_format_is_a_table_naming_check_element_and_place(
+    action_without_class: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["validate", "."]) == 1
+    out = capsys.readouterr().out
+    assert "KCF-ACTION-CLASS" in out
+    assert "act:hunter1_front" in out
+    assert "ontologies/actions.ttl:88" in out
+    assert "FAILED" in out
+
+
+def test_github_format_annotates_the_file_and_line(
+    action_without_class: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["validate", ".", "--format", "github"]) == 1
+    lines = capsys.readouterr().out.splitlines()
+    assert any(
+        line.startswith(
+            "::error file=ontologies/actions.ttl,line=88,title=KCF-ACTION-CLASS::act:hunter1_front: "
+        )
+        for line in lines
+    ), lines
+    assert lines[-1].startswith("::notice title=kcf validate::1 error(s)")
+
+
+def test_junit_report_written_to_a_file(
+    action_without_class: Path, capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    output = tmp_path / "reports" / "kcf.xml"
+    assert main(["validate", ".", "--format", "junit", "--output", str(output)]) == 1
+    assert str(output) in capsys.readouterr().out
+    suite = ElementTree.parse(output).getroot()
+    cases = {case.get("name"): case for case in suite.iter("testcase")}
+    assert cases["KCF-ACTION-CLASS"].find("failure") is not None
+    assert "act:hunter1_front" in cases["KCF-ACTION-CLASS"].find("failure").get("message")
+    assert cases["KCF-CYCLE"].find("failure") is None
+    assert cases["KCF-MAPPING-GAP"].find("skipped") is not None  # no experiment in this case
+    assert suite.get("failures") == "1"
+    assert not [p for p in output.parent.iterdir() if p.name != "kcf.xml"]  # no temporary file left behind
+
+
+def test_json_format_lists_the_finding_and_the_checks(
+    action_without_class: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["validate", ".", "--format", "json"]) == 1
+    report = json.loads(capsys.readouterr().out)
+    assert report["passed"] is False
+    assert report["counts"] == {"error": 1, "warning": 0, "info": 0}
+    (finding,) = report["findings"]
+    assert finding["iri"] == "https://w3id.org/kcf/actions#hunter1_front"
+    assert "KCF-DL-PROFILE" in report["checks_run"]
+
+
+@pytest.fixture
+def warning_only(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """The shipped ontologies without the rdfs:comment of act:hunter1_stop: only a KCF-COMMENT warning."""
+    target = tmp_path / "ontologies"
+    shutil.copytree(ONTOLOGY_DIR, target)
+    actions = target / "actions.ttl"
+    text = actions.read_text(encoding="utf-8")
+    line = next(row for row in text.splitlines(keepends=True) if "Concrete action 4 of hunter 1" in row)
+    actions.write_text(text.replace(line, "").replace('"hunter 1: stop"@en ;', '"hunter 1: stop"@en .'))
+    monkeypatch.chdir(tmp_path)
+    return target
+
+
+def test_fail_on_warning_turns_a_warning_into_exit_1(
+    warning_only: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["validate", "ontologies", "--format", "json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert [(f["check"], f["severity"], f["element"]) for f in report["findings"]] == [
+        ("KCF-COMMENT", "warning", "act:hunter1_stop")
+    ]
+    assert main(["validate", "ontologies", "--fail-on", "warning", "--format", "json"]) == 1
+
+
+def test_skip_removes_a_check(action_without_class: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["validate", ".", "--skip", "KCF-ACTION-CLASS", "--format", "json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert "KCF-ACTION-CLASS" not in report["checks_run"]
+    assert report["skipped"]["KCF-ACTION-CLASS"] == "--skip"
+
+
+def test_missing_path_is_a_usage_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["validate", str(tmp_path / "nowhere")]) == 2
+    err = capsys.readouterr().err
+    assert "nowhere" in err and "no such file" in err
+
+
+def test_pellet_is_refused_with_the_reason(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["validate", str(ONTOLOGY_DIR), "--reasoner", "pellet"]) == 2
+    assert "Java" in capsys.readouterr().err
+
+
+def test_unknown_check_in_skip_is_a_usage_error(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["validate", str(ONTOLOGY_DIR), "--skip", "KCF-SPELLING"]) == 2
+    assert "KCF-SPELLING" in capsys.readouterr().err
+
+
+def test_unknown_format_is_a_usage_error(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["validate", "--format", "xml"]) == 2
+
+
+def test_missing_java_names_the_debian_packages(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setattr("kcf.validate.java.shutil.which", lambda name: None)
+    status = main(["validate", str(ONTOLOGY_DIR)])
+    err = capsys.readouterr().err
+    assert status == 2
+    assert "libowlapi-java" in err and "java" in err
