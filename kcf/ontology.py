@@ -234,12 +234,28 @@ def _value(row: dict, key: str, kind: type, ontologies: OntologySet, element: st
     return kind(value)
 
 
-def _first_per(results: list[dict], key: str) -> dict[str, dict]:
-    """The first solution for each value of ``key`` (labels in several languages give several rows)."""
-    first: dict[str, dict] = {}
+def _first_per(
+    results: list[dict], keys: tuple[str, ...], ontologies: OntologySet, single: tuple[str, ...]
+) -> dict[tuple[str, ...], dict]:
+    """The first solution per value of ``keys`` (labels in several languages give several rows).
+
+    Raises:
+        OntologyError: a ``single``-valued property (``kcf:dx``, ``kcf:agentName``...) has two values.
+    """
+    groups: dict[tuple[str, ...], list[dict]] = {}
     for row in results:
-        first.setdefault(str(row[key]), row)
-    return first
+        groups.setdefault(tuple(str(row[key]) for key in keys), []).append(row)
+    for group_key, group in groups.items():
+        for column in single:
+            values = sorted({str(row[column]) for row in group if row.get(column) is not None})
+            if len(values) > 1:
+                element = group_key[-1]
+                raise OntologyError(
+                    f"kcf:{column} must have one value, found {values}",
+                    file=_where(ontologies, element),
+                    element=local_name(element),
+                )
+    return {group_key: group[0] for group_key, group in groups.items()}
 
 
 def element_classes(graph: Graph, hierarchy: ClassHierarchy) -> dict[str, tuple[str, ...]]:
@@ -282,8 +298,10 @@ def read_agent_types(
     """
     classes = element_classes(graph, hierarchy)
     actions_by_agent: dict[str, list[ActionSpec]] = {}
-    for iri, row in _first_per(rows(graph, "agent_actions"), "action").items():
-        agent = str(row["agent"])
+    found = rows(graph, "agent_actions")
+    for (agent, iri), row in _first_per(
+        found, ("agent", "action"), ontologies, ("actionIndex", "dx", "dy")
+    ).items():
         actions_by_agent.setdefault(agent, []).append(
             ActionSpec(
                 iri=iri,
@@ -296,7 +314,8 @@ def read_agent_types(
             )
         )
     agent_types: dict[str, AgentType] = {}
-    for iri, row in _first_per(rows(graph, "agent_types"), "agent").items():
+    single = ("agentName", "sightMetric", "sightRadius")
+    for (iri,), row in _first_per(rows(graph, "agent_types"), ("agent",), ontologies, single).items():
         name = _value(row, "agentName", str, ontologies, iri, "kcf:agentName")
         roles = [role for role in (row["hunterRole"], row["preyRole"]) if role is not None]
         if len(roles) != 1:
@@ -318,6 +337,13 @@ def read_agent_types(
                 file=_where(ontologies, iri),
                 element=local_name(iri),
             )
+        radius = _value(row, "sightRadius", int, ontologies, iri, "kcf:sightRadius")
+        if radius < 0:
+            raise OntologyError(
+                f"kcf:sightRadius must be >= 0, not {radius}",
+                file=_where(ontologies, iri),
+                element=local_name(iri),
+            )
         actions = tuple(sorted(actions_by_agent.get(iri, []), key=lambda action: action.index))
         _check_indices(
             ontologies, iri, [action.index for action in actions], "kcf:actionIndex of its actions"
@@ -326,10 +352,10 @@ def read_agent_types(
             iri=iri,
             name=name,
             label=str(row["label"] or name),
-            role=str(roles[0]),
-            actions=actions,  # type: ignore[arg-type]
-            sight_metric=metric,
-            sight_radius=_value(row, "sightRadius", int, ontologies, iri, "kcf:sightRadius"),  # type: ignore[arg-type]
+            role=str(roles[0]),  # type: ignore[arg-type]  # checked against the two role classes above
+            actions=actions,
+            sight_metric=metric,  # type: ignore[arg-type]  # checked against SIGHT_METRICS above
+            sight_radius=radius,
         )
     return agent_types
 
@@ -358,12 +384,17 @@ def read_tasks(ontologies: OntologySet, graph: Graph, hierarchy: ClassHierarchy)
     classes = element_classes(graph, hierarchy)
     results = rows(graph, "task_slots")
     tasks: dict[str, TaskSpec] = {}
-    for iri, row in _first_per(results, "task").items():
+    task_rows = _first_per(results, ("task",), ontologies, ("taskName", "hunterCount", "preyCount"))
+    slot_rows = _first_per(
+        [row for row in results if row["slot"] is not None],
+        ("task", "slot"),
+        ontologies,
+        ("slotIndex", "slotKind", "slotOrdinal"),
+    )
+    for (iri,), row in task_rows.items():
         name = _value(row, "taskName", str, ontologies, iri, "kcf:taskName")
         slots = []
-        for slot_iri, slot_row in _first_per(
-            [r for r in results if str(r["task"]) == iri and r["slot"]], "slot"
-        ).items():
+        for slot_iri, slot_row in ((slot, found) for (task, slot), found in slot_rows.items() if task == iri):
             kind = _value(slot_row, "slotKind", str, ontologies, slot_iri, "kcf:slotKind")
             if kind not in SLOT_KINDS:
                 raise OntologyError(

@@ -169,6 +169,8 @@ class ClassHierarchy:
         levels: dict[str, int] = {top: 1}
 
         def level_of(name: str) -> int:
+            if name not in levels and name in reach.get(top, ()):  # equivalent to the top class
+                levels[name] = 1
             if name not in levels:
                 strict = [sup for sup in reach.get(name, ()) if name not in reach.get(sup, ())]
                 levels[name] = 1 + max(

@@ -188,3 +188,14 @@ def test_ontology_syntax_error_exits_2(tmp_path: Path, capsys: pytest.CaptureFix
     (directory / "states.ttl").write_text("@prefix kcf: <https://w3id.org/kcf/core#> .\nkcf:a kcf:b \n")
     status, _, err = run(capsys, "agents", "--ontologies", str(directory))
     assert status == 2 and "states.ttl:" in err and "syntax error" in err
+
+
+def test_query_quoted_value_binds_a_literal(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "named.rq"
+    path.write_text("# agent types by name\nSELECT ?agent WHERE { ?agent kcf:agentName ?agentName }\n")
+    status, out, _ = run(capsys, "query", str(path), "--bind", 'agentName="hunter2"', "--json")
+    assert status == 0
+    assert json.loads(out) == [{"agent": "https://w3id.org/kcf/agents#hunter2"}]
+    # unquoted, hunter2 is the agent type's IRI, which is no agentName: nothing matches
+    status, out, _ = run(capsys, "query", str(path), "--bind", "agentName=hunter2", "--json")
+    assert status == 0 and json.loads(out) == []

@@ -110,6 +110,9 @@ def test_class_hierarchy_levels_on_an_equivalence_cycle() -> None:
     # A and B are equivalent (subclass of each other): same level; C below both
     hierarchy = ClassHierarchy.from_pairs("T", [("A", "T"), ("A", "B"), ("B", "A"), ("B", "T"), ("C", "A")])
     assert (hierarchy.level("A"), hierarchy.level("B"), hierarchy.level("C")) == (2, 2, 3)
+    # a class declared equivalent to the top class is at the top's level
+    hierarchy = ClassHierarchy.from_pairs("T", [("E", "T"), ("T", "E"), ("F", "E")])
+    assert (hierarchy.level("T"), hierarchy.level("E"), hierarchy.level("F")) == (1, 1, 2)
 
 
 # ---- broken copies -------------------------------------------------------------------------------
@@ -263,3 +266,53 @@ def test_query_syntax_error_names_file_and_line(tmp_path: Path) -> None:
 def test_every_shipped_query_parses(name: str) -> None:
     if name != "prefixes":
         assert load_query(name).variables
+
+
+def test_two_values_for_a_functional_property(copy: Path) -> None:
+    _edit(copy / "actions.ttl", add=[(ACT.hunter3_long_front, KCF.dy, Literal(3))])
+    error = _error(copy)
+    assert error.element == "hunter3_long_front" and "kcf:dy must have one value" in str(error)
+    assert error.file == str(copy / "actions.ttl")
+
+
+def test_negative_sight_radius(copy: Path) -> None:
+    _edit(
+        copy / "agents.ttl",
+        remove=[(AGT.prey, KCF.sightRadius, None)],
+        add=[(AGT.prey, KCF.sightRadius, Literal(-2))],
+    )
+    error = _error(copy)
+    assert error.element == "prey" and "kcf:sightRadius must be >= 0" in str(error)
+
+
+def test_agent_type_that_is_neither_hunter_nor_prey(copy: Path) -> None:
+    _edit(
+        copy / "agents.ttl",
+        remove=[(AGT.hunter1, RDF.type, KCF.HunterType)],
+        add=[(AGT.hunter1, RDF.type, KCF.AgentType)],
+    )
+    error = _error(copy)
+    assert error.element == "hunter1" and "kcf:HunterType or kcf:PreyType" in str(error)
+
+
+def test_two_agent_types_may_share_an_action_individual(copy: Path) -> None:
+    # a second hunter model reusing hunter 1's action individuals: both get them, with the same columns
+    twin = AGT.hunter1b
+    actions = [ACT.hunter1_front, ACT.hunter1_back, ACT.hunter1_right, ACT.hunter1_left, ACT.hunter1_stop]
+    _edit(
+        copy / "agents.ttl",
+        add=[
+            (twin, RDF.type, OWL.NamedIndividual),
+            (twin, RDF.type, KCF.HunterType),
+            (twin, KCF.agentName, Literal("hunter1b")),
+            (twin, KCF.sightMetric, Literal("chebyshev")),
+            (twin, KCF.sightRadius, Literal(1)),
+            (twin, RDFS.label, Literal("hunter 1b")),
+            (twin, RDFS.comment, Literal("Shares hunter 1's actions.")),
+            *((twin, KCF.hasAction, action) for action in actions),
+        ],
+    )
+    kb = load_knowledge_base(copy)
+    assert kb.agent("hunter1b").actions == kb.agent("hunter1").actions
+    mapping = kb.resolve("hunter1", "hunter1b")
+    assert mapping.action_sources[:, 0].tolist() == [0, 1, 2, 3, 4]  # the same individuals meet themselves

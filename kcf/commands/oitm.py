@@ -61,7 +61,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         action="append",
         default=[],
         metavar="NAME=VALUE",
-        help="bind a variable: VALUE is a CURIE (agt:hunter3), an <IRI>, an agent/task name, or a literal",
+        help='bind a variable: VALUE is a CURIE (agt:hunter3), an <IRI>, an agent/task name, or a "literal"',
     )
     output = query.add_mutually_exclusive_group()
     output.add_argument("--json", action="store_true", help="print the solutions as JSON")
@@ -198,7 +198,8 @@ def parse_binding(text: str, query: LoadedQuery, kb: KnowledgeBase) -> tuple[str
 
     NAME is a variable of the query or a unique prefix of one; ``source``/``target`` given an agent type
     (task) name bind ``?sourceAgent``/``?targetAgent`` (``?sourceTask``/``?targetTask``). VALUE is a CURIE
-    with a known prefix, a full ``<IRI>``, an agent type or task name (its IRI), or else a literal.
+    with a known prefix, a full ``<IRI>``, an agent type or task name (its IRI), a ``"quoted"`` string
+    literal, or else a plain literal.
 
     Raises:
         QueryError: no ``=``, or NAME matches no variable of the query (or several).
@@ -228,6 +229,8 @@ def _term(value: str, kb: KnowledgeBase) -> tuple[Node, str | None]:
     """The RDF term for a --bind value and, for an agent/task name, ``"Agent"``/``"Task"``."""
     if value.startswith("<") and value.endswith(">"):
         return URIRef(value[1:-1]), None
+    if len(value) >= 2 and value[0] == value[-1] == '"':
+        return Literal(value[1:-1]), None
     prefix, colon, rest = value.partition(":")
     prefixes = prefix_map()
     if colon and prefix in prefixes and not rest.startswith("//"):
