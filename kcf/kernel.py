@@ -50,8 +50,8 @@ def _observe(hunter, pos, slot_agents, n_slots, agents_int, n, obs):
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _move_result(agent, action, pos, occ, n, moves, all_or_nothing):
-    """The cell code where ``agent`` would end up (its own if blocked). ``moves``: dx, dy, steps, ux, uy."""
+def _move_target(agent, action, pos, occ, n, moves, all_or_nothing):
+    """The cell (x, y) where ``agent`` would end up (its own if blocked). ``moves``: dx, dy, steps, ux, uy."""
     x, y = pos[agent, 0], pos[agent, 1]
     rx, ry = x, y
     ux, uy = moves[3, agent, action], moves[4, agent, action]
@@ -60,19 +60,26 @@ def _move_result(agent, action, pos, occ, n, moves, all_or_nothing):
         cy = y + uy * step
         if cx < 0 or cy < 0 or cx >= n or cy >= n or occ[cx * n + cy] != 0:
             if all_or_nothing:
-                return x * n + y
-            return rx * n + ry
+                return x, y
+            return rx, ry
         rx, ry = cx, cy
-    return rx * n + ry
+    return rx, ry
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _move_result(agent, action, pos, occ, n, moves, all_or_nothing):
+    """The cell code ``x * n + y`` where ``agent`` would end up."""
+    x, y = _move_target(agent, action, pos, occ, n, moves, all_or_nothing)
+    return x * n + y
 
 
 @njit(cache=True, inline="always", _nrt=False)
 def _move(agent, action, pos, occ, n, moves, all_or_nothing):
-    target = _move_result(agent, action, pos, occ, n, moves, all_or_nothing)
+    x, y = _move_target(agent, action, pos, occ, n, moves, all_or_nothing)
     occ[pos[agent, 0] * n + pos[agent, 1]] = 0
-    pos[agent, 0] = target // n
-    pos[agent, 1] = target % n
-    occ[target] = agent + 1
+    pos[agent, 0] = x
+    pos[agent, 1] = y
+    occ[x * n + y] = agent + 1
 
 
 @njit(cache=True, inline="always", _nrt=False)
@@ -160,8 +167,11 @@ def _prey_action(rng, pos, occ, n, n_hunters, agents_int, moves, game_int, seen,
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def boltzmann(values, count, temperature, rng, weights):
-    """Eq. 3 with the maximum subtracted; all-equal values take the uniform shortcut (same distribution)."""
+def boltzmann(values, count, inverse_temperature, rng, weights):
+    """Eq. 3 with the maximum subtracted; all-equal values take the uniform shortcut (same distribution).
+
+    ``inverse_temperature`` is ``1 / T``: a multiplication instead of a division on the hot path.
+    """
     top = values[0]
     low = values[0]
     for a in range(1, count):
@@ -173,7 +183,7 @@ def boltzmann(values, count, temperature, rng, weights):
     total = 0.0
     for a in range(count):
         # exp(0) = 1 and exp(x < -746) = 0 exactly: skipping those calls leaves every bit unchanged
-        exponent = (values[a] - top) / temperature
+        exponent = (values[a] - top) * inverse_temperature
         weight = 1.0 if exponent == 0.0 else 0.0 if exponent < -746.0 else math.exp(exponent)
         weights[a] = weight
         total += weight
@@ -385,7 +395,8 @@ def _run_episodes(
     """The episode loop of :func:`run_learning` (work arrays passed in)."""
     n, n_hunters, adjacency, each_move = game_int[0], game_int[1], game_int[2], game_int[3] != 0
     all_or_nothing, step_cap, n_slots = game_int[6] != 0, game_int[7], game_int[8]
-    alpha, gamma, reward, temperature = learn_float[0], learn_float[1], learn_float[2], learn_float[3]
+    alpha, gamma, reward = learn_float[0], learn_float[1], learn_float[2]
+    inverse_temperature = 1.0 / learn_float[3]
     capped = 0
     turns = 0
     for episode in range(episodes):
@@ -427,7 +438,7 @@ def _run_episodes(
                 else:
                     for a in range(count):
                         values[a] = np.float64(q[row + a])
-                action = boltzmann(values, count, temperature, rng, weights)
+                action = boltzmann(values, count, inverse_temperature, rng, weights)
                 prev[h] = row + action
                 _move(h, action, pos, occ, n, moves, all_or_nothing)
                 turns += 1

@@ -63,6 +63,7 @@ class LearningResult:
         q_tables: one float32 table per hunter, shape (task.n_states(N), agent.n_actions).
         elapsed_s: wall time of the learning loop.
         agent_steps: hunter turns played (one turn = observe, update, select, move).
+        cpu_s: CPU time of the learning loop's thread (unaffected by other processes waiting for the core).
     """
 
     steps: NDArray[np.int64]
@@ -70,6 +71,7 @@ class LearningResult:
     q_tables: list[NDArray[np.float32]]
     elapsed_s: float
     agent_steps: int
+    cpu_s: float = 0.0
 
     @property
     def agent_steps_per_s(self) -> float:
@@ -263,7 +265,7 @@ def learn(
     transfer = pack_transfer(sources, packed["moves"].shape[2])
     learn_float = np.array([learning.alpha, learning.gamma, learning.reward, learning.temperature])
     steps = np.zeros(episodes, dtype=np.int64)
-    started = time.perf_counter()
+    started, started_cpu = time.perf_counter(), time.thread_time()
     capped, agent_steps = run_learning(
         q,
         offsets,
@@ -278,10 +280,10 @@ def learn(
         new_state(seed),
         steps,
     )
-    elapsed = time.perf_counter() - started
+    elapsed, cpu = time.perf_counter() - started, time.thread_time() - started_cpu
     layout = zip(offsets, sizes, hunters, strict=True)
     tables = [q[o : o + s].reshape(n_states, h.agent.n_actions) for o, s, h in layout]
-    return LearningResult(steps, int(capped), tables, elapsed, int(agent_steps))
+    return LearningResult(steps, int(capped), tables, elapsed, int(agent_steps), cpu)
 
 
 def simulate(

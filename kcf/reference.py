@@ -28,7 +28,7 @@ from kcf.rng import PySplitMix64
 
 
 def boltzmann_choice(values: Sequence[float], temperature: float, uniform: float) -> int:
-    """Eq. 3: pick an action with probability ∝ exp(Q/T), computed stably (the maximum subtracted).
+    """Eq. 3: pick an action with probability ∝ exp(Q/T), computed stably as exp((Q - max Q) · (1/T)).
 
     ``uniform`` is one draw in [0, 1). When all values are equal the choice is ``int(uniform * n)``, the same
     uniform distribution the formula gives.
@@ -44,7 +44,8 @@ def boltzmann_choice(values: Sequence[float], temperature: float, uniform: float
     top, low = max(values), min(values)
     if top == low:
         return int(uniform * count)
-    weights = [math.exp((value - top) / temperature) for value in values]
+    inverse_temperature = 1.0 / temperature
+    weights = [math.exp((value - top) * inverse_temperature) for value in values]
     total = 0.0
     for weight in weights:
         total += weight
@@ -130,18 +131,18 @@ def reference_learn(
     env = PursuitGame(rules)
     steps_out = np.zeros(episodes, dtype=np.int64)
     capped = turns = 0
-    started = time.perf_counter()
+    started, started_cpu = time.perf_counter(), time.thread_time()
     for episode in range(episodes):
         steps, captured, episode_turns = _episode(env, tables, counts, sources, learning, rng)
         steps_out[episode] = steps
         turns += episode_turns
         capped += not captured
-    elapsed = time.perf_counter() - started
+    elapsed, cpu = time.perf_counter() - started, time.thread_time() - started_cpu
     q_tables = [
         np.frombuffer(t, dtype=np.float32).reshape(n_states, c).copy()
         for t, c in zip(tables, counts, strict=True)
     ]
-    return LearningResult(steps_out, capped, q_tables, elapsed, turns)
+    return LearningResult(steps_out, capped, q_tables, elapsed, turns, cpu)
 
 
 def _episode(env, tables, counts, sources, learning, rng) -> tuple[int, bool, int]:  # noqa: ANN001

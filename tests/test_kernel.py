@@ -120,7 +120,7 @@ def test_boltzmann_probabilities_by_hand():
     counts = np.zeros(2)
     state, weights = new_state(5), np.zeros(2)
     for _ in range(40_000):
-        counts[kernel.boltzmann(np.array(values), 2, 0.01, state, weights)] += 1
+        counts[kernel.boltzmann(np.array(values), 2, 1 / 0.01, state, weights)] += 1
     assert abs(counts[0] / 40_000 - 0.25) < 0.01  # 4.6 standard deviations
 
 
@@ -137,7 +137,7 @@ def test_ties_are_uniform(values, expected):
     state, weights = new_state(2024), np.zeros(len(values))
     counts = np.zeros(len(values))
     for _ in range(draws):
-        counts[kernel.boltzmann(np.array(values), len(values), 0.01, state, weights)] += 1
+        counts[kernel.boltzmann(np.array(values), len(values), 1 / 0.01, state, weights)] += 1
     frequencies = counts / draws
     # sd of a frequency near 0.2 is 0.0013; 0.008 is six of them, far below any systematic bias worth a bug
     np.testing.assert_allclose(frequencies, expected, atol=0.008)

@@ -1,0 +1,16 @@
+"""Benchmark of the simulator: ``python benchmarks/bench_sim.py [--json] [--quick]`` (same as ``kcf bench``).
+
+Prints agent-steps per second (one agent-step = one hunter's turn: observe, Q update, Boltzmann selection
+with eq. 8 transfer, move) for 2v1, 2v1 with transfer and 3v1, the same figure for the pure-Python
+reference learner (:mod:`kcf.reference`, 2v1) and the ratio, the compile (or cache-load) time and the peak
+RSS. Run it alone on an idle core: the figures are wall-clock.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from kcf.cli import main
+
+if __name__ == "__main__":
+    sys.exit(main(["bench", *sys.argv[1:]]))

@@ -1,0 +1,182 @@
+"""``kcf simulate`` and ``kcf bench``: the simulator on the command line.
+
+- ``kcf simulate --task 2v1 --hunters hunter1 hunter2 --episodes 10000 [--preset calibrated] [--seed 0]
+  [--save DIR] [--json]``: one learning run from names; prints the mean steps of the first and last 100
+  episodes and the capped count; ``--save`` writes each hunter's Q-table (``DIR/<task>_<i>_<agent>.npz``).
+- ``kcf bench [--json] [--quick]``: agent-steps per second of the compiled learner (2v1, 2v1 with
+  transfer, 3v1), of the pure-Python reference (2v1) and their ratio, compile time and peak RSS.
+  ``benchmarks/bench_sim.py`` runs the same.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import time
+from pathlib import Path
+from typing import Any
+
+from kcf.config import GameConfig, LearningConfig
+from kcf.errors import ExitStatus
+
+# Episodes per scenario: (full, quick). 2v1 episodes get shorter as the hunters learn; 3v1 ones are long.
+BENCH_EPISODES = {"2v1": (10_000, 2_000), "2v1_transfer": (10_000, 2_000), "3v1": (600, 120)}
+REFERENCE_EPISODES = (30, 8)
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``simulate`` and ``bench`` to the ``kcf`` command."""
+    sim = subparsers.add_parser("simulate", help="learn the pursuit game from agent and task names")
+    sim.add_argument("--task", default="2v1", help="task name (default 2v1)")
+    sim.add_argument(
+        "--hunters", nargs="+", default=["hunter1", "hunter2"], help="hunter agent types in order"
+    )
+    sim.add_argument("--prey", default="prey", help="prey agent type (default prey)")
+    sim.add_argument("--episodes", type=int, default=1000, help="number of episodes (default 1000)")
+    sim.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    sim.add_argument("--preset", default=None, help="game preset: text or calibrated (default: GameConfig())")
+    sim.add_argument("--grid-size", type=int, default=None, help="override the grid size N")
+    sim.add_argument("--save", type=Path, default=None, help="directory to write the learned Q-tables to")
+    sim.add_argument("--json", action="store_true", help="print JSON")
+    sim.set_defaults(handler=simulate_command)
+
+    bench = subparsers.add_parser("bench", help="benchmark the compiled learner against the pure-Python one")
+    bench.add_argument("--json", action="store_true", help="print one JSON object")
+    bench.add_argument("--quick", action="store_true", help="small budgets: the whole run takes < 30 s")
+    bench.set_defaults(handler=bench_command)
+
+
+def _game(preset: str | None, grid_size: int | None) -> GameConfig:
+    overrides = {} if grid_size is None else {"grid_size": grid_size}
+    return GameConfig.preset(preset, **overrides) if preset else GameConfig(**overrides)
+
+
+def simulate_command(args: argparse.Namespace) -> ExitStatus:
+    from kcf.learner import simulate
+    from kcf.oitm import load_knowledge_base
+    from kcf.qtable import save_q_table
+
+    game = _game(args.preset, args.grid_size)
+    kb = load_knowledge_base()
+    result = simulate(
+        args.task, args.hunters, args.episodes, args.seed, game, LearningConfig(), kb, args.prey
+    )
+    head, tail = result.steps[:100], result.steps[-100:]
+    summary = {
+        "task": args.task,
+        "hunters": args.hunters,
+        "episodes": args.episodes,
+        "seed": args.seed,
+        "mean_steps_first_100": float(head.mean()) if head.size else None,
+        "mean_steps_last_100": float(tail.mean()) if tail.size else None,
+        "capped": result.capped,
+        "agent_steps": result.agent_steps,
+        "agent_steps_per_s": result.agent_steps_per_s,
+        "saved": [],
+    }
+    if args.save is not None:
+        for index, (name, table) in enumerate(zip(args.hunters, result.q_tables, strict=True)):
+            path = args.save / f"{args.task}_{index}_{name}.npz"
+            meta = {"episodes": args.episodes, "seed": args.seed, "game": game.model_dump(mode="json")}
+            save_q_table(
+                path,
+                table,
+                agent=kb.agent(name),
+                task=kb.task(args.task),
+                grid_size=game.grid_size,
+                meta=meta,
+            )
+            summary["saved"].append(str(path))
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        first, last = summary["mean_steps_first_100"], summary["mean_steps_last_100"]
+        print(f"{args.task} {' '.join(args.hunters)}: {args.episodes} episodes, seed {args.seed}")
+        print(f"  mean steps first 100: {first}, last 100: {last}")
+        print(f"  capped episodes: {result.capped}; {result.agent_steps_per_s / 1e6:.2f} M agent-steps/s")
+        for path in summary["saved"]:
+            print(f"  saved {path}")
+    return ExitStatus.OK
+
+
+def run_benchmark(quick: bool = False, game: GameConfig | None = None) -> dict[str, Any]:
+    """Measure the learner's speed; returns the figures ``kcf bench --json`` prints.
+
+    An agent-step is one hunter's turn (observe, update, select with transfer, move), learning included.
+    Compile time (or the time to load the cached machine code) is measured on a 1-episode warm-up.
+    """
+    from kcf.learner import HunterSetup, TransferSource, learn
+    from kcf.oitm import load_knowledge_base
+    from kcf.reference import reference_learn
+
+    game = game or GameConfig()
+    learning = LearningConfig()
+    kb = load_knowledge_base()
+    pick = 1 if quick else 0
+    prey = kb.agent("prey")
+    pair = [HunterSetup(kb.agent("hunter1")), HunterSetup(kb.agent("hunter2"))]
+    started = time.perf_counter()
+    learn(kb.task("2v1"), pair, prey, game, learning, 1, 0)
+    compile_s = time.perf_counter() - started
+    figures: dict[str, Any] = {}
+
+    def record(name: str, result: Any) -> None:
+        figures[name] = {
+            "agent_steps_per_s": _per_cpu_second(result),
+            "wall_agent_steps_per_s": result.agent_steps_per_s,
+            "agent_steps": result.agent_steps,
+            "episodes": int(result.steps.size),
+            "mean_steps": float(result.steps.mean()),
+            "elapsed_s": result.elapsed_s,
+        }
+
+    source = learn(kb.task("2v1"), pair, prey, game, learning, BENCH_EPISODES["2v1"][pick], 0)
+    record("2v1", source)
+    reused = [
+        HunterSetup(
+            setup.agent,
+            (TransferSource(table, kb.resolve(setup.agent.name, setup.agent.name, "2v1", "2v1")),),
+        )
+        for setup, table in zip(pair, source.q_tables, strict=True)
+    ]
+    record(
+        "2v1_transfer",
+        learn(kb.task("2v1"), reused, prey, game, learning, BENCH_EPISODES["2v1_transfer"][pick], 1),
+    )
+    del source, reused
+    trio = [HunterSetup(kb.agent(name)) for name in ("hunter1", "hunter2", "hunter3")]
+    learn(kb.task("3v1"), trio, prey, game.model_copy(update={"grid_size": 3}), learning, 1, 0)  # compile
+    record("3v1", learn(kb.task("3v1"), trio, prey, game, learning, BENCH_EPISODES["3v1"][pick], 0))
+    reference = reference_learn(kb.task("2v1"), pair, prey, game, learning, REFERENCE_EPISODES[pick], 0)
+    figures["reference_agent_steps_per_s"] = _per_cpu_second(reference)
+    figures["ratio"] = figures["2v1"]["agent_steps_per_s"] / figures["reference_agent_steps_per_s"]
+    figures["compile_s"] = compile_s
+    figures["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    figures["quick"] = quick
+    figures["game"] = game.model_dump(mode="json")
+    return figures
+
+
+def _per_cpu_second(result: Any) -> float:
+    """Agent-steps per second of the learning thread's CPU time (the machine may be shared)."""
+    return result.agent_steps / result.cpu_s if result.cpu_s > 0 else result.agent_steps_per_s
+
+
+def bench_command(args: argparse.Namespace) -> ExitStatus:
+    figures = run_benchmark(quick=args.quick)
+    if args.json:
+        print(json.dumps(figures))
+        return ExitStatus.OK
+    print("agent-step = one hunter turn (observe, Q update, Boltzmann selection with eq. 8, move);")
+    print("per second of the learning thread's CPU time, one core")
+    for name in ("2v1", "2v1_transfer", "3v1"):
+        row = figures[name]
+        rate, wall = row["agent_steps_per_s"] / 1e6, row["wall_agent_steps_per_s"] / 1e6
+        print(f"  {name:<13} {rate:7.2f} M agent-steps/s (wall {wall:.2f})  {row['agent_steps']:,} steps")
+    reference = figures["reference_agent_steps_per_s"] / 1e6
+    print(f"  reference     {reference:7.3f} M agent-steps/s (pure Python, 2v1)")
+    print(f"  ratio         {figures['ratio']:7.1f} x")
+    print(f"  compile       {figures['compile_s']:7.2f} s (or cache load)")
+    print(f"  peak RSS      {figures['peak_rss_mib']:7.0f} MiB")
+    return ExitStatus.OK
