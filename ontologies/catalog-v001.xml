@@ -7,4 +7,10 @@
     <uri id="kcf states" name="https://w3id.org/kcf/states" uri="states.ttl"/>
     <uri id="kcf agents" name="https://w3id.org/kcf/agents" uri="agents.ttl"/>
     <uri id="kcf umbrella" name="https://w3id.org/kcf" uri="kcf.ttl"/>
+    <!-- the version IRIs, for imports written with them -->
+    <uri id="kcf core 0.1.0" name="https://w3id.org/kcf/core/0.1.0" uri="core.ttl"/>
+    <uri id="kcf actions 0.1.0" name="https://w3id.org/kcf/actions/0.1.0" uri="actions.ttl"/>
+    <uri id="kcf states 0.1.0" name="https://w3id.org/kcf/states/0.1.0" uri="states.ttl"/>
+    <uri id="kcf agents 0.1.0" name="https://w3id.org/kcf/agents/0.1.0" uri="agents.ttl"/>
+    <uri id="kcf umbrella 0.1.0" name="https://w3id.org/kcf/0.1.0" uri="kcf.ttl"/>
 </catalog>

@@ -316,3 +316,11 @@ def test_two_agent_types_may_share_an_action_individual(copy: Path) -> None:
     assert kb.agent("hunter1b").actions == kb.agent("hunter1").actions
     mapping = kb.resolve("hunter1", "hunter1b")
     assert mapping.action_sources[:, 0].tolist() == [0, 1, 2, 3, 4]  # the same individuals meet themselves
+
+
+def test_an_import_written_with_a_version_iri_resolves(copy: Path) -> None:
+    umbrella = copy / "kcf.ttl"
+    umbrella.write_text(
+        umbrella.read_text().replace("<https://w3id.org/kcf/states>", "<https://w3id.org/kcf/states/0.1.0>")
+    )
+    assert "3v1" in load_knowledge_base(copy, "none").tasks

@@ -152,6 +152,7 @@ def resolve_command(args: argparse.Namespace) -> ExitStatus:
             )
         console.print(table)
     console.print(f"state combos (target slot filling each source slot): {mapping.state_combos.tolist()}")
+    console.print(f"reasoner: {kb.reasoner}; ontologies: {kb.ontologies.directory}", markup=False)
     for warning in mapping.warnings:
         console.print(f"warning: {warning}", markup=False)
     return ExitStatus.OK
