@@ -183,3 +183,28 @@ def test_unknown_names(kb, kwargs, name):
 def test_wrong_number_of_hunters_for_the_task(kb):
     with pytest.raises(ConfigError, match="has 3 hunters, got 2"):
         simulate(task="3v1", hunters=("hunter1", "hunter2"), episodes=1, kb=kb)
+
+
+def test_kcf_simulate_command_saves_loadable_tables(tmp_path, capsys, kb):
+    import json
+
+    from kcf.cli import main
+    from kcf.qtable import load_q_table
+
+    status = main(
+        ["simulate", "--episodes", "30", "--preset", "calibrated", "--save", str(tmp_path), "--json"]
+    )
+    assert status == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["episodes"] == 30 and len(summary["saved"]) == 2
+    table = load_q_table(
+        tmp_path / "2v1_1_hunter2.npz", agent=kb.agent("hunter2"), task=kb.task("2v1"), grid_size=7
+    )
+    assert table.shape == (122500, 5) and table.any()
+
+
+def test_kcf_simulate_unknown_agent_exits_2(capsys):
+    from kcf.cli import main
+
+    assert main(["simulate", "--hunters", "hunter1", "hunter7", "--episodes", "1"]) == 2
+    assert "hunter7" in capsys.readouterr().err
