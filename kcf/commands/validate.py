@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import tempfile
 from pathlib import Path
 
@@ -28,7 +29,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         nargs="*",
         type=Path,
         metavar="PATHS",
-        help="files or folders (default: ontologies/ queries/ experiments/ of the project)",
+        help="files or folders (default: ontologies/ queries/ experiments/ of the working directory)",
     )
     parser.add_argument(
         "--reasoner",
@@ -62,15 +63,31 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     parser.set_defaults(handler=run)
 
 
+def default_paths(working_dir: Path) -> list[Path] | None:
+    """``ontologies/``, ``queries/``, ``experiments/`` of the working directory (those that exist), so that
+    ``kcf validate`` in any project checks that project; None (the library's default: kcf's own folders) when
+    the working directory has none of them."""
+    found = [
+        working_dir / name
+        for name in ("ontologies", "queries", "experiments")
+        if (working_dir / name).is_dir()
+    ]
+    return [path.relative_to(working_dir) for path in found] or None
+
+
 def run(args: argparse.Namespace) -> ExitStatus:
-    report = validate(args.paths or None, reasoner=args.reasoner, skip=args.skip)
+    paths = args.paths or default_paths(Path.cwd())
+    report = validate(paths, reasoner=args.reasoner, skip=args.skip)
     text = render(report, args.output_format, fail_on=args.fail_on)
     if args.output:
         write_atomically(args.output, text + "\n")
         if args.output_format != "text":
             print(f"kcf validate: {len(report.findings)} finding(s); report written to {args.output}")
     else:
-        print(text)
+        try:
+            print(text)
+        except BrokenPipeError:  # `kcf validate | head`: the reader left; the exit status still counts
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - replaces the closed stdout until exit
     return ExitStatus.VIOLATIONS if report.exit_code(args.fail_on) else ExitStatus.OK
 
 

@@ -49,8 +49,11 @@ def render_text(report: ValidationReport, fail_on: Severity = "error", width: in
         console.print(table)
     else:
         console.print("kcf validate: no problem found")
-    for check, reason in sorted(report.skipped.items()):
-        console.print(f"skipped {check}: {reason}")
+    by_reason: dict[str, list[str]] = {}
+    for check, reason in report.skipped.items():
+        by_reason.setdefault(reason, []).append(check)
+    for reason, checks in by_reason.items():
+        console.print(f"skipped ({reason}): {', '.join(checks)}")
     verdict = "FAILED" if report.exit_code(fail_on) else "passed"
     console.print(
         f"{verdict}: {summary(report)} ({len(report.files)} files, {report.elapsed_s:.1f} s; "

@@ -361,14 +361,50 @@ def declared_iris(graph: Graph) -> Iterable[str]:
                 yield str(version)
 
 
+def iri_is_version(graph: Graph, iri: str) -> bool:
+    return (None, OWL.versionIRI, URIRef(iri)) in graph
+
+
+def duplicate_iri_finding(sources: Sources, path: Path, iri: str, first: Path) -> None:
+    """KCF-IMPORT: two files declare one ontology IRI (which one does an import mean?)."""
+    rows = sources.texts.get(path, "").splitlines()
+    sources.findings.append(
+        Finding(
+            "KCF-IMPORT",
+            "error",
+            f"ontology IRI {iri} is also declared by {display_path(first)}: imports of it are ambiguous "
+            "(validate one ontology folder at a time, or give each ontology its own IRI)",
+            element=f"<{iri}>",
+            iri=iri,
+            file=display_path(path),
+            line=next((n for n, row in enumerate(rows, 1) if f"<{iri}>" in row), None),
+        )
+    )
+
+
 def resolve_imports(sources: Sources, directories: set[Path]) -> None:
     """Follow every owl:imports through the catalog beside the importing file; parse imported files."""
     catalogs = {directory: read_catalog(sources, directory) for directory in directories}
-    declared = {iri: path for path, graph in sources.ontology_graphs.items() for iri in declared_iris(graph)}
     for catalog in catalogs.values():
         for iri, target in catalog.items():
             if target.is_file():
                 sources.import_map.setdefault(iri, target)
+    declarers: dict[str, list[Path]] = {}
+    for path, graph in sources.ontology_graphs.items():
+        for iri in declared_iris(graph):
+            if not iri_is_version(graph, iri):
+                declarers.setdefault(iri, []).append(path)
+    declared: dict[str, Path] = {}
+    for iri, paths in declarers.items():
+        # the file the catalog maps the IRI to owns it; any other file declaring it is the odd one out
+        owner = next((p for p in paths if p.resolve() == sources.import_map.get(iri)), paths[0])
+        declared[iri] = owner
+        for path in paths:
+            if path.resolve() != owner.resolve():
+                duplicate_iri_finding(sources, path, iri, owner)
+    for path, graph in sources.ontology_graphs.items():
+        for iri in declared_iris(graph):
+            declared.setdefault(iri, path)
     done: set[Path] = set()
     while True:
         pending = [path for path in sources.ontology_graphs if path not in done]
