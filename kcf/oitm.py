@@ -27,12 +27,11 @@ from rdflib import Graph, URIRef
 
 from kcf.errors import MappingError, UnknownNameError
 from kcf.model import AgentType, Mapping, Match, TaskSpec
-from kcf.ontology import (
+from kcf.ontology import OntologySet, load_ontologies
+from kcf.ontology_model import (
     ACTION_TOP,
     STATE_TOP,
-    OntologySet,
     check_asserted_types,
-    load_ontologies,
     local_name,
     read_agent_types,
     read_tasks,

@@ -324,3 +324,15 @@ def test_an_import_written_with_a_version_iri_resolves(copy: Path) -> None:
         umbrella.read_text().replace("<https://w3id.org/kcf/states>", "<https://w3id.org/kcf/states/0.1.0>")
     )
     assert "3v1" in load_knowledge_base(copy, "none").tasks
+
+
+def test_agent_type_without_actions(copy: Path) -> None:
+    _edit(copy / "agents.ttl", remove=[(AGT.hunter2, KCF.hasAction, None)])
+    error = _error(copy)
+    assert error.element == "hunter2" and "has no actions (kcf:hasAction)" in str(error)
+
+
+def test_task_without_slots(copy: Path) -> None:
+    _edit(copy / "states.ttl", remove=[(ST.task2v1, KCF.hasSlot, None)])
+    error = _error(copy)
+    assert error.element == "task2v1" and "has no slots (kcf:hasSlot)" in str(error)

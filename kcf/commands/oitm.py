@@ -26,7 +26,7 @@ from rich.table import Table
 
 from kcf.errors import ExitStatus, QueryError
 from kcf.oitm import KnowledgeBase, load_knowledge_base, mapping_as_dict
-from kcf.ontology import local_name
+from kcf.ontology_model import local_name
 from kcf.reasoning import REASONERS
 from kcf.sparql import LoadedQuery, load_query, prefix_map, rows
 
