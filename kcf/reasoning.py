@@ -125,6 +125,12 @@ def _close_hermit(graph: Graph) -> Graph:
     for subject, predicate, obj in world.as_rdflib_graph():
         if predicate in INFERRED_PREDICATES and isinstance(subject, URIRef) and isinstance(obj, URIRef):
             closed.add((subject, predicate, obj))
+    # the queries follow rdfs:subClassOf paths: spell out equivalences between named classes as two subclass
+    # axioms (owlrl does the same in its closure)
+    for subject, obj in list(closed.subject_objects(OWL.equivalentClass)):
+        if isinstance(subject, URIRef) and isinstance(obj, URIRef):
+            closed.add((subject, RDFS.subClassOf, obj))
+            closed.add((obj, RDFS.subClassOf, subject))
     world.close()
     return closed
 

@@ -318,3 +318,28 @@ def test_no_common_class_is_a_warning_and_a_row_without_transfer(tmp_path: Path)
     assert mapping.action_weights.tolist() == [[0.0], [1.0]]
     assert len(mapping.warnings) == 1
     assert "hunter5_teleport" in mapping.warnings[0] and "no knowledge is transferred" in mapping.warnings[0]
+
+
+def test_a_named_equivalent_class_counts_with_both_reasoners(tmp_path: Path) -> None:
+    directory = _copy_ontologies(tmp_path)
+    advance = ACT.Advance  # a synonym of act:MoveFront, declared equivalent
+    _edit(
+        directory / "actions.ttl",
+        [
+            (advance, RDF.type, OWL.Class),
+            (advance, OWL.equivalentClass, ACT.MoveFront),
+            (advance, RDFS.label, Literal("advance")),
+            (advance, RDFS.comment, Literal("Same as move front.")),
+            *_action("hunter6_advance", 0, 0, 3, advance),
+            *_action("hunter6_rest", 1, 0, 0, ACT.Stay),
+        ],
+    )
+    _edit(directory / "agents.ttl", _agent("hunter6", ["hunter6_advance", "hunter6_rest"]))
+    results = []
+    for reasoner in ("owlrl", "hermit"):
+        mapping = load_knowledge_base(directory, reasoner).resolve("hunter1", "hunter6")
+        results.append(mapping_as_dict(mapping))
+        assert mapping.action_matches[0].sources == ("hunter1_front",), reasoner
+        assert set(mapping.action_matches[0].meet_classes) == {"Advance", "MoveFront"}, reasoner
+        assert mapping.action_matches[0].level == 3, reasoner
+    assert results[0] == results[1]
