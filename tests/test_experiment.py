@@ -1,0 +1,215 @@
+"""Running experiments: smoke runs of every shipped file, transfer that works, resume, jobs, backends."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from kcf.cli import main
+from kcf.errors import ConfigError
+from kcf.experiment import build_plan
+from kcf.knowledge import KnowledgeStore
+from kcf.oitm import load_knowledge_base
+from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR
+from kcf.rundir import RunDirectory
+from kcf.runner import run_experiments
+from kcf.schema import load_experiment, with_overrides
+
+EXPERIMENT_FILES = sorted(EXPERIMENT_DIR.glob("*.yaml"))
+TINY = {"seeds": 2, "episodes": 20, "source_episodes": 20, "window": 10}
+
+
+@pytest.fixture(scope="module")
+def kb():
+    return load_knowledge_base(ONTOLOGY_DIR)
+
+
+def plan_of(kb, path: Path, **overrides):
+    return build_plan(with_overrides(load_experiment(path), **{**TINY, **overrides}), kb)
+
+
+def curves(run_dir: Path) -> str:
+    return (run_dir / "curves.csv").read_text(encoding="utf-8")
+
+
+def is_experiment(path: Path) -> bool:
+    import yaml
+
+    return "target" in yaml.safe_load(path.read_text(encoding="utf-8"))
+
+
+def test_every_yaml_file_is_an_experiment_or_the_source_of_one() -> None:
+    experiments = [path for path in EXPERIMENT_FILES if is_experiment(path)]
+    sources = {load_experiment(path).origin.source_path for path in experiments}
+    assert len(experiments) >= 4
+    assert {path.resolve() for path in EXPERIMENT_FILES} == {p.resolve() for p in experiments} | sources - {
+        None
+    }
+
+
+@pytest.mark.parametrize("path", [p for p in EXPERIMENT_FILES if is_experiment(p)], ids=lambda p: p.stem)
+def test_smoke_run_of_every_experiment_file(path: Path, tmp_path: Path, kb) -> None:
+    plan = plan_of(kb, path)
+    (run_dir,) = run_experiments([plan], [tmp_path / plan.name], jobs=1, report=False)
+    metrics = json.loads((run_dir / "metrics.json").read_text())[plan.name]
+    assert set(metrics) >= {"JS", "RJS", "DCS", "RDCS"}
+    assert len(metrics["RJS"]["per_seed"]) == 2
+    lines = curves(run_dir).splitlines()
+    assert lines[0] == "condition,arm,seed,episode,steps"
+    assert len(lines) == 1 + 2 * 2 * 20  # arms x seeds x episodes
+    assert lines[1].startswith(f"{plan.name},with_transfer,0,1,")
+
+
+def test_the_paper_conditions_match_table_i(kb) -> None:
+    expected = {
+        "self_transfer": ("2v1", ["hunter1", "hunter2"], [(0, 0), (1, 1)]),
+        "different_action_space": ("2v1", ["hunter2", "hunter3"], [(0, 0), (1, 1)]),
+        "different_state_space": ("3v1", ["hunter1", "hunter1", "hunter2"], [(0, 0), (1, 0), (2, 1)]),
+        "heterogeneous": ("3v1", ["hunter1", "hunter2", "hunter3"], [(0, 1), (1, 0), (2, 0)]),
+    }
+    for name, (task, hunters, directions) in expected.items():
+        config = load_experiment(EXPERIMENT_DIR / f"{name}.yaml").config
+        assert (config.target.task, config.target.hunters) == (task, hunters)
+        assert [(d.target, d.source) for d in config.transfer] == directions
+        assert (config.source.task, config.source.hunters) == ("2v1", ["hunter1", "hunter2"])
+        assert (config.episodes, config.seed_values, config.window) == (10_000, tuple(range(20)), 100)
+        assert (config.learning.alpha, config.learning.gamma, config.learning.temperature) == (
+            0.1,
+            0.99,
+            0.01,
+        )
+        assert config.learning.tau == 0.5 and config.paper_row == name
+
+
+def run_self_transfer(tmp_path: Path, kb, source_episodes: int) -> dict:
+    plan = plan_of(
+        kb,
+        EXPERIMENT_DIR / "self_transfer.yaml",
+        seeds=3,
+        episodes=100,
+        window=100,
+        source_episodes=source_episodes,
+    )
+    (run_dir,) = run_experiments([plan], [tmp_path / f"self-{source_episodes}"], jobs=1, report=False)
+    return json.loads((run_dir / "metrics.json").read_text())["self_transfer"]
+
+
+def test_self_transfer_from_a_trained_source_shortens_the_early_episodes(tmp_path: Path, kb) -> None:
+    trained = run_self_transfer(tmp_path, kb, source_episodes=1500)
+    assert trained["RJS"]["mean"] < 0.8 and trained["pooled"]["RJS"] < 0.8
+    assert all(value < 1.0 for value in trained["RJS"]["per_seed"])
+    assert trained["JS"]["mean"] > 0
+    # The control: a source that has learned (almost) nothing transfers (almost) nothing.
+    untrained = run_self_transfer(tmp_path, kb, source_episodes=1)
+    assert untrained["pooled"]["RJS"] > 0.8
+
+
+def test_same_results_with_one_and_two_jobs(tmp_path: Path, kb) -> None:
+    plan = plan_of(kb, EXPERIMENT_DIR / "different_action_space.yaml")
+    (serial,) = run_experiments([plan], [tmp_path / "one" / plan.name], jobs=1, report=False)
+    (parallel,) = run_experiments([plan], [tmp_path / "two" / plan.name], jobs=2, report=False)
+    assert curves(serial) == curves(parallel)
+    assert (serial / "metrics.json").read_text() != ""  # written
+    one = json.loads((serial / "metrics.json").read_text())
+    two = json.loads((parallel / "metrics.json").read_text())
+    one[plan.name].pop("elapsed_s"), two[plan.name].pop("elapsed_s")
+    assert one == two
+
+
+def test_resume_after_an_interruption_gives_the_uninterrupted_results(tmp_path: Path, kb) -> None:
+    path = EXPERIMENT_DIR / "self_transfer.yaml"
+    (whole,) = run_experiments(
+        [plan_of(kb, path, seeds=3)], [tmp_path / "whole" / "run"], jobs=1, report=False
+    )
+    # "Interrupted" after one seed: a run of seed 0 only, then a resumed run of all three seeds.
+    target = tmp_path / "parts" / "run"
+    run_experiments([plan_of(kb, path, seeds=1)], [target], jobs=1, report=False)
+    first_seed = RunDirectory(target).read_seed("with_transfer", 0).steps
+    run_experiments([plan_of(kb, path, seeds=3)], [target], jobs=2, resume=True, report=False)
+    assert curves(target) == curves(whole)
+    assert np.array_equal(RunDirectory(target).read_seed("with_transfer", 0).steps, first_seed)
+    # A lost seed result (killed before it was written) is recomputed identically.
+    RunDirectory(target).seed_path("without_transfer", 2).unlink()
+    (target / "curves.csv").unlink()
+    run_experiments([plan_of(kb, path, seeds=3)], [target], jobs=1, resume=True, report=False)
+    assert curves(target) == curves(whole)
+
+
+def test_an_existing_run_is_refused_without_resume_or_force(tmp_path: Path, kb) -> None:
+    plan = plan_of(kb, EXPERIMENT_DIR / "self_transfer.yaml", seeds=1)
+    run_experiments([plan], [tmp_path / "run"], jobs=1, report=False)
+    with pytest.raises(ConfigError, match="already holds a run") as caught:
+        run_experiments([plan], [tmp_path / "run"], jobs=1, report=False)
+    assert "--resume" in (caught.value.hint or "")
+    other = plan_of(kb, EXPERIMENT_DIR / "self_transfer.yaml", seeds=1, episodes=30)
+    with pytest.raises(ConfigError, match="different experiment"):
+        run_experiments([other], [tmp_path / "run"], jobs=1, resume=True, report=False)
+    run_experiments([other], [tmp_path / "run"], jobs=1, force=True, report=False)
+    assert len(curves(tmp_path / "run").splitlines()) == 1 + 2 * 30
+
+
+def test_the_source_is_learned_once_and_shared_between_conditions(tmp_path: Path, kb) -> None:
+    plans = [plan_of(kb, EXPERIMENT_DIR / f"{name}.yaml") for name in ("self_transfer", "heterogeneous")]
+    run_experiments(plans, [tmp_path / p.name for p in plans], jobs=1, report=False)
+    store = KnowledgeStore(tmp_path / "knowledge")
+    entries = sorted(p for p in (tmp_path / "knowledge").glob("*/*") if (p / "meta.json").is_file())
+    assert len(entries) == 2  # one per seed, not one per condition and seed
+    meta = json.loads((entries[0] / "meta.json").read_text())
+    assert meta["episodes"] == 20 and [h["name"] for h in meta["hunters"]] == ["hunter1", "hunter2"]
+    assert store.has(entries[0].name)
+    # A third condition later reuses the stored knowledge: no source run, the same with-transfer curves.
+    again = plan_of(kb, EXPERIMENT_DIR / "self_transfer.yaml")
+    run_experiments([again], [tmp_path / "again"], jobs=1, report=False)
+    assert curves(tmp_path / "again") == curves(tmp_path / "self_transfer")
+    assert len([p for p in (tmp_path / "knowledge").glob("*/*") if (p / "meta.json").is_file()]) == 2
+
+
+def test_dry_run_prints_the_mapping_tables(capsys) -> None:
+    assert main(["run", "--dry-run", str(EXPERIMENT_DIR / "different_action_space.yaml")]) == 0
+    text = capsys.readouterr().out
+    # The brief's table for hunter2 <- hunter1 (source hunter1, target hunter2)
+    assert "hunter2_upper_right <- hunter1_front, hunter1_right" in text
+    assert "hunter2_stop        <- hunter1_stop" in text
+    # hunter3 <- hunter2: long_front -> {upper_right, upper_left}
+    assert "hunter3_long_front  <- hunter2_upper_right, hunter2_upper_left" in text
+
+
+def test_cli_run_and_refusal(tmp_path: Path, capsys) -> None:
+    args = [
+        "run",
+        str(EXPERIMENT_DIR / "self_transfer.yaml"),
+        "--seeds",
+        "1",
+        "--episodes",
+        "20",
+        "--source-episodes",
+        "20",
+        "--out",
+        str(tmp_path / "run"),
+        "--jobs",
+        "1",
+        "--quiet",
+    ]
+    assert main([*args, "--no-report"]) == 2  # window 100 > 20 episodes: a clear error, no traceback
+    assert "window" in capsys.readouterr().err
+    with_window = tmp_path / "w.yaml"
+    text = (EXPERIMENT_DIR / "self_transfer.yaml").read_text().replace("window: 100", "window: 10")
+    text = text.replace("source: source_2v1.yaml", f"source: {EXPERIMENT_DIR / 'source_2v1.yaml'}")
+    with_window.write_text(text.replace("ontology: ../ontologies", f"ontology: {ONTOLOGY_DIR}"))
+    args[1] = str(with_window)
+    assert main(args) == 0
+    assert (tmp_path / "run" / "report.md").is_file()
+    assert main(args) == 2
+    assert "already holds a run" in capsys.readouterr().err
+    assert main([*args, "--resume"]) == 0
+
+
+def test_ray_backend_gives_the_local_results(tmp_path: Path, kb) -> None:
+    pytest.importorskip("ray")
+    plan = plan_of(kb, EXPERIMENT_DIR / "different_state_space.yaml", episodes=15, window=5)
+    (local,) = run_experiments([plan], [tmp_path / "local" / plan.name], jobs=1, report=False)
+    (ray_run,) = run_experiments([plan], [tmp_path / "ray" / plan.name], backend="ray", jobs=2, report=False)
+    assert curves(ray_run) == curves(local)

@@ -1,0 +1,112 @@
+"""The comparison report: Table II layout with the paper's values, levels, figures, HTML."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from kcf.cli import main
+from kcf.errors import ConfigError
+from kcf.experiment import build_plan
+from kcf.oitm import load_knowledge_base
+from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR
+from kcf.plots import smoothed_band
+from kcf.report import implied_levels, write_report
+from kcf.runner import run_experiments
+from kcf.schema import load_experiment, with_overrides
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory) -> Path:
+    """Two tiny finished runs (different state space first, to check the report reorders them)."""
+    root = tmp_path_factory.mktemp("runs")
+    kb = load_knowledge_base(ONTOLOGY_DIR)
+    plans = [
+        build_plan(
+            with_overrides(
+                load_experiment(EXPERIMENT_DIR / f"{name}.yaml"),
+                seeds=2,
+                episodes=30,
+                source_episodes=30,
+                window=10,
+            ),
+            kb,
+        )
+        for name in ("different_state_space", "self_transfer")
+    ]
+    run_experiments(plans, [root / plan.name for plan in plans], jobs=1, report=False)
+    return root
+
+
+def test_implied_levels_follow_from_the_papers_values() -> None:
+    # Self-transfer: JS 297.16, RJS 0.20 -> without = 297.16 / 0.8 = 371.45, with = 0.2 * 371.45 = 74.29;
+    # DCS 42.84, RDCS 0.64 -> without = 42.84 / 0.36 = 119.0, with = 0.64 * 119 = 76.16
+    levels = implied_levels({"JS": 297.16, "RJS": 0.20, "DCS": 42.84, "RDCS": 0.64})
+    assert levels == {
+        "early_without": 371.45,
+        "early_with": 74.29,
+        "asymptotic_without": 119.0,
+        "asymptotic_with": 76.16,
+    }
+
+
+def test_report_has_table_ii_with_the_papers_values_beside_ours(runs: Path, tmp_path: Path) -> None:
+    written = write_report([runs / "different_state_space", runs / "self_transfer"], tmp_path)
+    text = (tmp_path / "report.md").read_text()
+    assert written[0] == tmp_path / "report.md"
+    header = "| Experiment | JS (ours) | JS (paper) | RJS (ours) | RJS (paper) | DCS (ours) | DCS (paper) |"
+    assert header in text
+    rows = [
+        line
+        for line in text.splitlines()
+        if line.startswith("| Self-transfer") or line.startswith("| Different state space")
+    ]
+    table_ii_rows = rows[:2]
+    assert table_ii_rows[0].startswith("| Self-transfer")  # Table II's order, whatever the argument order
+    assert (
+        "| 297.16 |" in table_ii_rows[0] and "| 0.20 |" in table_ii_rows[0] and "| 0.64 |" in table_ii_rows[0]
+    )
+    assert "| 4433.01 |" in table_ii_rows[1] and "| 1095.25 |" in table_ii_rows[1]
+    ours = json.loads((runs / "self_transfer" / "metrics.json").read_text())["self_transfer"]
+    js = ours["JS"]
+    assert f"| {js['mean']:.1f} [{js['ci_low']:.1f}, {js['ci_high']:.1f}] |" in table_ii_rows[0]
+    assert "| 371 |" in text  # the paper's implied first-100 level without transfer (self-transfer)
+
+
+def test_report_writes_readable_figures_and_html(runs: Path, tmp_path: Path) -> None:
+    write_report([runs], tmp_path)
+    for name in ("self_transfer", "different_state_space", "overview"):
+        data = (tmp_path / "figures" / f"{name}.png").read_bytes()
+        assert data.startswith(PNG_SIGNATURE) and len(data) > 10_000
+    page = (tmp_path / "report.html").read_text()
+    assert page.count("<table>") == 4 and 'src="figures/overview.png"' in page
+    assert "![overview](figures/overview.png)" in (tmp_path / "report.md").read_text()
+
+
+def test_cli_report_defaults_to_the_common_parent(runs: Path, capsys) -> None:
+    assert main(["report", str(runs / "self_transfer"), str(runs / "different_state_space")]) == 0
+    assert (runs / "report.md").is_file() and "wrote" in capsys.readouterr().out
+
+
+def test_unfinished_and_foreign_directories_are_clear_errors(runs: Path, tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="not a run directory"):
+        write_report([tmp_path])
+    unfinished = tmp_path / "half"
+    unfinished.mkdir()
+    (unfinished / "run.json").write_text("{}")
+    with pytest.raises(ConfigError, match="no metrics.json") as caught:
+        write_report([unfinished])
+    assert "--resume" in (caught.value.hint or "")
+
+
+def test_band_is_a_geometric_mean_with_a_log_scale_interval() -> None:
+    curves = np.array([[10, 10, 10], [1000, 1000, 1000]])
+    centre, low, high = smoothed_band(curves, smooth=1, confidence=0.95)
+    assert centre == pytest.approx([100.0, 100.0, 100.0])  # sqrt(10 * 1000)
+    assert (low < centre).all() and (high > centre).all() and (low > 0).all()
+    assert (centre / low) == pytest.approx(high / centre)  # symmetric on the log axis
