@@ -12,7 +12,7 @@ import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from rdflib import BNode, Graph, URIRef
+from rdflib import Graph, URIRef
 from rdflib.namespace import OWL, RDF, RDFS
 
 from kcf.errors import KcfError
@@ -224,8 +224,8 @@ def disjoint_type_findings(graph: Graph, locator: Locator, skip: set[str] = froz
 def owlrl_findings(sources: Sources) -> list[Finding]:
     """KCF-INCONSISTENT / KCF-UNSAT by the OWL RL closure (owlrl): its clash messages become findings.
 
-    OWL RL only detects a clash that involves individuals; a class with no member is never found unsatisfiable
-    unless the closure states ``C rdfs:subClassOf owl:Nothing``.
+    OWL RL only detects a clash that involves individuals; for classes, the asserted hierarchy is searched for
+    a class below two disjoint classes (:func:`told_unsatisfiable_findings`); a DL reasoner finds more.
     """
     import owlrl
 
@@ -270,19 +270,35 @@ def owlrl_findings(sources: Sources) -> list[Finding]:
             else f
             for f in findings
         ]
-    for cls in sorted(
-        set(closure.subjects(RDFS.subClassOf, OWL.Nothing))
-        | set(closure.subjects(OWL.equivalentClass, OWL.Nothing))
-    ):
-        if isinstance(cls, URIRef) and cls != OWL.Nothing and not isinstance(cls, BNode):
-            findings.append(
-                Finding(
-                    "KCF-UNSAT",
-                    "error",
-                    f"class {locator.compact(str(cls))} is unsatisfiable (OWL RL)",
-                    **element_fields(str(cls), locator),
-                )
-            )  # type: ignore[arg-type]
+    findings += told_unsatisfiable_findings(graph, locator)
+    return findings
+
+
+def told_unsatisfiable_findings(graph: Graph, locator: Locator) -> list[Finding]:
+    """KCF-UNSAT for every named class whose asserted superclasses include two disjoint classes: the part of
+    unsatisfiability OWL RL can see without a member (a DL reasoner finds more)."""
+    pairs = disjoint_pairs(graph)
+    findings = []
+    for cls in sorted(c for c in graph.subjects(RDF.type, OWL.Class) if isinstance(c, URIRef)):
+        chains = superclasses(graph, cls)
+        clash = next((pair for pair in sorted(pairs, key=sorted) if pair <= set(chains)), None)
+        if clash is None:
+            continue
+        first, second = sorted(clash)
+        explanation = tuple(
+            " ⊑ ".join(locator.compact(str(c)) for c in chains[end]) for end in (first, second)
+        )
+        explanation += (f"{locator.compact(str(first))} disjoint with {locator.compact(str(second))}",)
+        findings.append(
+            Finding(
+                "KCF-UNSAT",
+                "error",
+                f"class {locator.compact(str(cls))} is unsatisfiable: it is below the disjoint classes "
+                f"{locator.compact(str(first))} and {locator.compact(str(second))} (asserted hierarchy)",
+                explanation=explanation,
+                **element_fields(str(cls), locator),  # type: ignore[arg-type]
+            )
+        )
     return findings
 
 
