@@ -182,20 +182,22 @@ def collect_files(paths: Sequence[Path]) -> list[Path]:
     return unique
 
 
-def is_experiment(path: Path) -> bool:
-    return path.suffix in (".yaml", ".yml") and "experiments" in path.parts
+def is_experiment(path: Path, explicit: set[Path]) -> bool:
+    """A YAML file under an ``experiments`` folder, or one named on the command line."""
+    return path.suffix in (".yaml", ".yml") and ("experiments" in path.parts or path in explicit)
 
 
 def load_sources(paths: Sequence[Path]) -> Sources:
     """Read and parse every file under ``paths``; follow imports through the catalogs."""
     sources = Sources()
     files = collect_files(paths)
+    explicit = {path for path in paths if path.is_file()}
     for path in files:
         if path.suffix in ONTOLOGY_FORMATS:
             parse_ontology(sources, path)
         elif path.suffix == ".rq":
             parse_query(sources, path)
-        elif is_experiment(path):
+        elif is_experiment(path, explicit):
             parse_experiment(sources, path)
     resolve_imports(sources, {p.parent for p in files if p.suffix in ONTOLOGY_FORMATS})
     return sources
