@@ -213,3 +213,33 @@ def test_ray_backend_gives_the_local_results(tmp_path: Path, kb) -> None:
     (local,) = run_experiments([plan], [tmp_path / "local" / plan.name], jobs=1, report=False)
     (ray_run,) = run_experiments([plan], [tmp_path / "ray" / plan.name], backend="ray", jobs=2, report=False)
     assert curves(ray_run) == curves(local)
+
+
+def test_a_killed_run_resumes_to_the_uninterrupted_results(tmp_path: Path, kb) -> None:
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    experiment = tmp_path / "het.yaml"
+    text = (EXPERIMENT_DIR / "heterogeneous.yaml").read_text().replace("window: 100", "window: 10")
+    text = text.replace("source: source_2v1.yaml", f"source: {EXPERIMENT_DIR / 'source_2v1.yaml'}")
+    experiment.write_text(text.replace("ontology: ../ontologies", f"ontology: {ONTOLOGY_DIR}"))
+    killed = tmp_path / "killed" / "het"
+    budget = ["--seeds", "2", "--episodes", "150", "--source-episodes", "50", "--jobs", "1", "--quiet"]
+    command = [sys.executable, "-c", "from kcf.cli import run; run()", "run", str(experiment), *budget]
+    process = subprocess.Popen([*command, "--out", str(killed), "--no-report"])
+    deadline = time.monotonic() + 120
+    while (
+        not list((killed / "seeds").glob("*.npz")) and process.poll() is None and time.monotonic() < deadline
+    ):
+        time.sleep(0.02)
+    process.send_signal(signal.SIGKILL)
+    process.wait()
+    finished = len(list((killed / "seeds").glob("*.npz")))
+    assert 1 <= finished < 4 and not (killed / "metrics.json").exists()  # it really was interrupted
+    assert main(["run", str(experiment), *budget, "--out", str(killed), "--resume", "--no-report"]) == 0
+    assert (
+        main(["run", str(experiment), *budget, "--out", str(tmp_path / "whole" / "het"), "--no-report"]) == 0
+    )
+    assert curves(killed) == curves(tmp_path / "whole" / "het")
