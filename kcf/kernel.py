@@ -104,7 +104,7 @@ def _nearest(x, y, pos, seen, n_seen):
     return best
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def _prey_options(
     pos, occ, n, prey, agents_int, moves, choose_free, all_or_nothing, seen, n_seen, cand, dist
 ):
@@ -123,7 +123,7 @@ def _prey_options(
     return n_options
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def _flee(pos, occ, n, prey, agents_int, moves, choose_free, all_or_nothing, seen, n_seen, cand, dist):
     """The number of flee candidates left at the front of ``cand`` (as ``PursuitGame.prey_candidates``)."""
     n_options = _prey_options(

@@ -4,8 +4,8 @@
   [--save DIR] [--json]``: one learning run from names; prints the mean steps of the first and last 100
   episodes and the capped count; ``--save`` writes each hunter's Q-table (``DIR/<task>_<i>_<agent>.npz``).
 - ``kcf bench [--json] [--quick]``: agent-steps per second of the compiled learner (2v1, 2v1 with
-  transfer, 3v1), of the pure-Python reference (2v1) and their ratio, compile time and peak RSS.
-  ``benchmarks/bench_sim.py`` runs the same.
+  transfer, 3v1, 3v1 with transfer from 2v1), of the pure-Python reference (2v1) and their ratio,
+  compile time and peak RSS. ``benchmarks/bench_sim.py`` runs the same.
 """
 
 from __future__ import annotations
@@ -21,8 +21,14 @@ from kcf.config import GameConfig, LearningConfig
 from kcf.errors import ExitStatus
 
 # Episodes per scenario: (full, quick). 2v1 episodes get shorter as the hunters learn; 3v1 ones are long.
-BENCH_EPISODES = {"2v1": (10_000, 2_000), "2v1_transfer": (10_000, 2_000), "3v1": (600, 120)}
+BENCH_EPISODES = {
+    "2v1": (10_000, 2_000),
+    "2v1_transfer": (10_000, 2_000),
+    "3v1": (600, 120),
+    "3v1_transfer": (600, 120),
+}
 REFERENCE_EPISODES = (30, 8)
+REPEATS = (3, 2)  # (full, quick): best of
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -104,9 +110,11 @@ def run_benchmark(quick: bool = False, game: GameConfig | None = None) -> dict[s
     """Measure the learner's speed; returns the figures ``kcf bench --json`` prints.
 
     An agent-step is one hunter's turn (observe, update, select with transfer, move), learning included.
-    Compile time (or the time to load the cached machine code) is measured on a 1-episode warm-up.
+    Every compiled scenario runs :data:`REPEATS` times with the same seed (the same work) and reports the
+    fastest, as ``timeit`` does; compile time (or the time to load the cached machine code) is measured on
+    a 1-episode warm-up.
     """
-    from kcf.learner import HunterSetup, TransferSource, learn
+    from kcf.learner import learn
     from kcf.oitm import load_knowledge_base
     from kcf.reference import reference_learn
 
@@ -115,39 +123,37 @@ def run_benchmark(quick: bool = False, game: GameConfig | None = None) -> dict[s
     kb = load_knowledge_base()
     pick = 1 if quick else 0
     prey = kb.agent("prey")
-    pair = [HunterSetup(kb.agent("hunter1")), HunterSetup(kb.agent("hunter2"))]
     started = time.perf_counter()
-    learn(kb.task("2v1"), pair, prey, game, learning, 1, 0)
+    learn(kb.task("2v1"), _setups(kb, ("hunter1", "hunter2")), prey, game, learning, 1, 0)
     compile_s = time.perf_counter() - started
-    figures: dict[str, Any] = {}
-
-    def record(name: str, result: Any) -> None:
-        figures[name] = {
-            "agent_steps_per_s": _per_cpu_second(result),
-            "wall_agent_steps_per_s": result.agent_steps_per_s,
-            "agent_steps": result.agent_steps,
-            "episodes": int(result.steps.size),
-            "mean_steps": float(result.steps.mean()),
-            "elapsed_s": result.elapsed_s,
-        }
-
-    source = learn(kb.task("2v1"), pair, prey, game, learning, BENCH_EPISODES["2v1"][pick], 0)
-    record("2v1", source)
-    reused = [
-        HunterSetup(
-            setup.agent,
-            (TransferSource(table, kb.resolve(setup.agent.name, setup.agent.name, "2v1", "2v1")),),
-        )
-        for setup, table in zip(pair, source.q_tables, strict=True)
-    ]
-    record(
-        "2v1_transfer",
-        learn(kb.task("2v1"), reused, prey, game, learning, BENCH_EPISODES["2v1_transfer"][pick], 1),
+    learn(
+        kb.task("3v1"),
+        _setups(kb, ("hunter1", "hunter2", "hunter3")),
+        prey,
+        game.model_copy(update={"grid_size": 3}),
+        learning,
+        1,
+        0,
     )
-    del source, reused
-    trio = [HunterSetup(kb.agent(name)) for name in ("hunter1", "hunter2", "hunter3")]
-    learn(kb.task("3v1"), trio, prey, game.model_copy(update={"grid_size": 3}), learning, 1, 0)  # compile
-    record("3v1", learn(kb.task("3v1"), trio, prey, game, learning, BENCH_EPISODES["3v1"][pick], 0))
+    figures: dict[str, Any] = {}
+    source = None
+    for name, episodes in BENCH_EPISODES.items():
+        task, hunters = _scenario(kb, name, source)
+        for _ in range(REPEATS[pick]):
+            result = learn(kb.task(task), hunters, prey, game, learning, episodes[pick], 0)
+            if name not in figures or result.cpu_s < figures[name]["cpu_s"]:
+                figures[name] = {
+                    "agent_steps_per_s": _per_cpu_second(result),
+                    "wall_agent_steps_per_s": result.agent_steps_per_s,
+                    "agent_steps": result.agent_steps,
+                    "episodes": int(result.steps.size),
+                    "mean_steps": float(result.steps.mean()),
+                    "cpu_s": result.cpu_s,
+                }
+            source = result.q_tables if name == "2v1" else source
+            del result  # one set of tables at a time: 3v1 peak RSS stays below 1 GiB
+        del hunters
+    pair = _setups(kb, ("hunter1", "hunter2"))
     reference = reference_learn(kb.task("2v1"), pair, prey, game, learning, REFERENCE_EPISODES[pick], 0)
     figures["reference_agent_steps_per_s"] = _per_cpu_second(reference)
     figures["ratio"] = figures["2v1"]["agent_steps_per_s"] / figures["reference_agent_steps_per_s"]
@@ -156,6 +162,30 @@ def run_benchmark(quick: bool = False, game: GameConfig | None = None) -> dict[s
     figures["quick"] = quick
     figures["game"] = game.model_dump(mode="json")
     return figures
+
+
+def _setups(kb: Any, names: tuple[str, ...], sources: tuple[Any, ...] = ()) -> list[Any]:
+    from kcf.learner import HunterSetup
+
+    return [HunterSetup(kb.agent(name), (sources[i],) if sources else ()) for i, name in enumerate(names)]
+
+
+def _scenario(kb: Any, name: str, source: list[Any] | None) -> tuple[str, list[Any]]:
+    """Task and hunters of a benchmark scenario; transfer scenarios reuse the 2v1 scenario's tables."""
+    from kcf.learner import TransferSource
+
+    if name == "2v1":
+        return "2v1", _setups(kb, ("hunter1", "hunter2"))
+    if name == "3v1":
+        return "3v1", _setups(kb, ("hunter1", "hunter2", "hunter3"))
+    assert source is not None
+    if name == "2v1_transfer":  # self-transfer, Table I row 1
+        chis = [kb.resolve(h, h, "2v1", "2v1") for h in ("hunter1", "hunter2")]
+        return "2v1", _setups(kb, ("hunter1", "hunter2"), tuple(map(TransferSource, source, chis)))
+    # heterogeneous, Table I row 4: hunter 2 -> 1, hunter 1 -> 2, hunter 1 -> 3, from 2v1 into 3v1
+    origins = (("hunter2", 1, "hunter1"), ("hunter1", 0, "hunter2"), ("hunter1", 0, "hunter3"))
+    sources = tuple(TransferSource(source[i], kb.resolve(o, t, "2v1", "3v1")) for o, i, t in origins)
+    return "3v1", _setups(kb, ("hunter1", "hunter2", "hunter3"), sources)
 
 
 def _per_cpu_second(result: Any) -> float:
@@ -170,7 +200,7 @@ def bench_command(args: argparse.Namespace) -> ExitStatus:
         return ExitStatus.OK
     print("agent-step = one hunter turn (observe, Q update, Boltzmann selection with eq. 8, move);")
     print("per second of the learning thread's CPU time, one core")
-    for name in ("2v1", "2v1_transfer", "3v1"):
+    for name in BENCH_EPISODES:
         row = figures[name]
         rate, wall = row["agent_steps_per_s"] / 1e6, row["wall_agent_steps_per_s"] / 1e6
         print(f"  {name:<13} {rate:7.2f} M agent-steps/s (wall {wall:.2f})  {row['agent_steps']:,} steps")
