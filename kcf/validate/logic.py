@@ -187,7 +187,9 @@ def disjoint_pairs(graph: Graph) -> set[frozenset[URIRef]]:
     return pairs
 
 
-def disjoint_type_findings(graph: Graph, locator: Locator, skip: set[str] = frozenset()) -> list[Finding]:  # type: ignore[assignment]
+def disjoint_type_findings(
+    graph: Graph, locator: Locator, skip: frozenset[str] | set[str] = frozenset()
+) -> list[Finding]:
     """KCF-INCONSISTENT for every individual asserted (through its classes' superclasses) in two disjoint
     classes, with the chain of subclass axioms as the explanation."""
     pairs = disjoint_pairs(graph)

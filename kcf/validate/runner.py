@@ -16,7 +16,8 @@ from kcf.errors import KcfError
 from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR, QUERY_DIR
 from kcf.validate import domain, java, logic, mapping, queries
 from kcf.validate.findings import CHECKS, Finding, ValidationReport, sort_findings
-from kcf.validate.sources import Sources, display_path, load_sources, parse_ontology
+from kcf.validate.loading import load_sources
+from kcf.validate.sources import Sources, display_path, parse_ontology
 
 DEFAULT_PATHS = (ONTOLOGY_DIR, QUERY_DIR, EXPERIMENT_DIR)
 SHIPPED_CHECKS = QUERY_DIR / "checks"

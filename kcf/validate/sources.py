@@ -1,18 +1,14 @@
-"""The files a validation run reads, their syntax (KCF-SYNTAX) and their imports (KCF-IMPORT).
+"""What a validation run reads: one parsed graph per ontology file, query texts, experiment documents, and
+the syntax check of each (KCF-SYNTAX: a parse error is a finding with file and line, not an exception).
 
-:func:`load_sources` collects the ontology, shapes, query, catalog and experiment files under the given paths,
-parses each one (a parse error is a finding with file and line, not an exception), follows every
-``owl:imports`` through the ``catalog-v001.xml`` beside the importing file (offline, as Protégé does) and
-returns a :class:`Sources` with one graph per ontology file and a :class:`Locator` that finds the file and
-line where an element is defined.
+:class:`Locator` finds the file and line where an element is defined. Which files are read, and how imports
+are followed, is :mod:`kcf.validate.loading`.
 """
 
 from __future__ import annotations
 
 import functools
 import re
-import xml.etree.ElementTree as ElementTree
-from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -23,7 +19,6 @@ from rdflib.plugins.parsers.notation3 import BadSyntax
 from rdflib.plugins.sparql import prepareQuery
 from rdflib.plugins.sparql.sparql import Query
 
-from kcf.errors import KcfError
 from kcf.validate.findings import Finding
 
 CATALOG_NAME = "catalog-v001.xml"
@@ -160,49 +155,6 @@ class Locator:
         return None
 
 
-def collect_files(paths: Sequence[Path]) -> list[Path]:
-    """Every file under ``paths`` (recursively, hidden folders skipped); a missing path is a KcfError."""
-    files: list[Path] = []
-    for path in paths:
-        if not path.exists():
-            raise KcfError("no such file or directory", file=str(path))
-        if path.is_file():
-            files.append(path)
-            continue
-        for child in sorted(path.rglob("*")):
-            relative = child.relative_to(path).parts
-            if child.is_file() and not any(part.startswith(".") for part in relative):
-                files.append(child)
-    seen: set[Path] = set()
-    unique = []
-    for file in files:
-        if file.resolve() not in seen:
-            seen.add(file.resolve())
-            unique.append(file)
-    return unique
-
-
-def is_experiment(path: Path, explicit: set[Path]) -> bool:
-    """A YAML file under an ``experiments`` folder, or one named on the command line."""
-    return path.suffix in (".yaml", ".yml") and ("experiments" in path.parts or path in explicit)
-
-
-def load_sources(paths: Sequence[Path]) -> Sources:
-    """Read and parse every file under ``paths``; follow imports through the catalogs."""
-    sources = Sources()
-    files = collect_files(paths)
-    explicit = {path for path in paths if path.is_file()}
-    for path in files:
-        if path.suffix in ONTOLOGY_FORMATS:
-            parse_ontology(sources, path)
-        elif path.suffix == ".rq":
-            parse_query(sources, path)
-        elif is_experiment(path, explicit):
-            parse_experiment(sources, path)
-    resolve_imports(sources, {p.parent for p in files if p.suffix in ONTOLOGY_FORMATS})
-    return sources
-
-
 def read_text(sources: Sources, path: Path) -> str | None:
     try:
         text = path.read_text(encoding="utf-8")
@@ -333,136 +285,3 @@ def parse_experiment(sources: Sources, path: Path) -> None:
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         syntax_finding(sources, path, error, mark.line + 1 if mark is not None else None)
-
-
-def read_catalog(sources: Sources, directory: Path) -> dict[str, Path]:
-    """The IRI -> file entries of ``directory/catalog-v001.xml`` ({} if there is none)."""
-    catalog = directory / CATALOG_NAME
-    if not catalog.is_file():
-        return {}
-    try:
-        root = ElementTree.parse(catalog).getroot()
-    except ElementTree.ParseError as error:
-        syntax_finding(sources, catalog, error, error.position[0])
-        return {}
-    entries: dict[str, Path] = {}
-    for element in root.iter():
-        if element.tag.rsplit("}", 1)[-1] == "uri" and element.get("name") and element.get("uri"):
-            target = element.get("uri", "")
-            target = target[len("file:") :] if target.startswith("file:") else target
-            entries[element.get("name", "")] = (directory / target).resolve()
-    sources.texts.setdefault(catalog, catalog.read_text(encoding="utf-8"))
-    return entries
-
-
-def declared_iris(graph: Graph) -> Iterable[str]:
-    for ontology in graph.subjects(RDF.type, OWL.Ontology):
-        if isinstance(ontology, URIRef):
-            yield str(ontology)
-            for version in graph.objects(ontology, OWL.versionIRI):
-                yield str(version)
-
-
-def iri_is_version(graph: Graph, iri: str) -> bool:
-    return (None, OWL.versionIRI, URIRef(iri)) in graph
-
-
-def duplicate_iri_finding(sources: Sources, path: Path, iri: str, first: Path) -> None:
-    """KCF-IMPORT: two files declare one ontology IRI (which one does an import mean?)."""
-    rows = sources.texts.get(path, "").splitlines()
-    sources.findings.append(
-        Finding(
-            "KCF-IMPORT",
-            "error",
-            f"ontology IRI {iri} is also declared by {display_path(first)}: imports of it are ambiguous "
-            "(validate one ontology folder at a time, or give each ontology its own IRI)",
-            element=f"<{iri}>",
-            iri=iri,
-            file=display_path(path),
-            line=next((n for n, row in enumerate(rows, 1) if f"<{iri}>" in row), None),
-        )
-    )
-
-
-def resolve_imports(sources: Sources, directories: set[Path]) -> None:
-    """Follow every owl:imports through the catalog beside the importing file; parse imported files."""
-    catalogs = {directory: read_catalog(sources, directory) for directory in directories}
-    for catalog in catalogs.values():
-        for iri, target in catalog.items():
-            if target.is_file():
-                sources.import_map.setdefault(iri, target)
-    declarers: dict[str, list[Path]] = {}
-    for path, graph in sources.ontology_graphs.items():
-        for iri in declared_iris(graph):
-            if not iri_is_version(graph, iri):
-                declarers.setdefault(iri, []).append(path)
-    declared: dict[str, Path] = {}
-    for iri, paths in declarers.items():
-        # the file the catalog maps the IRI to owns it; any other file declaring it is the odd one out
-        owner = next((p for p in paths if p.resolve() == sources.import_map.get(iri)), paths[0])
-        declared[iri] = owner
-        for path in paths:
-            if path.resolve() != owner.resolve():
-                duplicate_iri_finding(sources, path, iri, owner)
-    for path, graph in sources.ontology_graphs.items():
-        for iri in declared_iris(graph):
-            declared.setdefault(iri, path)
-    done: set[Path] = set()
-    while True:
-        pending = [path for path in sources.ontology_graphs if path not in done]
-        if not pending:
-            return
-        for path in pending:
-            done.add(path)
-            directory = path.parent
-            if directory not in catalogs:
-                catalogs[directory] = read_catalog(sources, directory)
-            for _, _, imported in sources.ontology_graphs[path].triples((None, OWL.imports, None)):
-                check_import(sources, path, str(imported), catalogs[directory], declared)
-
-
-def check_import(
-    sources: Sources, path: Path, iri: str, catalog: dict[str, Path], declared: dict[str, Path]
-) -> None:
-    locator_line = next(
-        (n for n, line in enumerate(sources.texts.get(path, "").splitlines(), 1) if iri in line), None
-    )
-    where = {"file": display_path(path), "line": locator_line, "element": f"<{iri}>", "iri": iri}
-    target = catalog.get(iri)
-    if target is None:
-        if iri in declared:
-            sources.findings.append(
-                Finding(
-                    "KCF-IMPORT",
-                    "warning",
-                    f"import {iri} is not in {CATALOG_NAME}; kcf found it in "
-                    f"{display_path(declared[iri])}, but Protégé will look for it on the web",
-                    **where,
-                )
-            )
-            sources.import_map.setdefault(iri, declared[iri].resolve())
-            return
-        sources.findings.append(
-            Finding(
-                "KCF-IMPORT",
-                "error",
-                f"import {iri} does not resolve: no entry in {display_path(path.parent / CATALOG_NAME)}"
-                " and no local file declares it",
-                **where,
-            )
-        )
-        return
-    if not target.is_file():
-        sources.findings.append(
-            Finding(
-                "KCF-IMPORT",
-                "error",
-                f"import {iri} maps to {display_path(target)} in the catalog, which does not exist",
-                **where,
-            )
-        )
-        return
-    if not any(p.resolve() == target for p in [*sources.ontology_graphs, *sources.syntax_failed]):
-        graph = parse_ontology(sources, target)
-        if graph is not None:
-            declared.update({declared_iri: target for declared_iri in declared_iris(graph)})
