@@ -98,3 +98,30 @@ def test_shipped_ontologies_pass_with_owlrl(capsys: pytest.CaptureFixture[str]) 
     status, report = run_validate(capsys, str(PROJECT_ROOT / "ontologies"), "--reasoner", "owlrl")
     assert status == 0
     assert report["counts"]["error"] == 0
+
+
+def test_ontologies_saved_as_rdfxml_are_checked_and_located(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """Protégé can save RDF/XML (.owl): the same checks run, and a finding points into the .owl file."""
+    from rdflib import RDFS, Graph, URIRef
+
+    target = tmp_path / "ontologies"
+    target.mkdir()
+    for name in ("core", "actions", "states", "agents", "kcf"):
+        graph = Graph().parse(PROJECT_ROOT / "ontologies" / f"{name}.ttl")
+        graph.remove((URIRef("https://w3id.org/kcf/actions#hunter2_stop"), RDFS.label, None))
+        graph.serialize(target / f"{name}.owl", format="xml")
+    catalog = (PROJECT_ROOT / "ontologies" / "catalog-v001.xml").read_text(encoding="utf-8")
+    (target / "catalog-v001.xml").write_text(catalog.replace('.ttl"', '.owl"'), encoding="utf-8")
+    rows = (target / "actions.owl").read_text(encoding="utf-8").splitlines()
+    defined_at = next(
+        n for n, row in enumerate(rows, 1) if 'rdf:about="https://w3id.org/kcf/actions#hunter2_stop"' in row
+    )
+    monkeypatch.chdir(tmp_path)
+    status, report = run_validate(capsys, "ontologies")
+    assert status == 1
+    assert [(f["check"], f["element"], f["file"], f["line"]) for f in report["findings"]] == [
+        ("KCF-LABEL", "act:hunter2_stop", "ontologies/actions.owl", defined_at)
+    ]
+    assert "KCF-DL-PROFILE" in report["checks_run"] and "KCF-UNSAT" in report["checks_run"]

@@ -73,7 +73,12 @@ class Sources:
         return union
 
     def locator(self) -> Locator:
-        return Locator(self.texts)
+        """A locator over every file read, knowing the shared query prefixes (``queries/prefixes.rq``) first,
+        so that elements are written ``act:hunter1_front`` even in an RDF/XML file that binds ``ns1:``."""
+        from kcf.paths import QUERY_DIR
+
+        shared = QUERY_DIR / PREFIX_FILE
+        return Locator(self.texts, shared.read_text(encoding="utf-8") if shared.is_file() else "")
 
 
 def display_path(path: Path) -> str:
@@ -95,11 +100,11 @@ class Locator:
     (PosixPath('a.ttl'), 3)
     """
 
-    def __init__(self, texts: dict[Path, str]) -> None:
+    def __init__(self, texts: dict[Path, str], prefix_text: str = "") -> None:
         self.texts = texts
         self.lines = {path: text.splitlines() for path, text in texts.items()}
         self.prefixes: dict[str, str] = dict(STANDARD_PREFIXES)
-        for text in texts.values():
+        for text in [prefix_text, *texts.values()]:
             for pattern in (PREFIX_LINE, XMLNS):
                 for prefix, namespace in pattern.findall(text):
                     if prefix and namespace not in self.prefixes.values():
