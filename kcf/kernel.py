@@ -1,6 +1,7 @@
 """The compiled learning run: pursuit game + Q-learning (eq. 1-3) + eq. 8 transfer in one numba loop.
 
-Only arrays and scalars cross into this module; :mod:`kcf.learner` packs them (see :class:`Packed` there).
+Only arrays and scalars cross into this module; :func:`kcf.learner.pack_rules` and
+:func:`kcf.learner.pack_transfer` pack them.
 The rules are those of :mod:`kcf.game` (the readable specification) and the learner is that of
 :mod:`kcf.reference`; tests check that all three agree bit for bit on the same seed.
 

@@ -208,3 +208,21 @@ def test_kcf_simulate_unknown_agent_exits_2(capsys):
 
     assert main(["simulate", "--hunters", "hunter1", "hunter7", "--episodes", "1"]) == 2
     assert "hunter7" in capsys.readouterr().err
+
+
+def test_kcf_bench_json_reports_every_figure(monkeypatch, capsys):
+    import json
+
+    from kcf.cli import main
+    from kcf.commands import sim
+
+    tiny = {"2v1": (20, 20), "2v1_transfer": (20, 20), "3v1": (2, 2), "3v1_transfer": (2, 2)}
+    monkeypatch.setattr(sim, "BENCH_EPISODES", tiny)
+    monkeypatch.setattr(sim, "REFERENCE_EPISODES", (2, 2))
+    assert main(["bench", "--quick", "--json", "--preset", "calibrated"]) == 0
+    figures = json.loads(capsys.readouterr().out)
+    for name in tiny:
+        assert figures[name]["agent_steps_per_s"] > 0 and figures[name]["episodes"] == tiny[name][1]
+    assert figures["ratio"] == figures["2v1"]["agent_steps_per_s"] / figures["reference_agent_steps_per_s"]
+    assert figures["compile_s"] > 0 and 0 < figures["peak_rss_mib"] < 1024
+    assert figures["game"]["adjacency"] == 4  # the calibrated preset

@@ -3,9 +3,9 @@
 - ``kcf simulate --task 2v1 --hunters hunter1 hunter2 --episodes 10000 [--preset calibrated] [--seed 0]
   [--save DIR] [--json]``: one learning run from names; prints the mean steps of the first and last 100
   episodes and the capped count; ``--save`` writes each hunter's Q-table (``DIR/<task>_<i>_<agent>.npz``).
-- ``kcf bench [--json] [--quick]``: agent-steps per second of the compiled learner (2v1, 2v1 with
-  transfer, 3v1, 3v1 with transfer from 2v1), of the pure-Python reference (2v1) and their ratio,
-  compile time and peak RSS. ``benchmarks/bench_sim.py`` runs the same.
+- ``kcf bench [--json] [--quick] [--preset NAME]``: agent-steps per second of the compiled learner
+  (2v1, 2v1 with transfer, 3v1, 3v1 with transfer from 2v1), of the pure-Python reference (2v1) and
+  their ratio, compile time and peak RSS. ``benchmarks/bench_sim.py`` runs the same.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ BENCH_EPISODES = {
     "3v1_transfer": (600, 120),
 }
 REFERENCE_EPISODES = (30, 8)
-REPEATS = (3, 2)  # (full, quick): best of
+REPEATS = (3, 1)  # (full, quick): best of
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -50,6 +50,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     bench = subparsers.add_parser("bench", help="benchmark the compiled learner against the pure-Python one")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
     bench.add_argument("--quick", action="store_true", help="small budgets: the whole run takes < 30 s")
+    bench.add_argument("--preset", default=None, help="game preset to measure (default: GameConfig())")
     bench.set_defaults(handler=bench_command)
 
 
@@ -194,7 +195,7 @@ def _per_cpu_second(result: Any) -> float:
 
 
 def bench_command(args: argparse.Namespace) -> ExitStatus:
-    figures = run_benchmark(quick=args.quick)
+    figures = run_benchmark(quick=args.quick, game=_game(args.preset, None))
     if args.json:
         print(json.dumps(figures))
         return ExitStatus.OK
