@@ -136,3 +136,10 @@ def test_missing_java_names_the_debian_packages(
     err = capsys.readouterr().err
     assert status == 2
     assert "libowlapi-java" in err and "java" in err
+
+
+def test_list_checks_prints_the_catalogue(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["validate", "--list-checks"]) == 0
+    out = capsys.readouterr().out
+    for check in ("KCF-SYNTAX", "KCF-DL-PROFILE", "KCF-UNSAT", "KCF-MAPPING-GAP", "KCF-USER-CHECK"):
+        assert check in out

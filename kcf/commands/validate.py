@@ -14,7 +14,7 @@ from pathlib import Path
 
 from kcf.errors import ExitStatus, KcfError
 from kcf.validate import CHECKS, validate
-from kcf.validate.formats import FORMATS, render
+from kcf.validate.formats import FORMATS, render, render_checks
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -60,6 +60,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         metavar="CHECK",
         help="a check identifier not to run (repeatable), e.g. KCF-DL-PROFILE",
     )
+    parser.add_argument(
+        "--list-checks", action="store_true", help="print the checks (id, severity, what) and exit"
+    )
     parser.set_defaults(handler=run)
 
 
@@ -76,6 +79,9 @@ def default_paths(working_dir: Path) -> list[Path] | None:
 
 
 def run(args: argparse.Namespace) -> ExitStatus:
+    if args.list_checks:
+        print(render_checks())
+        return ExitStatus.OK
     paths = args.paths or default_paths(Path.cwd())
     report = validate(paths, reasoner=args.reasoner, skip=args.skip)
     text = render(report, args.output_format, fail_on=args.fail_on)

@@ -139,6 +139,19 @@ def render_junit(report: ValidationReport, fail_on: Severity = "error") -> str:
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ElementTree.tostring(suite, encoding="unicode")
 
 
+def render_checks(width: int = 140) -> str:
+    """The catalogue of checks as a table: id, default severity, what it verifies, how to fix a finding."""
+    buffer = io.StringIO()
+    console = Console(file=buffer, width=width, no_color=True, highlight=False)
+    table = Table(header_style="bold")
+    for column in ("check", "severity", "what it checks", "how to fix"):
+        table.add_column(column, overflow="fold")
+    for info in CHECKS.values():
+        table.add_row(info.check_id, info.severity, info.what, info.fix)
+    console.print(table)
+    return buffer.getvalue().rstrip("\n")
+
+
 RENDERERS = {"text": render_text, "json": render_json, "junit": render_junit, "github": render_github}
 
 
