@@ -23,6 +23,8 @@ from kcf.validate.sources import Locator, Sources, display_path
 IRI_IN_TEXT = re.compile(r"<([^<>\s]+)>")
 ERROR_NS = "http://www.daml.org/2002/03/agents/agent-ont#"
 REASONERS = ("hermit", "pellet", "owlrl")
+MAX_EXPLANATIONS = 10  # unsatisfiable classes explained (the others are listed without a justification)
+EXPLAIN_SECONDS = 30  # wall-time budget of all justifications together
 
 
 @dataclass
@@ -65,7 +67,8 @@ def start_java_checks(sources: Sources, profile: bool, reasoner: str, cache_dir:
     if profile:
         runs.profile = java.start(java.profile_tool(cache_dir), arguments)
     if reasoner == "hermit":
-        runs.hermit = java.start(java.hermit_tool(cache_dir), arguments)
+        budget = ["--max-explanations", str(MAX_EXPLANATIONS), "--explain-seconds", str(EXPLAIN_SECONDS)]
+        runs.hermit = java.start(java.hermit_tool(cache_dir), budget + arguments)
     return runs
 
 

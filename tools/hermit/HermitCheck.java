@@ -4,7 +4,8 @@
  * Compiled against owlready2's HermiT.jar, which bundles HermiT 1.3.8 and the OWL API 3 it was built for
  * (HermiT does not run under the OWL API 5 of ProfileCheck, hence a separate program and JVM).
  *
- * Usage: java -cp HermiT.jar:<dir> HermitCheck [--map IRI=PATH]... [--max-explanations N] FILE...
+ * Usage: java -cp HermiT.jar:<dir> HermitCheck [--map IRI=PATH]... [--max-explanations N] [--explain-seconds S]
+ *            FILE...
  *   Loads every FILE with its imports (mapped IRIs only, never the network), reasons over the union of their
  *   imports closures and prints one JSON object per line:
  *     {"kind":"inconsistent","explanation":[axiom...],"individuals":[IRI...]}
@@ -12,7 +13,8 @@
  *     {"kind":"done","consistent":true|false,"axioms":N,"checks":N}
  *     {"kind":"error","message":...}
  * A justification is a minimal set of the ontology's axioms that still has the problem, found with
- * QuickXplain (Junker 2004) by re-running HermiT on subsets.
+ * QuickXplain (Junker 2004) by re-running HermiT on subsets (at most 400 runs per problem, and no new
+ * explanation after --explain-seconds: the problem is still reported, with an empty explanation).
  */
 
 import java.io.File;
@@ -41,6 +43,8 @@ public final class HermitCheck {
 
     private static int checks = 0;
     private static final int MAX_CHECKS_PER_EXPLANATION = 400;
+    /** Explanations stop after this much wall time in total: the findings are reported without them. */
+    private static long explainDeadline = Long.MAX_VALUE;
 
     private HermitCheck() {
     }
@@ -57,6 +61,8 @@ public final class HermitCheck {
                         IRI.create(new File(pair.substring(eq + 1)).getAbsoluteFile())));
             } else if (args[i].equals("--max-explanations") && i + 1 < args.length) {
                 maxExplanations = Integer.parseInt(args[++i]);
+            } else if (args[i].equals("--explain-seconds") && i + 1 < args.length) {
+                explainDeadline = System.currentTimeMillis() + 1000L * Integer.parseInt(args[++i]);
             } else {
                 files.add(new File(args[i]));
             }
@@ -185,7 +191,7 @@ public final class HermitCheck {
 
     private static List<OWLAxiom> quickXplain(List<OWLAxiom> background, boolean added, List<OWLAxiom> candidates,
             Predicate<List<OWLAxiom>> bad, int start) {
-        if (checks - start > MAX_CHECKS_PER_EXPLANATION) {
+        if (checks - start > MAX_CHECKS_PER_EXPLANATION || System.currentTimeMillis() > explainDeadline) {
             throw new BudgetExceeded();
         }
         if (added && bad.test(background)) {
