@@ -10,24 +10,21 @@ the results are the same bit for bit whatever the backend and the number of jobs
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
+from kcf.backends import Backend, BackendName, make_backend
 from kcf.config import GameConfig, LearningConfig
 from kcf.errors import ConfigError
 from kcf.experiment import Arm, ExperimentPlan, Team
 from kcf.knowledge import KnowledgeStore, content_key
 from kcf.learner import HunterSetup, TransferSource, learn
 from kcf.rundir import RunDirectory, SeedResult
-
-BackendName = Literal["local", "ray"]
 
 
 @dataclass(frozen=True)
@@ -86,111 +83,6 @@ def execute(job: Job) -> Outcome:
     result = learn(job.team.task, setups, job.team.prey, job.game, job.learning, job.episodes, job.run_seed)
     tables = tuple(result.q_tables) if isinstance(job, SourceJob) else ()
     return Outcome(result.steps, result.capped, result.elapsed_s, result.agent_steps, tables)
-
-
-class Backend(Protocol):
-    """Where jobs run: submit them, wait for some to finish, collect their outcomes."""
-
-    def submit(self, job: Job) -> Any: ...
-
-    def wait_any(self, handles: Sequence[Any]) -> list[Any]: ...
-
-    def result(self, handle: Any) -> Outcome: ...
-
-    def close(self) -> None: ...
-
-
-class SerialBackend:
-    """Runs each job in the calling process when it is waited for (``--jobs 1``)."""
-
-    def __init__(self) -> None:
-        self._results: dict[int, Outcome] = {}
-        self._jobs: dict[int, Job] = {}
-        self._submitted = 0
-
-    def submit(self, job: Job) -> int:
-        handle = self._submitted
-        self._submitted += 1
-        self._jobs[handle] = job
-        return handle
-
-    def wait_any(self, handles: Sequence[int]) -> list[int]:
-        first = min(handles)
-        self._results[first] = execute(self._jobs.pop(first))
-        return [first]
-
-    def result(self, handle: int) -> Outcome:
-        return self._results.pop(handle)
-
-    def close(self) -> None:
-        self._jobs.clear()
-
-
-class LocalBackend:
-    """A :class:`~concurrent.futures.ProcessPoolExecutor` with ``jobs`` worker processes."""
-
-    def __init__(self, jobs: int) -> None:
-        self._pool = ProcessPoolExecutor(max_workers=jobs)
-
-    def submit(self, job: Job) -> Future[Outcome]:
-        return self._pool.submit(execute, job)
-
-    def wait_any(self, handles: Sequence[Future[Outcome]]) -> list[Future[Outcome]]:
-        done, _ = wait(handles, return_when=FIRST_COMPLETED)
-        return list(done)
-
-    def result(self, handle: Future[Outcome]) -> Outcome:
-        return handle.result()
-
-    def close(self) -> None:
-        self._pool.shutdown(wait=True, cancel_futures=True)
-
-
-class RayBackend:
-    """Ray tasks on a cluster at ``address``, or on a local instance bound to 127.0.0.1 (``jobs`` CPUs)."""
-
-    def __init__(self, jobs: int, address: str | None = None) -> None:
-        try:
-            import ray
-        except ImportError:
-            raise ConfigError(
-                "the Ray backend needs Ray", element="--backend", hint="pip install 'kcf[ray]'"
-            ) from None
-        os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # Ray's only switch for its usage report
-        self._ray = ray
-        self._owned = not ray.is_initialized()
-        if self._owned and address:
-            ray.init(address=address, log_to_driver=False)
-        elif self._owned:
-            ray.init(
-                num_cpus=jobs, include_dashboard=False, _node_ip_address="127.0.0.1", log_to_driver=False
-            )
-        self._remote = ray.remote(num_cpus=1)(execute)
-
-    def submit(self, job: Job) -> Any:
-        return self._remote.remote(job)
-
-    def wait_any(self, handles: Sequence[Any]) -> list[Any]:
-        done, _ = self._ray.wait(list(handles), num_returns=1)
-        return list(done)
-
-    def result(self, handle: Any) -> Outcome:
-        return self._ray.get(handle)
-
-    def close(self) -> None:
-        if self._owned:
-            self._ray.shutdown()
-
-
-def make_backend(name: BackendName, jobs: int, address: str | None = None) -> Backend:
-    """The backend for ``--backend NAME --jobs N [--address ADDR]``."""
-    if jobs < 1:
-        raise ConfigError(f"--jobs must be at least 1, got {jobs}", element="--jobs")
-    if name == "ray":
-        return RayBackend(jobs, address)
-    if name != "local":
-        raise ConfigError(f"unknown backend {name!r}; known: local, ray", element="--backend")
-    return SerialBackend() if jobs == 1 else LocalBackend(jobs)
 
 
 class Progress(Protocol):
@@ -310,7 +202,8 @@ def run_plans(
     )
     if progress:
         progress.start(total_runs, total_episodes)
-    running = {backend.submit(job): job for job in schedule.jobs}
+    running = {backend.submit(execute, job): job for job in schedule.jobs}
+    by_name = {plan.name: run_dir for plan, run_dir in zip(plans, run_dirs, strict=True)}
     try:
         while running:
             for handle in backend.wait_any(list(running)):
@@ -319,19 +212,18 @@ def run_plans(
                     _source_done(job, outcome, schedule, on_source)
                     for number, seed in schedule.waiting.pop(job.key, []):
                         follow = _target_job(plans[number], seed, "with_transfer", outcome.q_tables)
-                        running[backend.submit(follow)] = follow
+                        running[backend.submit(execute, follow)] = follow
                 else:
-                    run_dirs[[p.name for p in plans].index(job.condition)].write_seed(
-                        SeedResult(
-                            job.arm,
-                            job.seed,
-                            job.run_seed,
-                            outcome.steps,
-                            outcome.capped,
-                            outcome.elapsed_s,
-                            outcome.agent_steps,
-                        )
+                    result = SeedResult(
+                        job.arm,
+                        job.seed,
+                        job.run_seed,
+                        outcome.steps,
+                        outcome.capped,
+                        outcome.elapsed_s,
+                        outcome.agent_steps,
                     )
+                    by_name[job.condition].write_seed(result)
                 if progress:
                     progress.advance(job.label, job.episodes)
     finally:

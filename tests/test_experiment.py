@@ -234,10 +234,13 @@ def test_a_killed_run_resumes_to_the_uninterrupted_results(tmp_path: Path, kb) -
         not list((killed / "seeds").glob("*.npz")) and process.poll() is None and time.monotonic() < deadline
     ):
         time.sleep(0.02)
+    exited_by_itself = process.poll()
     process.send_signal(signal.SIGKILL)
     process.wait()
     finished = len(list((killed / "seeds").glob("*.npz")))
-    assert 1 <= finished < 4 and not (killed / "metrics.json").exists()  # it really was interrupted
+    state = f"{finished} seed files, subprocess exit status before the kill: {exited_by_itself}"
+    assert exited_by_itself is None and 1 <= finished < 4, state  # it really was interrupted
+    assert not (killed / "metrics.json").exists()
     assert main(["run", str(experiment), *budget, "--out", str(killed), "--resume", "--no-report"]) == 0
     assert (
         main(["run", str(experiment), *budget, "--out", str(tmp_path / "whole" / "het"), "--no-report"]) == 0

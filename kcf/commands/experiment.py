@@ -56,7 +56,7 @@ class RichProgress:
         self._total_runs = total_runs
         self._progress = Progress(
             TextColumn("{task.description}"),
-            BarColumn(),
+            BarColumn(bar_width=24),
             MofNCompleteColumn(),
             TextColumn("episodes"),
             TextColumn("[dim]{task.fields[runs]}"),
@@ -72,7 +72,7 @@ class RichProgress:
         if self._progress is None:
             return
         self._runs += 1
-        runs = f"runs {self._runs}/{self._total_runs} (last: {label})"
+        runs = f"runs {self._runs}/{self._total_runs}"
         self._progress.update(self._task, advance=episodes, runs=runs)
 
 

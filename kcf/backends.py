@@ -1,0 +1,130 @@
+"""Where learning runs execute: the calling process, a local process pool, or a Ray cluster.
+
+A backend takes a picklable top-level function and its argument (one job), runs it somewhere, and hands the
+result back when asked; the runner (:mod:`kcf.runner`) decides what to submit and when. No backend influences
+a result: jobs carry their own seeds.
+
+>>> backend = make_backend("local", jobs=1)
+>>> handle = backend.submit(abs, -3)
+>>> [backend.result(done) for done in backend.wait_any([handle])]
+[3]
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from typing import Any, Literal, Protocol
+
+from kcf.errors import ConfigError
+
+BackendName = Literal["local", "ray"]
+
+
+class Backend(Protocol):
+    """Where jobs run: submit them, wait for some to finish, collect their outcomes."""
+
+    def submit(self, function: Callable[[Any], Any], job: Any) -> Any: ...
+
+    def wait_any(self, handles: Sequence[Any]) -> list[Any]: ...
+
+    def result(self, handle: Any) -> Any: ...
+
+    def close(self) -> None: ...
+
+
+class SerialBackend:
+    """Runs each job in the calling process when it is waited for (``--jobs 1``)."""
+
+    def __init__(self) -> None:
+        self._results: dict[int, Any] = {}
+        self._jobs: dict[int, tuple[Callable[[Any], Any], Any]] = {}
+        self._submitted = 0
+
+    def submit(self, function: Callable[[Any], Any], job: Any) -> int:
+        handle = self._submitted
+        self._submitted += 1
+        self._jobs[handle] = (function, job)
+        return handle
+
+    def wait_any(self, handles: Sequence[int]) -> list[int]:
+        first = min(handles)
+        function, job = self._jobs.pop(first)
+        self._results[first] = function(job)
+        return [first]
+
+    def result(self, handle: int) -> Any:
+        return self._results.pop(handle)
+
+    def close(self) -> None:
+        self._jobs.clear()
+
+
+class LocalBackend:
+    """A :class:`~concurrent.futures.ProcessPoolExecutor` with ``jobs`` worker processes."""
+
+    def __init__(self, jobs: int) -> None:
+        self._pool = ProcessPoolExecutor(max_workers=jobs)
+
+    def submit(self, function: Callable[[Any], Any], job: Any) -> Future[Any]:
+        return self._pool.submit(function, job)
+
+    def wait_any(self, handles: Sequence[Future[Any]]) -> list[Future[Any]]:
+        done, _ = wait(handles, return_when=FIRST_COMPLETED)
+        return list(done)
+
+    def result(self, handle: Future[Any]) -> Any:
+        return handle.result()
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+class RayBackend:
+    """Ray tasks on a cluster at ``address``, or on a local instance bound to 127.0.0.1 (``jobs`` CPUs)."""
+
+    def __init__(self, jobs: int, address: str | None = None) -> None:
+        try:
+            import ray
+        except ImportError:
+            raise ConfigError(
+                "the Ray backend needs Ray", element="--backend", hint="pip install 'kcf[ray]'"
+            ) from None
+        os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # Ray's only switch for its usage report
+        self._ray = ray
+        self._owned = not ray.is_initialized()
+        if self._owned and address:
+            ray.init(address=address, log_to_driver=False)
+        elif self._owned:
+            ray.init(
+                num_cpus=jobs, include_dashboard=False, _node_ip_address="127.0.0.1", log_to_driver=False
+            )
+        self._remotes: dict[Callable[[Any], Any], Any] = {}
+
+    def submit(self, function: Callable[[Any], Any], job: Any) -> Any:
+        if function not in self._remotes:
+            self._remotes[function] = self._ray.remote(num_cpus=1)(function)
+        return self._remotes[function].remote(job)
+
+    def wait_any(self, handles: Sequence[Any]) -> list[Any]:
+        done, _ = self._ray.wait(list(handles), num_returns=1)
+        return list(done)
+
+    def result(self, handle: Any) -> Any:
+        return self._ray.get(handle)
+
+    def close(self) -> None:
+        if self._owned:
+            self._ray.shutdown()
+
+
+def make_backend(name: BackendName, jobs: int, address: str | None = None) -> Backend:
+    """The backend for ``--backend NAME --jobs N [--address ADDR]``."""
+    if jobs < 1:
+        raise ConfigError(f"--jobs must be at least 1, got {jobs}", element="--jobs")
+    if name == "ray":
+        return RayBackend(jobs, address)
+    if name != "local":
+        raise ConfigError(f"unknown backend {name!r}; known: local, ray", element="--backend")
+    return SerialBackend() if jobs == 1 else LocalBackend(jobs)
