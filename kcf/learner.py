@@ -47,10 +47,17 @@ class TransferSource:
 
 @dataclass(frozen=True)
 class HunterSetup:
-    """One learning hunter: its agent type and the knowledge it reuses (none: learning from scratch)."""
+    """One learning hunter: its agent type and the knowledge it reuses (none: learning from scratch).
+
+    Attributes:
+        agent: its agent type.
+        sources: knowledge reused through eq. 8 (read only).
+        initial_q: its own earlier Q-table to continue learning from (copied; default: all ``q0``).
+    """
 
     agent: AgentType
     sources: tuple[TransferSource, ...] = ()
+    initial_q: NDArray[np.float32] | None = None
 
 
 @dataclass(frozen=True)
@@ -134,6 +141,27 @@ def check_sources(
             )
         checked.append(result)
     return checked
+
+
+def initial_tables(
+    task: TaskSpec, hunters: Sequence[HunterSetup], game: GameConfig
+) -> list[NDArray[np.float32] | None]:
+    """Every hunter's ``initial_q`` as float32, checked against its spaces (KnowledgeError if not)."""
+    tables: list[NDArray[np.float32] | None] = []
+    for number, setup in enumerate(hunters):
+        if setup.initial_q is None:
+            tables.append(None)
+            continue
+        table = np.asarray(setup.initial_q, dtype=np.float32)
+        expected = (task.n_states(game.grid_size), setup.agent.n_actions)
+        if table.shape != expected:
+            raise KnowledgeError(
+                f"initial Q-table has shape {table.shape}; {setup.agent.name} in {task.name} on a "
+                f"{game.grid_size}x{game.grid_size} grid needs {expected}",
+                element=f"hunters[{number}] ({setup.agent.name})",
+            )
+        tables.append(table)
+    return tables
 
 
 def _check_mapping(mapping: Mapping, agent: AgentType, task: TaskSpec, where: str) -> None:
@@ -262,6 +290,9 @@ def learn(
     sizes = [n_states * setup.agent.n_actions for setup in hunters]
     offsets = np.cumsum([0, *sizes[:-1]]).astype(np.int64)
     q = np.full(sum(sizes), np.float32(learning.q0), dtype=np.float32)  # pre-touched: every page written
+    for table, offset, size in zip(initial_tables(task, hunters, game), offsets, sizes, strict=True):
+        if table is not None:
+            q[offset : offset + size] = table.ravel()
     transfer = pack_transfer(sources, packed["moves"].shape[2])
     learn_float = np.array([learning.alpha, learning.gamma, learning.reward, learning.temperature])
     steps = np.zeros(episodes, dtype=np.int64)

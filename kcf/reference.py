@@ -22,7 +22,7 @@ import numpy as np
 from kcf.config import GameConfig, LearningConfig
 from kcf.errors import ConfigError
 from kcf.game import PursuitGame, build_rules, pack_observation
-from kcf.learner import CheckedSource, HunterSetup, LearningResult, check_sources
+from kcf.learner import CheckedSource, HunterSetup, LearningResult, check_sources, initial_tables
 from kcf.model import AgentType, TaskSpec
 from kcf.rng import PySplitMix64
 
@@ -127,6 +127,9 @@ def reference_learn(
     n_states = task.n_states(game.grid_size)
     counts = [setup.agent.n_actions for setup in hunters]
     tables = [array("f", [learning.q0]) * (n_states * count) for count in counts]
+    for table, initial in zip(tables, initial_tables(task, hunters, game), strict=True):
+        if initial is not None:
+            table[:] = array("f", initial.ravel().tobytes())
     rng = PySplitMix64(seed)
     env = PursuitGame(rules)
     steps_out = np.zeros(episodes, dtype=np.int64)

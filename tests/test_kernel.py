@@ -238,3 +238,19 @@ def test_same_seed_same_result_alone_and_in_parallel():
         for left, right in zip(tables, alone[1], strict=True):
             np.testing.assert_array_equal(left, right)
     assert not np.array_equal(parallel[2][0], alone[0])
+
+
+def test_kernel_equals_reference_when_continuing_from_initial_tables(source_2v1):
+    hunters = [
+        HunterSetup(agent("hunter1"), initial_q=source_2v1.q_tables[0]),
+        HunterSetup(
+            agent("hunter2"),
+            (TransferSource(source_2v1.q_tables[0], mapping("hunter1", "hunter2", H1_TO_H2)),),
+            initial_q=source_2v1.q_tables[1],
+        ),
+    ]
+    args = (task(2), hunters, agent("prey"), SMALL, LearningConfig(), 200, 4)
+    kernel_result, reference_result = learn(*args), reference_learn(*args)
+    assert_same(kernel_result, reference_result)
+    assert not np.array_equal(kernel_result.q_tables[0], source_2v1.q_tables[0])  # it went on learning ...
+    assert source_2v1.q_tables[0].any()  # ... on a copy

@@ -226,3 +226,17 @@ def test_kcf_bench_json_reports_every_figure(monkeypatch, capsys):
     assert figures["ratio"] == figures["2v1"]["agent_steps_per_s"] / figures["reference_agent_steps_per_s"]
     assert figures["compile_s"] > 0 and 0 < figures["peak_rss_mib"] < 1024
     assert figures["game"]["adjacency"] == 4  # the calibrated preset
+
+
+def test_continuing_from_learned_tables():
+    first = learn(task(2), pair(), agent("prey"), CALIBRATED, LearningConfig(), 2000, 0)
+    again = [
+        HunterSetup(agent(name), initial_q=table)
+        for name, table in zip(("hunter1", "hunter2"), first.q_tables, strict=True)
+    ]
+    continued = learn(task(2), again, agent("prey"), CALIBRATED, LearningConfig(), 200, 1)
+    fresh = learn(task(2), pair(), agent("prey"), CALIBRATED, LearningConfig(), 200, 1)
+    assert continued.steps.mean() < 0.75 * fresh.steps.mean()
+    wrong = [HunterSetup(agent("hunter1"), initial_q=first.q_tables[1][:, :4]), HunterSetup(agent("hunter2"))]
+    with pytest.raises(KnowledgeError, match=r"initial Q-table has shape \(122500, 4\)"):
+        learn(task(2), wrong, agent("prey"), CALIBRATED, LearningConfig(), 1, 0)
