@@ -21,6 +21,7 @@ import re
 import shutil
 import tempfile
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
@@ -173,6 +174,64 @@ def atomic_write_text(path: Path, text: str) -> None:
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
         raise
+
+
+@dataclass(frozen=True)
+class FileDifference:
+    """What a round trip did to one ontology file.
+
+    Attributes:
+        ontology: the ontology IRI.
+        source: the file read.
+        saved: the file the OWL API wrote.
+        statements: the number of triples in ``source``.
+        lost: triples of ``source`` missing from ``saved`` (see :func:`differences`).
+        added: triples of ``saved`` not in ``source``.
+    """
+
+    ontology: str
+    source: Path
+    saved: Path
+    statements: int
+    lost: frozenset[Triple]
+    added: frozenset[Triple]
+
+
+def compare_round_trip(
+    ontology_dir: Path, out_dir: Path, fmt: RoundTripFormat = "turtle", root: str = ROOT_FILE
+) -> list[FileDifference]:
+    """Compare every ontology of ``ontology_dir`` with its copy written by :func:`round_trip` to ``out_dir``.
+
+    The files are paired by ontology IRI (each folder is read through its own catalog). With ``fmt="both"``
+    both copies are compared, Turtle first.
+
+    Raises:
+        OntologyError: a folder cannot be read, or an ontology has no saved copy.
+    """
+    ontology_dir, out_dir = Path(ontology_dir), Path(out_dir)
+    original = load_ontologies(ontology_dir, root)
+    copies = {
+        "turtle": (out_dir, root),
+        "rdfxml": (out_dir / RDFXML_SUBDIR if fmt == "both" else out_dir, f"{Path(root).stem}.owl"),
+    }
+    report: list[FileDifference] = []
+    for name in ("turtle", "rdfxml") if fmt == "both" else (fmt,):
+        saved = load_ontologies(*copies[name])
+        for iri, source in original.files.items():
+            if iri not in saved.files:
+                raise OntologyError(f"no saved copy of <{iri}> in {copies[name][0]}", file=str(source))
+            lost, added = differences(original.graphs[source], saved.graphs[saved.files[iri]])
+            report.append(
+                FileDifference(
+                    ontology=iri,
+                    source=source,
+                    saved=saved.files[iri],
+                    statements=len(original.graphs[source]),
+                    lost=frozenset(lost),
+                    added=frozenset(added),
+                )
+            )
+    return report
 
 
 def differences(original: Graph, saved: Graph) -> tuple[set[Triple], set[Triple]]:
