@@ -53,19 +53,23 @@ class GameConfig(StrictModel):
     prey_policy: Literal["flee", "random"] = "flee"
     """``flee``: random when it sees no hunter, moves away from a single seen hunter, uniform among the escape
     directions when it sees several (the paper's text). ``random``: uniform over its actions, always."""
+    prey_flee_probability: float = Field(1.0, ge=0.0, le=1.0)
+    """With ``flee``: when the prey sees a hunter it flees with this probability and moves at random
+    otherwise (one extra random draw per such move when below 1)."""
     prey_flee_blocked: Literal["stay", "choose_free"] = "stay"
-    """``stay``: the prey picks its escape move by distance alone; if that cell is occupied it stays.
-    ``choose_free``: it only considers moves to free cells."""
+    """``stay``: the prey picks its escape move by distance alone, ignoring walls and agents; if that move is
+    blocked it stays. ``choose_free``: it only considers moves that would succeed."""
     long_move: Literal["stop_before_obstacle", "all_or_nothing"] = "stop_before_obstacle"
-    """A multi-cell straight move (hunter 3's 2-cell moves): ``stop_before_obstacle`` advances cell by cell and
-    stops before the first occupied or off-grid cell; ``all_or_nothing`` fails whole (agent stays) if any cell
-    on the way or the final cell is blocked. A jump (knight move) only checks its final cell."""
+    """A multi-cell straight move (hunter 3's 2-cell moves): ``stop_before_obstacle`` advances cell by cell
+    and stops before the first occupied or off-grid cell; ``all_or_nothing`` fails whole (agent stays) if any
+    cell on the way or the final cell is blocked. A jump (knight move) only checks its final cell."""
     sight: dict[str, Sight] = Field(default_factory=dict)
     """Per agent type name, a sight range that replaces the one in the ontology."""
     sight_all: Sight | None = None
     """If set, replaces every agent type's sight range (after ``sight``)."""
     start_positions: dict[str, list[tuple[int, int]]] = Field(default_factory=dict)
-    """Per task name, ``[(x, y), ...]``: hunters in order, then prey. Default: :func:`default_start_positions`."""
+    """Per task name, ``[(x, y), ...]``: hunters in order, then prey.
+    Default: :func:`default_start_positions`."""
     step_cap: int = Field(100_000, ge=1)
     """An episode that reaches this many steps ends uncaptured; capped episodes are counted and reported."""
 

@@ -12,7 +12,7 @@ Cells: ``x`` = column (right positive), ``y`` = row (front positive), a cell is 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from kcf.config import GameConfig, default_start_positions
@@ -33,6 +33,7 @@ class Rules:
         adjacency: 4 or 8 (capture neighbourhood).
         capture_each_move: test capture after every single move instead of at the end of the round.
         prey_policy: ``flee`` or ``random``.
+        prey_flee_probability: with ``flee``, the probability of fleeing when a hunter is in sight.
         prey_choose_free: a fleeing prey only considers moves that would succeed.
         all_or_nothing: a multi-cell straight move fails whole if any cell on its way is blocked.
         step_cap: an episode that reaches this many steps (rounds) ends uncaptured.
@@ -47,6 +48,7 @@ class Rules:
     adjacency: int
     capture_each_move: bool
     prey_policy: str
+    prey_flee_probability: float
     prey_choose_free: bool
     all_or_nothing: bool
     step_cap: int
@@ -103,6 +105,7 @@ def build_rules(task: TaskSpec, hunters: Sequence[AgentType], prey: AgentType, g
         adjacency=game.adjacency,
         capture_each_move=game.capture_check == "after_each_move",
         prey_policy=game.prey_policy,
+        prey_flee_probability=game.prey_flee_probability,
         prey_choose_free=game.prey_flee_blocked == "choose_free",
         all_or_nothing=game.long_move == "all_or_nothing",
         step_cap=game.step_cap,
@@ -285,7 +288,10 @@ class PursuitGame:
         """The observation packed into one integer: ``self * (N²+1)^(k-1) + ...`` (mixed radix)."""
         return pack_observation(self.observation(hunter), self.rules.n_cells)
 
-    def prey_candidates(self) -> list[int]:
+    def prey_sees_a_hunter(self) -> bool:
+        return any(self.sees(self.rules.prey_index, h) for h in range(self.rules.n_hunters))
+
+    def prey_candidates(self, flee: bool = True) -> list[int]:
         """The prey actions its policy chooses from, uniformly (see the module docs for the flee rule).
 
         ``random``, or ``flee`` with no hunter in sight: all its actions. ``flee`` with one seen hunter: the
@@ -297,7 +303,7 @@ class PursuitGame:
         prey = self.rules.prey_index
         actions = self.rules.agents[prey].actions
         seen = [h for h in range(self.rules.n_hunters) if self.sees(prey, h)]
-        if self.rules.prey_policy == "random" or not seen:
+        if self.rules.prey_policy == "random" or not seen or not flee:
             return list(range(len(actions)))
         x, y = self.positions[prey]
 
@@ -320,21 +326,33 @@ class PursuitGame:
         best = max(dist for _, dist, _ in options)
         return [index for index, dist, _ in options if dist == best]
 
-    def prey_action(self, uniform: float) -> int:
-        """The prey's action for one uniform draw in [0, 1)."""
-        candidates = self.prey_candidates()
-        return candidates[int(uniform * len(candidates))]
+    def prey_action(self, draw: Callable[[], float]) -> int:
+        """The prey's action; ``draw()`` gives uniforms in [0, 1).
 
-    def play_round(self, hunter_actions: Sequence[int], prey_uniform: float) -> bool:
+        One draw picks among :meth:`prey_candidates`; before it, when the prey flees with a probability
+        below 1 and sees a hunter, one draw decides whether it flees (``draw() < p``) or moves at random.
+        """
+        flee = True
+        if (
+            self.rules.prey_policy == "flee"
+            and self.rules.prey_flee_probability < 1.0
+            and self.prey_sees_a_hunter()
+        ):
+            flee = draw() < self.rules.prey_flee_probability
+        candidates = self.prey_candidates(flee)
+        return candidates[int(draw() * len(candidates))]
+
+    def play_round(self, hunter_actions: Sequence[int], draw: Callable[[], float]) -> bool:
         """One step: every hunter's action in agent order, then the prey's; returns whether it is captured.
 
-        With ``capture_check = after_each_move`` the round stops at the first move that captures.
+        ``draw()`` gives the prey's uniforms. With ``capture_check = after_each_move`` the round stops at the
+        first move that captures.
         """
         for hunter, action in enumerate(hunter_actions):
             self.move(hunter, action)
             if self.rules.capture_each_move and self.captured():
                 return True
-        self.move(self.rules.prey_index, self.prey_action(prey_uniform))
+        self.move(self.rules.prey_index, self.prey_action(draw))
         return self.captured()
 
     def render(self) -> str:

@@ -150,7 +150,9 @@ def _flee(pos, occ, n, prey, agents_int, moves, choose_free, all_or_nothing, see
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _prey_action(rng, pos, occ, n, n_hunters, agents_int, moves, game_int, seen, cand, dist):
+def _prey_action(
+    rng, pos, occ, n, n_hunters, agents_int, moves, game_int, flee_probability, seen, cand, dist
+):
     """The prey's action for one uniform draw, as :meth:`kcf.game.PursuitGame.prey_action` chooses it."""
     prey = n_hunters
     x, y = pos[prey, 0], pos[prey, 1]
@@ -160,6 +162,8 @@ def _prey_action(rng, pos, occ, n, n_hunters, agents_int, moves, game_int, seen,
             seen[n_seen] = h
             n_seen += 1
     if game_int[4] == 0 or n_seen == 0:
+        return next_index(rng, agents_int[prey, 0])
+    if flee_probability < 1.0 and next_uniform(rng) >= flee_probability:
         return next_index(rng, agents_int[prey, 0])
     chosen = _flee(
         pos, occ, n, prey, agents_int, moves, game_int[5] != 0, game_int[6] != 0, seen, n_seen, cand, dist
@@ -314,7 +318,7 @@ def run_learning(
         starts: per agent, the start cell (x, y).
         game_int: N, n_hunters, adjacency, capture after each move, flee, choose_free, all_or_nothing,
             step cap, n_slots.
-        learn_float: alpha, gamma, reward, temperature.
+        learn_float: alpha, gamma, reward, temperature, prey flee probability.
         hunter_sources ... act_w: the eq. 8 arrays packed by :func:`kcf.learner.pack_transfer`.
         episodes: number of episodes.
         rng: SplitMix64 state (advanced in place).
@@ -397,7 +401,7 @@ def _run_episodes(
     n, n_hunters, adjacency, each_move = game_int[0], game_int[1], game_int[2], game_int[3] != 0
     all_or_nothing, step_cap, n_slots = game_int[6] != 0, game_int[7], game_int[8]
     alpha, gamma, reward = learn_float[0], learn_float[1], learn_float[2]
-    inverse_temperature = 1.0 / learn_float[3]
+    inverse_temperature, flee_probability = 1.0 / learn_float[3], learn_float[4]
     capped = 0
     turns = 0
     for episode in range(episodes):
@@ -448,7 +452,18 @@ def _run_episodes(
                     break
             if not captured:
                 action = _prey_action(
-                    rng, pos, occ, n, n_hunters, agents_int, moves, game_int, seen, cand, dist
+                    rng,
+                    pos,
+                    occ,
+                    n,
+                    n_hunters,
+                    agents_int,
+                    moves,
+                    game_int,
+                    flee_probability,
+                    seen,
+                    cand,
+                    dist,
                 )
                 _move(n_hunters, action, pos, occ, n, moves, all_or_nothing)
                 captured = _captured(pos, n_hunters, adjacency)

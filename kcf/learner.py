@@ -294,7 +294,9 @@ def learn(
         if table is not None:
             q[offset : offset + size] = table.ravel()
     transfer = pack_transfer(sources, packed["moves"].shape[2])
-    learn_float = np.array([learning.alpha, learning.gamma, learning.reward, learning.temperature])
+    learn_float = np.array(
+        [learning.alpha, learning.gamma, learning.reward, learning.temperature, game.prey_flee_probability]
+    )
     steps = np.zeros(episodes, dtype=np.int64)
     started, started_cpu = time.perf_counter(), time.thread_time()
     capped, agent_steps = run_learning(

@@ -134,7 +134,7 @@ class PursuitParallelEnv(ParallelEnv):
         if missing:
             raise KcfError(f"no action for {', '.join(missing)}", element="actions")
         ordered = [int(actions[name]) for name in self.possible_agents]
-        captured = self.game.play_round(ordered, float(self._np_random.random()))
+        captured = self.game.play_round(ordered, lambda: float(self._np_random.random()))
         self._steps += 1
         truncated = not captured and self._steps >= self.game.rules.step_cap
         observations, infos = self._observe()

@@ -7,7 +7,8 @@ package, not in ``benchmarks/``, so that the tests can import it.
 
 Arithmetic is that of the kernel: Q-tables store float32 (``array('f')``), every computation is in float64
 (Python floats) in the same order, ``math.exp`` in both, and the same SplitMix64 draws in the same order:
-one uniform per hunter selection and one per prey move.
+one uniform per hunter selection and one per prey move (two when the prey flees with a probability
+below 1 and sees a hunter).
 """
 
 from __future__ import annotations
@@ -166,7 +167,7 @@ def _episode(env, tables, counts, sources, learning, rng) -> tuple[int, bool, in
                 captured = True
                 break
         if not captured:
-            env.move(rules.prey_index, env.prey_action(rng.uniform()))
+            env.move(rules.prey_index, env.prey_action(rng.uniform))
             captured = env.captured()
     if captured:
         for hunter, index in enumerate(previous):

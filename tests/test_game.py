@@ -166,14 +166,16 @@ def test_hunters_act_in_order_then_the_prey():
     rules = rules_for(prey=agent("prey", [("stop", 0, 0)]))
     game = PursuitGame(rules)
     game.positions = [(0, 0), (2, 0), (6, 6)]
-    game.play_round([RIGHT, 3], 0.5)  # both want (1, 0); hunter 1 moves first (hunter 2's 3 = upper_left)
+    game.play_round(
+        [RIGHT, 3], lambda: 0.5
+    )  # both want (1, 0); hunter 1 moves first (hunter 2's 3 = upper_left)
     assert game.positions[:2] == [(1, 0), (1, 1)]
     game.positions = [(0, 0), (2, 0), (6, 6)]
-    game.play_round([RIGHT, 2], 0.5)  # hunter 2 lower_left leaves the grid
+    game.play_round([RIGHT, 2], lambda: 0.5)  # hunter 2 lower_left leaves the grid
     assert game.positions[:2] == [(1, 0), (2, 0)]
     prey_first = PursuitGame(rules_for())
     prey_first.positions = [(2, 3), (5, 5), (3, 3)]
-    prey_first.play_round([RIGHT, 4], 0.0)  # the prey still stands on (3, 3) when hunter 1 moves
+    prey_first.play_round([RIGHT, 4], lambda: 0.0)  # the prey still stands on (3, 3) when hunter 1 moves
     assert prey_first.positions[0] == (2, 3)
 
 
@@ -197,11 +199,11 @@ def test_capture_after_each_move_ends_the_round_early():
     start = [(2, 3), (5, 4), (3, 3)]
     each_move = PursuitGame(rules_for(capture_check="after_each_move", adjacency=4))
     each_move.positions = list(start)
-    assert each_move.play_round([STOP, 2], 0.0)  # hunter 2 lower_left -> (4, 3): captured at once
+    assert each_move.play_round([STOP, 2], lambda: 0.0)  # hunter 2 lower_left -> (4, 3): captured at once
     assert each_move.positions[2] == (3, 3)  # the prey never moved
     end_of_round = PursuitGame(rules_for(capture_check="end_of_round", adjacency=4))
     end_of_round.positions = list(start)
-    assert end_of_round.play_round([STOP, 2], 0.0) is False  # the prey flees front before the check
+    assert end_of_round.play_round([STOP, 2], lambda: 0.0) is False  # the prey flees front before the check
     assert end_of_round.positions[2] == (3, 4)
 
 
@@ -325,3 +327,24 @@ def test_a_grid_too_small_for_the_agents():
 def test_a_prey_type_cannot_hunt():
     with pytest.raises(ConfigError, match="is a prey, used as a hunter"):
         build_rules(task(2), [agent("prey"), agent("hunter1")], agent("prey"), GameConfig())
+
+
+def test_prey_flees_with_a_probability():
+    positions = [(4, 3), (0, 6), (3, 3)]  # one hunter on the prey's right: fleeing means LEFT
+    rules = rules_for(prey_flee_probability=0.5, sight={"prey": Sight(radius=2)})
+
+    def action(draws):
+        game = PursuitGame(rules)
+        game.positions = list(positions)
+        stream = iter(draws)
+        return game.prey_action(lambda: next(stream))
+
+    assert action([0.3, 0.0]) == LEFT  # 0.3 < 0.5: flees; the second draw picks among [LEFT]
+    assert action([0.7, 0.0]) == FRONT  # 0.7 >= 0.5: random; the second draw picks FRONT of all five
+    assert action([0.7, 0.99]) == STOP
+    never = PursuitGame(rules_for(prey_flee_probability=0.0, sight={"prey": Sight(radius=2)}))
+    never.positions = list(positions)
+    assert never.prey_action(iter([0.0, 0.5]).__next__) == RIGHT  # random: index 2 of 5
+    always = PursuitGame(rules_for(sight={"prey": Sight(radius=2)}))  # p = 1: one draw only
+    always.positions = list(positions)
+    assert always.prey_action(iter([0.9]).__next__) == LEFT

@@ -50,6 +50,7 @@ GAMES = {  # 5x5 grids keep the pure-Python side fast; one paper-size 7x7 run
         300,
     ),
     "capped": (GameConfig(grid_size=5, step_cap=40), 300),
+    "flee_sometimes": (GameConfig(grid_size=5, prey_flee_probability=0.6), 300),
 }
 
 
