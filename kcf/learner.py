@@ -13,6 +13,7 @@ packs them into integer and float arrays once, and runs the whole learning loop 
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -187,6 +188,20 @@ def _check_mapping(mapping: Mapping, agent: AgentType, task: TaskSpec, where: st
         )
 
 
+def _check_memory(n_bytes: int, task: TaskSpec, game: GameConfig) -> None:
+    """A ConfigError (not a MemoryError traceback) when the Q-tables cannot fit in this machine's memory."""
+    try:
+        physical = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
+        return
+    if n_bytes > physical:
+        raise ConfigError(
+            f"the Q-tables of task {task.name} on a {game.grid_size}x{game.grid_size} grid need "
+            f"{n_bytes / 2**30:.1f} GiB; this machine has {physical / 2**30:.1f} GiB",
+            element="grid_size",
+        )
+
+
 def pack_rules(rules: Rules) -> dict[str, Any]:
     """The integer arrays of the game rules for :func:`kcf.kernel.run_learning`."""
     agents = rules.agents
@@ -289,6 +304,7 @@ def learn(
     n_states = task.n_states(game.grid_size)
     sizes = [n_states * setup.agent.n_actions for setup in hunters]
     offsets = np.cumsum([0, *sizes[:-1]]).astype(np.int64)
+    _check_memory(sum(sizes) * 4, task, game)
     q = np.full(sum(sizes), np.float32(learning.q0), dtype=np.float32)  # pre-touched: every page written
     for table, offset, size in zip(initial_tables(task, hunters, game), offsets, sizes, strict=True):
         if table is not None:

@@ -240,3 +240,10 @@ def test_continuing_from_learned_tables():
     wrong = [HunterSetup(agent("hunter1"), initial_q=first.q_tables[1][:, :4]), HunterSetup(agent("hunter2"))]
     with pytest.raises(KnowledgeError, match=r"initial Q-table has shape \(122500, 4\)"):
         learn(task(2), wrong, agent("prey"), CALIBRATED, LearningConfig(), 1, 0)
+
+
+def test_tables_too_large_for_the_machine():
+    game = GameConfig(grid_size=40)  # 3v1: 1600 * 1601**3 states * 5 actions * 4 bytes = 131 TB
+    hunters = pair(names=("hunter1", "hunter2", "hunter3"))
+    with pytest.raises(ConfigError, match="Q-tables of task 3v1 on a 40x40 grid need"):
+        learn(task(3), hunters, agent("prey"), game, LearningConfig(), 1, 0)
