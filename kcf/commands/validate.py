@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import sys
 import tempfile
 from pathlib import Path
@@ -84,7 +85,8 @@ def run(args: argparse.Namespace) -> ExitStatus:
         return ExitStatus.OK
     paths = args.paths or default_paths(Path.cwd())
     report = validate(paths, reasoner=args.reasoner, skip=args.skip)
-    text = render(report, args.output_format, fail_on=args.fail_on)
+    width = 140 if args.output or not sys.stdout.isatty() else max(80, shutil.get_terminal_size().columns)
+    text = render(report, args.output_format, fail_on=args.fail_on, width=width)
     if args.output:
         write_atomically(args.output, text + "\n")
         if args.output_format != "text":

@@ -155,6 +155,10 @@ def render_checks(width: int = 140) -> str:
 RENDERERS = {"text": render_text, "json": render_json, "junit": render_junit, "github": render_github}
 
 
-def render(report: ValidationReport, output_format: str, fail_on: Severity = "error") -> str:
-    """The report in ``output_format`` (one of :data:`FORMATS`)."""
+def render(
+    report: ValidationReport, output_format: str, fail_on: Severity = "error", width: int = 140
+) -> str:
+    """The report in ``output_format`` (one of :data:`FORMATS`); ``width`` is the text table's width."""
+    if output_format == "text":
+        return render_text(report, fail_on=fail_on, width=width)
     return RENDERERS[output_format](report, fail_on=fail_on)  # type: ignore[operator]
