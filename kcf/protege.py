@@ -97,6 +97,13 @@ def round_trip(
     formats = ("turtle", "rdfxml") if fmt == "both" else (fmt,)
     arguments = java.map_arguments(read_catalog(expected.catalog))
     for iri, path in sorted((additions or {}).items()):
+        if iri not in expected.files:
+            raise KcfError(
+                f"cannot add axioms to <{iri}>: no such ontology in the imports closure of "
+                f"{expected.root.name}",
+                file=str(path),
+                hint=f"the ontologies are {', '.join(sorted(expected.files))}",
+            )
         if not Path(path).is_file():
             raise KcfError("addition file not found", file=str(path), element=iri)
         arguments += ["--add", f"{iri}={Path(path).resolve()}"]
@@ -246,6 +253,9 @@ def differences(original: Graph, saved: Graph) -> tuple[set[Triple], set[Triple]
     >>> after = Graph().parse(data=f"<urn:b> {disjoint} <urn:a> .", format="nt")
     >>> differences(before, after)
     (set(), set())
+    >>> lost, added = differences(before, Graph())
+    >>> [str(term) for term in lost.pop()], added
+    (['urn:a', 'http://www.w3.org/2002/07/owl#disjointWith', 'urn:b'], set())
     """
     _, only_original, only_saved = graph_diff(
         to_isomorphic(_oriented(original)), to_isomorphic(_oriented(saved))

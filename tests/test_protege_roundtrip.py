@@ -7,8 +7,8 @@ statement comes back, that kcf reads the saved folder into the same agent types,
 hand-written tables of ``tests/data/oitm/``), and that an action added "in Protégé" (axioms added through the
 OWL API, then saved) is seen by kcf, with the mapping the ontology's meaning gives it.
 
-One OWL API run for the plain round trip, one for the edit (module-scoped fixtures), one for an error case
-and one for ``kcf roundtrip`` on a file the OWL API has to complete.
+One OWL API run for the plain round trip, one for the edit (module-scoped fixtures), and one for
+``kcf roundtrip`` on a file the OWL API has to complete.
 """
 
 from __future__ import annotations
@@ -254,7 +254,9 @@ def test_kcf_sees_the_action_added_in_protege(edited: Path) -> None:
 def test_an_edit_for_an_ontology_outside_the_closure_is_a_clear_error(tmp_path: Path) -> None:
     edit = tmp_path / "edit.ofn"
     edit.write_text(AGENT_EDIT, encoding="utf-8")
-    with pytest.raises(KcfError, match="no ontology https://w3id.org/kcf/robots in the imports closure"):
+    with pytest.raises(
+        KcfError, match="<https://w3id.org/kcf/robots>: no such ontology in the imports closure"
+    ):
         round_trip(ONTOLOGY_DIR, tmp_path / "out", additions={"https://w3id.org/kcf/robots": edit})
 
 
