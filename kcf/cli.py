@@ -20,7 +20,7 @@ from collections.abc import Sequence
 from kcf import __version__
 from kcf.errors import ExitStatus, KcfError
 
-COMMAND_MODULES = ("oitm", "sim", "experiment", "validate")
+COMMAND_MODULES = ("oitm", "sim", "experiment", "validate", "protege")
 
 
 def build_parser() -> argparse.ArgumentParser:
