@@ -139,7 +139,14 @@ def rows(
     query: LoadedQuery | str | Path,
     bindings: Mapping[str, Node] | None = None,
 ) -> list[dict[str, Node | None]]:
-    """The solutions of a SELECT query as dicts ``{variable name: term or None}``."""
+    """The solutions of a SELECT query as dicts ``{variable name: term or None}``.
+
+    Raises:
+        QueryError: the query is not a SELECT query (ASK, CONSTRUCT and DESCRIBE have no solution rows).
+    """
     result = run_query(graph, query, bindings)
+    if result.type != "SELECT":
+        path = query.path if isinstance(query, LoadedQuery) else query
+        raise QueryError(f"expected a SELECT query, not {result.type}", file=str(path))
     names = [str(variable) for variable in result.vars or []]
     return [dict(zip(names, row, strict=True)) for row in result]

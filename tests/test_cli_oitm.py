@@ -165,7 +165,10 @@ def test_query_table_output(capsys: pytest.CaptureFixture[str]) -> None:
 @pytest.mark.parametrize(
     ("argv", "needle"),
     [
-        (["query", "queries/action_mapping.rq", "--bind", "nothing=hunter1"], "no such variable"),
+        (
+            ["query", "queries/action_mapping.rq", "--bind", "nothing=hunter1"],
+            "no variable of the query starts with 'nothing'",
+        ),
         (["query", "queries/action_mapping.rq", "--bind", "hunter1"], "NAME=VALUE"),
         (["query", "no_such_query"], "known: action_mapping"),
     ],
@@ -199,3 +202,71 @@ def test_query_quoted_value_binds_a_literal(tmp_path: Path, capsys: pytest.Captu
     # unquoted, hunter2 is the agent type's IRI, which is no agentName: nothing matches
     status, out, _ = run(capsys, "query", str(path), "--bind", "agentName=hunter2", "--json")
     assert status == 0 and json.loads(out) == []
+
+
+def test_query_ask_prints_true_or_false(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    owns = tmp_path / "owns.rq"
+    owns.write_text("# does the agent own the action?\nASK { ?agent kcf:hasAction ?action }\n")
+    long_right = "--bind", "action=act:hunter3_long_right"
+    assert run(capsys, "query", str(owns), "--bind", "agent=hunter3", *long_right)[:2] == (0, "true\n")
+    assert run(capsys, "query", str(owns), "--bind", "agent=hunter1", *long_right)[:2] == (0, "false\n")
+    status, out, _ = run(capsys, "query", str(owns), "--bind", "agent=hunter1", *long_right, "--json")
+    assert status == 0 and json.loads(out) == {"ask": False}
+
+
+def test_query_construct_prints_the_graph(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from rdflib import Graph, Literal, URIRef
+
+    names = tmp_path / "names.rq"
+    names.write_text("CONSTRUCT { ?agent rdfs:label ?name } WHERE { ?agent kcf:agentName ?name }\n")
+    status, out, err = run(capsys, "query", str(names))
+    assert status == 0 and err == ""
+    graph = Graph().parse(data=out, format="turtle")
+    label = URIRef("http://www.w3.org/2000/01/rdf-schema#label")
+    assert set(graph) == {
+        (URIRef(f"https://w3id.org/kcf/agents#{name}"), label, Literal(name))
+        for name in ("hunter1", "hunter2", "hunter3", "prey")
+    }
+    status, out, _ = run(capsys, "query", str(names), "--csv")
+    assert status == 0 and "agt:prey,rdfs:label,prey" in out.splitlines()
+
+
+def test_query_binding_one_variable_twice_is_refused(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, err = run(
+        capsys,
+        "query",
+        "action_mapping",
+        "--bind",
+        "source=hunter2",
+        "--bind",
+        "target=hunter3",
+        "--bind",
+        "targetAgent=hunter1",
+    )
+    assert status == 2 and out == ""
+    assert "?targetAgent is already bound to agt:hunter3" in err and "Traceback" not in err
+
+
+def test_rows_refuses_a_query_that_is_not_select(tmp_path: Path) -> None:
+    from rdflib import Graph
+
+    from kcf.errors import QueryError
+    from kcf.sparql import rows
+
+    ask = tmp_path / "ask.rq"
+    ask.write_text("ASK { ?s ?p ?o }\n")
+    with pytest.raises(QueryError, match="expected a SELECT query, not ASK"):
+        rows(Graph(), ask)
+
+
+def test_output_to_a_closed_pipe_ends_quietly(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """`kcf agents | head -1`: the reader leaves early; no traceback, exit 0."""
+
+    class ClosedPipe(io.StringIO):
+        def write(self, text: str) -> int:
+            raise BrokenPipeError(32, "Broken pipe")
+
+    monkeypatch.setattr("sys.stdout", ClosedPipe())
+    assert main(["agents", "--json"]) == 0

@@ -12,14 +12,17 @@ from __future__ import annotations
 
 import argparse
 import csv
+import functools
 import json
+import os
 import re
 import shutil
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from rdflib import BNode, Literal, URIRef
+from rdflib import BNode, Graph, Literal, URIRef
 from rdflib.term import Node
 from rich.console import Console
 from rich.table import Table
@@ -28,7 +31,7 @@ from kcf.errors import ExitStatus, QueryError
 from kcf.oitm import KnowledgeBase, load_knowledge_base, mapping_as_dict
 from kcf.ontology_model import local_name
 from kcf.reasoning import REASONERS
-from kcf.sparql import LoadedQuery, load_query, prefix_map, rows
+from kcf.sparql import LoadedQuery, load_query, prefix_map, rows, run_query
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -36,7 +39,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     agents = subparsers.add_parser("agents", help="list the agent types and their actions from the ontology")
     _common(agents)
     agents.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    agents.set_defaults(handler=agents_command)
+    agents.set_defaults(handler=survives_closed_pipe(agents_command))
 
     resolve = subparsers.add_parser("resolve", help="resolve the inter-task mapping between two agent types")
     _common(resolve)
@@ -49,7 +52,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--target-task", default=None, help="task it is reused in (default: the source task)"
     )
     resolve.add_argument("--json", action="store_true", help="print JSON (with the compiled arrays)")
-    resolve.set_defaults(handler=resolve_command)
+    resolve.set_defaults(handler=survives_closed_pipe(resolve_command))
 
     query = subparsers.add_parser(
         "query", help="run a SPARQL query file on the ontology closed under reasoning"
@@ -66,7 +69,27 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     output = query.add_mutually_exclusive_group()
     output.add_argument("--json", action="store_true", help="print the solutions as JSON")
     output.add_argument("--csv", action="store_true", help="print the solutions as CSV")
-    query.set_defaults(handler=query_command)
+    query.set_defaults(handler=survives_closed_pipe(query_command))
+
+
+def survives_closed_pipe(handler: Callable[[argparse.Namespace], ExitStatus]) -> Callable[..., ExitStatus]:
+    """Wrap a command handler so that ``kcf query ... | head`` ends quietly when the reader leaves.
+
+    The output already printed is what the reader wanted; the rest is dropped (stdout is pointed at
+    ``os.devnull`` so that the interpreter's final flush does not fail again).
+    """
+
+    @functools.wraps(handler)
+    def wrapped(args: argparse.Namespace) -> ExitStatus:
+        try:
+            status = handler(args)
+            sys.stdout.flush()
+        except BrokenPipeError:
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - replaces the closed stdout until exit
+            return ExitStatus.OK
+        return status
+
+    return wrapped
 
 
 def _common(parser: argparse.ArgumentParser) -> None:
@@ -159,11 +182,43 @@ def resolve_command(args: argparse.Namespace) -> ExitStatus:
 
 
 def query_command(args: argparse.Namespace) -> ExitStatus:
-    """Run a query file with ``--bind`` values on the closed graph and print its solutions."""
+    """Run a query file with ``--bind`` values on the closed graph and print its answer.
+
+    A SELECT query prints its solutions (a table, ``--json`` or ``--csv``); an ASK query ``true`` or
+    ``false``; a CONSTRUCT or DESCRIBE query the graph it builds (Turtle, ``--json``: JSON-LD, ``--csv``: one
+    subject,predicate,object row per triple).
+
+    Raises:
+        QueryError: a bad ``--bind`` (no ``=``, unknown variable, a variable bound twice) or a failing
+            query.
+    """
     query = load_query(args.file)
     kb = load_knowledge_base(args.ontologies, args.reasoner)
-    bindings = dict(parse_binding(text, query, kb) for text in args.bind)
-    solutions = rows(kb.graph, query, bindings)
+    bindings: dict[str, Node] = {}
+    for text in args.bind:
+        name, term = parse_binding(text, query, kb)
+        if name in bindings:
+            raise QueryError(
+                f"--bind {text}: ?{name} is already bound to {_show(bindings[name])}; "
+                "bind each variable once",
+                file=str(query.path),
+                element=name,
+            )
+        bindings[name] = term
+    result = run_query(kb.graph, query, bindings)
+    if result.type == "ASK":
+        _print_ask(bool(result.askAnswer), args)
+    elif result.type in ("CONSTRUCT", "DESCRIBE"):
+        _print_graph(result.graph, args)  # type: ignore[arg-type]
+    else:
+        _print_solutions(query, rows(kb.graph, query, bindings), args)
+    return ExitStatus.OK
+
+
+def _print_solutions(
+    query: LoadedQuery, solutions: list[dict[str, Node | None]], args: argparse.Namespace
+) -> None:
+    """A SELECT query's solutions as a table, JSON or CSV."""
     columns = [name.lstrip("?") for name in query.variables] or sorted(
         {key for row in solutions for key in row}
     )
@@ -175,13 +230,37 @@ def query_command(args: argparse.Namespace) -> ExitStatus:
         for row in solutions:
             writer.writerow(["" if row.get(key) is None else _show(row.get(key)) for key in columns])
     else:
-        table = Table(title=f"{query.path.name}: {len(solutions)} solution(s)")
+        console = _console()
+        console.print(f"{query.path.name}: {len(solutions)} solution(s)", markup=False)
+        table = Table()
         for key in columns:
             table.add_column(key)
         for row in solutions:
             table.add_row(*("" if row.get(key) is None else _show(row.get(key)) for key in columns))
-        _console().print(table)
-    return ExitStatus.OK
+        console.print(table)
+
+
+def _print_ask(answer: bool, args: argparse.Namespace) -> None:
+    """An ASK query's answer: ``true``/``false`` (JSON ``{"ask": true}``, CSV a one-column table)."""
+    if args.json:
+        print(json.dumps({"ask": answer}))
+    elif args.csv:
+        print(f"ask\n{str(answer).lower()}")
+    else:
+        print(str(answer).lower())
+
+
+def _print_graph(graph: Graph, args: argparse.Namespace) -> None:
+    """A CONSTRUCT/DESCRIBE query's graph: Turtle with the shared prefixes, JSON-LD, or CSV triples."""
+    if args.csv:
+        writer = csv.writer(sys.stdout, lineterminator="\n")
+        writer.writerow(["subject", "predicate", "object"])
+        for triple in sorted(graph):
+            writer.writerow([_show(term) for term in triple])
+        return
+    for prefix, namespace in prefix_map().items():
+        graph.bind(prefix, namespace, override=True)
+    print(graph.serialize(format="json-ld" if args.json else "turtle").rstrip("\n"))
 
 
 def query_variables(query: LoadedQuery) -> list[str]:
@@ -218,7 +297,8 @@ def parse_binding(text: str, query: LoadedQuery, kb: KnowledgeBase) -> tuple[str
         candidates = [variable for variable in candidates if variable == name + kind]
     if len(candidates) != 1:
         raise QueryError(
-            f"--bind {name}: the query has {'several' if candidates else 'no'} such variable; "
+            f"--bind {name}: {'several variables' if candidates else 'no variable'} of the query "
+            f"{'start' if candidates else 'starts'} with {name!r}; "
             f"its variables: {', '.join('?' + variable for variable in variables)}",
             file=str(query.path),
             element=name,
