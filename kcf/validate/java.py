@@ -5,7 +5,7 @@
   ``HermiT.jar`` bundled with owlready2, which carries its own OWL API 3: a separate JVM).
 
 Each is compiled once per source version into ``~/.cache/kcf/java/<name>-<hash>/`` (the hash covers the source
-and the classpath), atomically, so concurrent runs never see half a compile.
+and the classpath), atomically, so concurrent runs never see half a compile (:func:`compile_tool`).
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -41,6 +42,9 @@ OWLAPI_JARS = (
 )
 DEBIAN_PACKAGES = "default-jdk-headless libowlapi-java libslf4j-java"
 DEFAULT_CACHE = Path.home() / ".cache" / "kcf" / "java"
+#: A cached build of another version of a tool is removed once unused for this long (another checkout may
+#: still be running it).
+STALE_AFTER_S = 7 * 24 * 3600.0
 
 
 @dataclass(frozen=True)
@@ -90,31 +94,37 @@ def hermit_jar() -> Path:
 
 
 def compile_tool(source: Path, classpath: tuple[str, ...], cache_dir: Path = DEFAULT_CACHE) -> JavaTool:
-    """Compile ``source`` (once per version) and return the tool; KcfError if javac fails."""
+    """Compile ``source`` (once per version) and return the tool; KcfError if javac fails.
+
+    Safe for concurrent first use (two pytest processes, two CI jobs on one cache): each run compiles into its
+    own hidden scratch folder and renames it into place with one ``os.replace``, so a build folder is either
+    absent or complete; the loser of a race drops its copy and uses the winner's. A build is marked as used
+    (its mtime) each time; builds of other versions of the source (another checkout may still be running
+    one) are removed only when unused for :data:`STALE_AFTER_S`.
+    """
     require_java()
     digest = hashlib.sha256(source.read_bytes() + "\0".join(classpath).encode()).hexdigest()[:16]
     target = cache_dir / f"{source.stem}-{digest}"
     tool = JavaTool(source.stem, (str(target), *classpath))
-    if (target / f"{source.stem}.class").is_file():
-        return tool
-    cache_dir.mkdir(parents=True, exist_ok=True)
-    scratch = Path(tempfile.mkdtemp(prefix=f".{source.stem}-", dir=cache_dir))
-    result = subprocess.run(
-        [
-            "javac",
-            "-nowarn",
-            "-encoding",
-            "UTF-8",
-            "-d",
-            str(scratch),
-            "-cp",
-            os.pathsep.join(classpath),
-            str(source),
-        ],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
+    if not (target / f"{source.stem}.class").is_file():
+        _compile_into(source, classpath, cache_dir, target)
+    try:
+        os.utime(target)  # "used now": keeps another version's clean-up away from it
+    except OSError:
+        pass
+    _remove_stale_builds(source.stem, cache_dir, keep=target)
+    return tool
+
+
+def _compile_into(source: Path, classpath: tuple[str, ...], cache_dir: Path, target: Path) -> None:
+    """javac into a scratch folder of ``cache_dir``, then rename it to ``target`` (atomic)."""
+    try:
+        cache_dir.mkdir(parents=True, exist_ok=True)
+        scratch = Path(tempfile.mkdtemp(prefix=f".{source.stem}-", dir=cache_dir))
+    except OSError as error:
+        raise KcfError(f"cannot create the Java tool cache: {error}", file=str(cache_dir)) from error
+    javac = ["javac", "-nowarn", "-encoding", "UTF-8", "-d", str(scratch), "-cp", os.pathsep.join(classpath)]
+    result = subprocess.run([*javac, str(source)], capture_output=True, text=True, check=False)
     if result.returncode != 0:
         shutil.rmtree(scratch, ignore_errors=True)
         raise KcfError(
@@ -122,14 +132,24 @@ def compile_tool(source: Path, classpath: tuple[str, ...], cache_dir: Path = DEF
             file=str(source),
             hint=f"apt-get install {DEBIAN_PACKAGES}",
         )
+    os.chmod(scratch, 0o755)  # mkdtemp makes it private; the build is no secret
     try:
         os.replace(scratch, target)
-    except OSError:  # another run compiled it first
+    except OSError:  # another run renamed its complete build into place first: use that one
         shutil.rmtree(scratch, ignore_errors=True)
-    for stale in cache_dir.glob(f"{source.stem}-*"):  # builds of older versions of this source
-        if stale != target:
+
+
+def _remove_stale_builds(stem: str, cache_dir: Path, keep: Path) -> None:
+    """Remove builds of other versions of ``stem`` and scratch folders left by a killed javac, once unused
+    for :data:`STALE_AFTER_S`."""
+    now = time.time()
+    for stale in [*cache_dir.glob(f"{stem}-*"), *cache_dir.glob(f".{stem}-*")]:
+        try:
+            unused = now - stale.stat().st_mtime
+        except OSError:  # removed meanwhile by another run
+            continue
+        if stale != keep and unused > STALE_AFTER_S:
             shutil.rmtree(stale, ignore_errors=True)
-    return tool
 
 
 def profile_tool(cache_dir: Path = DEFAULT_CACHE) -> JavaTool:
