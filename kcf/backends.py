@@ -13,6 +13,7 @@ a result: jobs carry their own seeds.
 from __future__ import annotations
 
 import os
+import socket
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any, Literal, Protocol
@@ -95,6 +96,7 @@ class RayBackend:
         self._ray = ray
         self._owned = not ray.is_initialized()
         if self._owned and address:
+            check_reachable(address)
             ray.init(address=address, log_to_driver=False)
         elif self._owned:
             ray.init(
@@ -117,6 +119,22 @@ class RayBackend:
     def close(self) -> None:
         if self._owned:
             self._ray.shutdown()
+
+
+def check_reachable(address: str, timeout_s: float = 5.0) -> None:
+    """Fail fast when a ``host:port`` (or ``ray://host:port``) Ray address does not accept connections
+    (``ray.init`` would retry for minutes). Other forms (``auto``) are left to Ray."""
+    host, _, port = address.removeprefix("ray://").rpartition(":")
+    if not host or not port.isdigit():
+        return
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as err:
+        raise ConfigError(
+            f"cannot reach a Ray cluster at {address}: {err.strerror or err}",
+            element="--address",
+            hint="start one with `ray start --head`, or drop --address for a local instance",
+        ) from None
 
 
 def make_backend(name: BackendName, jobs: int, address: str | None = None) -> Backend:

@@ -18,7 +18,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from kcf.backends import Backend, BackendName, make_backend
+from kcf.backends import Backend, BackendName, check_reachable, make_backend
 from kcf.config import GameConfig, LearningConfig
 from kcf.errors import ConfigError
 from kcf.experiment import Arm, ExperimentPlan, Team
@@ -278,6 +278,8 @@ def run_experiments(
     names = [plan.name for plan in plans]
     if len(set(names)) != len(names):
         raise ConfigError(f"two experiments share a name: {names}", element="name")
+    if backend == "ray" and address:
+        check_reachable(address)  # before anything is written
     run_dirs = [RunDirectory(path) for path in run_paths]
     for plan, run_dir in zip(plans, run_dirs, strict=True):
         run_dir.prepare(plan, resume=resume, force=force)

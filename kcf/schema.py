@@ -288,6 +288,13 @@ def parse_experiment(text: str, *, file: str | None = None, base_dir: Path | Non
     if not isinstance(data, dict):
         raise ConfigError("an experiment file must be a YAML mapping of keys", file=file, line=1)
     data = dict(data)
+    if "target" not in data and "source" not in data and {"task", "hunters"} <= set(data):
+        raise ConfigError(
+            "this is a source-task file, not an experiment",
+            file=file,
+            line=1,
+            hint="name it in an experiment with `source: <this file>` (see experiments/self_transfer.yaml)",
+        )
     source, source_path, source_text = _source_section(data.get("source"), base_dir, file)
     source_locator = YamlLocator(source_text) if source_path else None
     if isinstance(source, dict):

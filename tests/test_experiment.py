@@ -246,3 +246,10 @@ def test_a_killed_run_resumes_to_the_uninterrupted_results(tmp_path: Path, kb) -
         main(["run", str(experiment), *budget, "--out", str(tmp_path / "whole" / "het"), "--no-report"]) == 0
     )
     assert curves(killed) == curves(tmp_path / "whole" / "het")
+
+
+def test_an_unreachable_ray_address_fails_fast_before_writing(tmp_path: Path, kb) -> None:
+    plan = plan_of(kb, EXPERIMENT_DIR / "self_transfer.yaml", seeds=1)
+    with pytest.raises(ConfigError, match="cannot reach a Ray cluster"):
+        run_experiments([plan], [tmp_path / "run"], backend="ray", address="127.0.0.1:1", report=False)
+    assert not (tmp_path / "run").exists()

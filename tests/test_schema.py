@@ -184,3 +184,9 @@ def test_seed_lists_must_be_distinct(tmp_path: Path) -> None:
     error = error_of(tmp_path, VALID.replace("seeds: 2", "seeds: [3, 3]"))
     assert (error.element, error.line) == ("seeds", 11)
     assert parse_experiment(VALID.replace("seeds: 2", "seeds: [7, 3]")).config.seed_values == (7, 3)
+
+
+def test_a_source_file_given_as_an_experiment_says_so() -> None:
+    with pytest.raises(ConfigError, match="source-task file") as caught:
+        load_experiment(EXPERIMENT_DIR / "source_2v1.yaml")
+    assert "source:" in (caught.value.hint or "")
