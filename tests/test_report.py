@@ -110,3 +110,19 @@ def test_band_is_a_geometric_mean_with_a_log_scale_interval() -> None:
     assert centre == pytest.approx([100.0, 100.0, 100.0])  # sqrt(10 * 1000)
     assert (low < centre).all() and (high > centre).all() and (low > 0).all()
     assert (centre / low) == pytest.approx(high / centre)  # symmetric on the log axis
+
+
+def test_reproduce_runs_the_four_conditions_with_the_preset_and_writes_the_comparison(tmp_path: Path) -> None:
+    budget = ["--seeds", "1", "--episodes", "12", "--source-episodes", "12", "--window", "4", "--jobs", "1"]
+    assert main(["reproduce", "--preset", "text", "--out", str(tmp_path), *budget, "--quiet"]) == 0
+    text = (tmp_path / "report.md").read_text()
+    for title in ("Self-transfer", "Different action space", "Different state space", "Heterogeneous"):
+        assert f"| {title} |" in text
+    for name in ("self_transfer", "different_action_space", "different_state_space", "heterogeneous"):
+        import yaml
+
+        config = yaml.safe_load((tmp_path / name / "config.yaml").read_text())
+        assert config["game_preset"] == "text" and config["game"]["prey_policy"] == "flee"
+    # one source learning per seed, shared by the four conditions
+    assert len(list((tmp_path / "knowledge").glob("*/*/meta.json"))) == 1
+    assert (tmp_path / "figures" / "overview.png").is_file()

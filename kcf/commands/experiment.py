@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from kcf.config import GAME_PRESETS
 from kcf.errors import ConfigError, ExitStatus
 from kcf.paths import EXPERIMENT_DIR
 
@@ -87,6 +88,7 @@ def _add_execution(parser: argparse.ArgumentParser) -> None:
     """Options shared by ``run`` and ``reproduce``."""
     parser.add_argument("--seeds", type=_positive, help="number of seeds (overrides the file)")
     parser.add_argument("--episodes", type=_positive, help="target episodes per run (overrides the file)")
+    parser.add_argument("--window", type=_positive, help="metric window w (overrides the file)")
     parser.add_argument(
         "--source-episodes", type=_positive, help="source-task episodes (default: the file's)"
     )
@@ -127,7 +129,10 @@ def register(subparsers: Any) -> None:
     )
     reproduce.add_argument("--quick", action="store_true", help="a small budget (2 seeds, 300 episodes)")
     reproduce.add_argument(
-        "--preset", choices=("text", "calibrated"), default="calibrated", help="game rules"
+        "--preset",
+        choices=sorted(GAME_PRESETS),
+        default="calibrated",
+        help="game rules (default: calibrated)",
     )
     reproduce.add_argument(
         "--out", type=Path, help="root directory (default: runs/reproduce-<preset>[-quick])"
@@ -164,6 +169,7 @@ def _overridden(path: Path, args: argparse.Namespace, **extra: Any) -> Any:
         seeds=args.seeds,
         episodes=args.episodes,
         source_episodes=args.source_episodes,
+        window=args.window,
         **extra,
     )
 
@@ -214,7 +220,9 @@ def reproduce_command(args: argparse.Namespace) -> ExitStatus:
         args.seeds = args.seeds or QUICK["seeds"]
         args.episodes = args.episodes or QUICK["episodes"]
         args.source_episodes = args.source_episodes or QUICK["source_episodes"]
-    extra = {"game_preset": args.preset, "window": QUICK["window"] if args.quick else None}
+    if args.quick:
+        args.window = args.window or QUICK["window"]
+    extra = {"game_preset": args.preset}
     loaded = [_overridden(EXPERIMENT_DIR / f"{name}.yaml", args, **extra) for name in PAPER_EXPERIMENTS]
     root = args.out or Path("runs") / f"reproduce-{args.preset}{'-quick' if args.quick else ''}"
     started = time.perf_counter()
