@@ -4,7 +4,9 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
+import stat
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
@@ -143,3 +145,91 @@ def test_list_checks_prints_the_catalogue(capsys: pytest.CaptureFixture[str]) ->
     out = capsys.readouterr().out
     for check in ("KCF-SYNTAX", "KCF-DL-PROFILE", "KCF-UNSAT", "KCF-MAPPING-GAP", "KCF-USER-CHECK"):
         assert check in out
+
+
+FAST = ["--reasoner", "owlrl", "--skip", "KCF-DL-PROFILE"]  # no JVM: these tests are about the Python side
+
+
+def test_a_folder_with_nothing_to_check_is_a_usage_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A mistyped folder in CI must not pass as "no problem found"."""
+    (tmp_path / "README.txt").write_text("not an ontology\n", encoding="utf-8")
+    assert main(["validate", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert f"nothing to check in {tmp_path}" in err and ".ttl" in err and "Traceback" not in err
+
+
+def test_an_unreadable_file_is_exit_2_naming_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    target = tmp_path / "ontologies"
+    shutil.copytree(ONTOLOGY_DIR, target)
+    real_read_text = Path.read_text
+
+    def read_text(self: Path, *args: object, **kwargs: object) -> str:
+        if self.name == "states.ttl":  # as if chmod 000 (the tests may run as root, who reads anything)
+            raise PermissionError(13, "Permission denied", str(self))
+        return real_read_text(self, *args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(Path, "read_text", read_text)
+    assert main(["validate", str(target), *FAST]) == 2
+    err = capsys.readouterr().err
+    assert "states.ttl: cannot read the file: Permission denied" in err and "Traceback" not in err
+
+
+def test_a_catalog_saved_as_latin1_is_read(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """An editor may save the catalog as ISO-8859-1 (declared in its XML header): still a valid catalog."""
+    target = tmp_path / "ontologies"
+    shutil.copytree(ONTOLOGY_DIR, target)
+    catalog = target / "catalog-v001.xml"
+    text = catalog.read_text(encoding="utf-8").replace('encoding="UTF-8"', 'encoding="ISO-8859-1"')
+    assert "Protégé" in text
+    catalog.write_text(text, encoding="latin-1")
+    assert main(["validate", str(target), *FAST, "--format", "json"]) == 0
+    assert json.loads(capsys.readouterr().out)["findings"] == []
+
+
+@pytest.mark.parametrize(
+    ("document", "message"),
+    [
+        ("target: {task: 2v1, hunters: [hunter1]}\ntransfer: 5\n", "source must be a mapping"),
+        (
+            "source: {task: 2v1, hunters: [hunter1]}\ntarget: {task: 2v1, hunters: [hunter2]}\ntransfer: 5\n",
+            "transfer must be a list",
+        ),
+        (
+            "source: {task: 2v1, hunters: [hunter1]}\ntarget: {task: 2v1, hunters: [hunter2]}\n"
+            "transfer:\n  - hunter2 <- hunter1\n",
+            "transfer entry 0 must be a mapping",
+        ),
+        (
+            "source: missing.yaml\ntarget: {task: 2v1, hunters: [hunter2]}\n"
+            "transfer: [{target: 0, source: 0}]\n",
+            "No such file",
+        ),
+    ],
+)
+def test_a_malformed_experiment_is_a_finding_not_a_crash(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], document: str, message: str
+) -> None:
+    shutil.copytree(ONTOLOGY_DIR, tmp_path / "ontologies")
+    (tmp_path / "experiments").mkdir()
+    (tmp_path / "experiments" / "broken.yaml").write_text(document, encoding="utf-8")
+    assert main(["validate", str(tmp_path), *FAST, "--format", "json"]) == 1
+    captured = capsys.readouterr()
+    (finding,) = json.loads(captured.out)["findings"]
+    assert finding["check"] == "KCF-MAPPING-GAP" and finding["file"].endswith("experiments/broken.yaml")
+    assert message in finding["message"] and "Traceback" not in captured.err
+
+
+def test_report_file_gets_the_permissions_of_a_new_file(
+    action_without_class: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    output = tmp_path / "kcf.xml"
+    previous = os.umask(0o022)
+    try:
+        assert main(["validate", ".", *FAST, "--format", "junit", "--output", str(output)]) == 1
+    finally:
+        os.umask(previous)
+    assert stat.S_IMODE(output.stat().st_mode) == 0o644  # readable by the CI's artifact uploader, not 0600

@@ -54,10 +54,16 @@ def is_experiment(path: Path, explicit: set[Path]) -> bool:
 
 
 def load_sources(paths: Sequence[Path]) -> Sources:
-    """Read and parse every file under ``paths``; follow imports through the catalogs."""
+    """Read and parse every file under ``paths``; follow imports through the catalogs.
+
+    Raises:
+        KcfError: a path does not exist or is unreadable, or ``paths`` hold no file kcf checks (a mistyped
+            folder in CI must not pass as "no problem found").
+    """
     sources = Sources()
     files = collect_files(paths)
     explicit = {path for path in paths if path.is_file()}
+    checked = 0
     for path in files:
         if path.suffix in ONTOLOGY_FORMATS:
             parse_ontology(sources, path)
@@ -65,6 +71,15 @@ def load_sources(paths: Sequence[Path]) -> Sources:
             parse_query(sources, path)
         elif is_experiment(path, explicit):
             parse_experiment(sources, path)
+        else:
+            continue
+        checked += 1
+    if not checked:
+        raise KcfError(
+            f"nothing to check in {', '.join(str(path) for path in paths)}: no ontology "
+            f"({' '.join(sorted(ONTOLOGY_FORMATS))}), query (.rq) or experiment (experiments/*.yaml) file",
+            hint="give the folder that holds your ontologies (e.g. kcf validate ontologies/)",
+        )
     resolve_imports(sources, {p.parent for p in files if p.suffix in ONTOLOGY_FORMATS})
     return sources
 
@@ -75,7 +90,13 @@ def read_catalog(sources: Sources, directory: Path) -> dict[str, Path]:
     if not catalog.is_file():
         return {}
     try:
-        root = ElementTree.parse(catalog).getroot()
+        raw = catalog.read_bytes()
+    except OSError as error:
+        raise KcfError(f"cannot read the catalog: {error.strerror or error}", file=str(catalog)) from error
+    # the XML declaration says the encoding (Protégé writes UTF-8; an editor may save ISO-8859-1)
+    sources.texts.setdefault(catalog, raw.decode("utf-8", errors="replace"))
+    try:
+        root = ElementTree.fromstring(raw)
     except ElementTree.ParseError as error:
         syntax_finding(sources, catalog, error, error.position[0])
         return {}
@@ -85,7 +106,6 @@ def read_catalog(sources: Sources, directory: Path) -> dict[str, Path]:
             target = element.get("uri", "")
             target = target[len("file:") :] if target.startswith("file:") else target
             entries[element.get("name", "")] = (directory / target).resolve()
-    sources.texts.setdefault(catalog, catalog.read_text(encoding="utf-8"))
     return entries
 
 

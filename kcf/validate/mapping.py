@@ -50,31 +50,36 @@ def pick(hunters: list[str], which: Any) -> str:
 
 
 def directions(document: dict[str, Any], path: Path) -> list[tuple[int, str, str, str, str]]:
-    """(transfer entry number, source agent, target agent, source task, target task) for every direction."""
+    """(transfer entry number, source agent, target agent, source task, target task) for every direction.
+
+    Raises:
+        KcfError: the document's ``source``, ``target`` or ``transfer`` does not have the shape described
+            above (the message names the key).
+    """
     source = document.get("source")
     if isinstance(source, str):
-        loaded = yaml.safe_load((path.parent / source).read_text(encoding="utf-8"))
-        source = loaded if isinstance(loaded, dict) else {}
-    source = source if isinstance(source, dict) else {}
-    target = document.get("target") if isinstance(document.get("target"), dict) else {}
-    source_hunters = [str(h) for h in source.get("hunters", [])]
-    target_hunters = [str(h) for h in target.get("hunters", [])]  # type: ignore[union-attr]
+        source = yaml.safe_load((path.parent / source).read_text(encoding="utf-8"))
+    source_hunters, source_task = task_and_hunters(source, "source")
+    target_hunters, target_task = task_and_hunters(document.get("target"), "target")
+    transfers = document.get("transfer") or []
+    if not isinstance(transfers, list):
+        raise KcfError("transfer must be a list of {target: ..., source: ...} entries")
     found = []
-    for number, entry in enumerate(document.get("transfer") or []):
+    for number, entry in enumerate(transfers):
         if not isinstance(entry, dict):
-            continue
+            raise KcfError(f"transfer entry {number} must be a mapping {{target: ..., source: ...}}")
         sources = entry.get("source")
         for one in sources if isinstance(sources, list) else [sources]:
-            found.append(
-                (
-                    number,
-                    pick(source_hunters, one),
-                    pick(target_hunters, entry.get("target")),
-                    str(source.get("task")),
-                    str(target.get("task")),
-                )
-            )  # type: ignore[union-attr]
+            target = pick(target_hunters, entry.get("target"))
+            found.append((number, pick(source_hunters, one), target, source_task, target_task))
     return found
+
+
+def task_and_hunters(part: object, key: str) -> tuple[list[str], str]:
+    """The ``hunters`` list and ``task`` name of the experiment's ``source`` or ``target`` part."""
+    if not isinstance(part, dict) or not isinstance(part.get("hunters", []), list):
+        raise KcfError(f"{key} must be a mapping with task: NAME and hunters: [AGENT, ...]")
+    return [str(hunter) for hunter in part.get("hunters", [])], str(part.get("task"))
 
 
 def mapping_gap_findings(

@@ -19,6 +19,7 @@ from rdflib.plugins.parsers.notation3 import BadSyntax
 from rdflib.plugins.sparql import prepareQuery
 from rdflib.plugins.sparql.sparql import Query
 
+from kcf.errors import KcfError
 from kcf.validate.findings import Finding
 
 CATALOG_NAME = "catalog-v001.xml"
@@ -161,14 +162,21 @@ class Locator:
 
 
 def read_text(sources: Sources, path: Path) -> str | None:
+    """The UTF-8 text of ``path``, kept in ``sources.texts``; a file not in UTF-8 is a KCF-SYNTAX finding.
+
+    Raises:
+        KcfError: the file cannot be read at all (permissions, I/O error): unreadable input, exit status 2.
+    """
     try:
         text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as error:
+    except UnicodeDecodeError as error:
         sources.findings.append(
-            Finding("KCF-SYNTAX", "error", f"cannot read the file: {error}", file=display_path(path))
+            Finding("KCF-SYNTAX", "error", f"not a UTF-8 text file: {error}", file=display_path(path))
         )
         sources.syntax_failed.append(path)
         return None
+    except OSError as error:
+        raise KcfError(f"cannot read the file: {error.strerror or error}", file=display_path(path)) from error
     sources.texts[path] = text
     return text
 
