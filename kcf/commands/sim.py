@@ -20,10 +20,11 @@ from typing import Any
 from kcf.config import GameConfig, LearningConfig
 from kcf.errors import ExitStatus
 
-# Episodes per scenario: (full, quick). 2v1 episodes get shorter as the hunters learn; 3v1 ones are long.
+# Episodes per scenario: (full, quick). A 2v1 run of the paper's length (10 000 episodes) takes about a
+# second, so --quick keeps it whole; 3v1 episodes are long, --quick runs fewer of them.
 BENCH_EPISODES = {
-    "2v1": (10_000, 2_000),
-    "2v1_transfer": (10_000, 2_000),
+    "2v1": (10_000, 10_000),
+    "2v1_transfer": (10_000, 10_000),
     "3v1": (600, 120),
     "3v1_transfer": (600, 120),
 }
