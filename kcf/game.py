@@ -20,6 +20,7 @@ from kcf.errors import ConfigError
 from kcf.model import AgentType, TaskSpec
 
 Cell = tuple[int, int]
+METRICS = ("chebyshev", "manhattan", "euclidean")
 
 
 @dataclass(frozen=True)
@@ -117,6 +118,12 @@ def build_rules(task: TaskSpec, hunters: Sequence[AgentType], prey: AgentType, g
 
 def _sight(agent: AgentType, game: GameConfig) -> tuple[str, int]:
     """The ontology's sight range, replaced by ``game.sight[name]``, then by ``game.sight_all``."""
+    if agent.sight_metric not in METRICS or agent.sight_radius < 0:
+        raise ConfigError(
+            f"agent type {agent.name}: sight {agent.sight_metric!r} radius {agent.sight_radius} is not "
+            f"one of {', '.join(METRICS)} with a radius >= 0",
+            element=agent.name,
+        )
     sight = (agent.sight_metric, agent.sight_radius)
     if agent.name in game.sight:
         sight = (game.sight[agent.name].metric, game.sight[agent.name].radius)

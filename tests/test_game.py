@@ -348,3 +348,9 @@ def test_prey_flees_with_a_probability():
     always = PursuitGame(rules_for(sight={"prey": Sight(radius=2)}))  # p = 1: one draw only
     always.positions = list(positions)
     assert always.prey_action(iter([0.9]).__next__) == LEFT
+
+
+def test_an_unknown_sight_metric():
+    blurry = agent("hunter1", sight=("hexagonal", 2))
+    with pytest.raises(ConfigError, match="sight 'hexagonal' radius 2"):
+        build_rules(task(2), [blurry, agent("hunter2")], agent("prey"), GameConfig())
