@@ -9,9 +9,13 @@ import shutil
 from pathlib import Path
 
 import pytest
+from rdflib import URIRef
 
 from kcf.cli import main
 from kcf.paths import ONTOLOGY_DIR
+
+AGENTS = "https://w3id.org/kcf/agents#"
+ACTIONS = "https://w3id.org/kcf/actions#"
 
 
 def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
@@ -270,3 +274,78 @@ def test_output_to_a_closed_pipe_ends_quietly(
 
     monkeypatch.setattr("sys.stdout", ClosedPipe())
     assert main(["agents", "--json"]) == 0
+
+
+def test_binding_an_optional_variable_restricts_the_solutions(capsys: pytest.CaptureFixture[str]) -> None:
+    """agent_types.rq reads ?agentName and ?sightRadius in OPTIONALs: a binding must still select, not just
+    print the bound value on every agent's row."""
+    status, out, _ = run(capsys, "query", "agent_types", "--bind", 'agentName="hunter1"', "--csv")
+    assert status == 0
+    assert [row["agent"] for row in csv.DictReader(io.StringIO(out))] == ["agt:hunter1"]
+    # sight radius 4: hunter 3 and the prey, who sees like hunter 3; 4 matches "4"^^xsd:nonNegativeInteger
+    status, out, _ = run(capsys, "query", "agent_types", "--bind", "sightRadius=4", "--csv")
+    assert status == 0
+    assert [row["agent"] for row in csv.DictReader(io.StringIO(out))] == ["agt:hunter3", "agt:prey"]
+    # eq. 11: the prey's action 1 is "back", (0, -1)
+    status, out, _ = run(
+        capsys, "query", "agent_actions", "--bind", "agent=prey", "--bind", "actionIndex=1", "--json"
+    )
+    assert status == 0
+    assert [(row["action"], row["dx"], row["dy"]) for row in json.loads(out)] == [
+        ("https://w3id.org/kcf/actions#prey_back", 0, -1)
+    ]
+
+
+def test_binding_an_optional_variable_the_query_does_not_select(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "hunters.rq"
+    path.write_text(
+        "SELECT ?agent WHERE { ?agent a kcf:HunterType OPTIONAL { ?agent kcf:sightRadius ?radius } }\n"
+    )
+    status, out, err = run(capsys, "query", str(path), "--bind", "radius=3")
+    assert status == 2 and out == ""
+    assert "?radius is bound only inside OPTIONAL" in err and "Traceback" not in err
+
+
+def test_a_misspelt_agent_gets_a_note_when_nothing_matches(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, err = run(capsys, "query", "agent_actions", "--bind", "agent=huntr1", "--csv")
+    assert status == 0 and out == "agent,action,label,actionIndex,dx,dy\n"
+    assert "'huntr1' is no agent type (hunter1, hunter2, hunter3, prey) or task (2v1, 3v1)" in err
+
+
+def test_an_invalid_iri_is_refused(capsys: pytest.CaptureFixture[str]) -> None:
+    status, _, err = run(capsys, "query", "agent_actions", "--bind", "agent=<not an iri>")
+    assert status == 2 and "<not an iri> is not an absolute IRI" in err
+
+
+def test_the_agents_of_the_mapping_query_go_in_as_initial_bindings(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """?sourceAgent and ?targetAgent are bound by every solution (sub-queries, both UNION branches): they are
+    substituted before evaluation (fast); ?sourceAction, set by a BIND in one branch, filters the answer."""
+    from kcf.bindings import plan_bindings
+    from kcf.sparql import load_query
+
+    query = load_query("action_mapping")
+    agents = {"sourceAgent": URIRef(AGENTS + "hunter2"), "targetAgent": URIRef(AGENTS + "hunter3")}
+    plan = plan_bindings(query, {**agents, "sourceAction": URIRef(ACTIONS + "hunter2_lower_right")})
+    assert plan.initial == agents and list(plan.filters) == ["sourceAction"]
+    status, out, _ = run(
+        capsys,
+        "query",
+        "action_mapping",
+        "--bind",
+        "source=hunter2",
+        "--bind",
+        "target=hunter3",
+        "--bind",
+        "sourceAction=act:hunter2_lower_right",
+        "--csv",
+    )
+    assert status == 0
+    # hunter 2's lower right feeds hunter 3's long right (at MoveRight) and lower right (MoveBackRight)
+    assert {(row["targetAction"], row["meetClass"]) for row in csv.DictReader(io.StringIO(out))} == {
+        ("act:hunter3_long_right", "act:MoveRight"),
+        ("act:hunter3_lower_right", "act:MoveBackRight"),
+    }

@@ -27,11 +27,12 @@ from rdflib.term import Node
 from rich.console import Console
 from rich.table import Table
 
+from kcf.bindings import is_iri, literal_for, plan_bindings
 from kcf.errors import ExitStatus, QueryError
 from kcf.oitm import KnowledgeBase, load_knowledge_base, mapping_as_dict
 from kcf.ontology_model import local_name
 from kcf.reasoning import REASONERS
-from kcf.sparql import LoadedQuery, load_query, prefix_map, rows, run_query
+from kcf.sparql import LoadedQuery, load_query, prefix_map, run_query
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -205,14 +206,33 @@ def query_command(args: argparse.Namespace) -> ExitStatus:
                 element=name,
             )
         bindings[name] = term
-    result = run_query(kb.graph, query, bindings)
+    plan = plan_bindings(query, bindings)
+    result = run_query(kb.graph, query, plan.initial)
     if result.type == "ASK":
         _print_ask(bool(result.askAnswer), args)
     elif result.type in ("CONSTRUCT", "DESCRIBE"):
         _print_graph(result.graph, args)  # type: ignore[arg-type]
     else:
-        _print_solutions(query, rows(kb.graph, query, bindings), args)
+        names = [str(variable) for variable in result.vars or []]
+        solutions = [dict(zip(names, row, strict=True)) for row in result]  # type: ignore[arg-type]
+        kept = [solution for solution in solutions if plan.keeps(solution)]
+        _print_solutions(query, kept, args)
+        if not kept:
+            _note_bare_words(args.bind, kb)
     return ExitStatus.OK
+
+
+def _note_bare_words(texts: list[str], kb: KnowledgeBase) -> None:
+    """After an empty answer: say which ``--bind`` values were bare words bound as strings, not names (the
+    likely cause: a misspelt agent type or task)."""
+    for text in texts:
+        value = text.partition("=")[2].strip()
+        if re.fullmatch(r"[A-Za-z_][\w-]*", value) and value not in kb.agent_types and value not in kb.tasks:
+            print(
+                f"kcf query: note: {value!r} is no agent type ({', '.join(sorted(kb.agent_types))}) or task "
+                f'({", ".join(sorted(kb.tasks))}); it was bound as the string "{value}"',
+                file=sys.stderr,
+            )
 
 
 def _print_solutions(
@@ -307,8 +327,16 @@ def parse_binding(text: str, query: LoadedQuery, kb: KnowledgeBase) -> tuple[str
 
 
 def _term(value: str, kb: KnowledgeBase) -> tuple[Node, str | None]:
-    """The RDF term for a --bind value and, for an agent/task name, ``"Agent"``/``"Task"``."""
+    """The RDF term for a --bind value and, for an agent/task name, ``"Agent"``/``"Task"``.
+
+    Raises:
+        QueryError: ``<...>`` holds no valid IRI.
+    """
     if value.startswith("<") and value.endswith(">"):
+        if not is_iri(value[1:-1]):
+            raise QueryError(
+                f"{value} is not an absolute IRI (write <https://...>, or a CURIE like agt:prey)"
+            )
         return URIRef(value[1:-1]), None
     if len(value) >= 2 and value[0] == value[-1] == '"':
         return Literal(value[1:-1]), None
@@ -320,7 +348,7 @@ def _term(value: str, kb: KnowledgeBase) -> tuple[Node, str | None]:
         return URIRef(kb.agent_types[value].iri), "Agent"
     if value in kb.tasks:
         return URIRef(kb.tasks[value].iri), "Task"
-    return Literal(value), None
+    return literal_for(value), None
 
 
 def _show(term: Node | None) -> str:
