@@ -284,29 +284,12 @@ def _row_max(q, row, count):
     return best
 
 
+# fmt: off
 @njit(cache=True)
-def run_learning(
-    q,
-    q_offset,
-    agents_int,
-    moves,
-    slot_agents,
-    starts,
-    game_int,
-    learn_float,
-    hunter_sources,
-    keep,
-    source_int,
-    source_float,
-    src_q,
-    combos,
-    combo_w,
-    act_src,
-    act_w,
-    episodes,
-    rng,
-    steps_out,
-):
+def run_learning(q, q_offset, agents_int, moves, slot_agents, starts, game_int, learn_float, hunter_sources,
+                 keep, source_int, source_float, src_q, combos, combo_w, act_src, act_w, episodes, rng,
+                 steps_out):
+    # fmt: on
     """Run ``episodes`` learning episodes in place on ``q``; returns (capped episodes, agent-steps).
 
     Args:
@@ -330,73 +313,20 @@ def run_learning(
     ints = np.zeros((7, size), dtype=np.int64)  # prev, obs, seen, cand, dist, bases
     floats = np.zeros((2, size), dtype=np.float64)  # values, weights
     # The work arrays are arguments of the loop function so that numba does not reference-count them per use.
-    return _run_episodes(
-        q,
-        q_offset,
-        agents_int,
-        moves,
-        slot_agents,
-        starts,
-        game_int,
-        learn_float,
-        hunter_sources,
-        keep,
-        source_int,
-        source_float,
-        src_q,
-        combos,
-        combo_w,
-        act_src,
-        act_w,
-        episodes,
-        rng,
-        steps_out,
-        pos,
-        occ,
-        ints[0],
-        ints[1],
-        ints[2],
-        ints[3],
-        ints[4],
-        ints[5],
-        floats[0],
-        floats[1],
-    )
+    # fmt: off
+    return _run_episodes(q, q_offset, agents_int, moves, slot_agents, starts, game_int, learn_float,
+                         hunter_sources, keep, source_int, source_float, src_q, combos, combo_w, act_src,
+                         act_w, episodes, rng, steps_out, pos, occ, ints[0], ints[1], ints[2], ints[3],
+                         ints[4], ints[5], floats[0], floats[1])
+    # fmt: on
 
 
+# fmt: off
 @njit(cache=True, _nrt=False)
-def _run_episodes(
-    q,
-    q_offset,
-    agents_int,
-    moves,
-    slot_agents,
-    starts,
-    game_int,
-    learn_float,
-    hunter_sources,
-    keep,
-    source_int,
-    source_float,
-    src_q,
-    combos,
-    combo_w,
-    act_src,
-    act_w,
-    episodes,
-    rng,
-    steps_out,
-    pos,
-    occ,
-    prev,
-    obs,
-    seen,
-    cand,
-    dist,
-    bases,
-    values,
-    weights,
-):
+def _run_episodes(q, q_offset, agents_int, moves, slot_agents, starts, game_int, learn_float, hunter_sources,
+                  keep, source_int, source_float, src_q, combos, combo_w, act_src, act_w, episodes, rng,
+                  steps_out, pos, occ, prev, obs, seen, cand, dist, bases, values, weights):
+    # fmt: on
     """The episode loop of :func:`run_learning` (work arrays passed in)."""
     n, n_hunters, adjacency, each_move = game_int[0], game_int[1], game_int[2], game_int[3] != 0
     all_or_nothing, step_cap, n_slots = game_int[6] != 0, game_int[7], game_int[8]
