@@ -215,18 +215,15 @@ def test_ray_backend_gives_the_local_results(tmp_path: Path, kb) -> None:
     assert curves(ray_run) == curves(local)
 
 
-def test_a_killed_run_resumes_to_the_uninterrupted_results(tmp_path: Path, kb) -> None:
+def test_a_killed_run_resumes_to_the_uninterrupted_results(tmp_path: Path, kb, capsys) -> None:
     import signal
     import subprocess
     import sys
     import time
 
-    experiment = tmp_path / "het.yaml"
-    text = (EXPERIMENT_DIR / "heterogeneous.yaml").read_text().replace("window: 100", "window: 10")
-    text = text.replace("source: source_2v1.yaml", f"source: {EXPERIMENT_DIR / 'source_2v1.yaml'}")
-    experiment.write_text(text.replace("ontology: ../ontologies", f"ontology: {ONTOLOGY_DIR}"))
-    killed = tmp_path / "killed" / "het"
-    budget = ["--seeds", "2", "--episodes", "150", "--source-episodes", "50", "--jobs", "1", "--quiet"]
+    experiment = EXPERIMENT_DIR / "self_transfer.yaml"
+    killed = tmp_path / "killed" / "self"
+    budget = ["--seeds", "2", "--episodes", "3000", "--source-episodes", "500", "--jobs", "1", "--quiet"]
     command = [sys.executable, "-c", "from kcf.cli import run; run()", "run", str(experiment), *budget]
     process = subprocess.Popen([*command, "--out", str(killed), "--no-report"])
     deadline = time.monotonic() + 120
@@ -241,7 +238,8 @@ def test_a_killed_run_resumes_to_the_uninterrupted_results(tmp_path: Path, kb) -
     state = f"{finished} seed files, subprocess exit status before the kill: {exited_by_itself}"
     assert exited_by_itself is None and 1 <= finished < 4, state  # it really was interrupted
     assert not (killed / "metrics.json").exists()
-    assert main(["run", str(experiment), *budget, "--out", str(killed), "--resume", "--no-report"]) == 0
+    resumed = main(["run", str(experiment), *budget, "--out", str(killed), "--resume", "--no-report"])
+    assert resumed == 0, capsys.readouterr().err
     assert (
         main(["run", str(experiment), *budget, "--out", str(tmp_path / "whole" / "het"), "--no-report"]) == 0
     )
