@@ -269,13 +269,19 @@ def _source_section(raw: Any, base_dir: Path | None, file: str | None) -> tuple[
 
 
 def _prepare_game(section: dict[str, Any], file: str | None, locator: YamlLocator, prefix: str) -> None:
-    """Replace ``section['game']`` by a GameConfig (in place) and record the preset name."""
+    """Replace ``section['game']`` by a GameConfig (in place) and record the preset name.
+
+    ``prefix`` is the key path of ``section`` in ``file`` (``""`` or ``"source"`` for an inline source).
+    """
+    where = f"{prefix}." if prefix else ""
     if "game_preset" in section:
-        error = ConfigError("unknown key; write game: {preset: NAME}", file=file, element=prefix)
+        error = ConfigError(
+            "unknown key; write game: {preset: NAME}", file=file, element=f"{where}game_preset"
+        )
         raise _with_line(error, locator)
     if "game" in section:
         try:
-            preset, game = resolve_game(section["game"], file=file, prefix="game")
+            preset, game = resolve_game(section["game"], file=file, prefix=f"{where}game")
         except ConfigError as err:
             raise _with_line(err, locator) from None
         section["game"], section["game_preset"] = game, preset
@@ -302,9 +308,9 @@ def parse_experiment(text: str, *, file: str | None = None, base_dir: Path | Non
         if source_path is None:
             source.setdefault("name", "source")
         src_file = str(source_path) if source_path else file
-        _prepare_game(source, src_file, source_locator or locator, "source.game_preset")
+        _prepare_game(source, src_file, source_locator or locator, "" if source_path else "source")
         data["source"] = source
-    _prepare_game(data, file, locator, "game_preset")
+    _prepare_game(data, file, locator, "")
     if base_dir is not None and isinstance(data.get("ontology"), str):
         data["ontology"] = str((base_dir / data["ontology"]).resolve())
     origin = Origin(Path(file) if file else None, locator, source_path, source_locator)

@@ -190,3 +190,19 @@ def test_a_source_file_given_as_an_experiment_says_so() -> None:
     with pytest.raises(ConfigError, match="source-task file") as caught:
         load_experiment(EXPERIMENT_DIR / "source_2v1.yaml")
     assert "source:" in (caught.value.hint or "")
+
+
+def test_errors_in_an_inline_source_point_into_it(tmp_path: Path) -> None:
+    inline = VALID.replace(
+        f"source: {EXPERIMENT_DIR / 'source_2v1.yaml'}",
+        "source:\n  task: 2v1\n  hunters: [hunter1, hunter2]\n  game: {preset: text, adjacensy: 4}",
+    )
+    error = error_of(tmp_path, inline)
+    assert (error.file, error.element, error.line) == (
+        str(tmp_path / "demo.yaml"),
+        "source.game.adjacensy",
+        5,
+    )
+    assert "did you mean 'adjacency'" in error.message
+    good = load_experiment(write(tmp_path, inline.replace(", adjacensy: 4", ""))).config
+    assert good.source_game.prey_policy == "flee" and good.game.prey_policy == "random"
