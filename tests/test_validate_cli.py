@@ -233,3 +233,61 @@ def test_report_file_gets_the_permissions_of_a_new_file(
     finally:
         os.umask(previous)
     assert stat.S_IMODE(output.stat().st_mode) == 0o644  # readable by the CI's artifact uploader, not 0600
+
+
+def project_with_checks(tmp_path: Path, checks: dict[str, str]) -> Path:
+    """A copy of the shipped ontologies with the given files in queries/checks/."""
+    shutil.copytree(ONTOLOGY_DIR, tmp_path / "ontologies")
+    (tmp_path / "queries" / "checks").mkdir(parents=True)
+    for name, text in checks.items():
+        (tmp_path / "queries" / "checks" / name).write_text(text, encoding="utf-8")
+    return tmp_path
+
+
+def test_an_ask_check_is_a_finding_when_true(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    project = project_with_checks(
+        tmp_path,
+        {
+            "has-3v1.rq": '# title: there is a 3 vs. 1 task\nASK { ?task kcf:taskName "3v1" }\n',
+            "has-9v9.rq": '# title: there is a 9 vs. 9 task\nASK { ?task kcf:taskName "9v9" }\n',
+        },
+    )
+    assert main(["validate", str(project), *FAST, "--format", "json"]) == 1
+    findings = json.loads(capsys.readouterr().out)["findings"]
+    assert [(f["check"], f["message"], Path(f["file"]).name) for f in findings] == [
+        ("KCF-USER-CHECK", "there is a 3 vs. 1 task [has-3v1.rq]", "has-3v1.rq")
+    ]
+
+
+def test_a_check_that_cannot_run_is_a_finding_and_the_others_still_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    project = project_with_checks(
+        tmp_path,
+        {
+            "graph.rq": "CONSTRUCT { ?task a kcf:Task } WHERE { ?task a kcf:Task }\n",
+            "loud.rq": "# severity: critical\nSELECT ?element WHERE { ?element a kcf:Task }\n",
+            "tasks.rq": '# severity: warning\nSELECT ?element WHERE { ?element kcf:taskName "2v1" }\n',
+        },
+    )
+    assert main(["validate", str(project), *FAST, "--format", "json"]) == 1
+    report = json.loads(capsys.readouterr().out)
+    found = {(f["check"], f["severity"], Path(f["file"]).name): f["message"] for f in report["findings"]}
+    assert "not CONSTRUCT" in found["KCF-USER-CHECK", "error", "graph.rq"]
+    assert (
+        "severity must be one of error, warning, info, not 'critical'"
+        in found["KCF-USER-CHECK", "error", "loud.rq"]
+    )
+    assert (
+        "KCF-USER-CHECK",
+        "warning",
+        "states.ttl",
+    ) in found  # tasks.rq ran: st:task2v1, found in states.ttl
+    assert "KCF-SHACL" in report["checks_run"]
+
+
+def test_text_format_keeps_brackets_in_messages(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A user check's message ends with "[file.rq]"; rich must not take it for markup and drop it."""
+    project = project_with_checks(tmp_path, {"tasks.rq": "SELECT ?element WHERE { ?element a kcf:Task }\n"})
+    assert main(["validate", str(project), *FAST]) == 1
+    assert capsys.readouterr().out.count("tasks [tasks.rq]") == 2  # st:task2v1 and st:task3v1

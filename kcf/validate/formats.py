@@ -17,6 +17,7 @@ import xml.etree.ElementTree as ElementTree
 
 from rich.console import Console
 from rich.table import Table
+from rich.text import Text
 
 from kcf.validate.findings import CHECKS, SEVERITY_RANK, Finding, Severity, ValidationReport
 
@@ -24,6 +25,7 @@ FORMATS = ("text", "json", "junit", "github")
 
 
 def summary(report: ValidationReport) -> str:
+    """``1 error(s), 0 warning(s), 0 info in 14 checks``."""
     counts = report.counts()
     return (
         f"{counts['error']} error(s), {counts['warning']} warning(s), {counts['info']} info "
@@ -32,6 +34,7 @@ def summary(report: ValidationReport) -> str:
 
 
 def headline(finding: Finding) -> str:
+    """``element: message`` (or the message alone)."""
     return f"{finding.element}: {finding.message}" if finding.element else finding.message
 
 
@@ -45,7 +48,8 @@ def render_text(report: ValidationReport, fail_on: Severity = "error", width: in
             table.add_column(column, overflow="fold")
         for finding in report.findings:
             message = finding.message + "".join(f"\n  because: {line}" for line in finding.explanation)
-            table.add_row(finding.severity, finding.check, finding.location, finding.element or "", message)
+            cells = (finding.severity, finding.check, finding.location, finding.element or "", message)
+            table.add_row(*(Text(cell) for cell in cells))  # Text: "[checks.rq]" is no rich markup
         console.print(table)
     else:
         console.print("kcf validate: no problem found")
@@ -53,16 +57,18 @@ def render_text(report: ValidationReport, fail_on: Severity = "error", width: in
     for check, reason in report.skipped.items():
         by_reason.setdefault(reason, []).append(check)
     for reason, checks in by_reason.items():
-        console.print(f"skipped ({reason}): {', '.join(checks)}")
+        console.print(f"skipped ({reason}): {', '.join(checks)}", markup=False)
     verdict = "FAILED" if report.exit_code(fail_on) else "passed"
     console.print(
         f"{verdict}: {summary(report)} ({len(report.files)} files, {report.elapsed_s:.1f} s; "
-        f"fails on {fail_on} and above)"
+        f"fails on {fail_on} and above)",
+        markup=False,
     )
     return buffer.getvalue().rstrip("\n")
 
 
 def render_json(report: ValidationReport, fail_on: Severity = "error") -> str:
+    """The report as one JSON document (the keys are listed in docs/validate.md)."""
     document = {
         "passed": report.exit_code(fail_on) == 0,
         "fail_on": fail_on,
@@ -94,10 +100,12 @@ def render_github(report: ValidationReport, fail_on: Severity = "error") -> str:
 
 
 def escape_data(text: str) -> str:
+    """Escape a GitHub workflow command's message (``%``, CR, LF)."""
     return text.replace("%", "%25").replace("\r", "%0D").replace("\n", "%0A")
 
 
 def escape_property(text: str) -> str:
+    """Escape a GitHub workflow command's property value (also ``:`` and ``,``)."""
     return escape_data(text).replace(":", "%3A").replace(",", "%2C")
 
 

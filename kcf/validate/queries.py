@@ -39,6 +39,7 @@ def query_header(text: str) -> dict[str, str]:
 
 
 def term_text(term: object, locator: Locator) -> str:
+    """An RDF term for a message: a compact IRI, ``[]`` for a blank node, a literal's text."""
     if isinstance(term, URIRef):
         return locator.compact(str(term))
     if isinstance(term, BNode):
@@ -47,7 +48,12 @@ def term_text(term: object, locator: Locator) -> str:
 
 
 def run_check_query(path: Path, text: str, graph: Graph, locator: Locator) -> list[Finding]:
-    """Run one check query over ``graph``; one finding per returned row."""
+    """Run one check query over ``graph``: a SELECT gives one finding per returned row, an ASK one finding
+    when it answers true.
+
+    Raises:
+        QueryError: a bad ``# severity:`` header, a CONSTRUCT/DESCRIBE query, or a failure while evaluating.
+    """
     header = query_header(text)
     check = header.get("id", "KCF-USER-CHECK")
     severity = header.get("severity", "error").lower()
@@ -59,32 +65,46 @@ def run_check_query(path: Path, text: str, graph: Graph, locator: Locator) -> li
         result = graph.query(prepare_query(full))
     except Exception as error:  # a parsed query can still fail at evaluation (bad function arguments...)
         raise QueryError(f"check query failed: {error}", file=str(path)) from error
-    findings = []
-    names = [str(v) for v in (result.vars or [])]
-    for row in result:
-        values = dict(zip(names, row, strict=False))  # type: ignore[arg-type]
-        element = values.get("element", row[0] if names else None)  # type: ignore[index]
-        message = str(values["message"]) if values.get("message") is not None else title
-        extras = [
-            f"{name}={term_text(value, locator)}"
-            for name, value in values.items()
-            if value is not None and name not in ("element", "message") and value != element
-        ]
-        if extras:
-            message += f" ({', '.join(extras)})"
-        where: dict[str, object] = {"file": display_path(path)}
-        if isinstance(element, URIRef):
-            found, line = locator.locate(str(element))
-            where = {
-                "element": locator.compact(str(element)),
-                "iri": str(element),
-                "file": display_path(found) if found else display_path(path),
-                "line": line,
-            }
-        elif element is not None:
-            where["element"] = term_text(element, locator)
-        findings.append(Finding(check, severity, f"{message} [{path.name}]", **where))  # type: ignore[arg-type]
-    return findings
+    if result.type == "ASK":
+        if not result.askAnswer:
+            return []
+        return [Finding(check, severity, f"{title} [{path.name}]", file=display_path(path))]  # type: ignore[arg-type]
+    if result.type != "SELECT":
+        raise QueryError(
+            f"a check query is a SELECT (a finding per row) or an ASK (a finding if true), not {result.type}",
+            file=str(path),
+        )
+    return [row_finding(check, severity, title, path, row, result.vars or [], locator) for row in result]
+
+
+def row_finding(
+    check: str, severity: str, title: str, path: Path, row: object, variables: list, locator: Locator
+) -> Finding:
+    """The finding for one row of a SELECT check: ``?element`` (or the first variable), ``?message`` (or the
+    title), the other bound variables appended as ``name=value``."""
+    names = [str(v) for v in variables]
+    values = dict(zip(names, row, strict=False))  # type: ignore[call-overload]
+    element = values.get("element", row[0] if names else None)  # type: ignore[index]
+    message = str(values["message"]) if values.get("message") is not None else title
+    extras = [
+        f"{name}={term_text(value, locator)}"
+        for name, value in values.items()
+        if value is not None and name not in ("element", "message") and value != element
+    ]
+    if extras:
+        message += f" ({', '.join(extras)})"
+    where: dict[str, object] = {"file": display_path(path)}
+    if isinstance(element, URIRef):
+        found, line = locator.locate(str(element))
+        where = {
+            "element": locator.compact(str(element)),
+            "iri": str(element),
+            "file": display_path(found) if found else display_path(path),
+            "line": line,
+        }
+    elif element is not None:
+        where["element"] = term_text(element, locator)
+    return Finding(check, severity, f"{message} [{path.name}]", **where)  # type: ignore[arg-type]
 
 
 def check_query_paths(given: list[Path], shipped_dir: Path) -> list[Path]:

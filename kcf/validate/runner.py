@@ -12,7 +12,7 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from kcf.errors import KcfError
+from kcf.errors import KcfError, QueryError
 from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR, QUERY_DIR
 from kcf.validate import domain, java, logic, mapping, queries
 from kcf.validate.findings import CHECKS, Finding, ValidationReport, sort_findings
@@ -129,13 +129,20 @@ def run_semantic_checks(
 
 
 def run_query_checks(sources: Sources, graph: object, shipped_checks: Path, ran: list[str]) -> list[Finding]:
+    """The check queries (shipped, and the validated folders' ``checks/*.rq``); a check file that cannot run
+    (bad header, not a SELECT or ASK, evaluation error) is a KCF-USER-CHECK error naming it, and the other
+    checks still run."""
     locator = sources.locator()
     findings: list[Finding] = []
     for path in queries.check_query_paths(sources.check_queries, shipped_checks):
         text = sources.queries.get(path) or path.read_text(encoding="utf-8")
         header = queries.query_header(text)
         ran.append(header.get("id", "KCF-USER-CHECK"))
-        findings += queries.run_check_query(path, text, graph, locator)  # type: ignore[arg-type]
+        try:
+            findings += queries.run_check_query(path, text, graph, locator)  # type: ignore[arg-type]
+        except QueryError as error:
+            message = f"the check query cannot run: {error.message}"
+            findings.append(Finding("KCF-USER-CHECK", "error", message, file=display_path(path)))
     ran.append("KCF-USER-CHECK")
     return findings
 
@@ -143,6 +150,7 @@ def run_query_checks(sources: Sources, graph: object, shipped_checks: Path, ran:
 def run_shacl(
     sources: Sources, graph: object, shipped_shapes: Path, ran: list[str], skipped: dict[str, str]
 ) -> list[Finding]:
+    """KCF-SHACL: the validated folders' shapes files, else the shipped ``ontologies/shapes.ttl``."""
     shapes = dict(sources.shapes_graphs)
     if not shapes and shipped_shapes.is_file():
         extra = Sources()
@@ -161,6 +169,7 @@ def run_shacl(
 
 
 def run_mapping(sources: Sources, ran: list[str], skipped: dict[str, str]) -> list[Finding]:
+    """KCF-MAPPING-GAP over the experiment files (skipped when none was given)."""
     if not sources.experiments:
         skipped["KCF-MAPPING-GAP"] = "no experiment file given"
         return []
