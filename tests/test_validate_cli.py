@@ -291,3 +291,17 @@ def test_text_format_keeps_brackets_in_messages(tmp_path: Path, capsys: pytest.C
     project = project_with_checks(tmp_path, {"tasks.rq": "SELECT ?element WHERE { ?element a kcf:Task }\n"})
     assert main(["validate", str(project), *FAST]) == 1
     assert capsys.readouterr().out.count("tasks [tasks.rq]") == 2  # st:task2v1 and st:task3v1
+
+
+def test_experiments_alone_still_get_their_mapping_check(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`kcf validate experiments/`: the transfer directions resolve on the folder each experiment names
+    (here the corpus case whose hunter 2 has no stop action: hunter 1's stop has no source)."""
+    monkeypatch.chdir(BROKEN / "mapping-gap")
+    assert main(["validate", "experiments", "--format", "json"]) == 1
+    report = json.loads(capsys.readouterr().out)
+    assert [(f["check"], f["element"], f["file"], f["line"]) for f in report["findings"]] == [
+        ("KCF-MAPPING-GAP", "act:hunter1_stop", "experiments/gap.yaml", 9)
+    ]
+    assert report["skipped"]["KCF-DL-PROFILE"] == "no ontology file given"

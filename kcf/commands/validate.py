@@ -19,6 +19,7 @@ from kcf.validate.formats import FORMATS, render, render_checks
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add ``validate`` to the ``kcf`` command."""
     parser = subparsers.add_parser(
         "validate",
         help="check the ontologies, queries and experiments (syntax, imports, OWL 2 DL, HTL, SHACL)",
@@ -80,6 +81,8 @@ def default_paths(working_dir: Path) -> list[Path] | None:
 
 
 def run(args: argparse.Namespace) -> ExitStatus:
+    """Validate, print (or write) the report, and map it to the exit status: 0 clean, 1 findings at or
+    above ``--fail-on`` (2, a usage error or unreadable input, comes from the KcfError raised)."""
     if args.list_checks:
         print(render_checks())
         return ExitStatus.OK

@@ -31,6 +31,7 @@ class Reporter:
     def error(
         self, node: object, message: str, severity: str = "error", explanation: Iterable[str] = ()
     ) -> None:
+        """Record a finding about ``node``, located in its file and line."""
         iri = str(node)
         path, line = self.locator.locate(iri)
         self.findings.append(
@@ -47,6 +48,7 @@ class Reporter:
         )
 
     def name(self, node: object) -> str:
+        """``node`` written compactly (``act:hunter1_front``)."""
         return self.locator.compact(str(node))
 
 
@@ -104,6 +106,8 @@ def check_numbering(report: Reporter, owner: object, numbers: dict[object, int],
 
 
 def agent_types(graph: Graph) -> set[URIRef]:
+    """Everything that looks like an agent type: typed by kcf:AgentType (or below), or having actions or a
+    name, so that an agent type that lost its type is still checked."""
     classes = subclasses_of(graph, KCF.AgentType)
     agents = {s for c in classes for s in graph.subjects(RDF.type, c)}
     agents |= set(graph.subjects(KCF.hasAction, None)) | set(graph.subjects(KCF.agentName, None))
@@ -153,6 +157,7 @@ def check_agent_actions(graph: Graph, locator: Locator) -> list[Finding]:
 
 
 def tasks(graph: Graph) -> set[URIRef]:
+    """Everything typed kcf:Task or having slots."""
     found = set(graph.subjects(RDF.type, KCF.Task)) | set(graph.subjects(KCF.hasSlot, None))
     return {t for t in found if isinstance(t, URIRef)}
 

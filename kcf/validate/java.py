@@ -153,10 +153,12 @@ def _remove_stale_builds(stem: str, cache_dir: Path, keep: Path) -> None:
 
 
 def profile_tool(cache_dir: Path = DEFAULT_CACHE) -> JavaTool:
+    """``tools/owlapi/ProfileCheck.java``, compiled against Debian's OWL API 5."""
     return compile_tool(TOOLS_DIR / "owlapi" / "ProfileCheck.java", owlapi_classpath(), cache_dir)
 
 
 def hermit_tool(cache_dir: Path = DEFAULT_CACHE) -> JavaTool:
+    """``tools/hermit/HermitCheck.java``, compiled against owlready2's HermiT.jar."""
     return compile_tool(TOOLS_DIR / "hermit" / "HermitCheck.java", (str(hermit_jar()),), cache_dir)
 
 

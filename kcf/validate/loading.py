@@ -110,6 +110,7 @@ def read_catalog(sources: Sources, directory: Path) -> dict[str, Path]:
 
 
 def declared_iris(graph: Graph) -> Iterable[str]:
+    """The ontology IRIs and version IRIs ``graph`` declares."""
     for ontology in graph.subjects(RDF.type, OWL.Ontology):
         if isinstance(ontology, URIRef):
             yield str(ontology)
@@ -118,6 +119,7 @@ def declared_iris(graph: Graph) -> Iterable[str]:
 
 
 def iri_is_version(graph: Graph, iri: str) -> bool:
+    """Whether ``iri`` is a version IRI in ``graph``."""
     return (None, OWL.versionIRI, URIRef(iri)) in graph
 
 
@@ -178,6 +180,8 @@ def resolve_imports(sources: Sources, directories: set[Path]) -> None:
 def check_import(
     sources: Sources, path: Path, iri: str, catalog: dict[str, Path], declared: dict[str, Path]
 ) -> None:
+    """KCF-IMPORT for one ``owl:imports`` of ``path``: not in the catalog (an error, or a warning when a local
+    file declares the IRI), mapped to a missing file (an error); an imported file is parsed and followed."""
     locator_line = next(
         (n for n, line in enumerate(sources.texts.get(path, "").splitlines(), 1) if iri in line), None
     )

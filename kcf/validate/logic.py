@@ -88,6 +88,7 @@ def finish_java_checks(runs: JavaRuns, sources: Sources) -> tuple[list[Finding],
 
 
 def element_fields(iri: str | None, locator: Locator) -> dict[str, object]:
+    """The ``element``, ``iri``, ``file`` and ``line`` fields of a finding about ``iri`` ({} for none)."""
     if not iri:
         return {}
     path, line = locator.locate(iri)
@@ -100,6 +101,8 @@ def element_fields(iri: str | None, locator: Locator) -> dict[str, object]:
 
 
 def profile_findings(records: list[dict[str, object]], locator: Locator) -> list[Finding]:
+    """KCF-DL-PROFILE findings (and KCF-SYNTAX for a file the OWL API cannot parse) from ProfileCheck's
+    JSON records."""
     findings = []
     for record in records:
         if record["kind"] == "parse-error":
@@ -124,6 +127,11 @@ def profile_findings(records: list[dict[str, object]], locator: Locator) -> list
 
 
 def hermit_findings(records: list[dict[str, object]], sources: Sources, locator: Locator) -> list[Finding]:
+    """KCF-INCONSISTENT and KCF-UNSAT findings, with their justifications, from HermitCheck's JSON records.
+
+    Raises:
+        KcfError: HermiT reported that it could not reason at all.
+    """
     findings = []
     for record in records:
         explanation = tuple(compact_axiom(str(a), locator) for a in record.get("explanation", []))  # type: ignore[union-attr]
@@ -308,4 +316,5 @@ def told_unsatisfiable_findings(graph: Graph, locator: Locator) -> list[Finding]
 
 
 def compact_text(text: str, locator: Locator) -> str:
+    """``text`` with every http(s) IRI in it written ``prefix:local``."""
     return re.sub(r"https?://[^\s,()'\"]+", lambda m: locator.compact(m.group(0)), text)

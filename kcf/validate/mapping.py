@@ -42,6 +42,7 @@ def yaml_line(text: str, keys: list[str | int]) -> int | None:
 
 
 def pick(hunters: list[str], which: Any) -> str:
+    """The hunter at position ``which`` of ``hunters``, or the one named ``which``; KcfError otherwise."""
     if isinstance(which, int) and 0 <= which < len(hunters):
         return hunters[which]
     if isinstance(which, str) and which in hunters:

@@ -65,6 +65,10 @@ def validate(
     if blocking or not sources.ontology_graphs:
         reason = "syntax or import errors: fix them first" if blocking else "no ontology file given"
         skipped = {check: reason for check in later}
+        if not blocking and sources.experiments and "KCF-MAPPING-GAP" not in skip:
+            # experiments alone: their mappings resolve on the ontology folder each names (or kcf's default)
+            del skipped["KCF-MAPPING-GAP"]
+            findings += run_mapping(sources, ran, skipped)
     else:
         findings += run_semantic_checks(
             sources, reasoner, set(skip), cache_dir, shipped_checks, shipped_shapes, ran, skipped

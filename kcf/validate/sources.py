@@ -182,6 +182,7 @@ def read_text(sources: Sources, path: Path) -> str | None:
 
 
 def syntax_finding(sources: Sources, path: Path, error: Exception | str, line: int | None = None) -> None:
+    """Record a KCF-SYNTAX finding for ``path`` (the line from the error text when not given)."""
     message = " ".join(str(error).split())
     message = re.sub(r"\s*\(at char \d+\),? ?\(line:\d+, col:(\d+)\)", r" (column \1)", message)
     if line is None:
@@ -290,6 +291,7 @@ def parse_query(sources: Sources, path: Path) -> None:
 
 
 def parse_experiment(sources: Sources, path: Path) -> None:
+    """Parse one experiment YAML file; a YAML error is a KCF-SYNTAX finding with its line."""
     text = read_text(sources, path)
     if text is None:
         return
