@@ -164,6 +164,7 @@ class KnowledgeBase:
         return self._rows[key]
 
     def _resolve(self, source_agent: str, target_agent: str, source_task: str, target_task: str) -> Mapping:
+        """Run both mapping queries for the pair and compile their rows into a Mapping (uncached)."""
         source, target = self.agent(source_agent), self.agent(target_agent)
         source_spec, target_spec = self.task(source_task), self.task(target_task)
         found = self._query_rows("action_mapping", "sourceAgent", "targetAgent", source.iri, target.iri)

@@ -44,6 +44,7 @@ def local_name(iri: str) -> str:
 
 
 def _where(ontologies: OntologySet, iri: str) -> str | None:
+    """The file describing ``iri``, as a string for an error message (None if no file describes it)."""
     path = ontologies.source_of(iri)
     return str(path) if path else None
 
@@ -128,6 +129,25 @@ def read_agent_types(
         OntologyError: a missing name/role/sight/action value, an unknown sight metric, duplicate names, or
             action indices that are not exactly 0..n-1 — naming the element and its file.
     """
+    actions_by_agent = _read_actions(ontologies, graph, hierarchy)
+    agent_types: dict[str, AgentType] = {}
+    single = ("agentName", "sightMetric", "sightRadius")
+    for (iri,), row in _first_per(rows(graph, "agent_types"), ("agent",), ontologies, single).items():
+        agent = _agent_type(ontologies, iri, row, actions_by_agent.get(iri, []))
+        if agent.name in agent_types:
+            raise OntologyError(
+                f"kcf:agentName {agent.name!r} is used by two agent types ({agent_types[agent.name].iri})",
+                file=_where(ontologies, iri),
+                element=local_name(iri),
+            )
+        agent_types[agent.name] = agent
+    return agent_types
+
+
+def _read_actions(
+    ontologies: OntologySet, graph: Graph, hierarchy: ClassHierarchy
+) -> dict[str, list[ActionSpec]]:
+    """Agent type IRI -> its actions (``queries/agent_actions.rq``), unsorted."""
     classes = element_classes(graph, hierarchy)
     actions_by_agent: dict[str, list[ActionSpec]] = {}
     found = rows(graph, "agent_actions")
@@ -145,50 +165,36 @@ def read_agent_types(
                 classes=classes.get(iri, ()),
             )
         )
-    agent_types: dict[str, AgentType] = {}
-    single = ("agentName", "sightMetric", "sightRadius")
-    for (iri,), row in _first_per(rows(graph, "agent_types"), ("agent",), ontologies, single).items():
-        name = _value(row, "agentName", str, ontologies, iri, "kcf:agentName")
-        roles = [role for role in (row["hunterRole"], row["preyRole"]) if role is not None]
-        if len(roles) != 1:
-            raise OntologyError(
-                "must be typed kcf:HunterType or kcf:PreyType (exactly one)",
-                file=_where(ontologies, iri),
-                element=local_name(iri),
-            )
-        metric = _value(row, "sightMetric", str, ontologies, iri, "kcf:sightMetric")
-        if metric not in SIGHT_METRICS:
-            raise OntologyError(
-                f"unknown kcf:sightMetric {metric!r}; use one of {', '.join(SIGHT_METRICS)}",
-                file=_where(ontologies, iri),
-                element=local_name(iri),
-            )
-        if name in agent_types:
-            raise OntologyError(
-                f"kcf:agentName {name!r} is used by two agent types ({agent_types[name].iri})",
-                file=_where(ontologies, iri),
-                element=local_name(iri),
-            )
-        radius = _value(row, "sightRadius", int, ontologies, iri, "kcf:sightRadius")
-        if radius < 0:
-            raise OntologyError(
-                f"kcf:sightRadius must be >= 0, not {radius}",
-                file=_where(ontologies, iri),
-                element=local_name(iri),
-            )
-        actions = tuple(sorted(actions_by_agent.get(iri, []), key=lambda action: action.index))
-        indices = [action.index for action in actions]
-        _check_indices(ontologies, iri, indices, "actions", "kcf:hasAction", "kcf:actionIndex")
-        agent_types[name] = AgentType(
-            iri=iri,
-            name=name,
-            label=str(row["label"] or name),
-            role=str(roles[0]),  # type: ignore[arg-type]  # checked against the two role classes above
-            actions=actions,
-            sight_metric=metric,  # type: ignore[arg-type]  # checked against SIGHT_METRICS above
-            sight_radius=radius,
+    return actions_by_agent
+
+
+def _agent_type(ontologies: OntologySet, iri: str, row: dict, actions: list[ActionSpec]) -> AgentType:
+    """One agent type from its ``agent_types.rq`` row and its actions, checked for the simulator."""
+    where = {"file": _where(ontologies, iri), "element": local_name(iri)}
+    name = _value(row, "agentName", str, ontologies, iri, "kcf:agentName")
+    roles = [role for role in (row["hunterRole"], row["preyRole"]) if role is not None]
+    if len(roles) != 1:
+        raise OntologyError("must be typed kcf:HunterType or kcf:PreyType (exactly one)", **where)  # type: ignore[arg-type]
+    metric = _value(row, "sightMetric", str, ontologies, iri, "kcf:sightMetric")
+    if metric not in SIGHT_METRICS:
+        raise OntologyError(
+            f"unknown kcf:sightMetric {metric!r}; use one of {', '.join(SIGHT_METRICS)}",
+            **where,  # type: ignore[arg-type]
         )
-    return agent_types
+    radius = _value(row, "sightRadius", int, ontologies, iri, "kcf:sightRadius")
+    if radius < 0:
+        raise OntologyError(f"kcf:sightRadius must be >= 0, not {radius}", **where)  # type: ignore[arg-type]
+    ordered = tuple(sorted(actions, key=lambda action: action.index))
+    _check_indices(ontologies, iri, [a.index for a in ordered], "actions", "kcf:hasAction", "kcf:actionIndex")
+    return AgentType(
+        iri=iri,
+        name=name,
+        label=str(row["label"] or name),
+        role=str(roles[0]),  # type: ignore[arg-type]  # checked against the two role classes above
+        actions=ordered,
+        sight_metric=metric,  # type: ignore[arg-type]  # checked against SIGHT_METRICS above
+        sight_radius=radius,
+    )
 
 
 def _check_indices(
@@ -225,27 +231,11 @@ def read_tasks(ontologies: OntologySet, graph: Graph, hierarchy: ClassHierarchy)
     )
     for (iri,), row in task_rows.items():
         name = _value(row, "taskName", str, ontologies, iri, "kcf:taskName")
-        slots = []
-        for slot_iri, slot_row in ((slot, found) for (task, slot), found in slot_rows.items() if task == iri):
-            kind = _value(slot_row, "slotKind", str, ontologies, slot_iri, "kcf:slotKind")
-            if kind not in SLOT_KINDS:
-                raise OntologyError(
-                    f"unknown kcf:slotKind {kind!r}; use one of {', '.join(SLOT_KINDS)}",
-                    file=_where(ontologies, slot_iri),
-                    element=local_name(slot_iri),
-                )
-            slots.append(
-                StateSlot(
-                    iri=slot_iri,
-                    name=local_name(slot_iri),
-                    label=str(slot_row["slotLabel"] or local_name(slot_iri)),
-                    index=_value(slot_row, "slotIndex", int, ontologies, slot_iri, "kcf:slotIndex"),
-                    kind=kind,  # type: ignore[arg-type]
-                    ordinal=_value(slot_row, "slotOrdinal", int, ontologies, slot_iri, "kcf:slotOrdinal"),
-                    classes=classes.get(slot_iri, ()),
-                )
-            )
-        slots.sort(key=lambda slot: slot.index)
+        slots = [
+            _slot(ontologies, slot_iri, slot_row, classes.get(slot_iri, ()))
+            for (task, slot_iri), slot_row in slot_rows.items()
+            if task == iri
+        ]
         if name in tasks:
             raise OntologyError(
                 f"kcf:taskName {name!r} is used by two tasks ({tasks[name].iri})",
@@ -258,11 +248,31 @@ def read_tasks(ontologies: OntologySet, graph: Graph, hierarchy: ClassHierarchy)
             label=str(row["label"] or name),
             n_hunters=_value(row, "hunterCount", int, ontologies, iri, "kcf:hunterCount"),
             n_prey=_value(row, "preyCount", int, ontologies, iri, "kcf:preyCount"),
-            slots=tuple(slots),
+            slots=tuple(sorted(slots, key=lambda slot: slot.index)),
         )
         _check_slots(ontologies, task)
         tasks[name] = task
     return tasks
+
+
+def _slot(ontologies: OntologySet, iri: str, row: dict, classes: tuple[str, ...]) -> StateSlot:
+    """One state slot from its ``task_slots.rq`` row; OntologyError on a missing value or an unknown kind."""
+    kind = _value(row, "slotKind", str, ontologies, iri, "kcf:slotKind")
+    if kind not in SLOT_KINDS:
+        raise OntologyError(
+            f"unknown kcf:slotKind {kind!r}; use one of {', '.join(SLOT_KINDS)}",
+            file=_where(ontologies, iri),
+            element=local_name(iri),
+        )
+    return StateSlot(
+        iri=iri,
+        name=local_name(iri),
+        label=str(row["slotLabel"] or local_name(iri)),
+        index=_value(row, "slotIndex", int, ontologies, iri, "kcf:slotIndex"),
+        kind=kind,  # type: ignore[arg-type]  # checked against SLOT_KINDS above
+        ordinal=_value(row, "slotOrdinal", int, ontologies, iri, "kcf:slotOrdinal"),
+        classes=classes,
+    )
 
 
 def _check_slots(ontologies: OntologySet, task: TaskSpec) -> None:

@@ -71,6 +71,7 @@ def close_graph(graph: Graph, reasoner: str = "owlrl") -> Graph:
 
 
 def _copy(graph: Graph) -> Graph:
+    """A new graph with the triples and prefixes of ``graph``."""
     copy = Graph()
     copy += graph
     for prefix, namespace in graph.namespaces():
@@ -79,6 +80,7 @@ def _copy(graph: Graph) -> Graph:
 
 
 def _close_owlrl(graph: Graph) -> Graph:
+    """The OWL 2 RL closure; an inconsistency (owlrl's error triples) becomes an OntologyError."""
     import owlrl
 
     closed = _copy(graph)
@@ -98,6 +100,8 @@ def _close_owlrl(graph: Graph) -> Graph:
 
 
 def _close_hermit(graph: Graph) -> Graph:
+    """``graph`` plus HermiT's inferred class assertions and subclass/equivalence axioms between named
+    entities (on a fresh owlready2 World); OntologyError when inconsistent or when Java cannot run."""
     import owlready2
 
     # owlready2 reads neither Turtle nor the catalog: hand it the merged graph as N-Triples, imports removed.

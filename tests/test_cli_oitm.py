@@ -349,3 +349,10 @@ def test_the_agents_of_the_mapping_query_go_in_as_initial_bindings(
         ("act:hunter3_long_right", "act:MoveRight"),
         ("act:hunter3_lower_right", "act:MoveBackRight"),
     }
+
+
+def test_query_table_shows_brackets_as_data(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "brackets.rq"
+    path.write_text('SELECT ?label WHERE { BIND ("[bold]front[/bold] [1 cell]" AS ?label) }\n')
+    status, out, _ = run(capsys, "query", str(path))
+    assert status == 0 and "[bold]front[/bold] [1 cell]" in out

@@ -26,6 +26,7 @@ from rdflib import BNode, Graph, Literal, URIRef
 from rdflib.term import Node
 from rich.console import Console
 from rich.table import Table
+from rich.text import Text
 
 from kcf.bindings import is_iri, literal_for, plan_bindings
 from kcf.errors import ExitStatus, QueryError
@@ -94,11 +95,13 @@ def survives_closed_pipe(handler: Callable[[argparse.Namespace], ExitStatus]) ->
 
 
 def _common(parser: argparse.ArgumentParser) -> None:
+    """The ``--ontologies`` and ``--reasoner`` options every ontology command takes."""
     parser.add_argument("--ontologies", type=Path, default=None, metavar="DIR", help="ontology folder")
     parser.add_argument("--reasoner", choices=REASONERS, default="owlrl", help="reasoner (default owlrl)")
 
 
 def _console() -> Console:
+    """A console on stdout as wide as the terminal (160 columns when piped), without syntax colouring."""
     width = shutil.get_terminal_size((160, 40)).columns if sys.stdout.isatty() else 160
     return Console(file=sys.stdout, width=max(width, 100), highlight=False)
 
@@ -256,8 +259,8 @@ def _print_solutions(
         for key in columns:
             table.add_column(key)
         for row in solutions:
-            table.add_row(*("" if row.get(key) is None else _show(row.get(key)) for key in columns))
-        console.print(table)
+            table.add_row(*(Text("" if row.get(key) is None else _show(row.get(key))) for key in columns))
+        console.print(table)  # Text cells: a "[bracketed]" label is data, not rich markup
 
 
 def _print_ask(answer: bool, args: argparse.Namespace) -> None:
