@@ -145,9 +145,16 @@ def load_ontologies(directory: Path | None = None, root: str = ROOT_FILE) -> Ont
         root: the root file's name inside ``directory``.
 
     Raises:
-        OntologyError: missing catalog/file, syntax error, or an ``owl:imports`` IRI the catalog does not map.
+        OntologyError: ``directory`` is no folder, a missing catalog/file, a syntax error, or an
+            ``owl:imports`` IRI the catalog does not map.
     """
     directory = Path(directory) if directory is not None else ONTOLOGY_DIR
+    if not directory.is_dir():
+        raise OntologyError(
+            "no such folder" if not directory.exists() else "not a folder",
+            file=str(directory),
+            hint=f"give the folder that holds {root} and {CATALOG_NAME} (e.g. --ontologies ontologies/)",
+        )
     catalog_path = directory / CATALOG_NAME
     catalog = read_catalog(catalog_path)
     root_path = (directory / root).resolve()

@@ -172,6 +172,14 @@ def test_missing_catalog(copy: Path) -> None:
     assert "catalog not found" in str(_error(copy))
 
 
+def test_ontology_folder_that_is_a_file_or_missing(copy: Path) -> None:
+    """`--ontologies ontologies/kcf.ttl` (a file, not the folder) and a mistyped folder say so."""
+    error = _error(copy / "kcf.ttl")
+    assert str(error) == f"{copy / 'kcf.ttl'}: not a folder"
+    assert error.hint and "kcf.ttl and catalog-v001.xml" in error.hint
+    assert str(_error(copy.parent / "ontologes")) == f"{copy.parent / 'ontologes'}: no such folder"
+
+
 def test_action_without_class_names_it_and_its_file(copy: Path) -> None:
     _edit(copy / "actions.ttl", remove=[(ACT.hunter3_long_right, RDF.type, ACT.MoveRight)])
     error = _error(copy)
