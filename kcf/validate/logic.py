@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import re
 import subprocess
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from rdflib import Graph, URIRef
@@ -265,23 +265,10 @@ def owlrl_findings(sources: Sources) -> list[Finding]:
                 **element_fields(individual, locator),
             )
         )  # type: ignore[arg-type]
-    if errors:
-        explained = disjoint_type_findings(graph, locator)
-        by_element = {f.element: f for f in explained}
+    if errors:  # owlrl names the clash, kcf's chain of asserted types explains it
+        explained = {f.element: f.explanation for f in disjoint_type_findings(graph, locator)}
         findings = [
-            Finding(
-                f.check,
-                f.severity,
-                f.message,
-                f.element,
-                f.file,
-                f.line,
-                f.iri,
-                by_element[f.element].explanation,
-            )
-            if f.element in by_element
-            else f
-            for f in findings
+            replace(f, explanation=explained[f.element]) if f.element in explained else f for f in findings
         ]
     findings += told_unsatisfiable_findings(graph, locator)
     return findings

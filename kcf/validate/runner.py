@@ -49,13 +49,7 @@ def validate(
         KcfError: a path does not exist, the reasoner is unknown or unavailable, a Java tool cannot run.
     """
     start = time.perf_counter()
-    if reasoner not in logic.REASONERS:
-        raise KcfError(f"unknown reasoner {reasoner!r}; known: {', '.join(logic.REASONERS)}")
-    if reasoner == "pellet":
-        raise KcfError("--reasoner pellet is not available: " + logic.pellet_unavailable_reason())
-    unknown = sorted(set(skip) - set(CHECKS))
-    if unknown:
-        raise KcfError(f"unknown check {', '.join(unknown)} in --skip; known: {', '.join(CHECKS)}")
+    check_options(reasoner, skip)
     sources = load_sources(list(paths) if paths else list(DEFAULT_PATHS))
     findings: list[Finding] = [f for f in sources.findings if f.check not in skip]
     ran = ["KCF-SYNTAX", "KCF-IMPORT"]
@@ -80,6 +74,17 @@ def validate(
         files=tuple(display_path(p) for p in sources.texts),
         elapsed_s=time.perf_counter() - start,
     )
+
+
+def check_options(reasoner: str, skip: Sequence[str]) -> None:
+    """KcfError (a usage error) for an unknown or unavailable reasoner, or an unknown check in ``skip``."""
+    if reasoner not in logic.REASONERS:
+        raise KcfError(f"unknown reasoner {reasoner!r}; known: {', '.join(logic.REASONERS)}")
+    if reasoner == "pellet":
+        raise KcfError("--reasoner pellet is not available: " + logic.pellet_unavailable_reason())
+    unknown = sorted(set(skip) - set(CHECKS))
+    if unknown:
+        raise KcfError(f"unknown check {', '.join(unknown)} in --skip; known: {', '.join(CHECKS)}")
 
 
 def run_semantic_checks(
