@@ -89,3 +89,20 @@ def test_a_compile_error_names_the_source_and_leaves_no_scratch(tmp_path: Path) 
         java.compile_tool(source, (), cache)
     assert raised.value.file == str(source)
     assert os.listdir(cache) == []
+
+
+def test_an_unwritable_cache_is_a_clear_error(tmp_path: Path) -> None:
+    blocker = tmp_path / "cache"
+    blocker.write_text("a file where the cache folder should be\n", encoding="utf-8")
+    with pytest.raises(java.KcfError, match="cannot create the Java tool cache") as raised:
+        java.compile_tool(write_source(tmp_path / "src", "v1"), (), blocker / "java")
+    assert raised.value.hint == "set XDG_CACHE_HOME to a writable folder"
+
+
+def test_the_cache_follows_xdg_cache_home(tmp_path: Path) -> None:
+    code = "from kcf.validate.java import DEFAULT_CACHE; print(DEFAULT_CACHE)"
+    environment = {**os.environ, "XDG_CACHE_HOME": str(tmp_path)}
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=environment, capture_output=True, text=True, check=True
+    )
+    assert out.stdout.strip() == str(tmp_path / "kcf" / "java")

@@ -4,8 +4,9 @@
 - ``tools/hermit/HermitCheck.java``: consistency, unsatisfiable classes and justifications with HermiT (the
   ``HermiT.jar`` bundled with owlready2, which carries its own OWL API 3: a separate JVM).
 
-Each is compiled once per source version into ``~/.cache/kcf/java/<name>-<hash>/`` (the hash covers the source
-and the classpath), atomically, so concurrent runs never see half a compile (:func:`compile_tool`).
+Each is compiled once per source version into ``$XDG_CACHE_HOME/kcf/java/<name>-<hash>/`` (default
+``~/.cache/kcf/java``; the hash covers the source and the classpath), atomically, so concurrent runs never see
+half a compile (:func:`compile_tool`).
 """
 
 from __future__ import annotations
@@ -41,7 +42,8 @@ OWLAPI_JARS = (
     "commons-rdf-api.jar",
 )
 DEBIAN_PACKAGES = "default-jdk-headless libowlapi-java libslf4j-java"
-DEFAULT_CACHE = Path.home() / ".cache" / "kcf" / "java"
+#: Where the tools are compiled: ``$XDG_CACHE_HOME/kcf/java`` (default ``~/.cache/kcf/java``).
+DEFAULT_CACHE = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "kcf" / "java"
 #: A cached build of another version of a tool is removed once unused for this long (another checkout may
 #: still be running it).
 STALE_AFTER_S = 7 * 24 * 3600.0
@@ -122,7 +124,11 @@ def _compile_into(source: Path, classpath: tuple[str, ...], cache_dir: Path, tar
         cache_dir.mkdir(parents=True, exist_ok=True)
         scratch = Path(tempfile.mkdtemp(prefix=f".{source.stem}-", dir=cache_dir))
     except OSError as error:
-        raise KcfError(f"cannot create the Java tool cache: {error}", file=str(cache_dir)) from error
+        raise KcfError(
+            f"cannot create the Java tool cache: {error.strerror or error}",
+            file=str(cache_dir),
+            hint="set XDG_CACHE_HOME to a writable folder",
+        ) from error
     javac = ["javac", "-nowarn", "-encoding", "UTF-8", "-d", str(scratch), "-cp", os.pathsep.join(classpath)]
     result = subprocess.run([*javac, str(source)], capture_output=True, text=True, check=False)
     if result.returncode != 0:
