@@ -59,8 +59,11 @@ def test_junit_report_written_to_a_file(
     assert str(output) in capsys.readouterr().out
     suite = ElementTree.parse(output).getroot()
     cases = {case.get("name"): case for case in suite.iter("testcase")}
-    assert cases["KCF-ACTION-CLASS"].find("failure") is not None
-    assert "act:hunter1_front" in cases["KCF-ACTION-CLASS"].find("failure").get("message")
+    failing = cases["KCF-ACTION-CLASS act:hunter1_front"]
+    assert failing.get("classname") == "kcf.validate.KCF-ACTION-CLASS"
+    assert (failing.get("file"), failing.get("line")) == ("ontologies/actions.ttl", "88")
+    assert "act:hunter1_front" in failing.find("failure").get("message")
+    assert "KCF-ACTION-CLASS" not in cases  # the check failed: no passing testcase for it
     assert cases["KCF-CYCLE"].find("failure") is None
     assert cases["KCF-MAPPING-GAP"].find("skipped") is not None  # no experiment in this case
     assert suite.get("failures") == "1"
@@ -305,3 +308,33 @@ def test_experiments_alone_still_get_their_mapping_check(
         ("KCF-MAPPING-GAP", "act:hunter1_stop", "experiments/gap.yaml", 9)
     ]
     assert report["skipped"]["KCF-DL-PROFILE"] == "no ontology file given"
+
+
+def test_junit_has_one_failure_per_testcase(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """JUnit readers (Jenkins, GitLab, GitHub reporters) show one failure per testcase: two findings of one
+    check are two testcases; a warning below --fail-on stays in the passing check's system-out."""
+    target = tmp_path / "ontologies"
+    shutil.copytree(ONTOLOGY_DIR, target)
+    actions = target / "actions.ttl"
+    text = actions.read_text(encoding="utf-8")
+    for label in ('"hunter 1: stop"@en', '"hunter 2: stop"@en'):
+        assert f"rdfs:label {label}" in text
+        text = text.replace(f"rdfs:label {label}", f"rdfs:comment {label}")  # label gone, two comments
+    comment = '    rdfs:comment "Concrete action 5 of hunter 3 (eq. 14): displacement (0, 0)."@en .'
+    assert comment in text
+    text = text.replace('"hunter 3: stop"@en ;\n' + comment, '"hunter 3: stop"@en .')  # a KCF-COMMENT warning
+    actions.write_text(text, encoding="utf-8")
+    output = tmp_path / "kcf.xml"
+    assert main(["validate", str(target), *FAST, "--format", "junit", "--output", str(output)]) == 1
+    suite = ElementTree.parse(output).getroot()
+    failing = [case for case in suite.iter("testcase") if case.find("failure") is not None]
+    assert sorted(case.get("name") for case in failing) == [
+        "KCF-LABEL act:hunter1_stop",
+        "KCF-LABEL act:hunter2_stop",
+    ]
+    assert all(len(case.findall("failure")) <= 1 for case in suite.iter("testcase"))
+    assert suite.get("failures") == "2"
+    (comment_case,) = [case for case in suite.iter("testcase") if case.get("name") == "KCF-COMMENT"]
+    assert comment_case.find("failure") is None
+    quiet = comment_case.find("system-out").text
+    assert quiet.startswith("warning: ") and "ontologies/actions.ttl:197 act:hunter3_stop" in quiet

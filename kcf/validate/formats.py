@@ -110,41 +110,61 @@ def escape_property(text: str) -> str:
 
 
 def render_junit(report: ValidationReport, fail_on: Severity = "error") -> str:
-    """JUnit XML: one testcase per check that ran (or was skipped); a failure per finding at or above
-    ``fail_on``, lower findings in the testcase's system-out."""
+    """JUnit XML. A check without findings at or above ``fail_on`` is one passing testcase (named by the check
+    id; its lower findings in ``system-out``), a skipped check a testcase with ``<skipped>``; every finding at
+    or above ``fail_on`` is a testcase of its own with one ``<failure>`` (JUnit readers show one failure per
+    testcase), named ``CHECK element`` and classed ``kcf.validate.CHECK``.
+
+    >>> from kcf.validate.findings import Finding, ValidationReport
+    >>> report = ValidationReport((Finding("KCF-LABEL", "error", "no label", element="act:Jump"),
+    ...                            Finding("KCF-LABEL", "error", "no label", element="act:Hop")),
+    ...                           ("KCF-LABEL", "KCF-CYCLE"))
+    >>> suite = ElementTree.fromstring(render_junit(report).encode())
+    >>> [(case.get("name"), case.find("failure") is not None) for case in suite]
+    [('KCF-LABEL act:Jump', True), ('KCF-LABEL act:Hop', True), ('KCF-CYCLE', False)]
+    """
     groups = report.by_check()
     suite = ElementTree.Element("testsuite", name="kcf validate", time=f"{report.elapsed_s:.3f}")
     failures = skipped = 0
     for check in [*groups, *[c for c in report.skipped if c not in groups]]:
-        case = ElementTree.SubElement(suite, "testcase", classname="kcf.validate", name=check)
-        info = CHECKS.get(check)
         if check in report.skipped and not groups.get(check):
+            case = ElementTree.SubElement(suite, "testcase", classname=f"kcf.validate.{check}", name=check)
             ElementTree.SubElement(case, "skipped", message=report.skipped[check])
             skipped += 1
             continue
-        quiet = []
-        for finding in groups.get(check, []):
-            if SEVERITY_RANK[finding.severity] >= SEVERITY_RANK[fail_on]:
-                failure = ElementTree.SubElement(
-                    case,
-                    "failure",
-                    type=finding.severity,
-                    message=f"{finding.location} {headline(finding)}".strip(),
-                )
-                failure.text = "\n".join(
-                    [headline(finding), *finding.explanation, *([f"fix: {info.fix}"] if info else [])]
-                )
-                failures += 1
-            else:
-                quiet.append(f"{finding.severity}: {finding.location} {headline(finding)}")
-        if quiet:
-            ElementTree.SubElement(case, "system-out").text = "\n".join(quiet)
+        failing = [f for f in groups.get(check, []) if SEVERITY_RANK[f.severity] >= SEVERITY_RANK[fail_on]]
+        quiet = [f for f in groups.get(check, []) if f not in failing]
+        for finding in failing:
+            junit_failure(suite, finding)
+        failures += len(failing)
+        if not failing:
+            case = ElementTree.SubElement(suite, "testcase", classname=f"kcf.validate.{check}", name=check)
+            if quiet:
+                lines = [f"{f.severity}: {f.location} {headline(f)}".replace("  ", " ") for f in quiet]
+                ElementTree.SubElement(case, "system-out").text = "\n".join(lines)
     suite.set("tests", str(len(suite)))
     suite.set("failures", str(failures))
     suite.set("errors", "0")
     suite.set("skipped", str(skipped))
     ElementTree.indent(suite)
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ElementTree.tostring(suite, encoding="unicode")
+
+
+def junit_failure(suite: ElementTree.Element, finding: Finding) -> None:
+    """One failing testcase for ``finding``: where, what, the explanation and how to fix it."""
+    name = f"{finding.check} {finding.element or finding.location or ''}".strip()
+    case = ElementTree.SubElement(suite, "testcase", classname=f"kcf.validate.{finding.check}", name=name)
+    if finding.file:
+        case.set("file", finding.file)
+        if finding.line:
+            case.set("line", str(finding.line))
+    info = CHECKS.get(finding.check)
+    failure = ElementTree.SubElement(
+        case, "failure", type=finding.severity, message=f"{finding.location} {headline(finding)}".strip()
+    )
+    failure.text = "\n".join(
+        [headline(finding), *finding.explanation, *([f"fix: {info.fix}"] if info else [])]
+    )
 
 
 def render_checks(width: int = 140) -> str:
