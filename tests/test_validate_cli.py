@@ -338,3 +338,27 @@ def test_junit_has_one_failure_per_testcase(tmp_path: Path, capsys: pytest.Captu
     assert comment_case.find("failure") is None
     quiet = comment_case.find("system-out").text
     assert quiet.startswith("warning: ") and "ontologies/actions.ttl:197 act:hunter3_stop" in quiet
+
+
+def test_rdfxml_in_latin1_is_read_in_its_declared_encoding(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """RDF/XML saved as ISO-8859-1 (declared in its XML header) with a non-ASCII comment: read as such."""
+    from rdflib import RDFS, Graph, Literal, URIRef
+
+    target = tmp_path / "ontologies"
+    target.mkdir()
+    stop = URIRef("https://w3id.org/kcf/actions#hunter2_stop")
+    for name in ("core", "actions", "states", "agents", "kcf"):
+        graph = Graph().parse(ONTOLOGY_DIR / f"{name}.ttl")
+        if name == "actions":
+            graph.set((stop, RDFS.comment, Literal("arrêt du chasseur 2", lang="fr")))
+        xml = graph.serialize(format="xml").split("\n", 1)[1]  # without rdflib's own declaration
+        (target / f"{name}.owl").write_bytes(
+            ('<?xml version="1.0" encoding="ISO-8859-1"?>\n' + xml).encode("latin-1")
+        )
+    catalog = (ONTOLOGY_DIR / "catalog-v001.xml").read_text(encoding="utf-8")
+    (target / "catalog-v001.xml").write_text(catalog.replace('.ttl"', '.owl"'), encoding="utf-8")
+    assert b"arr\xeat" in (target / "actions.owl").read_bytes()
+    assert main(["validate", str(target), *FAST, "--format", "json"]) == 0
+    assert json.loads(capsys.readouterr().out)["findings"] == []

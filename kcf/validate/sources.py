@@ -8,6 +8,7 @@ are followed, is :mod:`kcf.validate.loading`.
 from __future__ import annotations
 
 import functools
+import io
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -168,7 +169,12 @@ def read_text(sources: Sources, path: Path) -> str | None:
         KcfError: the file cannot be read at all (permissions, I/O error): unreadable input, exit status 2.
     """
     try:
-        text = path.read_text(encoding="utf-8")
+        try:
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError:
+            text = xml_text(path.read_bytes()) if path.suffix in (".owl", ".rdf", ".xml") else None
+            if text is None:
+                raise
     except UnicodeDecodeError as error:
         sources.findings.append(
             Finding("KCF-SYNTAX", "error", f"not a UTF-8 text file: {error}", file=display_path(path))
@@ -179,6 +185,24 @@ def read_text(sources: Sources, path: Path) -> str | None:
         raise KcfError(f"cannot read the file: {error.strerror or error}", file=display_path(path)) from error
     sources.texts[path] = text
     return text
+
+
+def xml_text(raw: bytes) -> str | None:
+    """An XML file's text in the encoding its declaration names (``<?xml ... encoding="ISO-8859-1"?>``),
+    or None when it names none, or one it is not in.
+
+    >>> xml_text('<?xml version="1.0" encoding="ISO-8859-1"?><a>Protégé</a>'.encode("latin-1"))[-12:]
+    '>Protégé</a>'
+    >>> xml_text(b"<a>\\xff</a>") is None
+    True
+    """
+    declared = re.match(rb"<\?xml[^>]*encoding=[\"']([\w.:-]+)[\"']", raw)
+    if declared is None:
+        return None
+    try:
+        return raw.decode(declared.group(1).decode("ascii"))
+    except (LookupError, UnicodeDecodeError):
+        return None
 
 
 def syntax_finding(sources: Sources, path: Path, error: Exception | str, line: int | None = None) -> None:
@@ -216,7 +240,12 @@ def parse_ontology(sources: Sources, path: Path) -> Graph | None:
         return None
     graph = Graph()
     try:
-        graph.parse(data=text, format=ONTOLOGY_FORMATS[path.suffix], publicID=path.resolve().as_uri())
+        rdf_format = ONTOLOGY_FORMATS[path.suffix]
+        # RDF/XML from the bytes: the XML parser honours the file's declared encoding
+        if rdf_format == "xml":
+            graph.parse(source=io.BytesIO(path.read_bytes()), format="xml", publicID=path.resolve().as_uri())
+        else:
+            graph.parse(data=text, format=rdf_format, publicID=path.resolve().as_uri())
     except Exception as error:  # rdflib raises many types (BadSyntax, SAXParseException, ValueError...)
         message, line = rdf_error_position(error, text)
         syntax_finding(sources, path, message, line)
