@@ -362,3 +362,13 @@ def test_rdfxml_in_latin1_is_read_in_its_declared_encoding(
     assert b"arr\xeat" in (target / "actions.owl").read_bytes()
     assert main(["validate", str(target), *FAST, "--format", "json"]) == 0
     assert json.loads(capsys.readouterr().out)["findings"] == []
+
+
+def test_no_paths_in_a_folder_without_ontologies_is_a_usage_error(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A CI job or hook run from the wrong folder must fail, not validate kcf's own ontologies and pass."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["validate"]) == 2
+    err = capsys.readouterr().err
+    assert "no ontologies/, queries/, experiments/ folder here" in err and "Traceback" not in err

@@ -68,16 +68,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     parser.set_defaults(handler=run)
 
 
-def default_paths(working_dir: Path) -> list[Path] | None:
+def default_paths(working_dir: Path) -> list[Path]:
     """``ontologies/``, ``queries/``, ``experiments/`` of the working directory (those that exist), so that
-    ``kcf validate`` in any project checks that project; None (the library's default: kcf's own folders) when
-    the working directory has none of them."""
-    found = [
-        working_dir / name
-        for name in ("ontologies", "queries", "experiments")
-        if (working_dir / name).is_dir()
-    ]
-    return [path.relative_to(working_dir) for path in found] or None
+    ``kcf validate`` in any project checks that project.
+
+    Raises:
+        KcfError: the working directory has none of them: validating something else (kcf's own ontologies)
+            would let a CI job or a pre-commit hook run from the wrong folder pass.
+    """
+    names = ("ontologies", "queries", "experiments")
+    found = [working_dir / name for name in names if (working_dir / name).is_dir()]
+    if not found:
+        raise KcfError(
+            f"no {', '.join(name + '/' for name in names)} folder here ({working_dir}) and no PATHS given",
+            hint="run it in your project's root, or name the folders: kcf validate path/to/ontologies",
+        )
+    return [path.relative_to(working_dir) for path in found]
 
 
 def run(args: argparse.Namespace) -> ExitStatus:
