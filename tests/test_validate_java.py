@@ -106,3 +106,14 @@ def test_the_cache_follows_xdg_cache_home(tmp_path: Path) -> None:
         [sys.executable, "-c", code], env=environment, capture_output=True, text=True, check=True
     )
     assert out.stdout.strip() == str(tmp_path / "kcf" / "java")
+
+
+def test_a_tool_printing_broken_json_is_a_clear_error() -> None:
+    process = subprocess.Popen(
+        [sys.executable, "-c", "print('{\"kind\": \"violation\", oops')"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    with pytest.raises(java.KcfError, match="OWL API profile check printed a line that is not JSON"):
+        java.collect(process, "OWL API profile check")

@@ -189,7 +189,10 @@ def collect(process: subprocess.Popen[str], name: str, timeout_s: float = 300.0)
     for line in stdout.splitlines():
         line = line.strip()
         if line.startswith("{"):
-            records.append(json.loads(line))
+            try:
+                records.append(json.loads(line))
+            except json.JSONDecodeError as error:
+                raise KcfError(f"{name} printed a line that is not JSON ({error}): {line[:200]}") from error
     return records
 
 
