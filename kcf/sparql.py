@@ -69,10 +69,18 @@ def prefix_map(query_dir: Path | None = None) -> dict[str, str]:
 
 
 def resolve_query_path(name_or_path: str | Path, query_dir: Path | None = None) -> Path:
-    """``action_mapping`` -> ``queries/action_mapping.rq``; an existing path is returned as it is."""
+    """``action_mapping`` (or ``action_mapping.rq``) -> ``queries/action_mapping.rq``; an existing path is
+    returned as it is; ``queries/NAME.rq`` that is not a file here is the shipped one, but a path in any other
+    folder is never replaced by a shipped query of the same name.
+
+    Raises:
+        QueryError: no such file, or no such query in ``queries/`` (the known ones listed).
+    """
     candidate = Path(name_or_path)
     if candidate.suffix == ".rq" and candidate.is_file():
         return candidate
+    if len(candidate.parts) > 1 and candidate.parent not in (Path("queries"), query_dir or QUERY_DIR):
+        raise QueryError("no such query file", file=str(candidate))
     directory = query_dir or QUERY_DIR
     named = directory / (candidate.name if candidate.suffix == ".rq" else f"{candidate.name}.rq")
     if named.is_file():

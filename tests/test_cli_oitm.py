@@ -356,3 +356,15 @@ def test_query_table_shows_brackets_as_data(tmp_path: Path, capsys: pytest.Captu
     path.write_text('SELECT ?label WHERE { BIND ("[bold]front[/bold] [1 cell]" AS ?label) }\n')
     status, out, _ = run(capsys, "query", str(path))
     assert status == 0 and "[bold]front[/bold] [1 cell]" in out
+
+
+def test_a_query_path_in_another_folder_is_never_swapped_for_a_shipped_query(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A typo in a path to one's own agent_types.rq must not silently run the shipped agent_types.rq."""
+    status, out, err = run(capsys, "query", str(tmp_path / "mine" / "agent_types.rq"))
+    assert status == 2 and out == "" and "no such query file" in err
+    # `kcf query queries/NAME.rq` (the documented form) works from any folder
+    monkeypatch.chdir(tmp_path)
+    status, out, _ = run(capsys, "query", "queries/agent_types.rq", "--bind", "agent=prey", "--csv")
+    assert status == 0 and out.splitlines()[1].startswith("agt:prey,prey,")
