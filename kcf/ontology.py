@@ -21,6 +21,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass
 from pathlib import Path
+from urllib.parse import unquote, urlsplit
 
 from rdflib import Graph, URIRef
 from rdflib.namespace import OWL, RDF
@@ -94,9 +95,21 @@ def read_catalog(catalog: Path) -> dict[str, Path]:
         if element.tag in (f"{{{CATALOG_NAMESPACE}}}uri", "uri"):
             name, uri = element.get("name"), element.get("uri")
             if name and uri:
-                location = uri.removeprefix("file:")
-                entries[name] = (catalog.parent / location).resolve()
+                entries[name] = catalog_target(catalog.parent, uri)
     return entries
+
+
+def catalog_target(directory: Path, uri: str) -> Path:
+    """The file a catalog entry's ``uri`` names: relative to the catalog's folder, ``file:`` URIs and
+    percent-escapes (``my%20actions.ttl``, as Protégé writes a space) decoded.
+
+    >>> catalog_target(Path("/onto"), "actions.ttl"), catalog_target(Path("/onto"), "my%20actions.ttl")
+    (PosixPath('/onto/actions.ttl'), PosixPath('/onto/my actions.ttl'))
+    >>> catalog_target(Path("/onto"), "file:sub/a.ttl"), catalog_target(Path("/onto"), "file:///data/a.ttl")
+    (PosixPath('/onto/sub/a.ttl'), PosixPath('/data/a.ttl'))
+    """
+    location = urlsplit(uri).path if uri.startswith("file:") else uri
+    return (directory / unquote(location)).resolve()
 
 
 def parse_file(path: Path) -> Graph:

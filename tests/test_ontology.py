@@ -344,3 +344,22 @@ def test_task_without_slots(copy: Path) -> None:
     _edit(copy / "states.ttl", remove=[(ST.task2v1, KCF.hasSlot, None)])
     error = _error(copy)
     assert error.element == "task2v1" and "has no slots (kcf:hasSlot)" in str(error)
+
+
+def test_catalog_entries_with_escapes_and_file_uris(copy: Path) -> None:
+    """Protégé writes a space in a file name as %20, and may write file: URIs."""
+    (copy / "actions.ttl").rename(copy / "my actions.ttl")
+    (copy / "states.ttl").rename(copy.parent / "states.ttl")  # outside the folder, by absolute file URI
+    catalog = copy / "catalog-v001.xml"
+    text = catalog.read_text().replace('uri="actions.ttl"', 'uri="my%20actions.ttl"')
+    text = text.replace('uri="states.ttl"', f'uri="{(copy.parent / "states.ttl").as_uri()}"')
+    catalog.write_text(text)
+    ontologies = load_ontologies(copy)
+    assert {path.name for path in ontologies.graphs} == {
+        "kcf.ttl",
+        "agents.ttl",
+        "my actions.ttl",
+        "core.ttl",
+        "states.ttl",
+    }
+    assert load_knowledge_base(copy).agent("hunter3").actions[1].name == "hunter3_long_right"

@@ -372,3 +372,19 @@ def test_no_paths_in_a_folder_without_ontologies_is_a_usage_error(
     assert main(["validate"]) == 2
     err = capsys.readouterr().err
     assert "no ontologies/, queries/, experiments/ folder here" in err and "Traceback" not in err
+
+
+def test_a_catalog_with_escaped_and_file_uris_resolves(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`my%20actions.ttl` and `file:core.ttl` in the catalog (as Protégé may write them) are local files; the
+    Java tools get them too (the profile check and HermiT run)."""
+    target = tmp_path / "ontologies"
+    shutil.copytree(ONTOLOGY_DIR, target)
+    (target / "actions.ttl").rename(target / "my actions.ttl")
+    catalog = target / "catalog-v001.xml"
+    text = catalog.read_text(encoding="utf-8").replace('uri="actions.ttl"', 'uri="my%20actions.ttl"')
+    catalog.write_text(text.replace('uri="core.ttl"', 'uri="file:core.ttl"'), encoding="utf-8")
+    assert main(["validate", str(target), "--format", "json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["findings"] == [] and {"KCF-DL-PROFILE", "KCF-UNSAT"} <= set(report["checks_run"])

@@ -13,6 +13,7 @@ from rdflib import Graph, URIRef
 from rdflib.namespace import OWL, RDF
 
 from kcf.errors import KcfError
+from kcf.ontology import catalog_target
 from kcf.validate.findings import Finding
 from kcf.validate.sources import (
     CATALOG_NAME,
@@ -103,9 +104,7 @@ def read_catalog(sources: Sources, directory: Path) -> dict[str, Path]:
     entries: dict[str, Path] = {}
     for element in root.iter():
         if element.tag.rsplit("}", 1)[-1] == "uri" and element.get("name") and element.get("uri"):
-            target = element.get("uri", "")
-            target = target[len("file:") :] if target.startswith("file:") else target
-            entries[element.get("name", "")] = (directory / target).resolve()
+            entries[element.get("name", "")] = catalog_target(directory, element.get("uri", ""))
     return entries
 
 
