@@ -197,12 +197,22 @@ def load_ontologies(directory: Path | None = None, root: str = ROOT_FILE) -> Ont
                     element=str(imported),
                 )
             pending.append(target)
+    return OntologySet(
+        directory=directory,
+        catalog=catalog_path,
+        root=root_path,
+        files=files,
+        graphs=graphs,
+        merged=union(graphs),
+    )
+
+
+def union(graphs: dict[Path, Graph]) -> Graph:
+    """One graph with every triple and prefix of ``graphs`` (the first binding of a prefix wins)."""
     merged = Graph()
     for graph in graphs.values():
         merged += graph
     for graph in graphs.values():
         for prefix, namespace in graph.namespaces():
             merged.bind(prefix, namespace, override=False)
-    return OntologySet(
-        directory=directory, catalog=catalog_path, root=root_path, files=files, graphs=graphs, merged=merged
-    )
+    return merged
