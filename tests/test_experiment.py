@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from kcf.cli import main
-from kcf.errors import ConfigError
+from kcf.errors import ConfigError, KcfError
 from kcf.experiment import build_plan
 from kcf.knowledge import KnowledgeStore
 from kcf.oitm import load_knowledge_base
@@ -251,3 +251,23 @@ def test_an_unreachable_ray_address_fails_fast_before_writing(tmp_path: Path, kb
     with pytest.raises(ConfigError, match="cannot reach a Ray cluster"):
         run_experiments([plan], [tmp_path / "run"], backend="ray", address="127.0.0.1:1", report=False)
     assert not (tmp_path / "run").exists()
+
+
+def test_knowledge_store_round_trip_is_atomic_and_first_writer_wins(tmp_path: Path, kb) -> None:
+    from kcf.knowledge import content_key
+
+    hunters, task = (kb.agent("hunter1"), kb.agent("hunter2")), kb.task("2v1")
+    n_states = task.n_states(7)
+    tables = [np.full((n_states, 5), 0.25, dtype=np.float32), np.full((n_states, 5), 0.5, dtype=np.float32)]
+    store = KnowledgeStore(tmp_path / "store")
+    key = content_key({"anything": 1})
+    common = {"description": {"anything": 1}, "hunters": hunters, "task": task, "grid_size": 7}
+    store.put(key, q_tables=tables, steps=np.array([3, 2, 1]), **common)
+    store.put(key, q_tables=[t * 0 for t in tables], steps=np.array([9]), **common)  # same key again
+    entry = store.get(key, hunters=hunters, task=task, grid_size=7)
+    assert entry is not None and entry.steps.tolist() == [3, 2, 1]
+    assert float(entry.q_tables[1][0, 0]) == 0.5
+    assert [p.name for p in entry.path.parent.iterdir()] == [key]  # no staging directory left behind
+    assert store.get(content_key({"other": 2}), hunters=hunters, task=task, grid_size=7) is None
+    with pytest.raises(KcfError):  # the stored tables do not fit hunter3's 6 actions
+        store.get(key, hunters=(kb.agent("hunter3"), kb.agent("hunter2")), task=task, grid_size=7)
