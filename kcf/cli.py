@@ -1,9 +1,10 @@
 """The ``kcf`` command: a thin shell over the library.
 
 Each area registers its subcommands from its own module in :mod:`kcf.commands` (``oitm``: ``agents``,
-``resolve``, ``query``; ``sim``: ``bench``; ``experiment``: ``run``, ``report``, ``reproduce``;
-``validate``: ``validate``). A handler returns an :class:`~kcf.errors.ExitStatus`; a :class:`~kcf.errors.KcfError`
-is printed in one or two lines (no traceback) and exits 2.
+``resolve``, ``query``; ``sim``: ``simulate``, ``bench``; ``experiment``: ``run``, ``report``, ``reproduce``;
+``validate``: ``validate``; ``protege``: ``roundtrip``). A handler returns an
+:class:`~kcf.errors.ExitStatus`; a :class:`~kcf.errors.KcfError` is printed in one or two lines (no
+traceback) and exits 2.
 
 >>> main(["--version"])
 kcf 0.1.0

@@ -40,7 +40,8 @@ class ActionSpec:
         index: position in the agent's action space (``kcf:actionIndex``); Q-table column.
         dx: grid displacement along x (right positive).
         dy: grid displacement along y (front positive).
-        classes: IRIs of the abstract action classes that type it (asserted and inferred), most specific first.
+        classes: IRIs of the abstract action classes that type it (asserted and inferred), most specific
+            first.
     """
 
     iri: str
