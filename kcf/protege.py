@@ -31,7 +31,7 @@ from rdflib.namespace import OWL
 from rdflib.term import Node
 
 from kcf.errors import KcfError, OntologyError
-from kcf.ontology import CATALOG_NAME, ROOT_FILE, load_ontologies, read_catalog
+from kcf.ontology import CATALOG_NAME, ROOT_FILE, catalog_target, load_ontologies, read_catalog
 from kcf.paths import PROJECT_ROOT
 from kcf.validate import java
 
@@ -161,7 +161,7 @@ def write_catalog(source: Path, target: Path, renamed: Mapping[Path, Path]) -> P
 
     def relocate(match: re.Match[str]) -> str:
         location = match.group(2)
-        original = (source.parent / location.removeprefix("file:")).resolve()
+        original = catalog_target(source.parent, location)
         if original not in renamed:
             return match.group(0)
         new = Path(os.path.relpath(renamed[original].resolve(), target.parent.resolve())).as_posix()
