@@ -168,7 +168,8 @@ def validate_model(model: type[Model], data: Any, *, file: str | None = None, pr
     try:
         return model.model_validate(dict(data))
     except ValidationError as err:
-        first = err.errors()[0]
+        # an unknown key first: "tsk: did you mean task?" explains a "task: Field required" too
+        first = sorted(err.errors(), key=lambda e: e["type"] != "extra_forbidden")[0]
         loc = [str(p) for p in first["loc"]]
         path = ".".join([p for p in [prefix, *loc] if p])
         if first["type"] == "extra_forbidden":

@@ -206,3 +206,20 @@ def test_errors_in_an_inline_source_point_into_it(tmp_path: Path) -> None:
     assert "did you mean 'adjacency'" in error.message
     good = load_experiment(write(tmp_path, inline.replace(", adjacensy: 4", ""))).config
     assert good.source_game.prey_policy == "flee" and good.game.prey_policy == "random"
+
+
+def test_unknown_key_is_reported_before_the_missing_field_it_misspells():
+    """A misspelled required key gives the near match, not "Field required" for the real key."""
+    from pydantic import BaseModel, ConfigDict
+
+    from kcf.config import validate_model
+    from kcf.errors import ConfigError
+
+    class Target(BaseModel):
+        model_config = ConfigDict(extra="forbid")
+        task: str
+        hunters: list[str]
+
+    with pytest.raises(ConfigError) as info:
+        validate_model(Target, {"tsk": "3v1", "hunters": ["hunter1"]}, file="x.yaml", prefix="target")
+    assert str(info.value) == "x.yaml: target.tsk: unknown key; did you mean 'task'?"
