@@ -19,7 +19,6 @@ from __future__ import annotations
 import os
 import re
 import shutil
-import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,6 +30,7 @@ from rdflib.namespace import OWL
 from rdflib.term import Node
 
 from kcf.errors import KcfError, OntologyError
+from kcf.fileio import atomic_write_text
 from kcf.ontology import CATALOG_NAME, ROOT_FILE, catalog_target, load_ontologies, read_catalog
 from kcf.paths import PROJECT_ROOT
 from kcf.validate import java
@@ -169,18 +169,6 @@ def write_catalog(source: Path, target: Path, renamed: Mapping[Path, Path]) -> P
 
     atomic_write_text(target, _CATALOG_URI.sub(relocate, text))
     return target
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same folder and ``os.replace``."""
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}-", dir=path.parent)
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            stream.write(text)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
 
 
 @dataclass(frozen=True)

@@ -10,10 +10,10 @@ import argparse
 import os
 import shutil
 import sys
-import tempfile
 from pathlib import Path
 
 from kcf.errors import ExitStatus, KcfError
+from kcf.fileio import atomic_write_text
 from kcf.validate import CHECKS, validate
 from kcf.validate.formats import FORMATS, render, render_checks
 
@@ -109,23 +109,12 @@ def run(args: argparse.Namespace) -> ExitStatus:
 
 
 def write_atomically(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same folder and os.replace; the file gets
-    the permissions of any new file (umask), and no temporary file is left behind on failure.
+    """Write ``text`` to ``path`` atomically (:func:`kcf.fileio.atomic_write_text`).
 
     Raises:
         KcfError: the folder cannot be created or the file cannot be written (exit status 2).
     """
-    temporary: str | None = None
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            stream.write(text)
-        umask = os.umask(0o022)  # read it back (os.umask sets and returns); mkstemp's file is private (0600)
-        os.umask(umask)
-        os.chmod(temporary, 0o666 & ~umask)
-        os.replace(temporary, path)
+        atomic_write_text(path, text)
     except OSError as error:
-        if temporary is not None and os.path.exists(temporary):
-            os.unlink(temporary)
         raise KcfError(f"cannot write the report: {error.strerror or error}", file=str(path)) from error
