@@ -102,6 +102,24 @@ GAME_PRESETS: dict[str, dict[str, Any]] = {
         "prey_flee_blocked": "stay",
         "long_move": "all_or_nothing",
     },
+    # The closest to all four rows of Table II found by benchmarks/calibrate.py (docs/calibration.md):
+    # 4-neighbourhood capture tested after every single move, random prey, 2-cell moves that stop before an
+    # obstacle, every hunter sees a Chebyshev square of radius 4. First-100 levels of all four conditions
+    # without transfer within 0.7-1.3x of the paper's; worst row ~3x (3-vs-1 last-100 levels too low,
+    # with-transfer first-100 of the hunter-3 conditions too high), against ~6x for "calibrated".
+    # No preset found reproduces every row within 1.5x.
+    "closest-levels": {
+        "adjacency": 4,
+        "capture_check": "after_each_move",
+        "prey_policy": "random",
+        "prey_flee_blocked": "stay",
+        "long_move": "stop_before_obstacle",
+        "sight": {
+            "hunter1": {"metric": "chebyshev", "radius": 4},
+            "hunter2": {"metric": "chebyshev", "radius": 4},
+            "hunter3": {"metric": "chebyshev", "radius": 4},
+        },
+    },
 }
 
 
