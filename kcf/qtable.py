@@ -4,7 +4,9 @@ A file is a NumPy ``.npz`` archive with two entries: ``q_table`` (float32, ``(n_
 ``metadata`` (a JSON string) naming what the table belongs to: the agent type and its action IRIs in column
 order, the task and its slot IRIs, the grid size and the shape. Loading checks every one of them against
 the agent and task it is loaded for, so a table can never be silently reused with the wrong spaces.
-Writes are atomic (a temporary file in the same directory, then ``os.replace``); no pickle is involved.
+Writes are atomic (:func:`kcf.fileio.atomic_write`: a temporary file in the same directory, then
+``os.replace``); no pickle is involved. Only finite values are knowledge: a table holding NaN or infinity is
+refused on saving and on loading.
 
 >>> import tempfile, pathlib
 >>> from kcf.model import ActionSpec, AgentType, StateSlot, TaskSpec
@@ -24,16 +26,15 @@ Writes are atomic (a temporary file in the same directory, then ``os.replace``);
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 import zipfile
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from kcf.errors import KnowledgeError
+from kcf.fileio import atomic_write
 from kcf.model import AgentType, TaskSpec
 
 FORMAT = "kcf-q-table"
@@ -66,8 +67,8 @@ def save_q_table(
     """Write ``table`` with its metadata to ``path`` atomically.
 
     Raises:
-        KnowledgeError: the table's shape does not match the agent's and task's spaces, or ``meta`` is not
-            JSON-serialisable.
+        KnowledgeError: the table's shape does not match the agent's and task's spaces, it holds a value that
+            is not a finite float32, ``meta`` is not JSON-serialisable, or the file cannot be written.
     """
     path = Path(path)
     description = describe(agent, task, grid_size)
@@ -77,21 +78,30 @@ def save_q_table(
             f"{grid_size}x{grid_size} grid {tuple(description['shape'])}",
             file=str(path),
         )
+    with np.errstate(over="ignore"):  # a float64 beyond float32's range becomes inf: refused just below
+        values = np.ascontiguousarray(table, dtype=np.float32)
+    _check_finite(values, path)
     try:
-        text = json.dumps({"format": FORMAT, "version": VERSION, **description, "meta": meta or {}})
-    except TypeError as err:
+        text = json.dumps(
+            {"format": FORMAT, "version": VERSION, **description, "meta": meta or {}}, allow_nan=False
+        )
+    except (TypeError, ValueError) as err:
         raise KnowledgeError(f"metadata is not JSON-serialisable: {err}", file=str(path)) from None
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+
+    def write(stream: IO[bytes]) -> None:
+        np.savez(stream, q_table=values, metadata=np.array(text))
+
     try:
-        with os.fdopen(handle, "wb") as stream:
-            np.savez(stream, q_table=np.ascontiguousarray(table, dtype=np.float32), metadata=np.array(text))
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+        atomic_write(path, write, binary=True)
+    except OSError as err:
+        raise KnowledgeError(f"cannot write the Q-table: {err.strerror or err}", file=str(path)) from None
+
+
+def _check_finite(table: NDArray[np.float32], path: Path) -> None:
+    """A KnowledgeError when ``table`` holds NaN or infinity (eq. 3 and eq. 8 would silently go wrong)."""
+    bad = np.size(table) - int(np.count_nonzero(np.isfinite(table)))
+    if bad:
+        raise KnowledgeError(f"the Q-table holds {bad} value(s) that are NaN or infinite", file=str(path))
 
 
 def _open(path: Path) -> tuple[NDArray[np.float32], dict[str, Any]]:
@@ -139,4 +149,5 @@ def load_q_table(
             file=str(path),
             element="q_table",
         )
+    _check_finite(table, path)
     return table

@@ -124,3 +124,68 @@ def test_an_npz_that_is_not_a_q_table(tmp_path):
     np.savez(path, weights=np.zeros(3))
     with pytest.raises(KnowledgeError, match="not a kcf Q-table"):
         load_q_table(path, agent=agent("hunter1"), task=task(2), grid_size=N)
+
+
+def test_a_saved_file_gets_the_permissions_of_any_new_file(tmp_path, table):
+    # a shared knowledge folder: others must be able to read the tables (not 0600 like a private temp file)
+    old = os.umask(0o022)
+    try:
+        save_q_table(tmp_path / "h.npz", table, agent=agent("hunter1"), task=task(2), grid_size=N)
+    finally:
+        os.umask(old)
+    assert (tmp_path / "h.npz").stat().st_mode & 0o777 == 0o644
+
+
+def test_a_write_that_fails_midway_keeps_the_old_file(tmp_path, table, monkeypatch):
+    path = tmp_path / "h.npz"
+    save_q_table(path, table, agent=agent("hunter1"), task=task(2), grid_size=N)
+
+    def disk_full(stream, **entries):
+        stream.write(b"PK partial")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(np, "savez", disk_full)
+    with pytest.raises(KnowledgeError, match="cannot write the Q-table: No space left on device"):
+        save_q_table(path, table * 3, agent=agent("hunter1"), task=task(2), grid_size=N)
+    monkeypatch.undo()
+    assert sorted(os.listdir(tmp_path)) == ["h.npz"]
+    np.testing.assert_array_equal(
+        load_q_table(path, agent=agent("hunter1"), task=task(2), grid_size=N), table
+    )
+
+
+def test_an_unwritable_destination_is_a_knowledge_error(tmp_path, table):
+    (tmp_path / "plain_file").write_text("x")
+    with pytest.raises(KnowledgeError, match="cannot write the Q-table") as info:
+        save_q_table(
+            tmp_path / "plain_file" / "h.npz", table, agent=agent("hunter1"), task=task(2), grid_size=N
+        )
+    assert "plain_file" in str(info.value)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, 1e300])  # 1e300 overflows float32 to inf
+def test_a_table_with_nan_or_infinity_is_not_saved(tmp_path, table, bad):
+    spoiled = table.astype(np.float64)
+    spoiled[7, 2] = bad
+    with pytest.raises(KnowledgeError, match=r"holds 1 value\(s\) that are NaN or infinite"):
+        save_q_table(tmp_path / "h.npz", spoiled, agent=agent("hunter1"), task=task(2), grid_size=N)
+    assert not (tmp_path / "h.npz").exists()
+
+
+def test_a_stored_table_with_nan_is_not_loaded(tmp_path, table):
+    path = tmp_path / "h1.npz"
+    save_q_table(path, table, agent=agent("hunter1"), task=task(2), grid_size=N)
+    with np.load(path) as archive:
+        metadata = archive["metadata"]
+    spoiled = table.copy()
+    spoiled[0, 0] = spoiled[5, 4] = np.nan
+    np.savez(path, q_table=spoiled, metadata=metadata)
+    with pytest.raises(KnowledgeError, match=r"holds 2 value\(s\) that are NaN"):
+        load_q_table(path, agent=agent("hunter1"), task=task(2), grid_size=N)
+
+
+def test_metadata_must_be_strict_json(tmp_path, table):
+    with pytest.raises(KnowledgeError, match="not JSON-serialisable"):
+        save_q_table(
+            tmp_path / "h.npz", table, agent=agent("hunter1"), task=task(2), grid_size=N, meta={"x": np.nan}
+        )
