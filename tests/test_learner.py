@@ -247,3 +247,38 @@ def test_tables_too_large_for_the_machine():
     hunters = pair(names=("hunter1", "hunter2", "hunter3"))
     with pytest.raises(ConfigError, match="Q-tables of task 3v1 on a 40x40 grid need"):
         learn(task(3), hunters, agent("prey"), game, LearningConfig(), 1, 0)
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--grid-size", "1"], "grid_size: Input should be greater than or equal to 2"),
+        (["--grid-size", "100", "--preset", "text"], "grid_size: Input should be less than or equal to 64"),
+        (["--preset", "fastest"], "unknown game preset 'fastest'"),
+        (["--task", "3v1"], "task 3v1 has 3 hunters, got 2"),
+    ],
+)
+def test_kcf_simulate_bad_options_exit_2_without_traceback(capsys, argv, message):
+    from kcf.cli import main
+
+    assert main(["simulate", "--episodes", "1", *argv]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+
+
+def test_kcf_simulate_save_into_a_plain_file_exits_2(tmp_path, capsys):
+    from kcf.cli import main
+
+    (tmp_path / "notes.txt").write_text("x")
+    assert main(["simulate", "--episodes", "1", "--save", str(tmp_path / "notes.txt")]) == 2
+    assert "cannot write the Q-table" in capsys.readouterr().err
+
+
+def test_kcf_simulate_grid_size_override_keeps_the_preset(capsys):
+    import json
+
+    from kcf.cli import main
+
+    assert main(["simulate", "--episodes", "3", "--preset", "calibrated", "--grid-size", "5", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["game"]["grid_size"] == 5 and summary["game"]["adjacency"] == 4  # calibrated: 4

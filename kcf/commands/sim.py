@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from kcf.config import GameConfig, LearningConfig
+from kcf.config import GameConfig, LearningConfig, validate_model
 from kcf.errors import ExitStatus
 
 # Episodes per scenario: (full, quick). A 2v1 run of the paper's length (10 000 episodes) takes about a
@@ -56,8 +56,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _game(preset: str | None, grid_size: int | None) -> GameConfig:
-    overrides = {} if grid_size is None else {"grid_size": grid_size}
-    return GameConfig.preset(preset, **overrides) if preset else GameConfig(**overrides)
+    """The preset (or the default rules) with ``--grid-size``; an out-of-range value is a ConfigError."""
+    game = GameConfig.preset(preset) if preset else GameConfig()
+    if grid_size is None:
+        return game
+    return validate_model(GameConfig, {**game.model_dump(), "grid_size": grid_size})
 
 
 def simulate_command(args: argparse.Namespace) -> ExitStatus:
@@ -76,6 +79,7 @@ def simulate_command(args: argparse.Namespace) -> ExitStatus:
         "hunters": args.hunters,
         "episodes": args.episodes,
         "seed": args.seed,
+        "game": game.model_dump(mode="json"),
         "mean_steps_first_100": float(head.mean()) if head.size else None,
         "mean_steps_last_100": float(tail.mean()) if tail.size else None,
         "capped": result.capped,
