@@ -13,6 +13,8 @@ packs them into integer and float arrays once, and runs the whole learning loop 
 
 from __future__ import annotations
 
+import math
+import numbers
 import os
 import time
 from collections.abc import Sequence
@@ -102,9 +104,9 @@ def check_sources(
     """Validate every hunter's transfer sources against its agent type, the task and the grid.
 
     Raises:
-        ConfigError: a τ outside (0, 1), or Σ τ >= 1 for one hunter.
+        ConfigError: a τ outside (0, 1) (or not a number), or Σ τ >= 1 for one hunter.
         MappingError: a mapping for another agent or task, or with malformed index arrays.
-        KnowledgeError: a source Q-table whose shape does not fit the mapping.
+        KnowledgeError: a source Q-table whose shape does not fit the mapping, or holding NaN or infinity.
     """
     n_cells = game.grid_size**2
     checked = []
@@ -112,9 +114,9 @@ def check_sources(
         where = f"hunters[{number}] ({setup.agent.name})"
         result = []
         for source in setup.sources:
-            tau = learning.tau if source.tau is None else float(source.tau)
-            if not 0.0 < tau < 1.0:
-                raise ConfigError(f"τ = {tau} must lie in (0, 1)", element=f"{where}.tau")
+            tau = learning.tau if source.tau is None else source.tau
+            if not isinstance(tau, numbers.Real) or not 0.0 < tau < 1.0:
+                raise ConfigError(f"τ = {tau!r} must lie in (0, 1)", element=f"{where}.tau")
             _check_mapping(source.mapping, setup.agent, task, where)
             table = np.ascontiguousarray(source.q_table, dtype=np.float32)
             n_slots = source.mapping.n_source_slots
@@ -132,7 +134,8 @@ def check_sources(
                     f"{game.grid_size} grid)",
                     element=where,
                 )
-            result.append(CheckedSource(table, source.mapping, tau, learning.aggregation == "max"))
+            _check_finite(table, f"source Q-table of {source.mapping.source_agent}", where)
+            result.append(CheckedSource(table, source.mapping, float(tau), learning.aggregation == "max"))
         total = 0.0
         for source in result:
             total += source.tau
@@ -161,8 +164,30 @@ def initial_tables(
                 f"{game.grid_size}x{game.grid_size} grid needs {expected}",
                 element=f"hunters[{number}] ({setup.agent.name})",
             )
+        _check_finite(table, "initial Q-table", f"hunters[{number}] ({setup.agent.name})")
         tables.append(table)
     return tables
+
+
+def _check_finite(table: NDArray[np.float32], what: str, where: str) -> None:
+    """NaN or infinity in a table would silently freeze Boltzmann selection (eq. 3) on the first action."""
+    bad = table.size - int(np.count_nonzero(np.isfinite(table)))
+    if bad:
+        raise KnowledgeError(f"{what} holds {bad} value(s) that are NaN or infinite", element=where)
+
+
+def check_run(learning: LearningConfig, episodes: int) -> None:
+    """Episodes a whole number >= 0, and α, γ, r, T, Q0 finite (float32-representable for Q0).
+
+    Raises:
+        ConfigError: naming the value.
+    """
+    if isinstance(episodes, bool) or not isinstance(episodes, numbers.Integral) or episodes < 0:
+        raise ConfigError(f"episodes must be a whole number >= 0, got {episodes!r}", element="episodes")
+    for name in ("alpha", "gamma", "reward", "temperature", "q0"):
+        value = getattr(learning, name)
+        if not math.isfinite(value) or (name == "q0" and abs(value) > float(np.finfo(np.float32).max)):
+            raise ConfigError(f"{name} = {value!r} must be a finite number", element=name)
 
 
 def _check_mapping(mapping: Mapping, agent: AgentType, task: TaskSpec, where: str) -> None:
@@ -296,8 +321,7 @@ def learn(
     """
     from kcf.kernel import run_learning  # compiled on first use (cached on disk)
 
-    if episodes < 0:
-        raise ConfigError(f"episodes must be >= 0, got {episodes}", element="episodes")
+    check_run(learning, episodes)
     rules = build_rules(task, [setup.agent for setup in hunters], prey, game)
     sources = check_sources(task, hunters, game, learning)
     packed = pack_rules(rules)
@@ -359,7 +383,10 @@ def simulate(
 
     Raises:
         UnknownNameError: an agent type or task the ontology does not define.
+        ConfigError: ``hunters`` given as one string, or what :func:`learn` refuses.
     """
+    if isinstance(hunters, str):
+        raise ConfigError(f"hunters must be a list of names, not the string {hunters!r}", element="hunters")
     if kb is None:
         from kcf.oitm import load_knowledge_base
 

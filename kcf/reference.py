@@ -21,9 +21,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from kcf.config import GameConfig, LearningConfig
-from kcf.errors import ConfigError
 from kcf.game import PursuitGame, build_rules, pack_observation
-from kcf.learner import CheckedSource, HunterSetup, LearningResult, check_sources, initial_tables
+from kcf.learner import CheckedSource, HunterSetup, LearningResult, check_run, check_sources, initial_tables
 from kcf.model import AgentType, TaskSpec
 from kcf.rng import PySplitMix64
 
@@ -121,8 +120,7 @@ def reference_learn(
     seed: int,
 ) -> LearningResult:
     """:func:`kcf.learner.learn` in plain Python (slow: for tests and the benchmark's baseline)."""
-    if episodes < 0:
-        raise ConfigError(f"episodes must be >= 0, got {episodes}", element="episodes")
+    check_run(learning, episodes)
     rules = build_rules(task, [setup.agent for setup in hunters], prey, game)
     sources = check_sources(task, hunters, game, learning)
     n_states = task.n_states(game.grid_size)

@@ -282,3 +282,54 @@ def test_kcf_simulate_grid_size_override_keeps_the_preset(capsys):
     assert main(["simulate", "--episodes", "3", "--preset", "calibrated", "--grid-size", "5", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["game"]["grid_size"] == 5 and summary["game"]["adjacency"] == 4  # calibrated: 4
+
+
+@pytest.mark.parametrize("tau", [float("nan"), "0.3", None])
+def test_tau_must_be_a_number_in_the_open_unit_interval(tau):
+    # None means "LearningConfig.tau" and is valid; a NaN or a string is refused before any learning
+    hunters = pair([TransferSource(zeros(), identity_mapping("hunter1"), tau)])
+    if tau is None:
+        assert learn(task(2), hunters, agent("prey"), CALIBRATED, LearningConfig(), 1, 0).steps.shape == (1,)
+        return
+    with pytest.raises(ConfigError, match="must lie in"):
+        learn(task(2), hunters, agent("prey"), CALIBRATED, LearningConfig(), 1, 0)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_source_and_initial_tables_with_nan_or_infinity_are_refused(bad):
+    # NaN in eq. 3 would make every weight NaN and freeze the hunter on action 0: refuse the table instead
+    spoiled = zeros()
+    spoiled[17, 3] = bad
+    with pytest.raises(KnowledgeError, match=r"source Q-table of hunter1 holds 1 value\(s\)"):
+        learn(task(2), pair([TransferSource(spoiled, identity_mapping("hunter1"))]), agent("prey"),
+              CALIBRATED, LearningConfig(), 1, 0)  # fmt: skip
+    continued = [HunterSetup(agent("hunter1"), initial_q=spoiled), HunterSetup(agent("hunter2"))]
+    with pytest.raises(KnowledgeError, match=r"initial Q-table holds 1 value\(s\)"):
+        learn(task(2), continued, agent("prey"), CALIBRATED, LearningConfig(), 1, 0)
+
+
+@pytest.mark.parametrize(
+    ("learning", "message"),
+    [
+        ({"q0": float("nan")}, "q0 = nan must be a finite number"),
+        ({"q0": 1e39}, r"q0 = 1e\+39 must be a finite number"),  # beyond float32: the table would be inf
+        ({"reward": float("inf")}, "reward = inf must be a finite number"),
+        ({"temperature": float("inf")}, "temperature = inf"),
+    ],
+)
+def test_learning_parameters_must_be_finite(learning, message):
+    with pytest.raises(ConfigError, match=message):
+        learn(task(2), pair(), agent("prey"), CALIBRATED, LearningConfig(**learning), 1, 0)
+
+
+@pytest.mark.parametrize("episodes", [2.5, "10", True, -1])
+def test_episodes_must_be_a_whole_number(episodes):
+    with pytest.raises(ConfigError, match="episodes must be a whole number >= 0"):
+        learn(task(2), pair(), agent("prey"), CALIBRATED, LearningConfig(), episodes, 0)
+    assert learn(task(2), pair(), agent("prey"), CALIBRATED, LearningConfig(), np.int64(2), 0).steps.size == 2
+
+
+def test_simulate_with_one_string_for_the_hunters(kb):
+    # a plain string would be read letter by letter ("unknown agent type 'h'")
+    with pytest.raises(ConfigError, match="hunters must be a list of names, not the string 'hunter1'"):
+        simulate(hunters="hunter1", episodes=1, kb=kb)
