@@ -127,13 +127,24 @@ class PursuitParallelEnv(ParallelEnv):
         return self._observe()
 
     def step(self, actions: dict[str, int]) -> tuple[dict, dict, dict, dict, dict]:
-        """Apply every live hunter's action (a missing one means "stop" is not assumed: it must be given)."""
+        """Apply every live hunter's action; each must be given (no default such as "stop" is assumed).
+
+        Raises:
+            KcfError: a missing action, an action for an unknown agent, or one outside its ``Discrete`` space.
+        """
         if not self.agents:
             return {}, {}, {}, {}, {}
         missing = [name for name in self.agents if name not in actions]
         if missing:
             raise KcfError(f"no action for {', '.join(missing)}", element="actions")
-        ordered = [int(actions[name]) for name in self.possible_agents]
+        unknown = sorted(set(actions) - set(self.possible_agents))
+        if unknown:
+            raise KcfError(
+                f"actions for unknown agents {', '.join(map(str, unknown))}; the agents are "
+                f"{', '.join(self.possible_agents)}",
+                element="actions",
+            )
+        ordered = [self._action(name, actions[name]) for name in self.possible_agents]
         captured = self.game.play_round(ordered, lambda: float(self._np_random.random()))
         self._steps += 1
         truncated = not captured and self._steps >= self.game.rules.step_cap
@@ -144,6 +155,19 @@ class PursuitParallelEnv(ParallelEnv):
         if captured or truncated:
             self.agents = []
         return observations, rewards, terminations, truncations, infos
+
+    def _action(self, name: str, action: Any) -> int:
+        """The action as an int in ``range(n)`` (a negative index would silently pick another action)."""
+        space = self._action_spaces[name]
+        try:
+            index = int(action)
+        except (TypeError, ValueError):
+            index = -1
+        if index != action or not 0 <= index < space.n:
+            raise KcfError(
+                f"action {action!r} for {name} is not one of 0..{space.n - 1}", element=f"actions.{name}"
+            )
+        return index
 
     def render(self) -> str | None:
         """The grid as text (``render_mode="ansi"``): hunters 1.., ``P`` the prey, front row on top."""

@@ -83,3 +83,22 @@ def test_missing_actions_and_bad_render_mode():
         env.step({"hunter1_0": 0})
     with pytest.raises(KcfError, match="render_mode"):
         PursuitParallelEnv(task(2), [agent("hunter1"), agent("hunter2")], agent("prey"), render_mode="human")
+
+
+@pytest.mark.parametrize("bad", [5, -1, 2.5, "front", None])
+def test_an_action_outside_the_space_is_refused(bad):
+    # hunter1 has five actions (0..4); -1 would otherwise pick "stop" through Python's negative indexing
+    env = make()
+    env.reset(seed=0)
+    with pytest.raises(KcfError, match=r"for hunter1_0 is not one of 0\.\.4"):
+        env.step({"hunter1_0": bad, "hunter2_1": 4})
+    assert env.game.positions == [(0, 0), (6, 0), (3, 3)]  # nothing moved
+
+
+def test_numpy_integer_actions_are_accepted_and_unknown_agents_refused():
+    env = make()
+    env.reset(seed=0)
+    env.step({"hunter1_0": np.int64(0), "hunter2_1": np.int32(4)})  # front: (0, 0) -> (0, 1)
+    assert env.game.positions[0] == (0, 1)
+    with pytest.raises(KcfError, match="actions for unknown agents prey"):
+        env.step({"hunter1_0": 4, "hunter2_1": 4, "prey": 0})
