@@ -153,17 +153,21 @@ def _slot_agents(task: TaskSpec) -> tuple[tuple[int, ...], ...]:
 
 
 def _starts(task: TaskSpec, n_hunters: int, game: GameConfig) -> tuple[Cell, ...]:
+    """The start cells (hunters in order, then the prey): the config's for this task, else the defaults."""
     n = game.grid_size
-    cells = game.start_positions.get(task.name) or default_start_positions(task.name, n_hunters, 1, n)
+    given = game.start_positions.get(task.name)
+    cells = given or default_start_positions(task.name, n_hunters, 1, n)
     cells = [(int(x), int(y)) for x, y in cells]
     where = f"start_positions.{task.name}"
+    # the user did not write the default cells: say so, and how to give them
+    origin = "" if given else f"the default layout on a {n}x{n} grid fails ({where} sets the cells): "
     if len(cells) != n_hunters + 1:
         raise ConfigError(f"{len(cells)} start cells for {n_hunters + 1} agents", element=where)
     for x, y in cells:
         if not (0 <= x < n and 0 <= y < n):
-            raise ConfigError(f"start cell ({x}, {y}) is outside the {n}x{n} grid", element=where)
+            raise ConfigError(f"{origin}start cell ({x}, {y}) is outside the {n}x{n} grid", element=where)
     if len(set(cells)) != len(cells):
-        raise ConfigError(f"two agents share a start cell: {cells}", element=where)
+        raise ConfigError(f"{origin}two agents share a start cell: {cells}", element=where)
     return tuple(cells)
 
 

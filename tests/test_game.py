@@ -354,3 +354,16 @@ def test_an_unknown_sight_metric():
     blurry = agent("hunter1", sight=("hexagonal", 2))
     with pytest.raises(ConfigError, match="sight 'hexagonal' radius 2"):
         build_rules(task(2), [blurry, agent("hunter2")], agent("prey"), GameConfig())
+
+
+def test_default_start_cells_that_do_not_fit_say_how_to_set_them():
+    # 2x2 grid, 2v1: hunters in the bottom corners, the "centre" (0, 0) is a hunter's corner
+    with pytest.raises(ConfigError, match=r"default layout on a 2x2 grid fails \(start_positions.2v1 sets"):
+        build_rules(task(2), [agent("hunter1"), agent("hunter2")], agent("prey"), GameConfig(grid_size=2))
+    given = GameConfig(grid_size=2, start_positions={"2v1": [(0, 0), (1, 0), (1, 1)]})
+    assert build_rules(task(2), [agent("hunter1"), agent("hunter2")], agent("prey"), given).starts == (
+        (0, 0),
+        (1, 0),
+        (1, 1),
+    )
+

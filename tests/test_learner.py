@@ -333,3 +333,12 @@ def test_simulate_with_one_string_for_the_hunters(kb):
     # a plain string would be read letter by letter ("unknown agent type 'h'")
     with pytest.raises(ConfigError, match="hunters must be a list of names, not the string 'hunter1'"):
         simulate(hunters="hunter1", episodes=1, kb=kb)
+
+
+def test_a_step_cap_of_one():
+    # From the corners and the centre no capture is possible in one round: every episode is capped after one
+    # step, each hunter acts once, and since a capped episode's last pairs are dropped nothing is learned.
+    result = learn(task(2), pair(), agent("prey"), GameConfig(step_cap=1), LearningConfig(), 25, 0)
+    np.testing.assert_array_equal(result.steps, np.ones(25))
+    assert result.capped == 25 and result.agent_steps == 50
+    assert not any(table.any() for table in result.q_tables)
