@@ -215,26 +215,11 @@ def _source_base(k, combo, obs, combos, source_int, n_cells):
     return source_int[k, 0] + code * source_int[k, 1]
 
 
+# fmt: off
 @njit(cache=True, _nrt=False)
-def blend(
-    hunter,
-    row,
-    count,
-    obs,
-    q,
-    n_cells,
-    out,
-    bases,
-    hunter_sources,
-    keep,
-    source_int,
-    source_float,
-    src_q,
-    combos,
-    combo_w,
-    act_src,
-    act_w,
-):
+def blend(hunter, row, count, obs, q, n_cells, out, bases, hunter_sources, keep, source_int, source_float,
+          src_q, combos, combo_w, act_src, act_w):
+    # fmt: on
     """Eq. 8: ``out[a] = (1 - Σ τ_k) Q_t(s,a) + Σ_k τ_k · T_k(s,a)`` over the hunter's sources ``k``.
 
     ``T_k(s,a)`` aggregates ``Q_k`` over the state combos and the matched source actions: the weighted mean
@@ -321,6 +306,31 @@ def run_learning(q, q_offset, agents_int, moves, slot_agents, starts, game_int, 
     # fmt: on
 
 
+@njit(cache=True, inline="always", _nrt=False)
+def _start_episode(pos, occ, prev, starts, n, n_agents):
+    """Every agent back on its start cell; no previous (state, action) pair."""
+    occ[:] = 0
+    for agent in range(n_agents):
+        pos[agent, 0], pos[agent, 1] = starts[agent, 0], starts[agent, 1]
+        occ[starts[agent, 0] * n + starts[agent, 1]] = agent + 1
+        prev[agent] = -1
+
+
+# fmt: off
+@njit(cache=True, inline="always", _nrt=False)
+def _select(h, row, count, obs, q, n_cells, values, weights, bases, rng, inverse_temperature, hunter_sources,
+            keep, source_int, source_float, src_q, combos, combo_w, act_src, act_w):
+    # fmt: on
+    """Eq. 3 on ``Q_j`` (eq. 8) when the hunter has sources, else on its own row of ``Q_t``."""
+    if hunter_sources[h, 1] > hunter_sources[h, 0]:
+        blend(h, row, count, obs, q, n_cells, values, bases, hunter_sources, keep, source_int, source_float,
+              src_q, combos, combo_w, act_src, act_w)  # fmt: skip
+    else:
+        for a in range(count):
+            values[a] = np.float64(q[row + a])
+    return boltzmann(values, count, inverse_temperature, rng, weights)
+
+
 # fmt: off
 @njit(cache=True, _nrt=False)
 def _run_episodes(q, q_offset, agents_int, moves, slot_agents, starts, game_int, learn_float, hunter_sources,
@@ -335,45 +345,19 @@ def _run_episodes(q, q_offset, agents_int, moves, slot_agents, starts, game_int,
     capped = 0
     turns = 0
     for episode in range(episodes):
-        occ[:] = 0
-        for agent in range(n_hunters + 1):
-            pos[agent, 0], pos[agent, 1] = starts[agent, 0], starts[agent, 1]
-            occ[starts[agent, 0] * n + starts[agent, 1]] = agent + 1
-            prev[agent] = -1
+        _start_episode(pos, occ, prev, starts, n, n_hunters + 1)
         steps = 0
         captured = False
         while steps < step_cap and not captured:
             steps += 1
             for h in range(n_hunters):
                 count = agents_int[h, 0]
-                state = _observe(h, pos, slot_agents, n_slots, agents_int, n, obs)
-                row = q_offset[h] + state * count
+                row = q_offset[h] + _observe(h, pos, slot_agents, n_slots, agents_int, n, obs) * count
                 if prev[h] >= 0:
                     _q_update(q, prev[h], gamma * _row_max(q, row, count), alpha)
-                if hunter_sources[h, 1] > hunter_sources[h, 0]:
-                    blend(
-                        h,
-                        row,
-                        count,
-                        obs,
-                        q,
-                        n * n,
-                        values,
-                        bases,
-                        hunter_sources,
-                        keep,
-                        source_int,
-                        source_float,
-                        src_q,
-                        combos,
-                        combo_w,
-                        act_src,
-                        act_w,
-                    )
-                else:
-                    for a in range(count):
-                        values[a] = np.float64(q[row + a])
-                action = boltzmann(values, count, inverse_temperature, rng, weights)
+                action = _select(h, row, count, obs, q, n * n, values, weights, bases, rng,
+                                 inverse_temperature, hunter_sources, keep, source_int, source_float, src_q,
+                                 combos, combo_w, act_src, act_w)  # fmt: skip
                 prev[h] = row + action
                 _move(h, action, pos, occ, n, moves, all_or_nothing)
                 turns += 1
@@ -381,20 +365,8 @@ def _run_episodes(q, q_offset, agents_int, moves, slot_agents, starts, game_int,
                     captured = True
                     break
             if not captured:
-                action = _prey_action(
-                    rng,
-                    pos,
-                    occ,
-                    n,
-                    n_hunters,
-                    agents_int,
-                    moves,
-                    game_int,
-                    flee_probability,
-                    seen,
-                    cand,
-                    dist,
-                )
+                action = _prey_action(rng, pos, occ, n, n_hunters, agents_int, moves, game_int,
+                                      flee_probability, seen, cand, dist)  # fmt: skip
                 _move(n_hunters, action, pos, occ, n, moves, all_or_nothing)
                 captured = _captured(pos, n_hunters, adjacency)
         if captured:

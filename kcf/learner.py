@@ -339,19 +339,9 @@ def learn(
     )
     steps = np.zeros(episodes, dtype=np.int64)
     started, started_cpu = time.perf_counter(), time.thread_time()
+    rule_arrays = [packed[key] for key in ("agents_int", "moves", "slot_agents", "starts", "game_int")]
     capped, agent_steps = run_learning(
-        q,
-        offsets,
-        packed["agents_int"],
-        packed["moves"],
-        packed["slot_agents"],
-        packed["starts"],
-        packed["game_int"],
-        learn_float,
-        *transfer,
-        episodes,
-        new_state(seed),
-        steps,
+        q, offsets, *rule_arrays, learn_float, *transfer, episodes, new_state(seed), steps
     )
     elapsed, cpu = time.perf_counter() - started, time.thread_time() - started_cpu
     layout = zip(offsets, sizes, hunters, strict=True)

@@ -129,18 +129,7 @@ def run_benchmark(quick: bool = False, game: GameConfig | None = None) -> dict[s
     kb = load_knowledge_base()
     pick = 1 if quick else 0
     prey = kb.agent("prey")
-    started = time.perf_counter()
-    learn(kb.task("2v1"), _setups(kb, ("hunter1", "hunter2")), prey, game, learning, 1, 0)
-    compile_s = time.perf_counter() - started
-    learn(
-        kb.task("3v1"),
-        _setups(kb, ("hunter1", "hunter2", "hunter3")),
-        prey,
-        game.model_copy(update={"grid_size": 3}),
-        learning,
-        1,
-        0,
-    )
+    compile_s = _warm_up(kb, game, learning)
     figures: dict[str, Any] = {}
     source = None
     for name, episodes in BENCH_EPISODES.items():
@@ -168,6 +157,18 @@ def run_benchmark(quick: bool = False, game: GameConfig | None = None) -> dict[s
     figures["quick"] = quick
     figures["game"] = game.model_dump(mode="json")
     return figures
+
+
+def _warm_up(kb: Any, game: GameConfig, learning: LearningConfig) -> float:
+    """Compile (or load the cached machine code of) the kernel on 1-episode runs; returns the 2v1 time."""
+    from kcf.learner import learn
+
+    started = time.perf_counter()
+    learn(kb.task("2v1"), _setups(kb, ("hunter1", "hunter2")), kb.agent("prey"), game, learning, 1, 0)
+    compile_s = time.perf_counter() - started
+    trio, tiny = _setups(kb, ("hunter1", "hunter2", "hunter3")), game.model_copy(update={"grid_size": 3})
+    learn(kb.task("3v1"), trio, kb.agent("prey"), tiny, learning, 1, 0)
+    return compile_s
 
 
 def _setups(kb: Any, names: tuple[str, ...], sources: tuple[Any, ...] = ()) -> list[Any]:
