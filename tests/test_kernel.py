@@ -123,6 +123,11 @@ def test_boltzmann_probabilities_by_hand():
     for _ in range(40_000):
         counts[kernel.boltzmann(np.array(values), 2, 1 / 0.01, state, weights)] += 1
     assert abs(counts[0] / 40_000 - 0.25) < 0.01  # 4.6 standard deviations
+    # the compiled selection on the large values: p(first) = 1/(1+e) = 0.269 (a naive exp gives inf/inf = NaN)
+    counts = np.zeros(2)
+    for _ in range(40_000):
+        counts[kernel.boltzmann(np.array(big), 2, 1 / 0.01, state, weights)] += 1
+    assert abs(counts[0] / 40_000 - 1 / (1 + math.e)) < 0.01
 
 
 @pytest.mark.parametrize(
