@@ -23,18 +23,35 @@ kcf.errors.ConfigError: demo.yaml:4: episode: unknown key; did you mean 'episode
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-import yaml
-from pydantic import Field
+from pydantic import Field, StrictInt, field_validator
+from pydantic_core import PydanticCustomError
 
 from kcf.config import GAME_PRESETS, GameConfig, LearningConfig, StrictModel, validate_model
 from kcf.errors import ConfigError
+from kcf.yamlfile import Origin, YamlLocator, parse_yaml, read_yaml, with_line
 
 PaperRow = Literal["self_transfer", "different_action_space", "different_state_space", "heterogeneous"]
+
+
+def _whole(value: Any) -> bool:
+    """True for a YAML integer (``true`` / ``false`` are booleans, not counts or positions)."""
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _positions(value: Any, *, what: str, example: str) -> Any:
+    """Check an ``int | list[int]`` value of whole numbers >= 0 with a message a user can act on."""
+    items = value if isinstance(value, list) else [value]
+    if not isinstance(value, list | int) or isinstance(value, bool) or not items:
+        raise PydanticCustomError("kcf", f"expected {example}, got {value!r}")
+    for number, item in enumerate(items):
+        if not _whole(item) or item < 0:
+            where = f" (item {number})" if isinstance(value, list) else ""
+            raise PydanticCustomError("kcf", f"{what} must be a whole number >= 0, got {item!r}{where}")
+    return value
 
 
 class TeamConfig(StrictModel):
@@ -53,7 +70,7 @@ class SourceConfig(TeamConfig):
 
     name: str | None = None
     """A label for the source (e.g. ``source_2v1``); defaults to the file name or ``source``."""
-    episodes: int | None = Field(None, ge=1)
+    episodes: StrictInt | None = Field(None, ge=1)
     """Episodes learned in the source task (default: the experiment's ``episodes``)."""
     learning: LearningConfig | None = None
     """Learning parameters of the source task (default: the experiment's ``learning``)."""
@@ -66,12 +83,18 @@ class SourceConfig(TeamConfig):
 class Direction(StrictModel):
     """A transfer direction: target hunter ``target`` reuses the knowledge of source hunter(s) ``source``."""
 
-    target: int = Field(ge=0)
+    target: StrictInt = Field(ge=0)
     """Position of the target hunter in ``target.hunters`` (0-based)."""
     source: int | list[int]
     """Position(s) of the source hunter(s) in ``source.hunters`` (several: each is a transfer source)."""
     tau: float | None = Field(None, gt=0.0, lt=1.0)
     """Weight of this source's knowledge (default: ``learning.tau``)."""
+
+    @field_validator("source", mode="before")
+    @classmethod
+    def _check_source(cls, value: Any) -> Any:
+        example = "a position in source.hunters (0, 1, ...) or a list of positions"
+        return _positions(value, what="a source position", example=example)
 
     @property
     def sources(self) -> tuple[int, ...]:
@@ -107,11 +130,11 @@ class ExperimentConfig(StrictModel):
     """Transfer directions; a target hunter without one learns from scratch in both arms."""
     learning: LearningConfig = Field(default_factory=LearningConfig)
     """Q-learning and transfer parameters (paper defaults)."""
-    episodes: int = Field(10_000, ge=1)
+    episodes: StrictInt = Field(10_000, ge=1)
     """Episodes learned in the target task, per arm and seed."""
     seeds: int | list[Annotated[int, Field(ge=0)]] = 20
     """Number of seeds (0..n-1) or an explicit list of experiment seeds."""
-    window: int = Field(100, ge=1)
+    window: StrictInt = Field(100, ge=1)
     """Episodes at the start (JS, RJS) and at the end (DCS, RDCS) of a curve that the metrics use."""
     metrics: MetricsConfig = Field(default_factory=MetricsConfig)
     """Further metric options."""
@@ -125,6 +148,12 @@ class ExperimentConfig(StrictModel):
     """Ontology directory (relative to this file); default: the shipped ``ontologies/``."""
     allow_gaps: bool = False
     """Accept mappings with unmatched target actions or slots (they get no transferred value)."""
+
+    @field_validator("seeds", mode="before")
+    @classmethod
+    def _check_seeds(cls, value: Any) -> Any:
+        example = "a number of seeds (20) or a list of seeds ([3, 7, 11])"
+        return _positions(value, what="a seed", example=example)
 
     @property
     def seed_values(self) -> tuple[int, ...]:
@@ -144,57 +173,6 @@ class ExperimentConfig(StrictModel):
         return self.source.game or self.game
 
 
-class YamlLocator:
-    """Finds the line of a key path (``transfer.1.source``) in a YAML document's node tree."""
-
-    def __init__(self, text: str) -> None:
-        try:
-            self._root = yaml.compose(text)
-        except yaml.YAMLError:
-            self._root = None
-
-    def line(self, path: Sequence[str | int]) -> int | None:
-        """1-based line of the deepest node of ``path`` found (the key of a mapping entry)."""
-        node, line = self._root, None
-        for part in path:
-            if isinstance(node, yaml.MappingNode):
-                match = [(k, v) for k, v in node.value if str(k.value) == str(part)]
-                if not match:
-                    break
-                line, node = match[0][0].start_mark.line + 1, match[0][1]
-            elif isinstance(node, yaml.SequenceNode) and str(part).isdigit() and int(part) < len(node.value):
-                node = node.value[int(part)]
-                line = node.start_mark.line + 1
-            else:
-                break
-        return line
-
-
-def split_path(key_path: str) -> list[str | int]:
-    """``"transfer.1.source"`` -> ``["transfer", 1, "source"]``."""
-    return [int(p) if p.isdigit() else p for p in key_path.split(".") if p]
-
-
-@dataclass(frozen=True)
-class Origin:
-    """Where an experiment's keys are written: its file and, for a source given by reference, that file."""
-
-    path: Path | None
-    locator: YamlLocator
-    source_path: Path | None = None
-    source_locator: YamlLocator | None = None
-
-    def error(self, key_path: str, message: str, hint: str | None = None) -> ConfigError:
-        """A ConfigError at ``key_path`` with the file and line where that key is written."""
-        parts = split_path(key_path)
-        if self.source_path is not None and self.source_locator is not None and parts[:1] == ["source"]:
-            file, line = str(self.source_path), self.source_locator.line(parts[1:])
-            element = ".".join(str(p) for p in parts[1:]) or "source"
-        else:
-            file, line, element = str(self.path) if self.path else None, self.locator.line(parts), key_path
-        return ConfigError(message, file=file, line=line, element=element or None, hint=hint)
-
-
 @dataclass(frozen=True)
 class ExperimentFile:
     """A loaded experiment: its resolved config and where each key came from (for error messages)."""
@@ -209,32 +187,6 @@ class ExperimentFile:
     def error(self, key_path: str, message: str, hint: str | None = None) -> ConfigError:
         """A ConfigError at ``key_path`` with the file and line where that key is written."""
         return self.origin.error(key_path, message, hint)
-
-
-def _read_yaml(path: Path) -> tuple[str, Any]:
-    """Text and parsed data of a YAML file; unreadable or malformed -> ConfigError with the line."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as err:
-        raise ConfigError(f"cannot read the experiment file: {err.strerror}", file=str(path)) from None
-    return text, _parse_yaml(text, str(path))
-
-
-def _parse_yaml(text: str, file: str | None) -> Any:
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        line = mark.line + 1 if mark is not None else None
-        problem = getattr(err, "problem", None) or str(err)
-        raise ConfigError(f"invalid YAML: {problem}", file=file, line=line) from None
-
-
-def _with_line(err: ConfigError, locator: YamlLocator) -> ConfigError:
-    """``err`` with the line of its key path added."""
-    if err.element and err.line is None:
-        err.line = locator.line(split_path(err.element))
-    return err
 
 
 def resolve_game(raw: Any, *, file: str | None, prefix: str) -> tuple[str | None, GameConfig]:
@@ -257,13 +209,25 @@ def resolve_game(raw: Any, *, file: str | None, prefix: str) -> tuple[str | None
 
 def _source_section(raw: Any, base_dir: Path | None, file: str | None) -> tuple[Any, Path | None, str]:
     """The source mapping (read from its own file when ``source`` is a path), that file, its text."""
-    if not isinstance(raw, str):
+    if raw is None or isinstance(raw, dict):
         return raw, None, ""
+    if not isinstance(raw, str):
+        message = f"expected the path of a source-task file or a mapping with task and hunters, got {raw!r}"
+        raise ConfigError(message, file=file, element="source")
     path = Path(raw) if Path(raw).is_absolute() or base_dir is None else base_dir / raw
+    if path.is_dir():
+        raise ConfigError(f"source {raw!r} is a directory, not a YAML file", file=file, element="source")
     if not path.is_file():
         raise ConfigError(f"source file {raw!r} not found (looked for {path})", file=file, element="source")
-    text, data = _read_yaml(path)
-    if isinstance(data, dict) and "name" not in data:
+    text, data = read_yaml(path)
+    if not isinstance(data, dict):
+        raise ConfigError(
+            "a source-task file must be a YAML mapping with task and hunters"
+            + (" (the file is empty)" if data is None else ""),
+            file=str(path),
+            line=1,
+        )
+    if "name" not in data:
         data = {**data, "name": path.stem}
     return data, path, text
 
@@ -278,21 +242,22 @@ def _prepare_game(section: dict[str, Any], file: str | None, locator: YamlLocato
         error = ConfigError(
             "unknown key; write game: {preset: NAME}", file=file, element=f"{where}game_preset"
         )
-        raise _with_line(error, locator)
+        raise with_line(error, locator)
     if "game" in section:
         try:
             preset, game = resolve_game(section["game"], file=file, prefix=f"{where}game")
         except ConfigError as err:
-            raise _with_line(err, locator) from None
+            raise with_line(err, locator) from None
         section["game"], section["game_preset"] = game, preset
 
 
 def parse_experiment(text: str, *, file: str | None = None, base_dir: Path | None = None) -> ExperimentFile:
     """Load an experiment from YAML text (``base_dir`` resolves the source file and the ontology dir)."""
-    data = _parse_yaml(text, file)
+    data = parse_yaml(text, file)
     locator = YamlLocator(text)
     if not isinstance(data, dict):
-        raise ConfigError("an experiment file must be a YAML mapping of keys", file=file, line=1)
+        empty = " (the file is empty)" if data is None else ""
+        raise ConfigError(f"an experiment file must be a YAML mapping of keys{empty}", file=file, line=1)
     data = dict(data)
     if "target" not in data and "source" not in data and {"task", "hunters"} <= set(data):
         raise ConfigError(
@@ -313,6 +278,9 @@ def parse_experiment(text: str, *, file: str | None = None, base_dir: Path | Non
     _prepare_game(data, file, locator, "")
     if base_dir is not None and isinstance(data.get("ontology"), str):
         data["ontology"] = str((base_dir / data["ontology"]).resolve())
+    if isinstance(data.get("ontology"), str) and not Path(data["ontology"]).is_dir():
+        error = ConfigError(f"no ontology folder {data['ontology']}", file=file, element="ontology")
+        raise with_line(error, locator)
     origin = Origin(Path(file) if file else None, locator, source_path, source_locator)
     try:
         config = validate_model(ExperimentConfig, data, file=file)
@@ -354,12 +322,28 @@ def check_experiment(loaded: ExperimentFile) -> None:
                 message = f"direction {source} -> {direction.target} is given twice"
                 raise loaded.error(f"transfer.{number}", message)
             seen.add((direction.target, source))
+    _check_tau_sums(loaded)
+
+
+def _check_tau_sums(loaded: ExperimentFile) -> None:
+    """Eq. 8 needs the τ of one target hunter's sources to sum to less than 1."""
+    config, totals = loaded.config, {}
+    for number, direction in enumerate(config.transfer):
+        tau = config.learning.tau if direction.tau is None else direction.tau
+        total = totals[direction.target] = totals.get(direction.target, 0.0) + tau * len(direction.sources)
+        if total >= 1.0:
+            raise loaded.error(
+                f"transfer.{number}",
+                f"the τ of target hunter {direction.target}'s sources sum to {total:g}; eq. 8 needs a sum "
+                "below 1",
+                hint="give each direction of this hunter a smaller `tau`, or drop a source",
+            )
 
 
 def load_experiment(path: str | Path) -> ExperimentFile:
     """Load and structurally validate an experiment file (see the module docstring)."""
     path = Path(path)
-    text, _ = _read_yaml(path)
+    text, _ = read_yaml(path)
     return parse_experiment(text, file=str(path), base_dir=path.resolve().parent)
 
 

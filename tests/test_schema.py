@@ -223,3 +223,69 @@ def test_unknown_key_is_reported_before_the_missing_field_it_misspells():
     with pytest.raises(ConfigError) as info:
         validate_model(Target, {"tsk": "3v1", "hunters": ["hunter1"]}, file="x.yaml", prefix="target")
     assert str(info.value) == "x.yaml: target.tsk: unknown key; did you mean 'task'?"
+
+
+def test_a_negative_source_position_is_refused_not_read_from_the_end(tmp_path: Path) -> None:
+    # Python would read position -1 as the last hunter: a silent wrong transfer.
+    error = error_of(tmp_path, VALID.replace("{target: 1, source: 0}", "{target: 1, source: -1}"))
+    assert (error.element, error.line) == ("transfer.1.source", 8)
+    assert "whole number >= 0, got -1" in error.message
+
+
+def test_a_source_position_of_the_wrong_type_names_the_key_without_pydantic_internals(tmp_path: Path) -> None:
+    error = error_of(tmp_path, VALID.replace("{target: 1, source: 0}", "{target: 1, source: first}"))
+    assert (error.element, error.line) == ("transfer.1.source", 8)
+    assert "'first'" in error.message and "int" not in error.element
+
+
+@pytest.mark.parametrize(
+    ("seeds", "expected"),
+    [("[1, -2]", "a seed must be a whole number >= 0, got -2 (item 1)"), ("twenty", "a number of seeds")],
+)
+def test_bad_seeds_say_what_is_wrong(tmp_path: Path, seeds: str, expected: str) -> None:
+    error = error_of(tmp_path, VALID.replace("seeds: 2", f"seeds: {seeds}"))
+    assert (error.element, error.line) == ("seeds", 11)  # not "seeds.int"
+    assert expected in error.message
+
+
+@pytest.mark.parametrize("line", ["episodes: true", "seeds: true", "window: true"])
+def test_a_boolean_is_not_a_count(tmp_path: Path, line: str) -> None:
+    key = line.split(":")[0]
+    original = {"episodes": "episodes: 200", "seeds": "seeds: 2", "window": "window: 100"}[key]
+    error = error_of(tmp_path, VALID.replace(original, line))
+    assert error.element == key
+
+
+def test_taus_of_one_target_hunter_must_sum_below_one_before_anything_runs(tmp_path: Path) -> None:
+    # Two directions into target hunter 0 at the default τ 0.5: Σ τ = 1, eq. 8 is undefined.
+    two = VALID.replace("  - {target: 1, source: 0}\n", "  - {target: 0, source: 0}\n")
+    error = error_of(tmp_path, two)
+    assert (error.element, error.line) == ("transfer.1", 8)
+    assert "sum to 1" in error.message
+    several = VALID.replace("{target: 0, source: 1}", "{target: 0, source: [0, 1], tau: 0.6}")
+    assert error_of(tmp_path, several).element == "transfer.0"
+    fine = VALID.replace("{target: 0, source: 1}", "{target: 0, source: [0, 1], tau: 0.3}")
+    assert load_experiment(write(tmp_path, fine)).config.transfer[0].sources == (0, 1)
+
+
+def test_a_source_that_is_not_a_mapping_is_a_clear_error(tmp_path: Path) -> None:
+    write(tmp_path, "", "empty_source.yaml")
+    empty = VALID.replace(str(EXPERIMENT_DIR / "source_2v1.yaml"), str(tmp_path / "empty_source.yaml"))
+    error = error_of(tmp_path, empty)
+    assert error.file == str(tmp_path / "empty_source.yaml") and "empty" in error.message
+    number = error_of(tmp_path, VALID.replace(str(EXPERIMENT_DIR / "source_2v1.yaml"), "5"))
+    assert number.element == "source" and "SourceConfig" not in number.message
+    (tmp_path / "folder.yaml").mkdir()
+    folder = VALID.replace(str(EXPERIMENT_DIR / "source_2v1.yaml"), str(tmp_path / "folder.yaml"))
+    assert "directory" in error_of(tmp_path, folder).message
+
+
+def test_an_empty_file_and_a_missing_ontology_folder_say_so(tmp_path: Path) -> None:
+    assert "empty" in error_of(tmp_path, "").message
+    error = error_of(tmp_path, VALID.replace(f"ontology: {ONTOLOGY_DIR}", "ontology: no/such/folder"))
+    assert (error.element, error.line) == ("ontology", 16) and "no ontology folder" in error.message
+
+
+def test_a_yaml_syntax_error_names_where_the_construct_started(tmp_path: Path) -> None:
+    error = error_of(tmp_path, VALID.replace("seeds: 2", "seeds: [2"))
+    assert error.line == 12 and "at line 11" in error.message
