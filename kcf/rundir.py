@@ -19,11 +19,10 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
 import platform
 import shutil
-import tempfile
-from collections.abc import Callable, Sequence
+import zipfile
+from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
@@ -36,6 +35,7 @@ from numpy.typing import NDArray
 from kcf import __version__
 from kcf.errors import ConfigError
 from kcf.experiment import ARMS, Arm, ExperimentPlan, plan_summary
+from kcf.fileio import atomic_write, atomic_write_text
 from kcf.knowledge import code_fingerprint, content_key
 from kcf.metrics import MetricOptions, condition_metrics, pooled_ratios, threshold_for
 
@@ -54,21 +54,9 @@ PACKAGES = (
 OUTPUT_FILES = ("curves.csv", "metrics.json", "report.md", "report.html")
 
 
-def write_atomic(path: Path, write: Callable[[Any], None], *, binary: bool = False) -> None:
-    """Call ``write(file)`` on a temporary file beside ``path``, then move it into place."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(handle, "wb" if binary else "w", **({} if binary else {"encoding": "utf-8"})) as file:
-            write(file)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-
-
 def write_text(path: Path, text: str) -> None:
-    write_atomic(path, lambda file: file.write(text))
+    """Write ``text`` atomically (:func:`kcf.fileio.atomic_write_text`)."""
+    atomic_write_text(path, text)
 
 
 def write_json(path: Path, data: Any) -> None:
@@ -101,7 +89,7 @@ class SeedResult:
 
 def run_identity(plan: ExperimentPlan) -> str:
     """Hash of what the results depend on, except the seed list (a resumed run may add seeds)."""
-    config = plan.config.model_dump(mode="json", exclude={"seeds"})
+    config = {key: value for key, value in plan.config.resolved_data().items() if key != "seeds"}
     summary = plan_summary(plan)
     summary.pop("seeds")
     return content_key({"config": config, "plan": summary, "kcf": __version__, "code": code_fingerprint()})
@@ -127,12 +115,12 @@ class RunDirectory:
         """Create the directory and its snapshot; an existing run is refused unless ``resume`` or ``force``.
 
         ``resume`` continues a run of the same experiment (same identity; the seed list may grow);
-        ``force`` deletes the previous results first.
+        ``force`` deletes the previous results first. A directory that is not a run is never touched.
         """
-        marker = self.path / "run.json"
         identity = run_identity(plan)
-        if marker.is_file():
-            previous = json.loads(marker.read_text(encoding="utf-8")).get("identity")
+        if self.path.exists() and not self.path.is_dir():
+            raise ConfigError("the run directory is a file", file=str(self.path), hint="choose another --out")
+        if (self.path / "run.json").is_file():
             if force:
                 self.clear()
             elif not resume:
@@ -141,21 +129,40 @@ class RunDirectory:
                     file=str(self.path),
                     hint="use --resume to continue it, --force to start over, or --out for another directory",
                 )
-            elif previous != identity:
+            elif self._marker().get("identity") != identity:
                 raise ConfigError(
                     "cannot resume: the run directory holds a run of a different experiment "
                     "(its config, mappings or the simulator code changed)",
                     file=str(self.path),
                     hint="use --force to start over, or --out for another directory",
                 )
-        elif self.path.exists() and any(self.path.iterdir()):
+        elif self.path.is_dir() and any(self.path.iterdir()):
             raise ConfigError(
                 "the directory exists and is not a kcf run directory",
                 file=str(self.path),
                 hint="choose another --out",
             )
-        self.seeds_dir.mkdir(parents=True, exist_ok=True)
-        self._write_snapshot(plan, identity)
+        try:
+            self.seeds_dir.mkdir(parents=True, exist_ok=True)
+            self._write_snapshot(plan, identity)
+        except OSError as err:
+            raise ConfigError(
+                f"cannot write the run directory: {err.strerror or err}", file=str(self.path)
+            ) from None
+
+    def _marker(self) -> dict[str, Any]:
+        """``run.json``; unreadable or not a kcf marker -> ConfigError (``--force`` starts over)."""
+        try:
+            marker = json.loads((self.path / "run.json").read_text(encoding="utf-8"))
+        except (OSError, ValueError) as err:
+            marker = err
+        if not isinstance(marker, dict):
+            raise ConfigError(
+                "run.json is unreadable or not a kcf run marker",
+                file=str(self.path / "run.json"),
+                hint="use --force to start over, or --out for another directory",
+            )
+        return marker
 
     def clear(self) -> None:
         """Delete this run's results (only the files kcf writes)."""
@@ -166,8 +173,11 @@ class RunDirectory:
 
     def _write_snapshot(self, plan: ExperimentPlan, identity: str) -> None:
         summary = plan_summary(plan)
-        config = plan.config.model_dump(mode="json")
-        write_text(self.path / "config.yaml", yaml.safe_dump(config, sort_keys=False))
+        config = yaml.safe_dump(plan.config.resolved_data(), sort_keys=False)
+        write_text(
+            self.path / "config.yaml",
+            "# kcf run snapshot: every value resolved; `kcf run` reads it\n" + config,
+        )
         write_json(self.path / "plan.json", summary)
         write_json(self.path / "mappings.json", [d["mapping"] for d in summary["directions"]])
         write_json(self.path / "versions.json", package_versions())
@@ -186,7 +196,11 @@ class RunDirectory:
                 agent_steps=result.agent_steps,
             )
 
-        write_atomic(self.seed_path(result.arm, result.seed), save, binary=True)
+        try:
+            atomic_write(self.seed_path(result.arm, result.seed), save, binary=True)
+        except OSError as err:
+            path = str(self.seed_path(result.arm, result.seed))
+            raise ConfigError(f"cannot write a seed result: {err.strerror or err}", file=path) from None
 
     def read_seed(self, arm: Arm, seed: int) -> SeedResult:
         path = self.seed_path(arm, seed)
@@ -201,8 +215,12 @@ class RunDirectory:
                     float(data["elapsed_s"]),
                     int(data["agent_steps"]),
                 )
-        except (OSError, KeyError, ValueError) as err:
-            raise ConfigError(f"cannot read a seed result: {err}", file=str(path)) from None
+        except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as err:
+            raise ConfigError(
+                f"cannot read a seed result: {err}",
+                file=str(path),
+                hint="delete this file and run again with --resume: that seed is recomputed identically",
+            ) from None
 
     def missing(self, seeds: Sequence[int]) -> list[tuple[Arm, int]]:
         return [(arm, seed) for seed in seeds for arm in ARMS if not self.has_seed(arm, seed)]
@@ -217,7 +235,7 @@ class RunDirectory:
                 hint="run again with --resume",
             )
         results = {arm: [self.read_seed(arm, seed) for seed in plan.seeds] for arm in ARMS}
-        write_atomic(self.path / "curves.csv", lambda file: file.write(curves_csv(plan.name, results)))
+        atomic_write(self.path / "curves.csv", lambda file: file.write(curves_csv(plan.name, results)))
         metrics = {plan.name: summarize(plan, results)}
         write_json(self.path / "metrics.json", metrics)
         return metrics

@@ -172,6 +172,27 @@ class ExperimentConfig(StrictModel):
     def source_game(self) -> GameConfig:
         return self.source.game or self.game
 
+    @property
+    def source_game_preset(self) -> str | None:
+        return self.source.game_preset if self.source.game is not None else self.game_preset
+
+    def resolved_data(self) -> dict[str, Any]:
+        """The experiment as YAML data with every inherited value written out: loading it gives the same
+        experiment (the run directory's ``config.yaml``)."""
+
+        def game(rules: GameConfig, preset: str | None) -> dict[str, Any]:
+            return {**({"preset": preset} if preset else {}), **rules.model_dump(mode="json")}
+
+        data = self.model_dump(mode="json", exclude={"game_preset", "source"})
+        data["game"] = game(self.game, self.game_preset)
+        source = self.source.model_dump(mode="json", exclude={"game_preset"})
+        source.update(
+            episodes=self.source_episodes,
+            learning=self.source_learning.model_dump(mode="json"),
+            game=game(self.source_game, self.source_game_preset),
+        )
+        return {**data, "source": source}
+
 
 @dataclass(frozen=True)
 class ExperimentFile:

@@ -23,7 +23,7 @@ import json
 import os
 import shutil
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -33,10 +33,13 @@ from numpy.typing import NDArray
 
 from kcf import __version__
 from kcf.errors import KnowledgeError
+from kcf.fileio import atomic_write, atomic_write_text
 from kcf.model import AgentType, TaskSpec
 
 SIMULATOR_MODULES = ("kcf.game", "kcf.kernel", "kcf.learner", "kcf.rng")
 """Modules whose source text enters :func:`code_fingerprint`."""
+
+_CORRUPT = "delete this entry's directory: the source task is then learned again"
 
 
 def content_key(description: Any) -> str:
@@ -97,11 +100,14 @@ class KnowledgeStore:
             meta = json.loads((path / "meta.json").read_text(encoding="utf-8"))
             steps = np.load(path / "steps.npy", allow_pickle=False)
         except (OSError, ValueError) as err:
-            raise KnowledgeError(f"corrupt knowledge entry: {err}", file=str(path)) from None
-        tables = tuple(
-            load_q_table(path / f"hunter-{position}.npz", agent=agent, task=task, grid_size=grid_size)
-            for position, agent in enumerate(hunters)
-        )
+            raise KnowledgeError(f"corrupt knowledge entry: {err}", file=str(path), hint=_CORRUPT) from None
+        try:
+            tables = tuple(
+                load_q_table(path / f"hunter-{position}.npz", agent=agent, task=task, grid_size=grid_size)
+                for position, agent in enumerate(hunters)
+            )
+        except KnowledgeError as err:
+            raise KnowledgeError(err.message, file=err.file, element=err.element, hint=_CORRUPT) from None
         return StoredKnowledge(key, path, tables, steps, meta)
 
     def put(
@@ -122,28 +128,43 @@ class KnowledgeStore:
         final = self.entry_path(key)
         if self.has(key):
             return final
-        final.parent.mkdir(parents=True, exist_ok=True)
-        staging = Path(tempfile.mkdtemp(prefix=f".tmp-{key[:12]}-", dir=final.parent))
+        try:
+            final.parent.mkdir(parents=True, exist_ok=True)
+            staging = Path(tempfile.mkdtemp(prefix=f".tmp-{key[:12]}-", dir=final.parent))
+        except OSError as err:
+            message = f"cannot write the knowledge store: {err.strerror or err}"
+            raise KnowledgeError(message, file=str(self.root)) from None
         try:
             for position, (agent, table) in enumerate(zip(hunters, q_tables, strict=True)):
                 meta = {"store_key": key, "hunter_position": position}
-                save_q_table(
-                    staging / f"hunter-{position}.npz",
-                    table,
-                    agent=agent,
-                    task=task,
-                    grid_size=grid_size,
-                    meta=meta,
-                )
-            np.save(staging / "steps.npy", np.asarray(steps, dtype=np.int64), allow_pickle=False)
+                path = staging / f"hunter-{position}.npz"
+                save_q_table(path, table, agent=agent, task=task, grid_size=grid_size, meta=meta)
+            curve = np.asarray(steps, dtype=np.int64)
+            atomic_write(staging / "steps.npy", lambda stream: np.save(stream, curve), binary=True)
             meta_text = json.dumps({"key": key, "kcf": __version__, **description, **(extra or {})}, indent=2)
-            (staging / "meta.json").write_text(meta_text, encoding="utf-8")
-            try:
-                os.replace(staging, final)
-            except OSError:  # another writer put the same key first: keep theirs
-                if not self.has(key):
-                    raise
+            atomic_write_text(staging / "meta.json", meta_text)  # last: has() looks for it
+            os.chmod(staging, 0o777 & ~_umask())  # mkdtemp makes it private; a store is shared
+            _rename_into_place(staging, final, self.has)
+        except OSError as err:
+            message = f"cannot write a knowledge entry: {err.strerror or err}"
+            raise KnowledgeError(message, file=str(final)) from None
         finally:
             if staging.exists():
                 shutil.rmtree(staging, ignore_errors=True)
         return final
+
+
+def _rename_into_place(staging: Path, final: Path, has: Callable[[str], bool]) -> None:
+    """Move a staged entry into place; when another writer put the same key first, keep theirs."""
+    try:
+        os.replace(staging, final)
+    except OSError:
+        if not has(final.name):
+            raise
+
+
+def _umask() -> int:
+    """The process umask (read by setting it and setting it back)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
