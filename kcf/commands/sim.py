@@ -29,7 +29,9 @@ BENCH_EPISODES = {
     "3v1_transfer": (600, 120),
 }
 REFERENCE_EPISODES = (30, 8)
-REPEATS = (3, 1)  # (full, quick): best of
+# Best of (full, quick) runs per scenario. One 0.3 s run of 2v1 on a shared machine reads 20-30 % low
+# whenever another process thrashes the cache; --quick keeps three of the cheap 2v1 runs (~3 s more).
+REPEATS = {"2v1": (3, 3), "2v1_transfer": (3, 3), "3v1": (3, 1), "3v1_transfer": (3, 1)}
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -134,7 +136,7 @@ def run_benchmark(quick: bool = False, game: GameConfig | None = None) -> dict[s
     source = None
     for name, episodes in BENCH_EPISODES.items():
         task, hunters = _scenario(kb, name, source)
-        for _ in range(REPEATS[pick]):
+        for _ in range(REPEATS.get(name, (3, 1))[pick]):
             result = learn(kb.task(task), hunters, prey, game, learning, episodes[pick], 0)
             if name not in figures or result.cpu_s < figures[name]["cpu_s"]:
                 figures[name] = {
