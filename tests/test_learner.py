@@ -168,8 +168,15 @@ def test_transfer_with_a_resolved_mapping(kb):
         HunterSetup(kb.agent("hunter2"), (TransferSource(source[0], chi),)),
         HunterSetup(kb.agent("hunter3")),
     ]
-    result = learn(kb.task("2v1"), hunters, kb.agent("prey"), CALIBRATED, LearningConfig(), 20, 0)
-    assert result.steps.shape == (20,)
+    result = learn(kb.task("2v1"), hunters, kb.agent("prey"), CALIBRATED, LearningConfig(), 100, 0)
+    # the resolved χ must act exactly like the brief's h1 -> h2 table written by hand (sim_specs.H1_TO_H2)
+    by_hand = [
+        HunterSetup(agent("hunter2"), (TransferSource(source[0], mapping("hunter1", "hunter2", H1_TO_H2)),)),
+        HunterSetup(agent("hunter3")),
+    ]
+    expected = learn(task(2), by_hand, agent("prey"), CALIBRATED, LearningConfig(), 100, 0)
+    np.testing.assert_array_equal(result.steps, expected.steps)
+    np.testing.assert_array_equal(result.q_tables[0], expected.q_tables[0])
 
 
 @pytest.mark.parametrize(
