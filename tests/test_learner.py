@@ -119,6 +119,24 @@ def test_a_3v1_mapping_onto_a_2v1_source_runs():
     assert result.steps.shape == (20,)
 
 
+def test_a_resolved_3v1_mapping_acts_like_the_briefs_state_combos(kb):
+    # χ_S 3v1 -> 2v1 by the brief: combos [[0, 1, 3], [0, 2, 3]], weights 1/2 each; χ_A h1 -> h1 identity
+    game = GameConfig.preset("calibrated", grid_size=4)
+    source = learn(task(2), pair(), agent("prey"), game, LearningConfig(), 100, 0).q_tables[0]
+    trio = ("hunter1", "hunter2", "hunter3")
+
+    def run(agents, the_task, chi):
+        hunters = [HunterSetup(agents[0], (TransferSource(source, chi),)), *map(HunterSetup, agents[1:])]
+        return learn(the_task, hunters, agent("prey"), game, LearningConfig(), 60, 2)
+
+    resolved_chi = kb.resolve("hunter1", "hunter1", "2v1", "3v1")
+    resolved = run([kb.agent(n) for n in trio], kb.task("3v1"), resolved_chi)
+    chi = mapping("hunter1", "hunter1", [[a] for a in range(5)], "2v1", "3v1", COMBOS_3V1_TO_2V1)
+    by_hand = run([agent(n) for n in trio], task(3), chi)
+    np.testing.assert_array_equal(resolved.steps, by_hand.steps)
+    np.testing.assert_array_equal(resolved.q_tables[0], by_hand.q_tables[0])
+
+
 @pytest.fixture(scope="module")
 def kb():
     from kcf.oitm import load_knowledge_base
