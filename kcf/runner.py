@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 from kcf.backends import Backend, BackendName, check_reachable, make_backend
 from kcf.config import GameConfig, LearningConfig
 from kcf.errors import ConfigError
-from kcf.experiment import Arm, ExperimentPlan, Team
+from kcf.experiment import ARMS, Arm, ExperimentPlan, Team
 from kcf.knowledge import KnowledgeStore, content_key
 from kcf.learner import HunterSetup, TransferSource, learn
 from kcf.rundir import RunDirectory, SeedResult
@@ -86,11 +86,23 @@ def execute(job: Job) -> Outcome:
 
 
 class Progress(Protocol):
-    """Told about the work as it goes (the CLI draws a rich progress bar)."""
+    """Told about the work as it goes (the CLI draws a rich progress bar).
 
-    def start(self, total_runs: int, total_episodes: int) -> None: ...
+    A seed is done when both arms of its condition are written (``seeds_done`` counts over conditions).
+    """
 
-    def advance(self, label: str, episodes: int) -> None: ...
+    def start(self, total_runs: int, total_episodes: int, total_seeds: int, seeds_done: int) -> None: ...
+
+    def advance(self, label: str, episodes: int, seeds_done: int) -> None: ...
+
+
+def _seeds_done(plans: Sequence[ExperimentPlan], run_dirs: Sequence[RunDirectory]) -> int:
+    """Seeds (over all conditions) whose two arms are both written."""
+    return sum(
+        all(run_dir.has_seed(arm, seed) for arm in ARMS)
+        for plan, run_dir in zip(plans, run_dirs, strict=True)
+        for seed in plan.seeds
+    )
 
 
 @dataclass
@@ -201,7 +213,8 @@ def run_plans(
         plans[number].config.episodes for waiting in schedule.waiting.values() for number, _ in waiting
     )
     if progress:
-        progress.start(total_runs, total_episodes)
+        total_seeds = sum(len(plan.seeds) for plan in plans)
+        progress.start(total_runs, total_episodes, total_seeds, _seeds_done(plans, run_dirs))
     running = {backend.submit(execute, job): job for job in schedule.jobs}
     by_name = {plan.name: run_dir for plan, run_dir in zip(plans, run_dirs, strict=True)}
     try:
@@ -225,7 +238,7 @@ def run_plans(
                     )
                     by_name[job.condition].write_seed(result)
                 if progress:
-                    progress.advance(job.label, job.episodes)
+                    progress.advance(job.label, job.episodes, _seeds_done(plans, run_dirs))
     finally:
         backend.close()
 

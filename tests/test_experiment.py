@@ -271,3 +271,67 @@ def test_knowledge_store_round_trip_is_atomic_and_first_writer_wins(tmp_path: Pa
     assert store.get(content_key({"other": 2}), hunters=hunters, task=task, grid_size=7) is None
     with pytest.raises(KcfError):  # the stored tables do not fit hunter3's 6 actions
         store.get(key, hunters=(kb.agent("hunter3"), kb.agent("hunter2")), task=task, grid_size=7)
+
+
+def test_ctrl_c_keeps_the_written_seeds_and_prints_the_command_that_continues(
+    tmp_path: Path, capsys, monkeypatch
+) -> None:
+    import shlex
+
+    from kcf import rundir
+
+    experiment = str(EXPERIMENT_DIR / "self_transfer.yaml")
+    budget = ["--seeds", "2", "--episodes", "30", "--source-episodes", "30", "--window", "5", "--jobs", "1"]
+    original, written = rundir.RunDirectory.write_seed, []
+
+    def interrupt_after_two(self, result):
+        if len(written) == 2:
+            raise KeyboardInterrupt  # what Ctrl-C raises in the main process
+        written.append(result)
+        original(self, result)
+
+    monkeypatch.setattr(rundir.RunDirectory, "write_seed", interrupt_after_two)
+    out = tmp_path / "run"
+    assert main(["run", experiment, *budget, "--out", str(out), "--quiet", "--no-report"]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted; 2 seed results are kept in" in err and "Traceback" not in err
+    assert len(list((out / "seeds").glob("*.npz"))) == 2 and not (out / "metrics.json").exists()
+    monkeypatch.setattr(rundir.RunDirectory, "write_seed", original)
+    command = shlex.split(err.split("continue with `")[1].split("`")[0])
+    assert command[:2] == ["kcf", "run"] and command[-1] == "--resume"
+    assert main([*command[1:], "--quiet", "--jobs", "1", "--no-report"]) == 0
+    whole = tmp_path / "whole"
+    assert main(["run", experiment, *budget, "--out", str(whole), "--quiet", "--no-report"]) == 0
+    assert curves(out) == curves(whole)
+
+
+def test_progress_counts_runs_episodes_and_finished_seeds(tmp_path: Path, kb) -> None:
+    class Recorder:
+        def __init__(self) -> None:
+            self.calls: list[tuple] = []
+
+        def start(self, total_runs, total_episodes, total_seeds, seeds_done) -> None:
+            self.calls.append(("start", total_runs, total_episodes, total_seeds, seeds_done))
+
+        def advance(self, label, episodes, seeds_done) -> None:
+            self.calls.append(("advance", label, episodes, seeds_done))
+
+    plan = plan_of(kb, EXPERIMENT_DIR / "self_transfer.yaml", seeds=2, episodes=20, source_episodes=30)
+    recorder = Recorder()
+    run_experiments([plan], [tmp_path / "run"], jobs=1, report=False, progress=recorder)
+    # 2 sources of 30 episodes + 2 seeds x 2 arms of 20 episodes = 6 runs, 140 episodes, 2 seeds
+    assert recorder.calls[0] == ("start", 6, 140, 2, 0)
+    advances = recorder.calls[1:]
+    assert len(advances) == 6 and sum(call[2] for call in advances) == 140
+    assert advances[-1][3] == 2 and [call[3] for call in advances] == sorted(call[3] for call in advances)
+    # resumed with one seed more: only that seed's runs remain, two seeds already done
+    more = plan_of(kb, EXPERIMENT_DIR / "self_transfer.yaml", seeds=3, episodes=20, source_episodes=30)
+    recorder = Recorder()
+    run_experiments([more], [tmp_path / "run"], jobs=1, report=False, progress=recorder, resume=True)
+    assert recorder.calls[0] == ("start", 3, 70, 3, 2) and recorder.calls[-1][3] == 3
+
+
+def test_a_bad_count_on_the_command_line_says_what_is_expected(capsys) -> None:
+    assert main(["run", "x.yaml", "--seeds", "abc"]) == 2
+    err = capsys.readouterr().err
+    assert "--seeds: expected a whole number, got 'abc'" in err and "_positive" not in err

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shlex
 import sys
 import time
 from pathlib import Path
@@ -21,6 +22,8 @@ from kcf.errors import ConfigError, ExitStatus
 from kcf.paths import EXPERIMENT_DIR
 
 PAPER_EXPERIMENTS = ("self_transfer", "different_action_space", "different_state_space", "heterogeneous")
+INTERRUPTED = 130
+"""Exit status after Ctrl-C (128 + SIGINT, as shells report it; the same as kcf.cli's)."""
 QUICK = {"seeds": 2, "episodes": 300, "source_episodes": 1000, "window": 50}
 
 
@@ -33,6 +36,7 @@ class RichProgress:
         self._task: Any = None
         self._runs = 0
         self._total_runs = 0
+        self._total_seeds = 0
 
     def __enter__(self) -> RichProgress:
         return self
@@ -41,7 +45,7 @@ class RichProgress:
         if self._progress is not None:
             self._progress.stop()
 
-    def start(self, total_runs: int, total_episodes: int) -> None:
+    def start(self, total_runs: int, total_episodes: int, total_seeds: int, seeds_done: int) -> None:
         if not self.enabled or total_runs == 0:
             return
         from rich.console import Console
@@ -54,34 +58,54 @@ class RichProgress:
             TimeRemainingColumn,
         )
 
-        self._total_runs = total_runs
+        self._total_runs, self._total_seeds = total_runs, total_seeds
         self._progress = Progress(
             TextColumn("{task.description}"),
             BarColumn(bar_width=24),
             MofNCompleteColumn(),
-            TextColumn("episodes"),
-            TextColumn("[dim]{task.fields[runs]}"),
+            TextColumn("episodes, [bold]{task.fields[seeds]}[/], [dim]{task.fields[runs]}"),
             TimeElapsedColumn(),
-            TextColumn("left"),
+            TextColumn("elapsed,"),
             TimeRemainingColumn(),
+            TextColumn("left"),
             console=Console(stderr=True),
         )
         self._progress.start()
-        self._task = self._progress.add_task("learning", total=total_episodes, runs=f"runs 0/{total_runs}")
+        self._task = self._progress.add_task(
+            "learning", total=total_episodes, runs=self._runs_text(), seeds=self._seeds_text(seeds_done)
+        )
 
-    def advance(self, label: str, episodes: int) -> None:
+    def _runs_text(self) -> str:
+        return f"runs {self._runs}/{self._total_runs}"
+
+    def _seeds_text(self, seeds_done: int) -> str:
+        return f"seeds {seeds_done}/{self._total_seeds}"
+
+    def advance(self, label: str, episodes: int, seeds_done: int) -> None:
         if self._progress is None:
             return
         self._runs += 1
-        runs = f"runs {self._runs}/{self._total_runs}"
-        self._progress.update(self._task, advance=episodes, runs=runs)
+        seeds = self._seeds_text(seeds_done)
+        self._progress.update(self._task, advance=episodes, runs=self._runs_text(), seeds=seeds)
 
 
 def _positive(text: str) -> int:
-    value = int(text)
+    """An argparse type: a whole number >= 1 (its name is not what argparse shows the user)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
     return value
+
+
+def available_cores() -> int:
+    """The cores this process may use (its CPU affinity: a container or batch-job limit), at least 1."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # not on Linux
+        return os.cpu_count() or 1
 
 
 def _add_execution(parser: argparse.ArgumentParser) -> None:
@@ -93,7 +117,7 @@ def _add_execution(parser: argparse.ArgumentParser) -> None:
         "--source-episodes", type=_positive, help="source-task episodes (default: the file's)"
     )
     parser.add_argument(
-        "--jobs", type=_positive, default=os.cpu_count() or 1, help="parallel runs (default: cores)"
+        "--jobs", type=_positive, default=available_cores(), help="parallel runs (default: usable cores)"
     )
     parser.add_argument("--backend", choices=("local", "ray"), default="local", help="where runs execute")
     parser.add_argument("--address", help="Ray cluster address (default: a local instance on 127.0.0.1)")
@@ -141,24 +165,53 @@ def register(subparsers: Any) -> None:
     reproduce.set_defaults(handler=reproduce_command)
 
 
-def _execute(loaded: list[Any], run_paths: list[Path], args: argparse.Namespace, report: bool) -> list[Path]:
+def _execute(
+    loaded: list[Any], run_paths: list[Path], args: argparse.Namespace, report: bool
+) -> list[Path] | None:
+    """Run the experiments; None when interrupted (Ctrl-C), after saying how to continue."""
     from kcf.experiment import load_plans
     from kcf.runner import run_experiments
 
     plans = load_plans(loaded)
-    with RichProgress(enabled=not args.quiet and sys.stderr.isatty()) as progress:
-        return run_experiments(
-            plans,
-            run_paths,
-            knowledge_root=args.knowledge,
-            backend=args.backend,
-            jobs=args.jobs,
-            address=args.address,
-            resume=args.resume,
-            force=args.force,
-            progress=progress,
-            report=report,
-        )
+    try:
+        with RichProgress(enabled=not args.quiet and sys.stderr.isatty()) as progress:
+            return run_experiments(
+                plans,
+                run_paths,
+                knowledge_root=args.knowledge,
+                backend=args.backend,
+                jobs=args.jobs,
+                address=args.address,
+                resume=args.resume,
+                force=args.force,
+                progress=progress,
+                report=report,
+            )
+    except KeyboardInterrupt:
+        kept = sum(len(list((path / "seeds").glob("*.npz"))) for path in run_paths)
+        where = run_paths[0] if len(run_paths) == 1 else run_paths[0].parent
+        print(f"kcf {args.command}: interrupted; {kept} seed results are kept in {where}", file=sys.stderr)
+        print(f"  hint: continue with `{resume_command(args, where)}`", file=sys.stderr)
+        return None
+
+
+def resume_command(args: argparse.Namespace, out: Path) -> str:
+    """The command line that continues an interrupted ``kcf run`` / ``kcf reproduce`` into ``out``.
+
+    >>> ns = argparse.Namespace(command="run", file=Path("e.yaml"), seeds=3, episodes=None, window=None,
+    ...                         source_episodes=None, knowledge=None, quick=False)
+    >>> resume_command(ns, Path("runs/e"))
+    'kcf run e.yaml --out runs/e --seeds 3 --resume'
+    """
+    if args.command == "run":
+        words = ["kcf", "run", str(args.file), "--out", str(out)]
+    else:
+        words = ["kcf", "reproduce", *(["--quick"] if args.quick else []), "--preset", args.preset]
+        words += ["--out", str(out)]
+    for option in ("seeds", "episodes", "source_episodes", "window", "knowledge"):
+        if getattr(args, option, None) is not None:
+            words += [f"--{option.replace('_', '-')}", str(getattr(args, option))]
+    return shlex.join([*words, "--resume"])
 
 
 def _overridden(path: Path, args: argparse.Namespace, **extra: Any) -> Any:
@@ -174,7 +227,7 @@ def _overridden(path: Path, args: argparse.Namespace, **extra: Any) -> Any:
     )
 
 
-def run_command(args: argparse.Namespace) -> ExitStatus:
+def run_command(args: argparse.Namespace) -> ExitStatus | int:
     """``kcf run FILE``: validate, plan, then learn (or with --dry-run, print the plan)."""
     from kcf.experiment import format_plan, load_plans
 
@@ -186,7 +239,10 @@ def run_command(args: argparse.Namespace) -> ExitStatus:
         return ExitStatus.OK
     out = args.out or Path("runs") / loaded.config.name
     started = time.perf_counter()
-    (path,) = _execute([loaded], [out], args, report=not args.no_report)
+    done = _execute([loaded], [out], args, report=not args.no_report)
+    if done is None:
+        return INTERRUPTED
+    (path,) = done
     print(f"{loaded.config.name}: done in {time.perf_counter() - started:.1f} s; results in {path}")
     _print_metrics(path)
     return ExitStatus.OK
@@ -210,7 +266,7 @@ def report_command(args: argparse.Namespace) -> ExitStatus:
     return ExitStatus.OK
 
 
-def reproduce_command(args: argparse.Namespace) -> ExitStatus:
+def reproduce_command(args: argparse.Namespace) -> ExitStatus | int:
     """``kcf reproduce``: the four conditions of Table I sharing their source runs, then the report."""
     from kcf.report import write_report
 
@@ -227,6 +283,8 @@ def reproduce_command(args: argparse.Namespace) -> ExitStatus:
     root = args.out or Path("runs") / f"reproduce-{args.preset}{'-quick' if args.quick else ''}"
     started = time.perf_counter()
     paths = _execute(loaded, [root / item.config.name for item in loaded], args, report=True)
+    if paths is None:
+        return INTERRUPTED
     written = write_report(paths, root)
     print(
         f"reproduce ({args.preset}{', quick' if args.quick else ''}): {time.perf_counter() - started:.1f} s; "
