@@ -367,3 +367,13 @@ def test_a_step_cap_of_one():
     np.testing.assert_array_equal(result.steps, np.ones(25))
     assert result.capped == 25 and result.agent_steps == 50
     assert not any(table.any() for table in result.q_tables)
+
+
+def test_kcf_simulate_text_output(capsys):
+    from kcf.cli import main
+
+    assert main(["simulate", "--episodes", "0"]) == 0
+    assert "no episodes run" in capsys.readouterr().out
+    assert main(["simulate", "--episodes", "3", "--preset", "calibrated", "--grid-size", "4"]) == 0
+    out = capsys.readouterr().out
+    assert "2v1 hunter1 hunter2: 3 episodes, seed 0" in out and "mean steps first 100: " in out

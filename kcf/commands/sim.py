@@ -107,7 +107,10 @@ def simulate_command(args: argparse.Namespace) -> ExitStatus:
     else:
         first, last = summary["mean_steps_first_100"], summary["mean_steps_last_100"]
         print(f"{args.task} {' '.join(args.hunters)}: {args.episodes} episodes, seed {args.seed}")
-        print(f"  mean steps first 100: {first}, last 100: {last}")
+        if result.steps.size:
+            print(f"  mean steps first 100: {first:.1f}, last 100: {last:.1f}")
+        else:
+            print("  no episodes run")
         print(f"  capped episodes: {result.capped}; {result.agent_steps_per_s / 1e6:.2f} M agent-steps/s")
         for path in summary["saved"]:
             print(f"  saved {path}")
