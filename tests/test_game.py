@@ -309,6 +309,8 @@ def test_render_draws_the_grid_front_row_on_top():
         ({"hunters": ("hunter1",)}, "has 2 hunters, got 1"),
         ({"start_positions": {"2v1": [(0, 0), (0, 0), (3, 3)]}}, "share a start cell"),
         ({"start_positions": {"2v1": [(0, 0), (9, 0), (3, 3)]}}, "outside the 7x7 grid"),
+        ({"start_positions": {"2v1": [(0, 0), (6, 0), (3, -1)]}}, r"start cell \(3, -1\) is outside"),
+        ({"grid_size": 3, "start_positions": {"2v1": [(0, 0), (2, 0), (3, 3)]}}, "outside the 3x3 grid"),
         ({"start_positions": {"2v1": [(0, 0), (3, 3)]}}, "2 start cells for 3 agents"),
     ],
 )
