@@ -17,7 +17,7 @@ import html
 import json
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -68,9 +68,35 @@ class RunData:
     def paper_row(self) -> str | None:
         return self.metrics.get("paper_row")
 
+    tag: str = ""
+    """Set when several runs of one condition are reported together (their directories' parent)."""
+
     @property
     def title(self) -> str:
-        return PAPER_TITLES.get(self.paper_row or "", self.name)
+        title = PAPER_TITLES.get(self.paper_row or "", self.name)
+        return f"{title} [{self.tag}]" if self.tag else title
+
+    @property
+    def figure_name(self) -> str:
+        return f"{self.name}-{self.tag}" if self.tag else self.name
+
+
+def tag_repeated_conditions(runs: Sequence[RunData]) -> list[RunData]:
+    """Runs of the same condition (e.g. two presets) get distinct titles and figure files.
+
+    The tag is the run directory's parent name (``reproduce-text``), or its position when that repeats too.
+    """
+    names = [run.name for run in runs]
+    tagged = []
+    for number, run in enumerate(runs):
+        if names.count(run.name) == 1:
+            tagged.append(run)
+            continue
+        parents = [other.path.resolve().parent.name for other in runs if other.name == run.name]
+        parent = run.path.resolve().parent.name
+        tag = parent if parents.count(parent) == 1 and parent else str(number + 1)
+        tagged.append(replace(run, tag="".join(c if c.isalnum() or c in "._-" else "_" for c in tag)))
+    return tagged
 
 
 def expand_run_dirs(paths: Sequence[str | Path]) -> list[Path]:
@@ -262,7 +288,7 @@ def write_figures(runs: Sequence[RunData], out: Path) -> list[Path]:
             run.title, curves, smooth=run.metrics["window"], confidence=run.metrics["confidence"]
         )
         panels.append(panel)
-        paths.append(save_panel(out / "figures" / f"{run.name}.png", panel))
+        paths.append(save_panel(out / "figures" / f"{run.figure_name}.png", panel))
     paths.append(save_overview(out / "figures" / "overview.png", panels))
     return paths
 
@@ -272,7 +298,8 @@ def write_report(run_dirs: Sequence[str | Path], out: str | Path | None = None) 
 
     ``out`` defaults to the run directory (one) or their common parent (several). Returns the paths written.
     """
-    runs = paper_order([load_run(path) for path in expand_run_dirs(run_dirs)])
+    unique = list(dict.fromkeys(path.resolve() for path in expand_run_dirs(run_dirs)))  # each run once
+    runs = tag_repeated_conditions(paper_order([load_run(path) for path in unique]))
     if out is None:
         parents = {run.path.resolve().parent for run in runs}
         out = runs[0].path if len(runs) == 1 else (parents.pop() if len(parents) == 1 else Path.cwd())

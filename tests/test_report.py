@@ -122,7 +122,35 @@ def test_reproduce_runs_the_four_conditions_with_the_preset_and_writes_the_compa
         import yaml
 
         config = yaml.safe_load((tmp_path / name / "config.yaml").read_text())
-        assert config["game_preset"] == "text" and config["game"]["prey_policy"] == "flee"
+        assert config["game"]["preset"] == "text" and config["game"]["prey_policy"] == "flee"
+        assert config["source"]["game"]["preset"] == "text"
     # one source learning per seed, shared by the four conditions
     assert len(list((tmp_path / "knowledge").glob("*/*/meta.json"))) == 1
     assert (tmp_path / "figures" / "overview.png").is_file()
+
+
+def test_two_runs_of_one_condition_keep_their_own_rows_and_figures(runs: Path, tmp_path: Path) -> None:
+    import shutil
+
+    # e.g. the same condition under two presets: runs/reproduce-text/self_transfer, .../calibrated/...
+    for preset in ("text", "calibrated"):
+        shutil.copytree(runs / "self_transfer", tmp_path / f"reproduce-{preset}" / "self_transfer")
+    pair = [
+        tmp_path / "reproduce-text" / "self_transfer",
+        tmp_path / "reproduce-calibrated" / "self_transfer",
+    ]
+    written = write_report(pair, tmp_path / "out")
+    text = (tmp_path / "out" / "report.md").read_text()
+    assert "| Self-transfer [reproduce-text] |" in text and "| Self-transfer [reproduce-calibrated] |" in text
+    figures = sorted(p.name for p in written if p.suffix == ".png")
+    assert figures == [
+        "overview.png",
+        "self_transfer-reproduce-calibrated.png",
+        "self_transfer-reproduce-text.png",
+    ]
+
+
+def test_a_run_named_twice_is_reported_once(runs: Path, tmp_path: Path) -> None:
+    write_report([runs / "self_transfer", runs / "self_transfer"], tmp_path)
+    text = (tmp_path / "report.md").read_text()
+    assert text.count("| Self-transfer |") == 4  # once in each of the four tables
