@@ -57,8 +57,19 @@ def smoothed_band(
     return np.exp(centre), np.exp(centre - half), np.exp(centre + half)
 
 
+def seed_range(curves: NDArray[np.int64], smooth: int) -> tuple[float, float]:
+    """Lowest and highest per-seed moving average (the steps axis shows this range, not the band's)."""
+    averaged = np.stack([moving_average(row, smooth) for row in np.atleast_2d(curves)])
+    return float(np.maximum(averaged.min(), 1.0)), float(np.maximum(averaged.max(), 1.0))
+
+
 def draw_panel(axes: Axes, panel: CurvePanel, *, legend: bool = True) -> None:
-    """Draw one condition's two arms into ``axes``."""
+    """Draw one condition's two arms into ``axes``.
+
+    The steps axis spans the per-seed moving averages (with a margin): with few seeds the t band is very
+    wide (t = 12.7 for two seeds) and would otherwise squash the curves into a thin line.
+    """
+    ranges = []
     for arm in ("without_transfer", "with_transfer"):
         if arm not in panel.curves:
             continue
@@ -69,7 +80,10 @@ def draw_panel(axes: Axes, panel: CurvePanel, *, legend: bool = True) -> None:
         style = ARM_STYLE[arm]
         axes.plot(episodes, mean, color=style["color"], linewidth=1.2, label=style["label"])
         axes.fill_between(episodes, low, high, color=style["color"], alpha=0.2, linewidth=0)
+        ranges.append(seed_range(curves, smooth))
     axes.set_yscale("log")
+    if ranges:
+        axes.set_ylim(min(low for low, _ in ranges) / 1.5, max(high for _, high in ranges) * 1.5)
     axes.set_xlabel("episode")
     axes.set_ylabel("steps per episode")
     axes.set_title(panel.title, fontsize=10)

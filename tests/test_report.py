@@ -154,3 +154,17 @@ def test_a_run_named_twice_is_reported_once(runs: Path, tmp_path: Path) -> None:
     write_report([runs / "self_transfer", runs / "self_transfer"], tmp_path)
     text = (tmp_path / "report.md").read_text()
     assert text.count("| Self-transfer |") == 4  # once in each of the four tables
+
+
+def test_the_steps_axis_spans_the_seeds_not_a_two_seed_band() -> None:
+    import matplotlib.pyplot as plt
+
+    from kcf.plots import CurvePanel, draw_panel
+
+    # Two seeds 10x apart: the 95% t band (t = 12.7) reaches far below 1 step and far above 1000.
+    curves = {arm: np.array([[20] * 50, [200] * 50]) for arm in ("with_transfer", "without_transfer")}
+    figure, axes = plt.subplots()
+    draw_panel(axes, CurvePanel("two seeds", curves, smooth=10))
+    low, high = axes.get_ylim()
+    plt.close(figure)
+    assert low == pytest.approx(20 / 1.5) and high == pytest.approx(200 * 1.5)
