@@ -14,7 +14,7 @@ episodes: 10000
 seeds: 20
 window: 100
 game:
-  preset: calibrated
+  preset: closest-levels   # the rule set closest to the paper's levels (docs/calibration.md); or calibrated, text
 reasoner: owlrl
 ontology: ../ontologies
 allow_gaps: false

@@ -155,8 +155,8 @@ def register(subparsers: Any) -> None:
     reproduce.add_argument(
         "--preset",
         choices=sorted(GAME_PRESETS),
-        default="calibrated",
-        help="game rules (default: calibrated)",
+        default="closest-levels",
+        help="game rules: a preset of kcf.config.GAME_PRESETS (default: closest-levels)",
     )
     reproduce.add_argument(
         "--out", type=Path, help="root directory (default: runs/reproduce-<preset>[-quick])"
