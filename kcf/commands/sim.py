@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from kcf.config import GameConfig, LearningConfig, validate_model
+from kcf.config import GAME_PRESETS, GameConfig, LearningConfig, validate_model
 from kcf.errors import ExitStatus
 
 # Episodes per scenario: (full, quick). A 2v1 run of the paper's length (10 000 episodes) takes about a
@@ -44,7 +44,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     sim.add_argument("--prey", default="prey", help="prey agent type (default prey)")
     sim.add_argument("--episodes", type=int, default=1000, help="number of episodes (default 1000)")
     sim.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    sim.add_argument("--preset", default=None, help="game preset: text or calibrated (default: GameConfig())")
+    sim.add_argument(
+        "--preset", default=None, choices=sorted(GAME_PRESETS), help="game preset (default: GameConfig())"
+    )
     sim.add_argument("--grid-size", type=int, default=None, help="override the grid size N")
     sim.add_argument("--save", type=Path, default=None, help="directory to write the learned Q-tables to")
     sim.add_argument("--json", action="store_true", help="print JSON")
@@ -53,7 +55,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     bench = subparsers.add_parser("bench", help="benchmark the compiled learner against the pure-Python one")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
     bench.add_argument("--quick", action="store_true", help="small budgets: the whole run takes < 30 s")
-    bench.add_argument("--preset", default=None, help="game preset to measure (default: GameConfig())")
+    bench.add_argument(
+        "--preset",
+        default=None,
+        choices=sorted(GAME_PRESETS),
+        help="game preset to measure (default: GameConfig())",
+    )
     bench.set_defaults(handler=bench_command)
 
 
