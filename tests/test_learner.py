@@ -279,7 +279,7 @@ def test_tables_too_large_for_the_machine():
     [
         (["--grid-size", "1"], "grid_size: Input should be greater than or equal to 2"),
         (["--grid-size", "100", "--preset", "text"], "grid_size: Input should be less than or equal to 64"),
-        (["--preset", "fastest"], "unknown game preset 'fastest'"),
+        (["--preset", "fastest"], "invalid choice: 'fastest'"),
         (["--task", "3v1"], "task 3v1 has 3 hunters, got 2"),
     ],
 )
