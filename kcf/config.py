@@ -17,6 +17,7 @@ kcf.errors.ConfigError: tau: Input should be less than 1
 from __future__ import annotations
 
 import difflib
+from collections.abc import Iterable
 from collections.abc import Mapping as AnyMapping
 from typing import Any, Literal, TypeVar
 
@@ -140,6 +141,27 @@ class LearningConfig(StrictModel):
     """Weight τ of the transferred knowledge in eq. 8, 0 < τ < 1."""
     aggregation: Literal["mean", "max"] = "mean"
     """How several matched source actions / state slots are combined into one transferred value."""
+
+
+def check_names(game: GameConfig, agent_names: Iterable[str], task_names: Iterable[str]) -> None:
+    """Refuse a ``sight`` key that is no agent type and a ``start_positions`` key that is no task.
+
+    Such keys would otherwise be ignored silently (a misspelled ``hunter3`` keeps the ontology's sight).
+
+    >>> check_names(GameConfig(sight={"huntr3": {"radius": 2}}), ["hunter1", "hunter3"], ["2v1"])
+    Traceback (most recent call last):
+    ...
+    kcf.errors.ConfigError: game.sight.huntr3: unknown agent type; did you mean 'hunter3'?
+    """
+    for key, known, kind in (
+        ("sight", sorted(agent_names), "agent type"),
+        ("start_positions", sorted(task_names), "task"),
+    ):
+        for name in getattr(game, key):
+            if name not in known:
+                near = difflib.get_close_matches(name, known, n=1)
+                hint = f"did you mean {near[0]!r}?" if near else f"known: {', '.join(known)}"
+                raise ConfigError(f"unknown {kind}; {hint}", element=f"game.{key}.{name}")
 
 
 def default_start_positions(task: str, n_hunters: int, n_prey: int, grid_size: int) -> list[tuple[int, int]]:

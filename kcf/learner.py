@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from kcf.config import GameConfig, LearningConfig
+from kcf.config import GameConfig, LearningConfig, check_names
 from kcf.errors import ConfigError, KnowledgeError, MappingError
 from kcf.game import Rules, build_rules
 from kcf.model import AgentType, Mapping, TaskSpec
@@ -381,6 +381,7 @@ def simulate(
         from kcf.oitm import load_knowledge_base
 
         kb = load_knowledge_base()
+    check_names(game or GameConfig(), kb.agent_types, kb.tasks)
     setups = [HunterSetup(kb.agent(name)) for name in hunters]
     return learn(
         kb.task(task),

@@ -377,3 +377,15 @@ def test_kcf_simulate_text_output(capsys):
     assert main(["simulate", "--episodes", "3", "--preset", "calibrated", "--grid-size", "4"]) == 0
     out = capsys.readouterr().out
     assert "2v1 hunter1 hunter2: 3 episodes, seed 0" in out and "mean steps first 100: " in out
+
+
+def test_simulate_refuses_a_misspelled_agent_in_sight_and_an_unknown_task_in_start_positions():
+    """A sight override for "huntr3" would be ignored silently: an error names the key and the near match."""
+    from kcf.config import GameConfig
+    from kcf.errors import ConfigError
+
+    expected = r"game\.sight\.huntr3: unknown agent type; did you mean 'hunter3'\?"
+    with pytest.raises(ConfigError, match=expected):
+        simulate(episodes=1, game=GameConfig(sight={"huntr3": {"radius": 2}}))
+    with pytest.raises(ConfigError, match=r"game\.start_positions\.2vs1: unknown task"):
+        simulate(episodes=1, game=GameConfig(start_positions={"2vs1": [(0, 0), (6, 0), (3, 3)]}))
