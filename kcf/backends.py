@@ -32,7 +32,7 @@ class Backend(Protocol):
 
     def result(self, handle: Any) -> Any: ...
 
-    def close(self) -> None: ...
+    def close(self, abort: bool = False) -> None: ...
 
 
 class SerialBackend:
@@ -58,7 +58,7 @@ class SerialBackend:
     def result(self, handle: int) -> Any:
         return self._results.pop(handle)
 
-    def close(self) -> None:
+    def close(self, abort: bool = False) -> None:
         self._jobs.clear()
 
 
@@ -78,8 +78,17 @@ class LocalBackend:
     def result(self, handle: Future[Any]) -> Any:
         return handle.result()
 
-    def close(self) -> None:
-        self._pool.shutdown(wait=True, cancel_futures=True)
+    def close(self, abort: bool = False) -> None:
+        """Shut the pool down; ``abort`` (Ctrl-C, SIGTERM) stops the running jobs instead of waiting."""
+        if not abort:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            return
+        workers = list((getattr(self._pool, "_processes", None) or {}).values())
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        for worker in workers:
+            worker.kill()  # they hold nothing: results are written by the main process
+        for worker in workers:
+            worker.join(timeout=10)
 
 
 class RayBackend:
@@ -116,8 +125,8 @@ class RayBackend:
     def result(self, handle: Any) -> Any:
         return self._ray.get(handle)
 
-    def close(self) -> None:
-        if self._owned:
+    def close(self, abort: bool = False) -> None:
+        if self._owned:  # a private instance: its shutdown stops the running tasks too
             self._ray.shutdown()
 
 

@@ -239,8 +239,10 @@ def run_plans(
                     by_name[job.condition].write_seed(result)
                 if progress:
                     progress.advance(job.label, job.episodes, _seeds_done(plans, run_dirs))
-    finally:
-        backend.close()
+    except BaseException:  # Ctrl-C, SIGTERM or a failed job: stop the workers, keep what is written
+        backend.close(abort=True)
+        raise
+    backend.close()
 
 
 def _source_done(

@@ -335,3 +335,36 @@ def test_a_bad_count_on_the_command_line_says_what_is_expected(capsys) -> None:
     assert main(["run", "x.yaml", "--seeds", "abc"]) == 2
     err = capsys.readouterr().err
     assert "--seeds: expected a whole number, got 'abc'" in err and "_positive" not in err
+
+
+def test_sigterm_stops_the_worker_pool_and_keeps_the_written_seeds(tmp_path: Path) -> None:
+    import contextlib
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "run"
+    budget = ["--seeds", "3", "--episodes", "3000", "--source-episodes", "500", "--jobs", "2", "--quiet"]
+    experiment = str(EXPERIMENT_DIR / "different_state_space.yaml")
+    command = [sys.executable, "-c", "from kcf.cli import run; run()", "run", experiment, *budget]
+    process = subprocess.Popen([*command, "--out", str(out)], stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not list((out / "seeds").glob("*.npz")) and process.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    children = Path(f"/proc/{process.pid}/task/{process.pid}/children").read_text().split()
+    assert process.poll() is None and children, "the run ended before it could be stopped"
+    process.send_signal(signal.SIGTERM)  # what `kill` and batch schedulers send
+    try:
+        _, err = process.communicate(timeout=30)
+        time.sleep(0.5)
+        alive = [pid for pid in children if Path(f"/proc/{pid}").exists()]
+    finally:  # never leave this test's processes behind, whatever happened
+        process.kill()
+        for pid in children:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(int(pid), signal.SIGKILL)
+    assert process.returncode == 130 and "interrupted" in err and "--resume" in err, err
+    assert not alive, f"worker processes left running: {alive}"  # Python's default left them hanging
+    assert list((out / "seeds").glob("*.npz")) and not list(out.rglob(".*.tmp"))

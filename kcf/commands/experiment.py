@@ -10,10 +10,13 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import shlex
+import signal
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -174,7 +177,10 @@ def _execute(
 
     plans = load_plans(loaded)
     try:
-        with RichProgress(enabled=not args.quiet and sys.stderr.isatty()) as progress:
+        with (
+            RichProgress(enabled=not args.quiet and sys.stderr.isatty()) as progress,
+            _terminate_as_interrupt(),
+        ):
             return run_experiments(
                 plans,
                 run_paths,
@@ -193,6 +199,27 @@ def _execute(
         print(f"kcf {args.command}: interrupted; {kept} seed results are kept in {where}", file=sys.stderr)
         print(f"  hint: continue with `{resume_command(args, where)}`", file=sys.stderr)
         return None
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt() -> Iterator[None]:
+    """Handle SIGTERM (``kill``, a batch scheduler's stop) like Ctrl-C: the worker pool is shut down.
+
+    Python's default for SIGTERM ends the main process at once and leaves the pool's workers hanging.
+    """
+
+    def interrupt(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    try:
+        previous = signal.signal(signal.SIGTERM, interrupt)
+    except ValueError:  # not the main thread: leave signals alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def resume_command(args: argparse.Namespace, out: Path) -> str:
