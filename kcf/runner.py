@@ -227,22 +227,19 @@ def run_plans(
                         follow = _target_job(plans[number], seed, "with_transfer", outcome.q_tables)
                         running[backend.submit(execute, follow)] = follow
                 else:
-                    result = SeedResult(
-                        job.arm,
-                        job.seed,
-                        job.run_seed,
-                        outcome.steps,
-                        outcome.capped,
-                        outcome.elapsed_s,
-                        outcome.agent_steps,
-                    )
-                    by_name[job.condition].write_seed(result)
+                    by_name[job.condition].write_seed(_seed_result(job, outcome))
                 if progress:
                     progress.advance(job.label, job.episodes, _seeds_done(plans, run_dirs))
     except BaseException:  # Ctrl-C, SIGTERM or a failed job: stop the workers, keep what is written
         backend.close(abort=True)
         raise
     backend.close()
+
+
+def _seed_result(job: TargetJob, outcome: Outcome) -> SeedResult:
+    return SeedResult(
+        job.arm, job.seed, job.run_seed, outcome.steps, outcome.capped, outcome.elapsed_s, outcome.agent_steps
+    )
 
 
 def _source_done(
