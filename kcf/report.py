@@ -125,10 +125,43 @@ def load_run(path: Path) -> RunData:
             file=str(path),
             hint="finish it with `kcf run FILE --resume --out RUN_DIR`",
         )
-    metrics = json.loads(metrics_path.read_text(encoding="utf-8"))
-    config = yaml.safe_load((path / "config.yaml").read_text(encoding="utf-8"))
-    name = next(iter(metrics))
-    return RunData(path, name, metrics[name], config)
+    rewrite = "rewrite them with `kcf run EXPERIMENT.yaml --resume --out RUN_DIR` (or RUN_DIR/config.yaml)"
+    try:
+        metrics = json.loads(metrics_path.read_text(encoding="utf-8"))
+        config = yaml.safe_load((path / "config.yaml").read_text(encoding="utf-8"))
+    except (OSError, ValueError, yaml.YAMLError) as err:
+        raise ConfigError(f"cannot read the run's results: {err}", file=str(path), hint=rewrite) from None
+    entry = next(iter(metrics.values()), None) if isinstance(metrics, dict) else None
+    if not isinstance(config, dict) or not isinstance(entry, dict) or not REPORTED_KEYS <= set(entry):
+        message = "metrics.json or config.yaml is not what kcf run writes"
+        raise ConfigError(message, file=str(path), hint=rewrite)
+    return RunData(path, next(iter(metrics)), entry, config)
+
+
+REPORTED_KEYS = frozenset(
+    {
+        "JS",
+        "RJS",
+        "DCS",
+        "RDCS",
+        "early_with",
+        "early_without",
+        "asymptotic_with",
+        "asymptotic_without",
+        "total_steps_ratio",
+        "time_to_threshold_with",
+        "time_to_threshold_without",
+        "pooled",
+        "capped",
+        "threshold_steps",
+        "seeds",
+        "episodes",
+        "window",
+        "confidence",
+        "step_cap",
+    }
+)
+"""The metrics.json keys the report reads."""
 
 
 def paper_order(runs: Sequence[RunData]) -> list[RunData]:

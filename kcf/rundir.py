@@ -204,6 +204,9 @@ class RunDirectory:
 
     def read_seed(self, arm: Arm, seed: int) -> SeedResult:
         path = self.seed_path(arm, seed)
+        if not path.is_file():
+            message = f"the {arm} result of seed {seed} is missing"
+            raise ConfigError(message, file=str(self.path), hint="finish the run with --resume")
         try:
             with np.load(path, allow_pickle=False) as data:
                 return SeedResult(

@@ -168,3 +168,26 @@ def test_the_steps_axis_spans_the_seeds_not_a_two_seed_band() -> None:
     low, high = axes.get_ylim()
     plt.close(figure)
     assert low == pytest.approx(20 / 1.5) and high == pytest.approx(200 * 1.5)
+
+
+@pytest.mark.parametrize(
+    ("damage", "expected"),
+    [
+        (lambda run: (run / "metrics.json").write_text("{broken"), "cannot read the run's results"),
+        (lambda run: (run / "config.yaml").unlink(), "cannot read the run's results"),
+        (lambda run: (run / "metrics.json").write_text('{"x": {}}'), "not what kcf run writes"),
+        (
+            lambda run: (run / "seeds" / "with_transfer-1.npz").unlink(),
+            "with_transfer result of seed 1 is missing",
+        ),
+    ],
+)
+def test_a_damaged_run_directory_is_a_clear_error(runs: Path, tmp_path: Path, damage, expected) -> None:
+    import shutil
+
+    run = tmp_path / "self_transfer"
+    shutil.copytree(runs / "self_transfer", run)
+    damage(run)
+    with pytest.raises(ConfigError, match=expected) as caught:
+        write_report([run], tmp_path / "out")
+    assert "--resume" in (caught.value.hint or "")
