@@ -353,6 +353,14 @@ def write_report(run_dirs: Sequence[str | Path], out: str | Path | None = None) 
     markdown += ["## Learning curves", "", f"![overview]({relative[-1]})", ""]
     markdown += [f"- [{run.title}]({path})" for run, path in zip(runs, relative, strict=False)]
     body.append(f'<h2>Learning curves</h2><img src="{relative[-1]}" alt="overview" style="max-width:100%">')
+    body.append(
+        "<ul>"
+        + "".join(
+            f'<li><a href="{html.escape(path)}">{html.escape(run.title)}</a></li>'
+            for run, path in zip(runs, relative, strict=False)
+        )
+        + "</ul>"
+    )
     style = "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 6px;font-size:13px}"
     page = f"<!doctype html><html><head><meta charset='utf-8'><title>kcf report</title><style>{style}</style>"
     page += "</head><body>" + "".join(body) + "</body></html>\n"

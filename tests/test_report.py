@@ -85,6 +85,7 @@ def test_report_writes_readable_figures_and_html(runs: Path, tmp_path: Path) -> 
         assert data.startswith(PNG_SIGNATURE) and len(data) > 10_000
     page = (tmp_path / "report.html").read_text()
     assert page.count("<table>") == 4 and 'src="figures/overview.png"' in page
+    assert '<a href="figures/self_transfer.png">Self-transfer</a>' in page  # each condition's own figure
     assert "![overview](figures/overview.png)" in (tmp_path / "report.md").read_text()
 
 
