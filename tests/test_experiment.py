@@ -368,3 +368,9 @@ def test_sigterm_stops_the_worker_pool_and_keeps_the_written_seeds(tmp_path: Pat
     assert process.returncode == 130 and "interrupted" in err and "--resume" in err, err
     assert not alive, f"worker processes left running: {alive}"  # Python's default left them hanging
     assert list((out / "seeds").glob("*.npz")) and not list(out.rglob(".*.tmp"))
+
+
+def test_a_ray_address_without_the_ray_backend_is_refused(capsys) -> None:
+    experiment = str(EXPERIMENT_DIR / "self_transfer.yaml")
+    assert main(["run", experiment, "--address", "127.0.0.1:6379", "--dry-run"]) == 2
+    assert "--backend ray" in capsys.readouterr().err

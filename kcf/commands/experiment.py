@@ -254,12 +254,21 @@ def _overridden(path: Path, args: argparse.Namespace, **extra: Any) -> Any:
     )
 
 
+def _check_options(args: argparse.Namespace) -> None:
+    """Options that contradict each other (checked before anything is loaded)."""
+    if args.resume and args.force:
+        raise ConfigError("--resume and --force exclude each other", element="--resume")
+    if args.address and args.backend != "ray":
+        raise ConfigError(
+            "--address is the address of a Ray cluster", element="--address", hint="add --backend ray"
+        )
+
+
 def run_command(args: argparse.Namespace) -> ExitStatus | int:
     """``kcf run FILE``: validate, plan, then learn (or with --dry-run, print the plan)."""
     from kcf.experiment import format_plan, load_plans
 
-    if args.resume and args.force:
-        raise ConfigError("--resume and --force exclude each other", element="--resume")
+    _check_options(args)
     loaded = _overridden(args.file, args)
     if args.dry_run:
         print(format_plan(load_plans([loaded])[0]))
@@ -297,8 +306,7 @@ def reproduce_command(args: argparse.Namespace) -> ExitStatus | int:
     """``kcf reproduce``: the four conditions of Table I sharing their source runs, then the report."""
     from kcf.report import write_report
 
-    if args.resume and args.force:
-        raise ConfigError("--resume and --force exclude each other", element="--resume")
+    _check_options(args)
     if args.quick:
         args.seeds = args.seeds or QUICK["seeds"]
         args.episodes = args.episodes or QUICK["episodes"]
