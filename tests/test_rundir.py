@@ -58,7 +58,8 @@ def test_the_config_snapshot_is_an_experiment_file_of_the_same_run(tmp_path, pla
     assert run_identity(again) == run_identity(plan)
     config = again.config
     assert config.source_episodes == 20 and config.source_game == plan.config.source_game
-    assert config.game_preset == "calibrated" and config.seed_values == (0, 1)
+    assert config.game_preset == plan.config.game_preset and config.seed_values == (0, 1)
+    assert config.game_preset is not None  # the shipped files name a preset: it survives the snapshot
     assert [(d.target, d.source) for d in config.transfer] == [(0, 1), (1, 0), (2, 0)]
 
 
