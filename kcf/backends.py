@@ -13,7 +13,9 @@ a result: jobs carry their own seeds.
 from __future__ import annotations
 
 import os
+import signal
 import socket
+import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any, Literal, Protocol
@@ -104,14 +106,18 @@ class RayBackend:
         os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # Ray's only switch for its usage report
         self._ray = ray
         self._owned = not ray.is_initialized()
-        if self._owned and address:
+        if self._owned:
+            _keeping_sigterm(lambda: self._start(jobs, address))
+        self._remotes: dict[Callable[[Any], Any], Any] = {}
+
+    def _start(self, jobs: int, address: str | None) -> None:
+        if address:
             check_reachable(address)
-            ray.init(address=address, log_to_driver=False)
-        elif self._owned:
-            ray.init(
+            self._ray.init(address=address, log_to_driver=False)
+        else:
+            self._ray.init(
                 num_cpus=jobs, include_dashboard=False, _node_ip_address="127.0.0.1", log_to_driver=False
             )
-        self._remotes: dict[Callable[[Any], Any], Any] = {}
 
     def submit(self, function: Callable[[Any], Any], job: Any) -> Any:
         if function not in self._remotes:
@@ -128,6 +134,18 @@ class RayBackend:
     def close(self, abort: bool = False) -> None:
         if self._owned:  # a private instance: its shutdown stops the running tasks too
             self._ray.shutdown()
+
+
+def _keeping_sigterm(start: Callable[[], None]) -> None:
+    """Run ``start`` (``ray.init``) and put back the SIGTERM handler it replaces: ``kcf run`` handles
+    SIGTERM like Ctrl-C, Ray's handler would end the process with a native stack dump instead."""
+    try:
+        previous = signal.getsignal(signal.SIGTERM)
+    except ValueError:
+        previous = None
+    start()
+    if previous is not None and threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, previous)
 
 
 def check_reachable(address: str, timeout_s: float = 5.0) -> None:

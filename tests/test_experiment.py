@@ -211,7 +211,19 @@ def test_ray_backend_gives_the_local_results(tmp_path: Path, kb) -> None:
     pytest.importorskip("ray")
     plan = plan_of(kb, EXPERIMENT_DIR / "different_state_space.yaml", episodes=15, window=5)
     (local,) = run_experiments([plan], [tmp_path / "local" / plan.name], jobs=1, report=False)
-    (ray_run,) = run_experiments([plan], [tmp_path / "ray" / plan.name], backend="ray", jobs=2, report=False)
+    import signal
+
+    def as_kcf_run_does(signum, frame):  # kcf run handles SIGTERM like Ctrl-C; ray.init must not undo it
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, as_kcf_run_does)
+    try:
+        (ray_run,) = run_experiments(
+            [plan], [tmp_path / "ray" / plan.name], backend="ray", jobs=2, report=False
+        )
+        assert signal.getsignal(signal.SIGTERM) is as_kcf_run_does
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     assert curves(ray_run) == curves(local)
 
 
