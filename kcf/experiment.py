@@ -24,7 +24,7 @@ from typing import Any, Literal
 import numpy as np
 
 from kcf import __version__
-from kcf.config import GameConfig, LearningConfig
+from kcf.config import GameConfig, LearningConfig, check_names
 from kcf.errors import KcfError
 from kcf.model import AgentType, Mapping, TaskSpec
 from kcf.schema import ExperimentConfig, ExperimentFile
@@ -189,6 +189,11 @@ def build_plan(loaded: ExperimentFile, kb: Any) -> ExperimentPlan:
     src = config.source
     source_team = _team(loaded, kb, "source", src.task, src.hunters, src.prey)
     team = _team(loaded, kb, "target", config.target.task, config.target.hunters, config.target.prey)
+    for prefix, game in (("", config.game), ("source.", config.source_game)):
+        try:
+            check_names(game, kb.agent_types, kb.tasks)
+        except KcfError as err:
+            raise loaded.error(prefix + str(err.element), err.message) from None
     directions = tuple(
         _direction(loaded, kb, number, direction.target, source_position, direction.tau, source_team, team)
         for number, direction in enumerate(config.transfer)

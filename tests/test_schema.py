@@ -289,3 +289,11 @@ def test_an_empty_file_and_a_missing_ontology_folder_say_so(tmp_path: Path) -> N
 def test_a_yaml_syntax_error_names_where_the_construct_started(tmp_path: Path) -> None:
     error = error_of(tmp_path, VALID.replace("seeds: 2", "seeds: [2"))
     assert error.line == 12 and "at line 11" in error.message
+
+
+def test_a_sight_override_for_a_misspelled_agent_type_is_an_error_at_its_line(tmp_path: Path, kb) -> None:
+    """``game.sight.huntr3`` would silently leave hunter 3 with the ontology's sight."""
+    text = VALID.replace("  preset: calibrated\n", "  preset: calibrated\n  sight: {huntr3: {radius: 2}}\n")
+    error = error_of(tmp_path, text, kb)
+    assert error.element == "game.sight.huntr3" and error.line == 15
+    assert "unknown agent type; did you mean 'hunter3'?" in error.message
