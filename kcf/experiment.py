@@ -207,18 +207,7 @@ def build_plan(loaded: ExperimentFile, kb: Any) -> ExperimentPlan:
 
 def mapping_table(mapping: Mapping) -> dict[str, Any]:
     """A mapping as JSON-ready tables: rows of target -> sources with the meeting class and level."""
-
-    def rows(matches: Any) -> list[dict[str, Any]]:
-        return [
-            {
-                "target": m.target,
-                "sources": list(m.sources),
-                "weights": list(m.weights),
-                "meet_classes": list(m.meet_classes),
-                "level": m.level,
-            }
-            for m in matches
-        ]
+    from kcf.oitm import match_rows as rows
 
     return {
         "source_agent": mapping.source_agent,

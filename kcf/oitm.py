@@ -317,21 +317,23 @@ def compile_states(
     return state_combos, np.full(len(combos), 1.0 / len(combos), dtype=np.float64)
 
 
+def match_rows(matches: Sequence[Match]) -> list[dict[str, Any]]:
+    """JSON-ready rows of a mapping table: target, sources, weights, meeting classes, level."""
+    return [
+        {
+            "target": match.target,
+            "sources": list(match.sources),
+            "weights": list(match.weights),
+            "meet_classes": list(match.meet_classes),
+            "level": match.level,
+        }
+        for match in matches
+    ]
+
+
 def mapping_as_dict(mapping: Mapping) -> dict[str, Any]:
     """A JSON-ready dict of a mapping: names, the match tables, the compiled arrays as lists, the warnings."""
-
-    def table(matches: Sequence[Match]) -> list[dict[str, Any]]:
-        return [
-            {
-                "target": match.target,
-                "sources": list(match.sources),
-                "weights": list(match.weights),
-                "meet_classes": list(match.meet_classes),
-                "level": match.level,
-            }
-            for match in matches
-        ]
-
+    table = match_rows
     return {
         "source_agent": mapping.source_agent,
         "target_agent": mapping.target_agent,
