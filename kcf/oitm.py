@@ -81,27 +81,18 @@ class KnowledgeBase:
 
     def agent(self, name: str) -> AgentType:
         """The agent type called ``name``; UnknownNameError listing the known names otherwise."""
-        try:
-            return self.agent_types[name]
-        except KeyError:
-            raise UnknownNameError(
-                "agent type",
-                name,
-                list(self.agent_types),
-                hint=f"agent types are the kcf:agentName values in {self.ontologies.directory}",
-            ) from None
+        return self._named(self.agent_types, "agent type", name, "kcf:agentName")
 
     def task(self, name: str) -> TaskSpec:
         """The task called ``name``; UnknownNameError listing the known names otherwise."""
+        return self._named(self.tasks, "task", name, "kcf:taskName")
+
+    def _named(self, table: dict[str, Any], kind: str, name: str, prop: str) -> Any:
         try:
-            return self.tasks[name]
+            return table[name]
         except KeyError:
-            raise UnknownNameError(
-                "task",
-                name,
-                list(self.tasks),
-                hint=f"tasks are the kcf:taskName values in {self.ontologies.directory}",
-            ) from None
+            hint = f"{kind}s are the {prop} values in {self.ontologies.directory}"
+            raise UnknownNameError(kind, name, list(table), hint=hint) from None
 
     def resolve(
         self, source_agent: str, target_agent: str, source_task: str = "2v1", target_task: str | None = None
