@@ -2,8 +2,8 @@
 
 ``python benchmarks/calibrate.py --candidate calibrated --episodes 10000 --seeds 3``
 
-For a candidate :class:`kcf.config.GameConfig` and every seed it learns the 2-vs-1 source (hunter1 +
-hunter2) with :func:`kcf.learner.learn`, then each condition's target (Table I) once without and once with
+For a candidate :class:`kcf.config.rules.GameConfig` and every seed it learns the 2-vs-1 source (hunter1 +
+hunter2) with :func:`kcf.sim.learner.learn`, then each condition's target (Table I) once without and once with
 transfer (eq. 8, the source Q-tables through ``kb.resolve`` mappings), and prints the mean steps of the first
 and last 100 episodes per arm beside the levels implied by Table II, the ratio measured / paper and the worst
 ratio (``max(m/p, p/m)`` over the rows compared). With fewer than 10 000 target episodes only the first-100
@@ -28,8 +28,8 @@ from typing import Any
 
 import numpy as np
 
-from kcf.config import GAME_PRESETS, GameConfig, LearningConfig
-from kcf.learner import HunterSetup, TransferSource, learn
+from kcf.config.rules import GAME_PRESETS, GameConfig, LearningConfig
+from kcf.sim.learner import HunterSetup, TransferSource, learn
 
 WINDOW = 100
 PAPER_EPISODES = 10_000
@@ -225,7 +225,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.table:
         print(markdown_table(args.table))
         return 0
-    from kcf.oitm import load_knowledge_base
+    from kcf.semantic.oitm import load_knowledge_base
 
     label, options, game = candidate_config(args.candidate, args.set)
     kb = load_knowledge_base()

@@ -2,9 +2,10 @@
 
 Each area registers its subcommands from its own module in :mod:`kcf.commands` (``oitm``: ``agents``,
 ``resolve``, ``query``; ``sim``: ``simulate``, ``bench``; ``experiment``: ``run``, ``report``, ``reproduce``;
-``validate``: ``validate``; ``protege``: ``roundtrip``). A handler returns an
-:class:`~kcf.errors.ExitStatus`; a :class:`~kcf.errors.KcfError` is printed in one or two lines (no
-traceback) and exits 2.
+``validate``: ``validate``; ``protege``: ``roundtrip``). The command modules are imported statically and
+are cheap to import: each handler imports the library it needs when it runs, so ``kcf --version`` and
+``kcf --help`` load no ontology, numba or rdflib. A handler returns an :class:`~kcf.errors.ExitStatus`; a
+:class:`~kcf.errors.KcfError` is printed in one or two lines (no traceback) and exits 2.
 
 >>> main(["--version"])
 kcf 0.1.0
@@ -14,28 +15,22 @@ kcf 0.1.0
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 from collections.abc import Sequence
 
 from kcf import __version__
+from kcf.commands import experiment, oitm, protege, sim, validate
 from kcf.errors import ExitStatus, KcfError
 
-COMMAND_MODULES = ("oitm", "sim", "experiment", "validate", "protege")
+COMMAND_MODULES = (oitm, sim, experiment, validate, protege)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every available command module's subcommands registered."""
+    """The argument parser with every command module's subcommands registered."""
     parser = argparse.ArgumentParser(prog="kcf", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="store_true", help="print the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in COMMAND_MODULES:
-        try:
-            module = importlib.import_module(f"kcf.commands.{name}")
-        except ModuleNotFoundError as err:
-            if err.name == f"kcf.commands.{name}":
-                continue
-            raise
+    for module in COMMAND_MODULES:
         module.register(sub)
     return parser
 
@@ -45,8 +40,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
-    except SystemExit as exc:  # argparse already printed the usage error
-        return int(exc.code or 0) and int(ExitStatus.ERROR)
+    except SystemExit as exc:  # argparse already printed the usage error (or the help: status 0)
+        return int(ExitStatus.ERROR) if exc.code else int(ExitStatus.OK)
     if args.version:
         print(f"kcf {__version__}")
         return int(ExitStatus.OK)
@@ -54,7 +49,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return int(ExitStatus.ERROR)
     try:
-        return int(args.handler(args))
+        return int(ExitStatus(args.handler(args)))
     except KcfError as err:
         print(f"kcf {args.command}: error: {err}", file=sys.stderr)
         if err.hint:
@@ -62,7 +57,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(ExitStatus.ERROR)
     except KeyboardInterrupt:
         print(f"kcf {args.command}: interrupted", file=sys.stderr)
-        return 130
+        return int(ExitStatus.INTERRUPTED)
 
 
 def run() -> None:  # pragma: no cover - console-script shim

@@ -14,11 +14,12 @@ from enum import IntEnum
 
 
 class ExitStatus(IntEnum):
-    """Exit statuses of the ``kcf`` command (as pySHACL and httpie do)."""
+    """Every exit status of the ``kcf`` command (as pySHACL and httpie do); no command exits with another."""
 
     OK = 0
-    VIOLATIONS = 1  # validation found problems at or above --fail-on
+    VIOLATIONS = 1  # validation found problems at or above --fail-on; a round trip changed something
     ERROR = 2  # usage error, unreadable or invalid input
+    INTERRUPTED = 130  # Ctrl-C or SIGTERM (128 + SIGINT, as shells report it); what was done is kept
 
 
 class KcfError(Exception):

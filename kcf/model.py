@@ -1,9 +1,9 @@
 """Plain data read from the ontologies: agent types, their actions, tasks and their state slots, and the
 resolved inter-task :class:`Mapping`.
 
-This module is the contract between the semantic layer (``kcf.ontology``, ``kcf.oitm``) and the numeric
-layer (``kcf.game``, ``kcf.kernel``, ``kcf.experiment``): nothing from rdflib crosses it, only these frozen
-dataclasses and numpy arrays.
+This module is the contract between the semantic layer (``kcf.semantic.ontology``, ``kcf.semantic.oitm``) and
+the numeric layer (``kcf.sim.game``, ``kcf.sim.kernel``, ``kcf.experiment.plan``): nothing from rdflib crosses
+it, only these frozen dataclasses and numpy arrays.
 
 Coordinates: ``x`` is the column (0 = left, grows "right"), ``y`` the row (0 = bottom, grows "front").
 A cell is encoded as ``x * grid_size + y``; "not seen" is encoded as ``grid_size ** 2``.
@@ -19,14 +19,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from math import gcd
-from typing import Literal
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
-SlotKind = Literal["self", "hunter", "prey"]
-Role = Literal["hunter", "prey"]
-SightMetric = Literal["chebyshev", "manhattan", "euclidean"]
+from kcf.vocabulary import Role, SightMetric, SlotKind
+
+__all__ = ["ActionSpec", "AgentCatalog", "AgentType", "Mapping", "Match", "Role", "SightMetric", "SlotKind",
+           "StateSlot", "TaskSpec"]
 
 
 @dataclass(frozen=True)
@@ -216,3 +217,14 @@ class Mapping:
     @property
     def n_source_slots(self) -> int:
         return int(self.state_combos.shape[1])
+
+
+class AgentCatalog(Protocol):
+    """Agent types and tasks looked up by name, as a :class:`kcf.semantic.KnowledgeBase` does.
+
+    Lets :mod:`kcf.sim` take a knowledge base without importing the semantic layer.
+    """
+
+    def agent(self, name: str) -> AgentType: ...
+
+    def task(self, name: str) -> TaskSpec: ...

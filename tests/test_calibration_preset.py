@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import pytest
 
-from kcf.config import GAME_PRESETS, GameConfig, Sight, validate_model
+from kcf.config.rules import GAME_PRESETS, GameConfig, Sight, validate_model
 from kcf.errors import ConfigError
 
 

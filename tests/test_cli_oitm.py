@@ -255,7 +255,7 @@ def test_rows_refuses_a_query_that_is_not_select(tmp_path: Path) -> None:
     from rdflib import Graph
 
     from kcf.errors import QueryError
-    from kcf.sparql import rows
+    from kcf.semantic.sparql import rows
 
     ask = tmp_path / "ask.rq"
     ask.write_text("ASK { ?s ?p ?o }\n")
@@ -324,8 +324,8 @@ def test_the_agents_of_the_mapping_query_go_in_as_initial_bindings(
 ) -> None:
     """?sourceAgent and ?targetAgent are bound by every solution (sub-queries, both UNION branches): they are
     substituted before evaluation (fast); ?sourceAction, set by a BIND in one branch, filters the answer."""
-    from kcf.bindings import plan_bindings
-    from kcf.sparql import load_query
+    from kcf.semantic.bindings import plan_bindings
+    from kcf.semantic.sparql import load_query
 
     query = load_query("action_mapping")
     agents = {"sourceAgent": URIRef(AGENTS + "hunter2"), "targetAgent": URIRef(AGENTS + "hunter3")}

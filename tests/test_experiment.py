@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 
 from kcf.cli import main
+from kcf.config.schema import load_experiment, with_overrides
 from kcf.errors import ConfigError, KcfError
-from kcf.experiment import build_plan
-from kcf.knowledge import KnowledgeStore
-from kcf.oitm import load_knowledge_base
+from kcf.experiment.plan import build_plan
+from kcf.experiment.rundir import RunDirectory
+from kcf.experiment.runner import run_experiments
+from kcf.experiment.store import KnowledgeStore
 from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR
-from kcf.rundir import RunDirectory
-from kcf.runner import run_experiments
-from kcf.schema import load_experiment, with_overrides
+from kcf.semantic.oitm import load_knowledge_base
 
 EXPERIMENT_FILES = sorted(EXPERIMENT_DIR.glob("*.yaml"))
 TINY = {"seeds": 2, "episodes": 20, "source_episodes": 20, "window": 10}
@@ -53,7 +53,7 @@ def test_every_yaml_file_is_an_experiment_or_the_source_of_one() -> None:
 @pytest.mark.parametrize("path", [p for p in EXPERIMENT_FILES if is_experiment(p)], ids=lambda p: p.stem)
 def test_smoke_run_of_every_experiment_file(path: Path, tmp_path: Path, kb) -> None:
     plan = plan_of(kb, path)
-    (run_dir,) = run_experiments([plan], [tmp_path / plan.name], jobs=1, report=False)
+    (run_dir,) = run_experiments([plan], [tmp_path / plan.name], jobs=1)
     metrics = json.loads((run_dir / "metrics.json").read_text())[plan.name]
     assert set(metrics) >= {"JS", "RJS", "DCS", "RDCS"}
     assert len(metrics["RJS"]["per_seed"]) == 2
@@ -93,7 +93,7 @@ def run_self_transfer(tmp_path: Path, kb, source_episodes: int) -> dict:
         window=100,
         source_episodes=source_episodes,
     )
-    (run_dir,) = run_experiments([plan], [tmp_path / f"self-{source_episodes}"], jobs=1, report=False)
+    (run_dir,) = run_experiments([plan], [tmp_path / f"self-{source_episodes}"], jobs=1)
     return json.loads((run_dir / "metrics.json").read_text())["self_transfer"]
 
 
@@ -109,8 +109,8 @@ def test_self_transfer_from_a_trained_source_shortens_the_early_episodes(tmp_pat
 
 def test_same_results_with_one_and_two_jobs(tmp_path: Path, kb) -> None:
     plan = plan_of(kb, EXPERIMENT_DIR / "different_action_space.yaml")
-    (serial,) = run_experiments([plan], [tmp_path / "one" / plan.name], jobs=1, report=False)
-    (parallel,) = run_experiments([plan], [tmp_path / "two" / plan.name], jobs=2, report=False)
+    (serial,) = run_experiments([plan], [tmp_path / "one" / plan.name], jobs=1)
+    (parallel,) = run_experiments([plan], [tmp_path / "two" / plan.name], jobs=2)
     assert curves(serial) == curves(parallel)
     assert (serial / "metrics.json").read_text() != ""  # written
     one = json.loads((serial / "metrics.json").read_text())
@@ -122,38 +122,38 @@ def test_same_results_with_one_and_two_jobs(tmp_path: Path, kb) -> None:
 def test_resume_after_an_interruption_gives_the_uninterrupted_results(tmp_path: Path, kb) -> None:
     path = EXPERIMENT_DIR / "self_transfer.yaml"
     (whole,) = run_experiments(
-        [plan_of(kb, path, seeds=3)], [tmp_path / "whole" / "run"], jobs=1, report=False
+        [plan_of(kb, path, seeds=3)], [tmp_path / "whole" / "run"], jobs=1
     )
     # "Interrupted" after one seed: a run of seed 0 only, then a resumed run of all three seeds.
     target = tmp_path / "parts" / "run"
-    run_experiments([plan_of(kb, path, seeds=1)], [target], jobs=1, report=False)
+    run_experiments([plan_of(kb, path, seeds=1)], [target], jobs=1)
     first_seed = RunDirectory(target).read_seed("with_transfer", 0).steps
-    run_experiments([plan_of(kb, path, seeds=3)], [target], jobs=2, resume=True, report=False)
+    run_experiments([plan_of(kb, path, seeds=3)], [target], jobs=2, resume=True)
     assert curves(target) == curves(whole)
     assert np.array_equal(RunDirectory(target).read_seed("with_transfer", 0).steps, first_seed)
     # A lost seed result (killed before it was written) is recomputed identically.
     RunDirectory(target).seed_path("without_transfer", 2).unlink()
     (target / "curves.csv").unlink()
-    run_experiments([plan_of(kb, path, seeds=3)], [target], jobs=1, resume=True, report=False)
+    run_experiments([plan_of(kb, path, seeds=3)], [target], jobs=1, resume=True)
     assert curves(target) == curves(whole)
 
 
 def test_an_existing_run_is_refused_without_resume_or_force(tmp_path: Path, kb) -> None:
     plan = plan_of(kb, EXPERIMENT_DIR / "self_transfer.yaml", seeds=1)
-    run_experiments([plan], [tmp_path / "run"], jobs=1, report=False)
+    run_experiments([plan], [tmp_path / "run"], jobs=1)
     with pytest.raises(ConfigError, match="already holds a run") as caught:
-        run_experiments([plan], [tmp_path / "run"], jobs=1, report=False)
+        run_experiments([plan], [tmp_path / "run"], jobs=1)
     assert "--resume" in (caught.value.hint or "")
     other = plan_of(kb, EXPERIMENT_DIR / "self_transfer.yaml", seeds=1, episodes=30)
     with pytest.raises(ConfigError, match="different experiment"):
-        run_experiments([other], [tmp_path / "run"], jobs=1, resume=True, report=False)
-    run_experiments([other], [tmp_path / "run"], jobs=1, force=True, report=False)
+        run_experiments([other], [tmp_path / "run"], jobs=1, resume=True)
+    run_experiments([other], [tmp_path / "run"], jobs=1, force=True)
     assert len(curves(tmp_path / "run").splitlines()) == 1 + 2 * 30
 
 
 def test_the_source_is_learned_once_and_shared_between_conditions(tmp_path: Path, kb) -> None:
     plans = [plan_of(kb, EXPERIMENT_DIR / f"{name}.yaml") for name in ("self_transfer", "heterogeneous")]
-    run_experiments(plans, [tmp_path / p.name for p in plans], jobs=1, report=False)
+    run_experiments(plans, [tmp_path / p.name for p in plans], jobs=1)
     store = KnowledgeStore(tmp_path / "knowledge")
     entries = sorted(p for p in (tmp_path / "knowledge").glob("*/*") if (p / "meta.json").is_file())
     assert len(entries) == 2  # one per seed, not one per condition and seed
@@ -162,7 +162,7 @@ def test_the_source_is_learned_once_and_shared_between_conditions(tmp_path: Path
     assert store.has(entries[0].name)
     # A third condition later reuses the stored knowledge: no source run, the same with-transfer curves.
     again = plan_of(kb, EXPERIMENT_DIR / "self_transfer.yaml")
-    run_experiments([again], [tmp_path / "again"], jobs=1, report=False)
+    run_experiments([again], [tmp_path / "again"], jobs=1)
     assert curves(tmp_path / "again") == curves(tmp_path / "self_transfer")
     assert len([p for p in (tmp_path / "knowledge").glob("*/*") if (p / "meta.json").is_file()]) == 2
 
@@ -210,7 +210,7 @@ def test_cli_run_and_refusal(tmp_path: Path, capsys) -> None:
 def test_ray_backend_gives_the_local_results(tmp_path: Path, kb) -> None:
     pytest.importorskip("ray")
     plan = plan_of(kb, EXPERIMENT_DIR / "different_state_space.yaml", episodes=15, window=5)
-    (local,) = run_experiments([plan], [tmp_path / "local" / plan.name], jobs=1, report=False)
+    (local,) = run_experiments([plan], [tmp_path / "local" / plan.name], jobs=1)
     import signal
 
     def as_kcf_run_does(signum, frame):  # kcf run handles SIGTERM like Ctrl-C; ray.init must not undo it
@@ -219,7 +219,7 @@ def test_ray_backend_gives_the_local_results(tmp_path: Path, kb) -> None:
     previous = signal.signal(signal.SIGTERM, as_kcf_run_does)
     try:
         (ray_run,) = run_experiments(
-            [plan], [tmp_path / "ray" / plan.name], backend="ray", jobs=2, report=False
+            [plan], [tmp_path / "ray" / plan.name], backend="ray", jobs=2
         )
         assert signal.getsignal(signal.SIGTERM) is as_kcf_run_does
     finally:
@@ -261,12 +261,12 @@ def test_a_killed_run_resumes_to_the_uninterrupted_results(tmp_path: Path, kb, c
 def test_an_unreachable_ray_address_fails_fast_before_writing(tmp_path: Path, kb) -> None:
     plan = plan_of(kb, EXPERIMENT_DIR / "self_transfer.yaml", seeds=1)
     with pytest.raises(ConfigError, match="cannot reach a Ray cluster"):
-        run_experiments([plan], [tmp_path / "run"], backend="ray", address="127.0.0.1:1", report=False)
+        run_experiments([plan], [tmp_path / "run"], backend="ray", address="127.0.0.1:1")
     assert not (tmp_path / "run").exists()
 
 
 def test_knowledge_store_round_trip_is_atomic_and_first_writer_wins(tmp_path: Path, kb) -> None:
-    from kcf.knowledge import content_key
+    from kcf.experiment.store import content_key
 
     hunters, task = (kb.agent("hunter1"), kb.agent("hunter2")), kb.task("2v1")
     n_states = task.n_states(7)
@@ -330,7 +330,7 @@ def test_progress_counts_runs_episodes_and_finished_seeds(tmp_path: Path, kb) ->
 
     plan = plan_of(kb, EXPERIMENT_DIR / "self_transfer.yaml", seeds=2, episodes=20, source_episodes=30)
     recorder = Recorder()
-    run_experiments([plan], [tmp_path / "run"], jobs=1, report=False, progress=recorder)
+    run_experiments([plan], [tmp_path / "run"], jobs=1, progress=recorder)
     # 2 sources of 30 episodes + 2 seeds x 2 arms of 20 episodes = 6 runs, 140 episodes, 2 seeds
     assert recorder.calls[0] == ("start", 6, 140, 2, 0)
     advances = recorder.calls[1:]
@@ -339,7 +339,7 @@ def test_progress_counts_runs_episodes_and_finished_seeds(tmp_path: Path, kb) ->
     # resumed with one seed more: only that seed's runs remain, two seeds already done
     more = plan_of(kb, EXPERIMENT_DIR / "self_transfer.yaml", seeds=3, episodes=20, source_episodes=30)
     recorder = Recorder()
-    run_experiments([more], [tmp_path / "run"], jobs=1, report=False, progress=recorder, resume=True)
+    run_experiments([more], [tmp_path / "run"], jobs=1, progress=recorder, resume=True)
     assert recorder.calls[0] == ("start", 3, 70, 3, 2) and recorder.calls[-1][3] == 3
 
 

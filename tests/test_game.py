@@ -1,6 +1,6 @@
 """The pursuit game's rules one by one, with expectations written from the paper (Sec. IV) and the rule
-options of GameConfig. Every position is checked twice: in the readable game (kcf.game) and in the
-compiled kernel's helpers (kcf.kernel), which must agree."""
+options of GameConfig. Every position is checked twice: in the readable game (kcf.sim.game) and in the
+compiled kernel's helpers (kcf.sim.kernel), which must agree."""
 
 from __future__ import annotations
 
@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from sim_specs import agent, task
 
-from kcf import kernel
-from kcf.config import GameConfig, Sight
+from kcf.config.rules import GameConfig, Sight
 from kcf.errors import ConfigError
-from kcf.game import PursuitGame, build_rules
-from kcf.learner import pack_rules
+from kcf.sim import kernel
+from kcf.sim.game import PursuitGame, build_rules
+from kcf.sim.packing import pack_rules
 
 # action indexes (eq. 11-14)
 FRONT, BACK, RIGHT, LEFT, STOP = 0, 1, 2, 3, 4

@@ -1,4 +1,4 @@
-"""The learning API (kcf.learner): results users rely on, learning progress, and bad input."""
+"""The learning API (kcf.sim.learner): results users rely on, learning progress, and bad input."""
 
 from __future__ import annotations
 
@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 from sim_specs import COMBOS_3V1_TO_2V1, H1_TO_H2, agent, identity_mapping, mapping, task
 
-from kcf.config import GameConfig, LearningConfig
+from kcf.config.rules import GameConfig, LearningConfig
 from kcf.errors import ConfigError, KnowledgeError, MappingError, UnknownNameError
-from kcf.learner import HunterSetup, TransferSource, learn, simulate
+from kcf.experiment import simulate
+from kcf.sim import HunterSetup, TransferSource, learn
 
 CALIBRATED = GameConfig.preset("calibrated")
 
@@ -139,7 +140,7 @@ def test_a_resolved_3v1_mapping_acts_like_the_briefs_state_combos(kb):
 
 @pytest.fixture(scope="module")
 def kb():
-    from kcf.oitm import load_knowledge_base
+    from kcf.semantic.oitm import load_knowledge_base
 
     return load_knowledge_base()
 
@@ -214,7 +215,7 @@ def test_kcf_simulate_command_saves_loadable_tables(tmp_path, capsys, kb):
     import json
 
     from kcf.cli import main
-    from kcf.qtable import load_q_table
+    from kcf.sim.qtable import load_q_table
 
     status = main(
         ["simulate", "--episodes", "30", "--preset", "calibrated", "--save", str(tmp_path), "--json"]
@@ -239,11 +240,11 @@ def test_kcf_bench_json_reports_every_figure(monkeypatch, capsys):
     import json
 
     from kcf.cli import main
-    from kcf.commands import sim
+    from kcf.experiment import bench
 
     tiny = {"2v1": (20, 20), "2v1_transfer": (20, 20), "3v1": (2, 2), "3v1_transfer": (2, 2)}
-    monkeypatch.setattr(sim, "BENCH_EPISODES", tiny)
-    monkeypatch.setattr(sim, "REFERENCE_EPISODES", (2, 2))
+    monkeypatch.setattr(bench, "BENCH_EPISODES", tiny)
+    monkeypatch.setattr(bench, "REFERENCE_EPISODES", (2, 2))
     assert main(["bench", "--quick", "--json", "--preset", "calibrated"]) == 0
     figures = json.loads(capsys.readouterr().out)
     for name in tiny:
@@ -381,7 +382,7 @@ def test_kcf_simulate_text_output(capsys):
 
 def test_simulate_refuses_a_misspelled_agent_in_sight_and_an_unknown_task_in_start_positions():
     """A sight override for "huntr3" would be ignored silently: an error names the key and the near match."""
-    from kcf.config import GameConfig
+    from kcf.config.rules import GameConfig
     from kcf.errors import ConfigError
 
     expected = r"game\.sight\.huntr3: unknown agent type; did you mean 'hunter3'\?"

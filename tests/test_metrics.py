@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from kcf.errors import ConfigError
-from kcf.metrics import (
+from kcf.results.metrics import (
     MetricOptions,
     asymptotic_performance,
     condition_metrics,

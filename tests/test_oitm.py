@@ -1,4 +1,4 @@
-"""χ_A / χ_S resolution (kcf.oitm) on the shipped ontologies and on edited copies.
+"""χ_A / χ_S resolution (kcf.semantic.oitm) on the shipped ontologies and on edited copies.
 
 The expected tables are in tests/data/oitm/*.json, written by hand from the paper (Table I, Fig. 7, 8) and the
 ontology's meaning; every file found there is a test case, for both reasoners.
@@ -17,8 +17,8 @@ from rdflib import Graph, Literal, Namespace, URIRef
 from rdflib.namespace import OWL, RDF, RDFS
 
 from kcf.errors import UnknownNameError
-from kcf.oitm import KnowledgeBase, load_knowledge_base, mapping_as_dict
 from kcf.paths import ONTOLOGY_DIR
+from kcf.semantic.oitm import KnowledgeBase, load_knowledge_base, mapping_as_dict
 
 GOLDEN = sorted((Path(__file__).parent / "data" / "oitm").glob("*.json"))
 KCF = Namespace("https://w3id.org/kcf/core#")

@@ -12,11 +12,11 @@ from rdflib import BNode, Graph, Literal, Namespace, URIRef
 from rdflib.namespace import OWL, RDF, RDFS
 
 from kcf.errors import OntologyError, QueryError
-from kcf.oitm import load_knowledge_base
-from kcf.ontology import load_ontologies, read_catalog
 from kcf.paths import ONTOLOGY_DIR
-from kcf.reasoning import ClassHierarchy, close_graph
-from kcf.sparql import load_query
+from kcf.semantic.oitm import load_knowledge_base
+from kcf.semantic.ontology import load_ontologies, read_catalog
+from kcf.semantic.reasoning import ClassHierarchy, close_graph
+from kcf.semantic.sparql import load_query
 
 KCF = Namespace("https://w3id.org/kcf/core#")
 ACT = Namespace("https://w3id.org/kcf/actions#")

@@ -10,9 +10,9 @@ pytest.importorskip("pettingzoo")
 
 from pettingzoo.test import parallel_api_test  # noqa: E402
 
-from kcf.config import GameConfig  # noqa: E402
+from kcf.config.rules import GameConfig  # noqa: E402
 from kcf.errors import KcfError  # noqa: E402
-from kcf.pettingzoo_env import PursuitParallelEnv  # noqa: E402
+from kcf.sim.pettingzoo_env import PursuitParallelEnv  # noqa: E402
 
 
 def make(hunters=("hunter1", "hunter2"), **game):

@@ -1,6 +1,6 @@
 """The shipped ontologies survive what Protégé does to them.
 
-Protégé opens and saves files through the OWL API; ``kcf.protege.round_trip`` runs the same library
+Protégé opens and saves files through the OWL API; ``kcf.validate.protege.round_trip`` runs the same library
 (Debian's OWL API 5) on ``ontologies/``: load ``kcf.ttl`` with its imports through the catalog, save every
 ontology again (Turtle, as Protégé keeps a file it opened as Turtle; RDF/XML too). The tests check that every
 statement comes back, that kcf reads the saved folder into the same agent types, tasks and mappings (the
@@ -27,10 +27,10 @@ from rdflib.namespace import OWL, RDF, RDFS
 
 from kcf.commands import protege as protege_command
 from kcf.errors import ExitStatus, KcfError, OntologyError
-from kcf.oitm import KnowledgeBase, load_knowledge_base, mapping_as_dict
-from kcf.ontology import load_ontologies
 from kcf.paths import ONTOLOGY_DIR
-from kcf.protege import compare_round_trip, differences, round_trip, round_trip_tool
+from kcf.semantic.oitm import KnowledgeBase, load_knowledge_base, mapping_as_dict
+from kcf.semantic.ontology import load_ontologies
+from kcf.validate.protege import compare_round_trip, differences, round_trip, round_trip_tool
 
 pytestmark = pytest.mark.skipif(
     shutil.which("java") is None or shutil.which("javac") is None,

@@ -1,4 +1,4 @@
-"""Saving and loading learned Q-tables (kcf.qtable)."""
+"""Saving and loading learned Q-tables (kcf.sim.qtable)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pytest
 from sim_specs import agent, task
 
 from kcf.errors import KnowledgeError
-from kcf.qtable import load_q_table, read_metadata, save_q_table
+from kcf.sim.qtable import load_q_table, read_metadata, save_q_table
 
 N = 3  # 9 * 10 * 10 = 900 states for 2v1
 

@@ -9,14 +9,15 @@ import numpy as np
 import pytest
 
 from kcf.cli import main
+from kcf.config.schema import load_experiment, with_overrides
 from kcf.errors import ConfigError
-from kcf.experiment import build_plan
-from kcf.oitm import load_knowledge_base
+from kcf.experiment import load_runs
+from kcf.experiment.plan import build_plan
+from kcf.experiment.runner import run_experiments
 from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR
-from kcf.plots import smoothed_band
-from kcf.report import implied_levels, write_report
-from kcf.runner import run_experiments
-from kcf.schema import load_experiment, with_overrides
+from kcf.results.plots import smoothed_band
+from kcf.results.report import implied_levels, write_report
+from kcf.semantic.oitm import load_knowledge_base
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -39,7 +40,7 @@ def runs(tmp_path_factory) -> Path:
         )
         for name in ("different_state_space", "self_transfer")
     ]
-    run_experiments(plans, [root / plan.name for plan in plans], jobs=1, report=False)
+    run_experiments(plans, [root / plan.name for plan in plans], jobs=1)
     return root
 
 
@@ -56,7 +57,7 @@ def test_implied_levels_follow_from_the_papers_values() -> None:
 
 
 def test_report_has_table_ii_with_the_papers_values_beside_ours(runs: Path, tmp_path: Path) -> None:
-    written = write_report([runs / "different_state_space", runs / "self_transfer"], tmp_path)
+    written = write_report(load_runs([runs / "different_state_space", runs / "self_transfer"]), tmp_path)
     text = (tmp_path / "report.md").read_text()
     assert written[0] == tmp_path / "report.md"
     header = "| Experiment | JS (ours) | JS (paper) | RJS (ours) | RJS (paper) | DCS (ours) | DCS (paper) |"
@@ -79,7 +80,7 @@ def test_report_has_table_ii_with_the_papers_values_beside_ours(runs: Path, tmp_
 
 
 def test_report_writes_readable_figures_and_html(runs: Path, tmp_path: Path) -> None:
-    write_report([runs], tmp_path)
+    write_report(load_runs([runs]), tmp_path)
     for name in ("self_transfer", "different_state_space", "overview"):
         data = (tmp_path / "figures" / f"{name}.png").read_bytes()
         assert data.startswith(PNG_SIGNATURE) and len(data) > 10_000
@@ -96,12 +97,12 @@ def test_cli_report_defaults_to_the_common_parent(runs: Path, capsys) -> None:
 
 def test_unfinished_and_foreign_directories_are_clear_errors(runs: Path, tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="not a run directory"):
-        write_report([tmp_path])
+        write_report(load_runs([tmp_path]))
     unfinished = tmp_path / "half"
     unfinished.mkdir()
     (unfinished / "run.json").write_text("{}")
     with pytest.raises(ConfigError, match="no metrics.json") as caught:
-        write_report([unfinished])
+        write_report(load_runs([unfinished]))
     assert "--resume" in (caught.value.hint or "")
 
 
@@ -140,7 +141,7 @@ def test_two_runs_of_one_condition_keep_their_own_rows_and_figures(runs: Path, t
         tmp_path / "reproduce-text" / "self_transfer",
         tmp_path / "reproduce-calibrated" / "self_transfer",
     ]
-    written = write_report(pair, tmp_path / "out")
+    written = write_report(load_runs(pair), tmp_path / "out")
     text = (tmp_path / "out" / "report.md").read_text()
     assert "| Self-transfer [reproduce-text] |" in text and "| Self-transfer [reproduce-calibrated] |" in text
     figures = sorted(p.name for p in written if p.suffix == ".png")
@@ -152,7 +153,7 @@ def test_two_runs_of_one_condition_keep_their_own_rows_and_figures(runs: Path, t
 
 
 def test_a_run_named_twice_is_reported_once(runs: Path, tmp_path: Path) -> None:
-    write_report([runs / "self_transfer", runs / "self_transfer"], tmp_path)
+    write_report(load_runs([runs / "self_transfer", runs / "self_transfer"]), tmp_path)
     text = (tmp_path / "report.md").read_text()
     assert text.count("| Self-transfer |") == 4  # once in each of the four tables
 
@@ -160,7 +161,7 @@ def test_a_run_named_twice_is_reported_once(runs: Path, tmp_path: Path) -> None:
 def test_the_steps_axis_spans_the_seeds_not_a_two_seed_band() -> None:
     import matplotlib.pyplot as plt
 
-    from kcf.plots import CurvePanel, draw_panel
+    from kcf.results.plots import CurvePanel, draw_panel
 
     # Two seeds 10x apart: the 95% t band (t = 12.7) reaches far below 1 step and far above 1000.
     curves = {arm: np.array([[20] * 50, [200] * 50]) for arm in ("with_transfer", "without_transfer")}
@@ -190,5 +191,5 @@ def test_a_damaged_run_directory_is_a_clear_error(runs: Path, tmp_path: Path, da
     shutil.copytree(runs / "self_transfer", run)
     damage(run)
     with pytest.raises(ConfigError, match=expected) as caught:
-        write_report([run], tmp_path / "out")
+        write_report(load_runs([run]), tmp_path / "out")
     assert "--resume" in (caught.value.hint or "")

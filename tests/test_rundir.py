@@ -10,13 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from kcf.config.schema import load_experiment, with_overrides
 from kcf.errors import ConfigError, KnowledgeError
-from kcf.experiment import build_plan
-from kcf.knowledge import KnowledgeStore, content_key
-from kcf.oitm import load_knowledge_base
+from kcf.experiment.plan import build_plan
+from kcf.experiment.rundir import RunDirectory, SeedResult, run_identity
+from kcf.experiment.store import KnowledgeStore, content_key
 from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR
-from kcf.rundir import RunDirectory, SeedResult, run_identity
-from kcf.schema import load_experiment, with_overrides
+from kcf.semantic.oitm import load_knowledge_base
 
 
 @pytest.fixture(scope="module")

@@ -6,11 +6,11 @@ from pathlib import Path
 
 import pytest
 
+from kcf.config.schema import load_experiment, parse_experiment, with_overrides
 from kcf.errors import ConfigError
-from kcf.experiment import build_plan
-from kcf.oitm import load_knowledge_base
+from kcf.experiment.plan import build_plan
 from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR
-from kcf.schema import load_experiment, parse_experiment, with_overrides
+from kcf.semantic.oitm import load_knowledge_base
 
 # A valid experiment; the tests below break one line of it at a time. Line numbers matter: see the asserts.
 VALID = f"""\
@@ -212,7 +212,7 @@ def test_unknown_key_is_reported_before_the_missing_field_it_misspells():
     """A misspelled required key gives the near match, not "Field required" for the real key."""
     from pydantic import BaseModel, ConfigDict
 
-    from kcf.config import validate_model
+    from kcf.config.rules import validate_model
     from kcf.errors import ConfigError
 
     class Target(BaseModel):

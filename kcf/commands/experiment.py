@@ -20,13 +20,11 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from kcf.config import GAME_PRESETS
+from kcf.config.rules import GAME_PRESETS
 from kcf.errors import ConfigError, ExitStatus
 from kcf.paths import EXPERIMENT_DIR
+from kcf.vocabulary import PAPER_ROWS
 
-PAPER_EXPERIMENTS = ("self_transfer", "different_action_space", "different_state_space", "heterogeneous")
-INTERRUPTED = 130
-"""Exit status after Ctrl-C (128 + SIGINT, as shells report it; the same as kcf.cli's)."""
 QUICK = {"seeds": 2, "episodes": 300, "source_episodes": 1000, "window": 50}
 
 
@@ -159,7 +157,7 @@ def register(subparsers: Any) -> None:
         "--preset",
         choices=sorted(GAME_PRESETS),
         default="closest-levels",
-        help="game rules: a preset of kcf.config.GAME_PRESETS (default: closest-levels)",
+        help="game rules: a preset of kcf.config.rules.GAME_PRESETS (default: closest-levels)",
     )
     reproduce.add_argument(
         "--out", type=Path, help="root directory (default: runs/reproduce-<preset>[-quick])"
@@ -168,12 +166,10 @@ def register(subparsers: Any) -> None:
     reproduce.set_defaults(handler=reproduce_command)
 
 
-def _execute(
-    loaded: list[Any], run_paths: list[Path], args: argparse.Namespace, report: bool
-) -> list[Path] | None:
+def _execute(loaded: list[Any], run_paths: list[Path], args: argparse.Namespace) -> list[Path] | None:
     """Run the experiments; None when interrupted (Ctrl-C), after saying how to continue."""
-    from kcf.experiment import load_plans
-    from kcf.runner import run_experiments
+    from kcf.experiment.plan import load_plans
+    from kcf.experiment.runner import run_experiments
 
     plans = load_plans(loaded)
     try:
@@ -191,7 +187,6 @@ def _execute(
                 resume=args.resume,
                 force=args.force,
                 progress=progress,
-                report=report,
             )
     except KeyboardInterrupt:
         kept = sum(len(list((path / "seeds").glob("*.npz"))) for path in run_paths)
@@ -242,7 +237,7 @@ def resume_command(args: argparse.Namespace, out: Path) -> str:
 
 
 def _overridden(path: Path, args: argparse.Namespace, **extra: Any) -> Any:
-    from kcf.schema import load_experiment, with_overrides
+    from kcf.config.schema import load_experiment, with_overrides
 
     return with_overrides(
         load_experiment(path),
@@ -266,7 +261,7 @@ def _check_options(args: argparse.Namespace) -> None:
 
 def run_command(args: argparse.Namespace) -> ExitStatus | int:
     """``kcf run FILE``: validate, plan, then learn (or with --dry-run, print the plan)."""
-    from kcf.experiment import format_plan, load_plans
+    from kcf.experiment.plan import format_plan, load_plans
 
     _check_options(args)
     loaded = _overridden(args.file, args)
@@ -275,10 +270,12 @@ def run_command(args: argparse.Namespace) -> ExitStatus | int:
         return ExitStatus.OK
     out = args.out or Path("runs") / loaded.config.name
     started = time.perf_counter()
-    done = _execute([loaded], [out], args, report=not args.no_report)
+    done = _execute([loaded], [out], args)
     if done is None:
-        return INTERRUPTED
+        return ExitStatus.INTERRUPTED
     (path,) = done
+    if not args.no_report:
+        _write_report([path], path)
     print(f"{loaded.config.name}: done in {time.perf_counter() - started:.1f} s; results in {path}")
     _print_metrics(path)
     return ExitStatus.OK
@@ -293,19 +290,23 @@ def _print_metrics(path: Path) -> None:
         print(f"  {name}: " + ", ".join(parts))
 
 
+def _write_report(runs: list[Path], out: Path | None) -> list[Path]:
+    """Load the run directories, then write their report (the runner never writes one)."""
+    from kcf.experiment import load_runs
+    from kcf.results import write_report
+
+    return write_report(load_runs(runs), out)
+
+
 def report_command(args: argparse.Namespace) -> ExitStatus:
     """``kcf report RUN_DIR...``."""
-    from kcf.report import write_report
-
-    written = write_report(args.runs, args.out)
+    written = _write_report(args.runs, args.out)
     print(f"wrote {written[0]} and {written[1]} ({len(written) - 2} figures)")
     return ExitStatus.OK
 
 
 def reproduce_command(args: argparse.Namespace) -> ExitStatus | int:
     """``kcf reproduce``: the four conditions of Table I sharing their source runs, then the report."""
-    from kcf.report import write_report
-
     _check_options(args)
     if args.quick:
         args.seeds = args.seeds or QUICK["seeds"]
@@ -314,13 +315,15 @@ def reproduce_command(args: argparse.Namespace) -> ExitStatus | int:
     if args.quick:
         args.window = args.window or QUICK["window"]
     extra = {"game_preset": args.preset}
-    loaded = [_overridden(EXPERIMENT_DIR / f"{name}.yaml", args, **extra) for name in PAPER_EXPERIMENTS]
+    loaded = [_overridden(EXPERIMENT_DIR / f"{name}.yaml", args, **extra) for name in PAPER_ROWS]
     root = args.out or Path("runs") / f"reproduce-{args.preset}{'-quick' if args.quick else ''}"
     started = time.perf_counter()
-    paths = _execute(loaded, [root / item.config.name for item in loaded], args, report=True)
+    paths = _execute(loaded, [root / item.config.name for item in loaded], args)
     if paths is None:
-        return INTERRUPTED
-    written = write_report(paths, root)
+        return ExitStatus.INTERRUPTED
+    for path in paths:
+        _write_report([path], path)
+    written = _write_report(paths, root)
     print(
         f"reproduce ({args.preset}{', quick' if args.quick else ''}): {time.perf_counter() - started:.1f} s; "
         f"report {written[0]}"

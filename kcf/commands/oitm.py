@@ -22,18 +22,18 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from rdflib import BNode, Graph, Literal, URIRef
+from rdflib import Graph, Literal
 from rdflib.term import Node
 from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
-from kcf.bindings import is_iri, literal_for, plan_bindings
-from kcf.errors import ExitStatus, QueryError
-from kcf.oitm import KnowledgeBase, load_knowledge_base, mapping_as_dict
-from kcf.ontology_model import local_name
-from kcf.reasoning import REASONERS
-from kcf.sparql import LoadedQuery, load_query, prefix_map, run_query
+from kcf.errors import ExitStatus
+from kcf.semantic.bindings import parse_bindings, plan_bindings, show_term
+from kcf.semantic.oitm import KnowledgeBase, load_knowledge_base, mapping_as_dict
+from kcf.semantic.readers import local_name
+from kcf.semantic.sparql import LoadedQuery, load_query, prefix_map, run_query
+from kcf.vocabulary import CLOSURE_REASONERS, DEFAULT_REASONER
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -97,7 +97,12 @@ def survives_closed_pipe(handler: Callable[[argparse.Namespace], ExitStatus]) ->
 def _common(parser: argparse.ArgumentParser) -> None:
     """The ``--ontologies`` and ``--reasoner`` options every ontology command takes."""
     parser.add_argument("--ontologies", type=Path, default=None, metavar="DIR", help="ontology folder")
-    parser.add_argument("--reasoner", choices=REASONERS, default="owlrl", help="reasoner (default owlrl)")
+    parser.add_argument(
+        "--reasoner",
+        choices=CLOSURE_REASONERS,
+        default=DEFAULT_REASONER,
+        help=f"reasoner (default {DEFAULT_REASONER})",
+    )
 
 
 def _console() -> Console:
@@ -198,18 +203,7 @@ def query_command(args: argparse.Namespace) -> ExitStatus:
     """
     query = load_query(args.file)
     kb = load_knowledge_base(args.ontologies, args.reasoner)
-    bindings: dict[str, Node] = {}
-    for text in args.bind:
-        name, term = parse_binding(text, query, kb)
-        if name in bindings:
-            raise QueryError(
-                f"--bind {text}: ?{name} is already bound to {_show(bindings[name])}; "
-                "bind each variable once",
-                file=str(query.path),
-                element=name,
-            )
-        bindings[name] = term
-    plan = plan_bindings(query, bindings)
+    plan = plan_bindings(query, parse_bindings(args.bind, query, kb))
     result = run_query(kb.graph, query, plan.initial)
     if result.type == "ASK":
         _print_ask(bool(result.askAnswer), args)
@@ -251,7 +245,7 @@ def _print_solutions(
         writer = csv.writer(sys.stdout, lineterminator="\n")
         writer.writerow(columns)
         for row in solutions:
-            writer.writerow(["" if row.get(key) is None else _show(row.get(key)) for key in columns])
+            writer.writerow(["" if row.get(key) is None else show_term(row.get(key)) for key in columns])
     else:
         console = _console()
         console.print(f"{query.path.name}: {len(solutions)} solution(s)", markup=False)
@@ -259,7 +253,7 @@ def _print_solutions(
         for key in columns:
             table.add_column(key)
         for row in solutions:
-            table.add_row(*(Text("" if row.get(key) is None else _show(row.get(key))) for key in columns))
+            table.add_row(*(Text("" if row.get(key) is None else show_term(row.get(key))) for key in columns))
         console.print(table)  # Text cells: a "[bracketed]" label is data, not rich markup
 
 
@@ -279,91 +273,11 @@ def _print_graph(graph: Graph, args: argparse.Namespace) -> None:
         writer = csv.writer(sys.stdout, lineterminator="\n")
         writer.writerow(["subject", "predicate", "object"])
         for triple in sorted(graph):
-            writer.writerow([_show(term) for term in triple])
+            writer.writerow([show_term(term) for term in triple])
         return
     for prefix, namespace in prefix_map().items():
         graph.bind(prefix, namespace, override=True)
     print(graph.serialize(format="json-ld" if args.json else "turtle").rstrip("\n"))
-
-
-def query_variables(query: LoadedQuery) -> list[str]:
-    """Every variable name the query text uses (comments and strings ignored), in order of appearance."""
-    text = re.sub(r'"(?:[^"\\]|\\.)*"|#[^\n]*', " ", query.text)
-    names: list[str] = []
-    for name in re.findall(r"[?$]([A-Za-z_]\w*)", text):
-        if name not in names:
-            names.append(name)
-    return names
-
-
-def parse_binding(text: str, query: LoadedQuery, kb: KnowledgeBase) -> tuple[str, Node]:
-    """``NAME=VALUE`` -> (variable, RDF term).
-
-    NAME is a variable of the query or a unique prefix of one; ``source``/``target`` given an agent type
-    (task) name bind ``?sourceAgent``/``?targetAgent`` (``?sourceTask``/``?targetTask``). VALUE is a CURIE
-    with a known prefix, a full ``<IRI>``, an agent type or task name (its IRI), a ``"quoted"`` string
-    literal, or else a plain literal.
-
-    Raises:
-        QueryError: no ``=``, or NAME matches no variable of the query (or several).
-    """
-    name, separator, value = text.partition("=")
-    name = name.strip().lstrip("?$")
-    if not separator or not name:
-        raise QueryError(f"--bind expects NAME=VALUE, got {text!r}", file=str(query.path))
-    term, kind = _term(value.strip(), kb)
-    variables = query_variables(query)
-    if name in variables:
-        return name, term
-    candidates = [variable for variable in variables if variable.startswith(name)]
-    if len(candidates) > 1 and kind is not None:
-        candidates = [variable for variable in candidates if variable == name + kind]
-    if len(candidates) != 1:
-        raise QueryError(
-            f"--bind {name}: {'several variables' if candidates else 'no variable'} of the query "
-            f"{'start' if candidates else 'starts'} with {name!r}; "
-            f"its variables: {', '.join('?' + variable for variable in variables)}",
-            file=str(query.path),
-            element=name,
-        )
-    return candidates[0], term
-
-
-def _term(value: str, kb: KnowledgeBase) -> tuple[Node, str | None]:
-    """The RDF term for a --bind value and, for an agent/task name, ``"Agent"``/``"Task"``.
-
-    Raises:
-        QueryError: ``<...>`` holds no valid IRI.
-    """
-    if value.startswith("<") and value.endswith(">"):
-        if not is_iri(value[1:-1]):
-            raise QueryError(
-                f"{value} is not an absolute IRI (write <https://...>, or a CURIE like agt:prey)"
-            )
-        return URIRef(value[1:-1]), None
-    if len(value) >= 2 and value[0] == value[-1] == '"':
-        return Literal(value[1:-1]), None
-    prefix, colon, rest = value.partition(":")
-    prefixes = prefix_map()
-    if colon and prefix in prefixes and not rest.startswith("//"):
-        return URIRef(prefixes[prefix] + rest), None
-    if value in kb.agent_types:
-        return URIRef(kb.agent_types[value].iri), "Agent"
-    if value in kb.tasks:
-        return URIRef(kb.tasks[value].iri), "Task"
-    return literal_for(value), None
-
-
-def _show(term: Node | None) -> str:
-    """A term for a table: CURIE for a known namespace, the lexical form of a literal."""
-    if isinstance(term, URIRef):
-        for prefix, namespace in prefix_map().items():
-            if str(term).startswith(namespace):
-                return f"{prefix}:{str(term)[len(namespace) :]}"
-        return f"<{term}>"
-    if isinstance(term, BNode):
-        return f"_:{term}"
-    return str(term)
 
 
 def _plain(term: Node | None) -> Any:

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from kcf.errors import ExitStatus
 from kcf.paths import ONTOLOGY_DIR
-from kcf.protege import FORMATS, FileDifference, compare_round_trip, round_trip
+from kcf.validate.protege import FORMATS, FileDifference, compare_round_trip, round_trip
 
 #: At most this many changed statements are printed per file (all of them with --json).
 SHOWN_PER_FILE = 10

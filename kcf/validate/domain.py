@@ -12,12 +12,12 @@ from collections.abc import Iterable
 from rdflib import Graph, Literal, Namespace, URIRef
 from rdflib.namespace import RDF, RDFS
 
+from kcf import vocabulary
 from kcf.validate.findings import Finding
 from kcf.validate.sources import Locator, display_path
+from kcf.vocabulary import SIGHT_METRICS, SLOT_KINDS
 
-KCF = Namespace("https://w3id.org/kcf/core#")
-SIGHT_METRICS = ("chebyshev", "manhattan", "euclidean")
-SLOT_KINDS = ("self", "hunter", "prey")
+KCF = Namespace(vocabulary.KCF)
 
 
 class Reporter:

@@ -13,11 +13,9 @@ from rdflib import Graph, URIRef
 from rdflib.namespace import OWL, RDF
 
 from kcf.errors import KcfError
-from kcf.ontology import catalog_target
+from kcf.semantic.ontology import catalog_target
 from kcf.validate.findings import Finding
 from kcf.validate.sources import (
-    CATALOG_NAME,
-    ONTOLOGY_FORMATS,
     Sources,
     display_path,
     parse_experiment,
@@ -25,6 +23,7 @@ from kcf.validate.sources import (
     parse_query,
     syntax_finding,
 )
+from kcf.vocabulary import CATALOG_NAME, ONTOLOGY_FORMATS
 
 
 def collect_files(paths: Sequence[Path]) -> list[Path]:

@@ -22,7 +22,6 @@ from kcf.validate.sources import Locator, Sources, display_path
 
 IRI_IN_TEXT = re.compile(r"<([^<>\s]+)>")
 ERROR_NS = "http://www.daml.org/2002/03/agents/agent-ont#"
-REASONERS = ("hermit", "pellet", "owlrl")
 MAX_EXPLANATIONS = 10  # unsatisfiable classes explained (the others are listed without a justification)
 EXPLAIN_SECONDS = 30  # wall-time budget of all justifications together
 

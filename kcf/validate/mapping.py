@@ -1,11 +1,11 @@
 """KCF-MAPPING-GAP: every transfer direction of ``experiments/*.yaml`` resolves a source for every target
 action and state slot, unless the experiment says ``allow_gaps: true``.
 
-The experiment files are read leniently here (their full schema is :mod:`kcf.schema`'s job): ``source`` is
-an inline mapping or the path of a YAML file (relative to the experiment) with ``task`` and ``hunters``;
+The experiment files are read leniently here (their full schema is :mod:`kcf.config.schema`'s job): ``source``
+is an inline mapping or the path of a YAML file (relative to the experiment) with ``task`` and ``hunters``;
 ``target`` has ``task`` and ``hunters``; each ``transfer`` entry names a ``target`` and ``source`` hunter by
 position (or by agent name); ``ontology`` (relative to the file) picks the ontology folder. The mapping itself
-is resolved by the OITM of :mod:`kcf.oitm`, exactly as an experiment run resolves it.
+is resolved by the OITM of :mod:`kcf.semantic.oitm`, exactly as an experiment run resolves it.
 """
 
 from __future__ import annotations
@@ -88,7 +88,7 @@ def mapping_gap_findings(
 ) -> list[Finding]:
     """One KCF-MAPPING-GAP finding per unmatched target action or slot of each configured direction
     (severity info when the experiment allows gaps)."""
-    from kcf.oitm import load_knowledge_base
+    from kcf.semantic.oitm import load_knowledge_base
 
     bases: dict[tuple[Path | None, str], Any] = {}
     findings: list[Finding] = []

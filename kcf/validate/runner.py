@@ -18,6 +18,7 @@ from kcf.validate import domain, java, logic, mapping, queries
 from kcf.validate.findings import CHECKS, Finding, ValidationReport, sort_findings
 from kcf.validate.loading import load_sources
 from kcf.validate.sources import Sources, display_path, parse_ontology
+from kcf.vocabulary import CONSISTENCY_REASONERS
 
 DEFAULT_PATHS = (ONTOLOGY_DIR, QUERY_DIR, EXPERIMENT_DIR)
 SHIPPED_CHECKS = QUERY_DIR / "checks"
@@ -78,8 +79,8 @@ def validate(
 
 def check_options(reasoner: str, skip: Sequence[str]) -> None:
     """KcfError (a usage error) for an unknown or unavailable reasoner, or an unknown check in ``skip``."""
-    if reasoner not in logic.REASONERS:
-        raise KcfError(f"unknown reasoner {reasoner!r}; known: {', '.join(logic.REASONERS)}")
+    if reasoner not in CONSISTENCY_REASONERS:
+        raise KcfError(f"unknown reasoner {reasoner!r}; known: {', '.join(CONSISTENCY_REASONERS)}")
     if reasoner == "pellet":
         raise KcfError("--reasoner pellet is not available: " + logic.pellet_unavailable_reason())
     unknown = sorted(set(skip) - set(CHECKS))

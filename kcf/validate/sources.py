@@ -22,10 +22,8 @@ from rdflib.plugins.sparql.sparql import Query
 
 from kcf.errors import KcfError
 from kcf.validate.findings import Finding
+from kcf.vocabulary import ONTOLOGY_FORMATS, PREFIX_FILE
 
-CATALOG_NAME = "catalog-v001.xml"
-PREFIX_FILE = "prefixes.rq"
-ONTOLOGY_FORMATS = {".ttl": "turtle", ".owl": "xml", ".rdf": "xml", ".nt": "nt"}
 SHACL = "http://www.w3.org/ns/shacl#"
 STANDARD_PREFIXES = {
     "owl": str(OWL),

@@ -1,0 +1,232 @@
+"""Typed, strict configuration of the pursuit game and of the learners.
+
+Every open rule of the paper is an option here, with a docstring under each field; named presets bundle
+them (see README, "Where the paper is silent"). Nothing from YAML crosses this stage: loaders turn mappings
+into these frozen pydantic models, and a misspelled key is an error naming the key path and the near match.
+
+>>> GameConfig().adjacency
+8
+>>> GameConfig.preset("calibrated").prey_policy
+'random'
+>>> validate_model(LearningConfig, {"tau": 1.5})
+Traceback (most recent call last):
+...
+kcf.errors.ConfigError: tau: Input should be less than 1
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+from collections.abc import Mapping as AnyMapping
+from typing import Any, Literal, TypeVar
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from kcf.errors import ConfigError
+from kcf.vocabulary import SightMetric
+
+
+class StrictModel(BaseModel):
+    """Base of all config models: unknown keys are errors, instances are immutable."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Sight(StrictModel):
+    """A sight range: a cell at distance <= ``radius`` in ``metric`` from the agent is seen."""
+
+    metric: SightMetric = "chebyshev"
+    """Shape of the range: chebyshev = square, manhattan = diamond, euclidean = disc."""
+    radius: int = Field(1, ge=0)
+    """Distance in cells; 0 sees nothing but its own cell."""
+
+
+class GameConfig(StrictModel):
+    """Rules of the pursuit game (Sec. IV-A, IV-C) that the paper leaves open."""
+
+    grid_size: int = Field(7, ge=2, le=64)
+    """N of the N x N grid (the paper: 7)."""
+    adjacency: Literal[4, 8] = 8
+    """Capture neighbourhood: 4 (von Neumann) or 8 (Moore). All hunters must be adjacent to the prey."""
+    capture_check: Literal["end_of_round", "after_each_move"] = "end_of_round"
+    """When capture is tested: once after the whole round (the paper: "at the end of turn"), or after every
+    single agent's move."""
+    prey_policy: Literal["flee", "random"] = "flee"
+    """``flee``: random when it sees no hunter, moves away from a single seen hunter, uniform among the escape
+    directions when it sees several (the paper's text). ``random``: uniform over its actions, always."""
+    prey_flee_probability: float = Field(1.0, ge=0.0, le=1.0)
+    """With ``flee``: when the prey sees a hunter it flees with this probability and moves at random
+    otherwise (one extra random draw per such move when below 1)."""
+    prey_flee_blocked: Literal["stay", "choose_free"] = "stay"
+    """``stay``: the prey picks its escape move by distance alone, ignoring walls and agents; if that move is
+    blocked it stays. ``choose_free``: it only considers moves that would succeed."""
+    long_move: Literal["stop_before_obstacle", "all_or_nothing"] = "stop_before_obstacle"
+    """A multi-cell straight move (hunter 3's 2-cell moves): ``stop_before_obstacle`` advances cell by cell
+    and stops before the first occupied or off-grid cell; ``all_or_nothing`` fails whole (agent stays) if any
+    cell on the way or the final cell is blocked. A jump (knight move) only checks its final cell."""
+    sight: dict[str, Sight] = Field(default_factory=dict)
+    """Per agent type name, a sight range that replaces the one in the ontology."""
+    sight_all: Sight | None = None
+    """If set, replaces every agent type's sight range (after ``sight``)."""
+    start_positions: dict[str, list[tuple[int, int]]] = Field(default_factory=dict)
+    """Per task name, ``[(x, y), ...]``: hunters in order, then prey.
+    Default: :func:`default_start_positions`."""
+    step_cap: int = Field(100_000, ge=1)
+    """An episode that reaches this many steps ends uncaptured; capped episodes are counted and reported."""
+
+    @classmethod
+    def preset(cls, name: str, **overrides: Any) -> GameConfig:
+        """A named bundle of rules (see :data:`GAME_PRESETS`), with optional overrides."""
+        if name not in GAME_PRESETS:
+            raise ConfigError(
+                f"unknown game preset {name!r}; known: {', '.join(sorted(GAME_PRESETS))}", element="preset"
+            )
+        return cls(**{**GAME_PRESETS[name], **overrides})
+
+
+GAME_PRESETS: dict[str, dict[str, Any]] = {
+    # Follows the paper's text: the prey flees what it sees; a flee move can be blocked; 8-neighbourhood
+    # capture (4-neighbourhood with a fleeing prey is never captured: see CALIBRATION / README); sight of one
+    # cell around every agent, the reading under which the 3-vs-1 first-100 levels match Table II.
+    "text": {
+        "adjacency": 8,
+        "prey_policy": "flee",
+        "prey_flee_blocked": "stay",
+        "long_move": "stop_before_obstacle",
+        "sight_all": {"metric": "chebyshev", "radius": 1},
+    },
+    # Calibrated to the paper's 2-vs-1 curve levels: 4-neighbourhood capture, random prey, the sight ranges
+    # of the ontology (Fig. 6 reading), all-or-nothing 2-cell moves.
+    "calibrated": {
+        "adjacency": 4,
+        "prey_policy": "random",
+        "prey_flee_blocked": "stay",
+        "long_move": "all_or_nothing",
+    },
+    # The closest to all four rows of Table II found by benchmarks/calibrate.py (docs/calibration.md):
+    # 4-neighbourhood capture tested after every single move, random prey, 2-cell moves that stop before an
+    # obstacle, every hunter sees a Chebyshev square of radius 4. First-100 levels of all four conditions
+    # without transfer within 0.7-1.3x of the paper's; worst row ~3x (3-vs-1 last-100 levels too low,
+    # with-transfer first-100 of the hunter-3 conditions too high), against ~6x for "calibrated".
+    # No preset found reproduces every row within 1.5x.
+    "closest-levels": {
+        "adjacency": 4,
+        "capture_check": "after_each_move",
+        "prey_policy": "random",
+        "prey_flee_blocked": "stay",
+        "long_move": "stop_before_obstacle",
+        "sight": {
+            "hunter1": {"metric": "chebyshev", "radius": 4},
+            "hunter2": {"metric": "chebyshev", "radius": 4},
+            "hunter3": {"metric": "chebyshev", "radius": 4},
+        },
+    },
+}
+
+
+class LearningConfig(StrictModel):
+    """Q-learning (eq. 1-2), Boltzmann selection (eq. 3) and transfer (eq. 8); paper defaults (Sec. IV-D)."""
+
+    alpha: float = Field(0.1, gt=0.0, le=1.0)
+    """Learning rate α, 0 < α <= 1."""
+    gamma: float = Field(0.99, gt=0.0, le=1.0)
+    """Discount rate γ, 0 < γ <= 1."""
+    reward: float = 1.0
+    """Reward r given to every hunter on capture (0 otherwise)."""
+    temperature: float = Field(0.01, gt=0.0)
+    """Boltzmann temperature T."""
+    q0: float = 0.0
+    """Default (initial) Q-value."""
+    tau: float = Field(0.5, gt=0.0, lt=1.0)
+    """Weight τ of the transferred knowledge in eq. 8, 0 < τ < 1."""
+    aggregation: Literal["mean", "max"] = "mean"
+    """How several matched source actions / state slots are combined into one transferred value."""
+
+
+def check_names(game: GameConfig, agent_names: Iterable[str], task_names: Iterable[str]) -> None:
+    """Refuse a ``sight`` key that is no agent type and a ``start_positions`` key that is no task.
+
+    Such keys would otherwise be ignored silently (a misspelled ``hunter3`` keeps the ontology's sight).
+
+    >>> check_names(GameConfig(sight={"huntr3": {"radius": 2}}), ["hunter1", "hunter3"], ["2v1"])
+    Traceback (most recent call last):
+    ...
+    kcf.errors.ConfigError: game.sight.huntr3: unknown agent type; did you mean 'hunter3'?
+    """
+    for key, known, kind in (
+        ("sight", sorted(agent_names), "agent type"),
+        ("start_positions", sorted(task_names), "task"),
+    ):
+        for name in getattr(game, key):
+            if name not in known:
+                near = difflib.get_close_matches(name, known, n=1)
+                hint = f"did you mean {near[0]!r}?" if near else f"known: {', '.join(known)}"
+                raise ConfigError(f"unknown {kind}; {hint}", element=f"game.{key}.{name}")
+
+
+def default_start_positions(task: str, n_hunters: int, n_prey: int, grid_size: int) -> list[tuple[int, int]]:
+    """Initial positions (hunters in order, then prey) when the config gives none.
+
+    Fig. 5(b): the 3-vs-1 task starts in the four corners (hunters in three, the prey in the fourth).
+    Fig. 5(a) is not legible in the text; for 2-vs-1 the hunters start in the two bottom corners and the prey
+    in the centre. Other layouts: hunters along the bottom row from both ends, prey from the centre outwards.
+
+    >>> default_start_positions("2v1", 2, 1, 7)
+    [(0, 0), (6, 0), (3, 3)]
+    >>> default_start_positions("3v1", 3, 1, 7)
+    [(0, 0), (6, 0), (0, 6), (6, 6)]
+    """
+    last = grid_size - 1
+    corners = [(0, 0), (last, 0), (0, last), (last, last)]
+    if n_hunters + n_prey == 4 and n_prey == 1:
+        return corners
+    if n_hunters == 2 and n_prey == 1:
+        return [corners[0], corners[1], (last // 2, last // 2)]
+    hunters = [((i // 2) if i % 2 == 0 else last - i // 2, 0) for i in range(n_hunters)]
+    centre = last // 2
+    prey = [(centre + (i + 1) // 2 * (1 if i % 2 else -1), centre) for i in range(n_prey)]
+    return hunters + prey
+
+
+Model = TypeVar("Model", bound=BaseModel)
+
+
+def validate_model(model: type[Model], data: Any, *, file: str | None = None, prefix: str = "") -> Model:
+    """Build ``model`` from plain data, turning the first validation error into a :class:`ConfigError`.
+
+    The error names the key path (``game.adjacency``) and, for an unknown key, the closest known key.
+
+    >>> validate_model(LearningConfig, {"alfa": 0.2}, file="x.yaml")
+    Traceback (most recent call last):
+    ...
+    kcf.errors.ConfigError: x.yaml: alfa: unknown key; did you mean 'alpha'?
+    """
+    if data is None:
+        data = {}
+    if not isinstance(data, AnyMapping):
+        raise ConfigError(f"expected a mapping, got {type(data).__name__}", file=file, element=prefix or None)
+    try:
+        return model.model_validate(dict(data))
+    except ValidationError as err:
+        # an unknown key first: "tsk: did you mean task?" explains a "task: Field required" too
+        first = sorted(err.errors(), key=lambda e: e["type"] != "extra_forbidden")[0]
+        loc = [str(p) for p in first["loc"]]
+        path = ".".join([p for p in [prefix, *loc] if p])
+        if first["type"] == "extra_forbidden":
+            known = _known_keys(model, loc[:-1])
+            near = difflib.get_close_matches(loc[-1], known, n=1)
+            msg = "unknown key" + (f"; did you mean {near[0]!r}?" if near else f"; known: {', '.join(known)}")
+            raise ConfigError(msg, file=file, element=path) from None
+        raise ConfigError(first["msg"], file=file, element=path) from None
+
+
+def _known_keys(model: type[BaseModel], loc: list[str]) -> list[str]:
+    """Field names of the (nested) model at ``loc``; falls back to the top model's fields."""
+    current: Any = model
+    for part in loc:
+        field = getattr(current, "model_fields", {}).get(part)
+        annotation = getattr(field, "annotation", None)
+        if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+            current = annotation
+    return sorted(getattr(current, "model_fields", {}))

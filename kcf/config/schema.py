@@ -1,0 +1,403 @@
+"""The experiment file (``experiments/*.yaml``): a strict, typed schema and its loader.
+
+An experiment names a source task (inline or a reference to another YAML file), a target task with its
+hunters, the transfer directions, and the learning/game/metric options. Loading checks the structure only:
+unknown keys (with the near match), wrong types, out-of-range values, directions pointing outside the hunter
+lists. Names are checked against the knowledge base later, by :func:`kcf.experiment.plan.build_plan`, which
+reports through :meth:`ExperimentFile.error` with the same file/key path/line precision.
+
+Every error is a :class:`~kcf.errors.ConfigError` naming the file, the key path and, when it can be found in
+the YAML node tree, the line.
+
+>>> text = "name: demo\\nsource: {task: 2v1, hunters: [hunter1, hunter2]}\\n" \\
+...        "target: {task: 2v1, hunters: [hunter1, hunter2]}\\nepisodes: 200\\nseeds: 2\\n" \\
+...        "transfer: [{target: 0, source: 0}]\\ngame: {preset: calibrated, step_cap: 5000}\\n"
+>>> loaded = parse_experiment(text, file="demo.yaml")
+>>> loaded.config.game.adjacency, loaded.config.game.step_cap, loaded.config.seed_values
+(4, 5000, (0, 1))
+>>> parse_experiment(text.replace("episodes", "episode"), file="demo.yaml")
+Traceback (most recent call last):
+...
+kcf.errors.ConfigError: demo.yaml:4: episode: unknown key; did you mean 'episodes'?
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any
+
+from pydantic import Field, StrictInt, field_validator
+from pydantic_core import PydanticCustomError
+
+from kcf.config.rules import GAME_PRESETS, GameConfig, LearningConfig, StrictModel, validate_model
+from kcf.config.yamlfile import Origin, YamlLocator, parse_yaml, read_yaml, with_line
+from kcf.errors import ConfigError
+from kcf.vocabulary import DEFAULT_REASONER, PaperRow, Reasoner
+
+
+def _whole(value: Any) -> bool:
+    """True for a YAML integer (``true`` / ``false`` are booleans, not counts or positions)."""
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _positions(value: Any, *, what: str, example: str) -> Any:
+    """Check an ``int | list[int]`` value of whole numbers >= 0 with a message a user can act on."""
+    items = value if isinstance(value, list) else [value]
+    if not isinstance(value, list | int) or isinstance(value, bool) or not items:
+        raise PydanticCustomError("kcf", f"expected {example}, got {value!r}")
+    for number, item in enumerate(items):
+        if not _whole(item) or item < 0:
+            where = f" (item {number})" if isinstance(value, list) else ""
+            raise PydanticCustomError("kcf", f"{what} must be a whole number >= 0, got {item!r}{where}")
+    return value
+
+
+class TeamConfig(StrictModel):
+    """A task and the agents that play it."""
+
+    task: str
+    """Task name in the state ontology (``kcf:taskName``), e.g. ``2v1``."""
+    hunters: list[str] = Field(min_length=1)
+    """Hunter agent type names (``kcf:agentName``) in play order; the same type may appear twice."""
+    prey: str = "prey"
+    """The prey's agent type name."""
+
+
+class SourceConfig(TeamConfig):
+    """The source task whose learned Q-tables are transferred. Unset options inherit the experiment's."""
+
+    name: str | None = None
+    """A label for the source (e.g. ``source_2v1``); defaults to the file name or ``source``."""
+    episodes: StrictInt | None = Field(None, ge=1)
+    """Episodes learned in the source task (default: the experiment's ``episodes``)."""
+    learning: LearningConfig | None = None
+    """Learning parameters of the source task (default: the experiment's ``learning``)."""
+    game: GameConfig | None = None
+    """Game rules of the source task (default: the experiment's ``game``)."""
+    game_preset: str | None = None
+    """Set by the loader from ``game: {preset: ...}``; do not write it."""
+
+
+class Direction(StrictModel):
+    """A transfer direction: target hunter ``target`` reuses the knowledge of source hunter(s) ``source``."""
+
+    target: StrictInt = Field(ge=0)
+    """Position of the target hunter in ``target.hunters`` (0-based)."""
+    source: int | list[int]
+    """Position(s) of the source hunter(s) in ``source.hunters`` (several: each is a transfer source)."""
+    tau: float | None = Field(None, gt=0.0, lt=1.0)
+    """Weight of this source's knowledge (default: ``learning.tau``)."""
+
+    @field_validator("source", mode="before")
+    @classmethod
+    def _check_source(cls, value: Any) -> Any:
+        example = "a position in source.hunters (0, 1, ...) or a list of positions"
+        return _positions(value, what="a source position", example=example)
+
+    @property
+    def sources(self) -> tuple[int, ...]:
+        return (self.source,) if isinstance(self.source, int) else tuple(self.source)
+
+
+class MetricsConfig(StrictModel):
+    """Options of the metrics beyond the window (see :mod:`kcf.results.metrics`)."""
+
+    confidence: float = Field(0.95, gt=0.0, lt=1.0)
+    """Level of the two-sided confidence intervals over seeds."""
+    threshold_steps: float | None = Field(None, gt=0.0)
+    """Time to threshold: the steps-per-episode level to reach. Default: ``threshold_factor`` times the
+    without-transfer arm's asymptotic level."""
+    threshold_factor: float = Field(1.5, gt=0.0)
+    """Used when ``threshold_steps`` is not set."""
+
+
+class ExperimentConfig(StrictModel):
+    """One transfer experiment (a condition of Table I), as resolved from its YAML file."""
+
+    name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$")
+    """Condition name; names the run directory and the rows of the report."""
+    description: str = ""
+    """Free text shown in the report."""
+    paper_row: PaperRow | None = None
+    """Row of Table II this experiment reproduces (its values are shown beside ours)."""
+    source: SourceConfig
+    """The source task: inline, or the path of a YAML file (relative to this file) holding it."""
+    target: TeamConfig
+    """The target task and its hunters."""
+    transfer: list[Direction] = Field(default_factory=list)
+    """Transfer directions; a target hunter without one learns from scratch in both arms."""
+    learning: LearningConfig = Field(default_factory=LearningConfig)
+    """Q-learning and transfer parameters (paper defaults)."""
+    episodes: StrictInt = Field(10_000, ge=1)
+    """Episodes learned in the target task, per arm and seed."""
+    seeds: int | list[Annotated[int, Field(ge=0)]] = 20
+    """Number of seeds (0..n-1) or an explicit list of experiment seeds."""
+    window: StrictInt = Field(100, ge=1)
+    """Episodes at the start (JS, RJS) and at the end (DCS, RDCS) of a curve that the metrics use."""
+    metrics: MetricsConfig = Field(default_factory=MetricsConfig)
+    """Further metric options."""
+    game: GameConfig = Field(default_factory=GameConfig)
+    """Game rules; written as ``game: {preset: NAME, <GameConfig key>: value, ...}``."""
+    game_preset: str | None = None
+    """Set by the loader from ``game: {preset: ...}``; do not write it."""
+    reasoner: Reasoner = DEFAULT_REASONER
+    """Reasoner applied to the ontologies before the mappings are resolved."""
+    ontology: Path | None = None
+    """Ontology directory (relative to this file); default: the shipped ``ontologies/``."""
+    allow_gaps: bool = False
+    """Accept mappings with unmatched target actions or slots (they get no transferred value)."""
+
+    @field_validator("seeds", mode="before")
+    @classmethod
+    def _check_seeds(cls, value: Any) -> Any:
+        example = "a number of seeds (20) or a list of seeds ([3, 7, 11])"
+        return _positions(value, what="a seed", example=example)
+
+    @property
+    def seed_values(self) -> tuple[int, ...]:
+        """The experiment seeds, in order."""
+        return tuple(range(self.seeds)) if isinstance(self.seeds, int) else tuple(self.seeds)
+
+    @property
+    def source_episodes(self) -> int:
+        return self.source.episodes or self.episodes
+
+    @property
+    def source_learning(self) -> LearningConfig:
+        return self.source.learning or self.learning
+
+    @property
+    def source_game(self) -> GameConfig:
+        return self.source.game or self.game
+
+    @property
+    def source_game_preset(self) -> str | None:
+        return self.source.game_preset if self.source.game is not None else self.game_preset
+
+    def resolved_data(self) -> dict[str, Any]:
+        """The experiment as YAML data with every inherited value written out: loading it gives the same
+        experiment (the run directory's ``config.yaml``)."""
+
+        def game(rules: GameConfig, preset: str | None) -> dict[str, Any]:
+            return {**({"preset": preset} if preset else {}), **rules.model_dump(mode="json")}
+
+        data = self.model_dump(mode="json", exclude={"game_preset", "source"})
+        data["game"] = game(self.game, self.game_preset)
+        source = self.source.model_dump(mode="json", exclude={"game_preset"})
+        source.update(
+            episodes=self.source_episodes,
+            learning=self.source_learning.model_dump(mode="json"),
+            game=game(self.source_game, self.source_game_preset),
+        )
+        return {**data, "source": source}
+
+
+@dataclass(frozen=True)
+class ExperimentFile:
+    """A loaded experiment: its resolved config and where each key came from (for error messages)."""
+
+    config: ExperimentConfig
+    origin: Origin
+
+    @property
+    def path(self) -> Path | None:
+        return self.origin.path
+
+    def error(self, key_path: str, message: str, hint: str | None = None) -> ConfigError:
+        """A ConfigError at ``key_path`` with the file and line where that key is written."""
+        return self.origin.error(key_path, message, hint)
+
+
+def resolve_game(raw: Any, *, file: str | None, prefix: str) -> tuple[str | None, GameConfig]:
+    """``{preset: NAME, key: value...}`` -> (preset name, GameConfig of that preset with the overrides)."""
+    if raw is None:
+        return None, GameConfig()
+    if not isinstance(raw, dict):
+        raise ConfigError(f"expected a mapping, got {type(raw).__name__}", file=file, element=prefix)
+    overrides = dict(raw)
+    preset = overrides.pop("preset", None)
+    if preset is not None and preset not in GAME_PRESETS:
+        raise ConfigError(
+            f"unknown game preset {preset!r}; known: {', '.join(sorted(GAME_PRESETS))}",
+            file=file,
+            element=f"{prefix}.preset",
+        )
+    base = dict(GAME_PRESETS[preset]) if preset else {}
+    return preset, validate_model(GameConfig, {**base, **overrides}, file=file, prefix=prefix)
+
+
+def _source_section(raw: Any, base_dir: Path | None, file: str | None) -> tuple[Any, Path | None, str]:
+    """The source mapping (read from its own file when ``source`` is a path), that file, its text."""
+    if raw is None or isinstance(raw, dict):
+        return raw, None, ""
+    if not isinstance(raw, str):
+        message = f"expected the path of a source-task file or a mapping with task and hunters, got {raw!r}"
+        raise ConfigError(message, file=file, element="source")
+    path = Path(raw) if Path(raw).is_absolute() or base_dir is None else base_dir / raw
+    if path.is_dir():
+        raise ConfigError(f"source {raw!r} is a directory, not a YAML file", file=file, element="source")
+    if not path.is_file():
+        raise ConfigError(f"source file {raw!r} not found (looked for {path})", file=file, element="source")
+    text, data = read_yaml(path)
+    if not isinstance(data, dict):
+        raise ConfigError(
+            "a source-task file must be a YAML mapping with task and hunters"
+            + (" (the file is empty)" if data is None else ""),
+            file=str(path),
+            line=1,
+        )
+    if "name" not in data:
+        data = {**data, "name": path.stem}
+    return data, path, text
+
+
+def _prepare_game(section: dict[str, Any], file: str | None, locator: YamlLocator, prefix: str) -> None:
+    """Replace ``section['game']`` by a GameConfig (in place) and record the preset name.
+
+    ``prefix`` is the key path of ``section`` in ``file`` (``""`` or ``"source"`` for an inline source).
+    """
+    where = f"{prefix}." if prefix else ""
+    if "game_preset" in section:
+        error = ConfigError(
+            "unknown key; write game: {preset: NAME}", file=file, element=f"{where}game_preset"
+        )
+        raise with_line(error, locator)
+    if "game" in section:
+        try:
+            preset, game = resolve_game(section["game"], file=file, prefix=f"{where}game")
+        except ConfigError as err:
+            raise with_line(err, locator) from None
+        section["game"], section["game_preset"] = game, preset
+
+
+def parse_experiment(text: str, *, file: str | None = None, base_dir: Path | None = None) -> ExperimentFile:
+    """Load an experiment from YAML text (``base_dir`` resolves the source file and the ontology dir)."""
+    data = parse_yaml(text, file)
+    locator = YamlLocator(text)
+    if not isinstance(data, dict):
+        empty = " (the file is empty)" if data is None else ""
+        raise ConfigError(f"an experiment file must be a YAML mapping of keys{empty}", file=file, line=1)
+    data = dict(data)
+    if "target" not in data and "source" not in data and {"task", "hunters"} <= set(data):
+        raise ConfigError(
+            "this is a source-task file, not an experiment",
+            file=file,
+            line=1,
+            hint="name it in an experiment with `source: <this file>` (see experiments/self_transfer.yaml)",
+        )
+    source, source_path, source_text = _source_section(data.get("source"), base_dir, file)
+    source_locator = YamlLocator(source_text) if source_path else None
+    if isinstance(source, dict):
+        source = dict(source)
+        if source_path is None:
+            source.setdefault("name", "source")
+        src_file = str(source_path) if source_path else file
+        _prepare_game(source, src_file, source_locator or locator, "" if source_path else "source")
+        data["source"] = source
+    _prepare_game(data, file, locator, "")
+    if base_dir is not None and isinstance(data.get("ontology"), str):
+        data["ontology"] = str((base_dir / data["ontology"]).resolve())
+    if isinstance(data.get("ontology"), str) and not Path(data["ontology"]).is_dir():
+        error = ConfigError(f"no ontology folder {data['ontology']}", file=file, element="ontology")
+        raise with_line(error, locator)
+    origin = Origin(Path(file) if file else None, locator, source_path, source_locator)
+    try:
+        config = validate_model(ExperimentConfig, data, file=file)
+    except ConfigError as err:
+        raise origin.error(err.element or "", err.message, err.hint) from None
+    loaded = ExperimentFile(config, origin)
+    check_experiment(loaded)
+    return loaded
+
+
+def check_experiment(loaded: ExperimentFile) -> None:
+    """Checks across keys: seeds, the window against the episodes, the directions' positions."""
+    config, seen = loaded.config, set()
+    if isinstance(config.seeds, int) and config.seeds < 1:
+        raise loaded.error("seeds", f"need at least one seed, got {config.seeds}")
+    if isinstance(config.seeds, list) and (not config.seeds or len(set(config.seeds)) != len(config.seeds)):
+        raise loaded.error("seeds", "need a non-empty list of distinct seeds")
+    if config.window > config.episodes:
+        raise loaded.error(
+            "window",
+            f"the window ({config.window} episodes) is longer than the curve ({config.episodes} episodes)",
+            hint="lower `window` or raise `episodes`",
+        )
+    for number, direction in enumerate(config.transfer):
+        if direction.target >= len(config.target.hunters):
+            raise loaded.error(
+                f"transfer.{number}.target",
+                f"target position {direction.target} is out of range: target.hunters has "
+                f"{len(config.target.hunters)} hunters (positions 0..{len(config.target.hunters) - 1})",
+            )
+        for source in direction.sources:
+            if source >= len(config.source.hunters):
+                raise loaded.error(
+                    f"transfer.{number}.source",
+                    f"source position {source} is out of range: source.hunters has "
+                    f"{len(config.source.hunters)} hunters (positions 0..{len(config.source.hunters) - 1})",
+                )
+            if (direction.target, source) in seen:
+                message = f"direction {source} -> {direction.target} is given twice"
+                raise loaded.error(f"transfer.{number}", message)
+            seen.add((direction.target, source))
+    _check_tau_sums(loaded)
+
+
+def _check_tau_sums(loaded: ExperimentFile) -> None:
+    """Eq. 8 needs the τ of one target hunter's sources to sum to less than 1."""
+    config, totals = loaded.config, {}
+    for number, direction in enumerate(config.transfer):
+        tau = config.learning.tau if direction.tau is None else direction.tau
+        total = totals[direction.target] = totals.get(direction.target, 0.0) + tau * len(direction.sources)
+        if total >= 1.0:
+            raise loaded.error(
+                f"transfer.{number}",
+                f"the τ of target hunter {direction.target}'s sources sum to {total:g}; eq. 8 needs a sum "
+                "below 1",
+                hint="give each direction of this hunter a smaller `tau`, or drop a source",
+            )
+
+
+def load_experiment(path: str | Path) -> ExperimentFile:
+    """Load and structurally validate an experiment file (see the module docstring)."""
+    path = Path(path)
+    text, _ = read_yaml(path)
+    return parse_experiment(text, file=str(path), base_dir=path.resolve().parent)
+
+
+def with_overrides(
+    loaded: ExperimentFile,
+    *,
+    seeds: int | None = None,
+    episodes: int | None = None,
+    source_episodes: int | None = None,
+    game_preset: str | None = None,
+    window: int | None = None,
+) -> ExperimentFile:
+    """The experiment with command-line overrides applied and re-validated (``--seeds``, ``--episodes``...).
+
+    ``game_preset`` replaces the game rules of the experiment and of its source by that preset (the
+    experiment's own overrides on top of its preset are dropped: a preset comparison compares presets).
+    """
+    data = loaded.config.model_dump()
+    if seeds is not None:
+        data["seeds"] = seeds
+    if episodes is not None:
+        data["episodes"] = episodes
+    if source_episodes is not None:
+        data["source"]["episodes"] = source_episodes
+    if window is not None:
+        data["window"] = window
+    if game_preset is not None:
+        _, game = resolve_game({"preset": game_preset}, file=None, prefix="game")
+        data["game"], data["game_preset"] = game, game_preset
+        data["source"]["game"], data["source"]["game_preset"] = None, None
+    try:
+        config = validate_model(ExperimentConfig, data, file=str(loaded.path) if loaded.path else None)
+    except ConfigError as err:
+        raise loaded.error(err.element or "", err.message, err.hint) from None
+    updated = ExperimentFile(config, loaded.origin)
+    check_experiment(updated)
+    return updated

@@ -1,0 +1,337 @@
+"""The run directory of one experiment (condition): snapshot, per-seed results, curves and metrics.
+
+Layout (see docs/experiments.md)::
+
+    RUN_DIR/run.json          marker: kcf version, the run's identity hash (resume checks it)
+    RUN_DIR/config.yaml       the resolved experiment config (source included)
+    RUN_DIR/plan.json         teams, seeds and derived run seeds, every direction's mapping tables
+    RUN_DIR/mappings.json     the mapping tables alone
+    RUN_DIR/versions.json     Python and package versions
+    RUN_DIR/seeds/<arm>-<seed>.npz   one learning run's curve, written atomically when it finishes
+    RUN_DIR/curves.csv        long format: condition, arm, seed, episode, steps (episodes from 1)
+    RUN_DIR/metrics.json      per condition: JS, RJS, DCS, RDCS, Taylor & Stone metrics, capped episodes
+
+Every file is written to a temporary file beside it and moved into place with ``os.replace``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import platform
+import shutil
+import zipfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from numpy.typing import NDArray
+
+from kcf import __version__
+from kcf.errors import ConfigError
+from kcf.experiment.plan import ARMS, Arm, ExperimentPlan, plan_summary
+from kcf.experiment.store import code_fingerprint, content_key
+from kcf.fileio import atomic_write, atomic_write_text
+from kcf.results.metrics import MetricOptions, condition_metrics, pooled_ratios, threshold_for
+from kcf.results.report import REPORTED_KEYS, RunData
+
+PACKAGES = (
+    "numpy",
+    "numba",
+    "pydantic",
+    "pyyaml",
+    "rdflib",
+    "owlrl",
+    "owlready2",
+    "matplotlib",
+    "rich",
+    "ray",
+)
+OUTPUT_FILES = ("curves.csv", "metrics.json", "report.md", "report.html")
+
+
+def write_text(path: Path, text: str) -> None:
+    """Write ``text`` atomically (:func:`kcf.fileio.atomic_write_text`)."""
+    atomic_write_text(path, text)
+
+
+def write_json(path: Path, data: Any) -> None:
+    write_text(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
+
+
+def package_versions() -> dict[str, str]:
+    """Python, kcf and the installed versions of the packages results depend on."""
+    versions = {"python": platform.python_version(), "kcf": __version__, "platform": platform.platform()}
+    for name in PACKAGES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            continue
+    return versions
+
+
+@dataclass(frozen=True)
+class SeedResult:
+    """One finished target learning run."""
+
+    arm: Arm
+    seed: int
+    run_seed: int
+    steps: NDArray[np.int64]
+    capped: int
+    elapsed_s: float
+    agent_steps: int
+
+
+def run_identity(plan: ExperimentPlan) -> str:
+    """Hash of what the results depend on, except the seed list (a resumed run may add seeds)."""
+    config = {key: value for key, value in plan.config.resolved_data().items() if key != "seeds"}
+    summary = plan_summary(plan)
+    summary.pop("seeds")
+    return content_key({"config": config, "plan": summary, "kcf": __version__, "code": code_fingerprint()})
+
+
+class RunDirectory:
+    """One condition's run directory (see the module docstring)."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+
+    @property
+    def seeds_dir(self) -> Path:
+        return self.path / "seeds"
+
+    def seed_path(self, arm: Arm, seed: int) -> Path:
+        return self.seeds_dir / f"{arm}-{seed}.npz"
+
+    def has_seed(self, arm: Arm, seed: int) -> bool:
+        return self.seed_path(arm, seed).is_file()
+
+    def prepare(self, plan: ExperimentPlan, *, resume: bool = False, force: bool = False) -> None:
+        """Create the directory and its snapshot; an existing run is refused unless ``resume`` or ``force``.
+
+        ``resume`` continues a run of the same experiment (same identity; the seed list may grow);
+        ``force`` deletes the previous results first. A directory that is not a run is never touched.
+        """
+        identity = run_identity(plan)
+        if self.path.exists() and not self.path.is_dir():
+            raise ConfigError("the run directory is a file", file=str(self.path), hint="choose another --out")
+        if (self.path / "run.json").is_file():
+            if force:
+                self.clear()
+            elif not resume:
+                raise ConfigError(
+                    "the run directory already holds a run",
+                    file=str(self.path),
+                    hint="use --resume to continue it, --force to start over, or --out for another directory",
+                )
+            elif self._marker().get("identity") != identity:
+                raise ConfigError(
+                    "cannot resume: the run directory holds a run of a different experiment "
+                    "(its config, mappings or the simulator code changed)",
+                    file=str(self.path),
+                    hint="use --force to start over, or --out for another directory",
+                )
+        elif self.path.is_dir() and any(self.path.iterdir()):
+            raise ConfigError(
+                "the directory exists and is not a kcf run directory",
+                file=str(self.path),
+                hint="choose another --out",
+            )
+        try:
+            self.seeds_dir.mkdir(parents=True, exist_ok=True)
+            self._write_snapshot(plan, identity)
+        except OSError as err:
+            raise ConfigError(
+                f"cannot write the run directory: {err.strerror or err}", file=str(self.path)
+            ) from None
+
+    def _marker(self) -> dict[str, Any]:
+        """``run.json``; unreadable or not a kcf marker -> ConfigError (``--force`` starts over)."""
+        try:
+            marker = json.loads((self.path / "run.json").read_text(encoding="utf-8"))
+        except (OSError, ValueError) as err:
+            marker = err
+        if not isinstance(marker, dict):
+            raise ConfigError(
+                "run.json is unreadable or not a kcf run marker",
+                file=str(self.path / "run.json"),
+                hint="use --force to start over, or --out for another directory",
+            )
+        return marker
+
+    def clear(self) -> None:
+        """Delete this run's results (only the files kcf writes)."""
+        shutil.rmtree(self.seeds_dir, ignore_errors=True)
+        shutil.rmtree(self.path / "figures", ignore_errors=True)
+        for name in OUTPUT_FILES:
+            (self.path / name).unlink(missing_ok=True)
+
+    def _write_snapshot(self, plan: ExperimentPlan, identity: str) -> None:
+        summary = plan_summary(plan)
+        config = yaml.safe_dump(plan.config.resolved_data(), sort_keys=False)
+        write_text(
+            self.path / "config.yaml",
+            "# kcf run snapshot: every value resolved; `kcf run` reads it\n" + config,
+        )
+        write_json(self.path / "plan.json", summary)
+        write_json(self.path / "mappings.json", [d["mapping"] for d in summary["directions"]])
+        write_json(self.path / "versions.json", package_versions())
+        write_json(self.path / "run.json", {"kcf": __version__, "identity": identity, "name": plan.name})
+
+    def write_seed(self, result: SeedResult) -> None:
+        """Store one finished run atomically (``seeds/<arm>-<seed>.npz``)."""
+
+        def save(file: Any) -> None:
+            np.savez(
+                file,
+                steps=np.asarray(result.steps, dtype=np.int64),
+                capped=result.capped,
+                run_seed=np.uint64(result.run_seed),
+                elapsed_s=result.elapsed_s,
+                agent_steps=result.agent_steps,
+            )
+
+        try:
+            atomic_write(self.seed_path(result.arm, result.seed), save, binary=True)
+        except OSError as err:
+            path = str(self.seed_path(result.arm, result.seed))
+            raise ConfigError(f"cannot write a seed result: {err.strerror or err}", file=path) from None
+
+    def read_seed(self, arm: Arm, seed: int) -> SeedResult:
+        path = self.seed_path(arm, seed)
+        if not path.is_file():
+            message = f"the {arm} result of seed {seed} is missing"
+            raise ConfigError(message, file=str(self.path), hint="finish the run with --resume")
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                return SeedResult(
+                    arm,
+                    seed,
+                    int(data["run_seed"]),
+                    data["steps"].astype(np.int64),
+                    int(data["capped"]),
+                    float(data["elapsed_s"]),
+                    int(data["agent_steps"]),
+                )
+        except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as err:
+            raise ConfigError(
+                f"cannot read a seed result: {err}",
+                file=str(path),
+                hint="delete this file and run again with --resume: that seed is recomputed identically",
+            ) from None
+
+    def missing(self, seeds: Sequence[int]) -> list[tuple[Arm, int]]:
+        return [(arm, seed) for seed in seeds for arm in ARMS if not self.has_seed(arm, seed)]
+
+    def finalize(self, plan: ExperimentPlan) -> dict[str, Any]:
+        """Write ``curves.csv`` and ``metrics.json`` from the seed results; returns the metrics."""
+        missing = self.missing(plan.seeds)
+        if missing:
+            raise ConfigError(
+                f"{len(missing)} seed results are missing, e.g. {missing[0]}",
+                file=str(self.path),
+                hint="run again with --resume",
+            )
+        results = {arm: [self.read_seed(arm, seed) for seed in plan.seeds] for arm in ARMS}
+        atomic_write(self.path / "curves.csv", lambda file: file.write(curves_csv(plan.name, results)))
+        metrics = {plan.name: summarize(plan, results)}
+        write_json(self.path / "metrics.json", metrics)
+        return metrics
+
+
+def curves_csv(condition: str, results: dict[Arm, list[SeedResult]]) -> str:
+    """The long-format table ``condition, arm, seed, episode, steps`` (episodes from 1)."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(["condition", "arm", "seed", "episode", "steps"])
+    for arm in ARMS:
+        for result in results[arm]:
+            for episode, steps in enumerate(result.steps.tolist(), start=1):
+                writer.writerow((condition, arm, result.seed, episode, steps))
+    return buffer.getvalue()
+
+
+def summarize(plan: ExperimentPlan, results: dict[Arm, list[SeedResult]]) -> dict[str, Any]:
+    """Metrics of one condition (JSON-ready): estimates, pooled ratios, capped episodes, options."""
+    config = plan.config
+    options = MetricOptions(
+        config.window,
+        config.metrics.confidence,
+        config.metrics.threshold_steps,
+        config.metrics.threshold_factor,
+    )
+    with_curves = [r.steps for r in results["with_transfer"]]
+    without_curves = [r.steps for r in results["without_transfer"]]
+    estimates = condition_metrics(with_curves, without_curves, options)
+    return {
+        **{name: estimate.to_json() for name, estimate in estimates.items()},
+        "pooled": pooled_ratios(with_curves, without_curves, config.window),
+        "capped": {arm: [r.capped for r in results[arm]] for arm in ARMS},
+        "step_cap": config.game.step_cap,
+        "threshold_steps": threshold_for(without_curves, options),
+        "window": config.window,
+        "confidence": config.metrics.confidence,
+        "episodes": config.episodes,
+        "seeds": list(plan.seeds),
+        "paper_row": config.paper_row,
+        "game_preset": config.game_preset,
+        "elapsed_s": {arm: sum(r.elapsed_s for r in results[arm]) for arm in ARMS},
+    }
+
+
+def load_curves(run_dir: Path, seeds: Sequence[int]) -> dict[Arm, NDArray[np.int64]]:
+    """Per arm, a ``(n_seeds, episodes)`` array of the seed results in ``run_dir``."""
+    directory = RunDirectory(run_dir)
+    return {arm: np.stack([directory.read_seed(arm, seed).steps for seed in seeds]) for arm in ARMS}
+
+
+def expand_run_dirs(paths: Sequence[str | Path]) -> list[Path]:
+    """Run directories from the arguments: a run directory itself, or a directory holding several."""
+    found: list[Path] = []
+    for raw in paths:
+        path = Path(raw)
+        if (path / "run.json").is_file():
+            found.append(path)
+            continue
+        children = sorted(p for p in path.glob("*/run.json"))
+        if not children:
+            raise ConfigError(
+                "not a run directory (no run.json here or in its subdirectories)", file=str(path)
+            )
+        found += [child.parent for child in children]
+    return found
+
+
+def load_run(path: Path) -> RunData:
+    """Read a finished run directory; a run without ``metrics.json`` is reported as unfinished."""
+    metrics_path = path / "metrics.json"
+    if not metrics_path.is_file():
+        raise ConfigError(
+            "the run has no metrics.json (not finished?)",
+            file=str(path),
+            hint="finish it with `kcf run FILE --resume --out RUN_DIR`",
+        )
+    rewrite = "rewrite them with `kcf run EXPERIMENT.yaml --resume --out RUN_DIR` (or RUN_DIR/config.yaml)"
+    try:
+        metrics = json.loads(metrics_path.read_text(encoding="utf-8"))
+        config = yaml.safe_load((path / "config.yaml").read_text(encoding="utf-8"))
+    except (OSError, ValueError, yaml.YAMLError) as err:
+        raise ConfigError(f"cannot read the run's results: {err}", file=str(path), hint=rewrite) from None
+    entry = next(iter(metrics.values()), None) if isinstance(metrics, dict) else None
+    if not isinstance(config, dict) or not isinstance(entry, dict) or not REPORTED_KEYS <= set(entry):
+        message = "metrics.json or config.yaml is not what kcf run writes"
+        raise ConfigError(message, file=str(path), hint=rewrite)
+    curves = load_curves(path, entry["seeds"])
+    return RunData(path, next(iter(metrics)), entry, config, curves)
+
+
+def load_runs(paths: Sequence[str | Path]) -> list[RunData]:
+    """Every run directory named (or held by a named directory), each once, loaded for the report."""
+    unique = list(dict.fromkeys(path.resolve() for path in expand_run_dirs(paths)))
+    return [load_run(path) for path in unique]

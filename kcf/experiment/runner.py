@@ -1,0 +1,305 @@
+"""Runs experiment plans: source tasks (or their stored knowledge), then both target arms for every seed.
+
+One learning run is one job (:class:`SourceJob`, :class:`TargetJob`), executed by :func:`execute` in a worker:
+a process pool on the local cores by default, the calling process with one job, or a Ray cluster. A
+with-transfer job is submitted as soon as its seed's source knowledge exists; every finished target job is
+written at once, atomically, to its run directory (:mod:`kcf.experiment.rundir`), so an interrupted run
+resumes where it stopped. Seeds come from the plan (:func:`kcf.experiment.plan.derive_seed`), never from the
+order of completion: the results are the same bit for bit whatever the backend and the number of jobs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from kcf.config.rules import GameConfig, LearningConfig
+from kcf.errors import ConfigError
+from kcf.experiment.backends import Backend, BackendName, check_reachable, make_backend
+from kcf.experiment.plan import ARMS, Arm, ExperimentPlan, Team
+from kcf.experiment.rundir import RunDirectory, SeedResult
+from kcf.experiment.store import KnowledgeStore, content_key
+from kcf.sim.learner import HunterSetup, TransferSource, learn
+
+
+@dataclass(frozen=True)
+class SourceJob:
+    """Learn a source task from scratch with one seed (its Q-tables go to the knowledge store)."""
+
+    key: str
+    label: str
+    description: dict[str, Any]
+    team: Team
+    game: GameConfig
+    learning: LearningConfig
+    episodes: int
+    run_seed: int
+
+
+@dataclass(frozen=True)
+class TargetJob:
+    """Learn the target task of one condition, one arm, one seed."""
+
+    condition: str
+    arm: Arm
+    seed: int
+    run_seed: int
+    team: Team
+    setups: tuple[HunterSetup, ...]
+    game: GameConfig
+    learning: LearningConfig
+    episodes: int
+
+    @property
+    def label(self) -> str:
+        return f"{self.condition} {self.arm} seed {self.seed}"
+
+
+Job = SourceJob | TargetJob
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What a worker sends back: the curve, and the Q-tables for a source job only (target ones are large)."""
+
+    steps: NDArray[np.int64]
+    capped: int
+    elapsed_s: float
+    agent_steps: int
+    q_tables: tuple[NDArray[np.float32], ...] = ()
+
+
+def execute(job: Job) -> Outcome:
+    """Run one job (in a worker process, a Ray task or the calling process)."""
+    if isinstance(job, SourceJob):
+        setups = [HunterSetup(agent) for agent in job.team.hunters]
+    else:
+        setups = list(job.setups)
+    result = learn(job.team.task, setups, job.team.prey, job.game, job.learning, job.episodes, job.run_seed)
+    tables = tuple(result.q_tables) if isinstance(job, SourceJob) else ()
+    return Outcome(result.steps, result.capped, result.elapsed_s, result.agent_steps, tables)
+
+
+class Progress(Protocol):
+    """Told about the work as it goes (the CLI draws a rich progress bar).
+
+    A seed is done when both arms of its condition are written (``seeds_done`` counts over conditions).
+    """
+
+    def start(self, total_runs: int, total_episodes: int, total_seeds: int, seeds_done: int) -> None: ...
+
+    def advance(self, label: str, episodes: int, seeds_done: int) -> None: ...
+
+
+def _seeds_done(plans: Sequence[ExperimentPlan], run_dirs: Sequence[RunDirectory]) -> int:
+    """Seeds (over all conditions) whose two arms are both written."""
+    return sum(
+        all(run_dir.has_seed(arm, seed) for arm in ARMS)
+        for plan, run_dir in zip(plans, run_dirs, strict=True)
+        for seed in plan.seeds
+    )
+
+
+@dataclass
+class _Schedule:
+    """Book-keeping of one :func:`run_plans` call."""
+
+    store: KnowledgeStore
+    sources: dict[str, tuple[NDArray[np.float32], ...]] = field(default_factory=dict)
+    waiting: dict[str, list[tuple[int, int]]] = field(default_factory=dict)
+    jobs: list[Job] = field(default_factory=list)
+
+
+def _with_setups(plan: ExperimentPlan, tables: Sequence[NDArray[np.float32]]) -> tuple[HunterSetup, ...]:
+    """The target hunters, each with its transfer sources (eq. 8) built from the source Q-tables."""
+    setups = []
+    for position, agent in enumerate(plan.team.hunters):
+        sources = tuple(
+            TransferSource(tables[d.source_position], d.mapping, d.tau)
+            for d in plan.directions
+            if d.target_position == position
+        )
+        setups.append(HunterSetup(agent, sources))
+    return tuple(setups)
+
+
+def _target_job(plan: ExperimentPlan, seed: int, arm: Arm, tables: Sequence[Any] = ()) -> TargetJob:
+    setups = (
+        _with_setups(plan, tables)
+        if arm == "with_transfer"
+        else tuple(HunterSetup(a) for a in plan.team.hunters)
+    )
+    config = plan.config
+    return TargetJob(
+        plan.name,
+        arm,
+        seed,
+        plan.target_seed(seed, arm),
+        plan.team,
+        setups,
+        config.game,
+        config.learning,
+        config.episodes,
+    )
+
+
+def _source_job(plan: ExperimentPlan, seed: int) -> SourceJob:
+    source, run_seed = plan.source, plan.source_seed(seed)
+    description = source.description(run_seed)
+    return SourceJob(
+        content_key(description),
+        f"source {source.name} seed {seed}",
+        description,
+        source.team,
+        source.game,
+        source.learning,
+        source.episodes,
+        run_seed,
+    )
+
+
+def _plan_jobs(
+    plans: Sequence[ExperimentPlan], run_dirs: Sequence[RunDirectory], store: KnowledgeStore
+) -> _Schedule:
+    """The jobs to run: sources first, then without-transfer arms; with-transfer arms wait for sources."""
+    schedule = _Schedule(store)
+    targets: list[Job] = []
+    for number, (plan, run_dir) in enumerate(zip(plans, run_dirs, strict=True)):
+        for seed in plan.seeds:
+            if not run_dir.has_seed("without_transfer", seed):
+                targets.append(_target_job(plan, seed, "without_transfer"))
+            if run_dir.has_seed("with_transfer", seed):
+                continue
+            job = _source_job(plan, seed)
+            if job.key not in schedule.sources and job.key not in schedule.waiting:
+                stored = store.get(
+                    job.key, hunters=job.team.hunters, task=job.team.task, grid_size=job.game.grid_size
+                )
+                if stored is not None:
+                    schedule.sources[job.key] = stored.q_tables
+                else:
+                    schedule.waiting[job.key] = []
+                    schedule.jobs.append(job)
+            if job.key in schedule.sources:
+                targets.append(_target_job(plan, seed, "with_transfer", schedule.sources[job.key]))
+            else:
+                schedule.waiting[job.key].append((number, seed))
+    schedule.jobs.extend(targets)
+    return schedule
+
+
+def run_plans(
+    plans: Sequence[ExperimentPlan],
+    run_dirs: Sequence[RunDirectory],
+    *,
+    store: KnowledgeStore,
+    backend: Backend,
+    progress: Progress | None = None,
+    on_source: Callable[[SourceJob, Outcome], None] | None = None,
+) -> None:
+    """Run every missing job of ``plans`` (their run directories already prepared) with ``backend``.
+
+    Finished target runs are written to their run directory at once; learned sources go to ``store``.
+    """
+    schedule = _plan_jobs(plans, run_dirs, store)
+    n_with_waiting = sum(len(v) for v in schedule.waiting.values())
+    total_runs = len(schedule.jobs) + n_with_waiting
+    total_episodes = sum(job.episodes for job in schedule.jobs) + sum(
+        plans[number].config.episodes for waiting in schedule.waiting.values() for number, _ in waiting
+    )
+    if progress:
+        total_seeds = sum(len(plan.seeds) for plan in plans)
+        progress.start(total_runs, total_episodes, total_seeds, _seeds_done(plans, run_dirs))
+    running = {backend.submit(execute, job): job for job in schedule.jobs}
+    by_name = {plan.name: run_dir for plan, run_dir in zip(plans, run_dirs, strict=True)}
+    try:
+        while running:
+            for handle in backend.wait_any(list(running)):
+                job, outcome = running.pop(handle), backend.result(handle)
+                if isinstance(job, SourceJob):
+                    _source_done(job, outcome, schedule, on_source)
+                    for number, seed in schedule.waiting.pop(job.key, []):
+                        follow = _target_job(plans[number], seed, "with_transfer", outcome.q_tables)
+                        running[backend.submit(execute, follow)] = follow
+                else:
+                    by_name[job.condition].write_seed(_seed_result(job, outcome))
+                if progress:
+                    progress.advance(job.label, job.episodes, _seeds_done(plans, run_dirs))
+    except BaseException:  # Ctrl-C, SIGTERM or a failed job: stop the workers, keep what is written
+        backend.close(abort=True)
+        raise
+    backend.close()
+
+
+def _seed_result(job: TargetJob, outcome: Outcome) -> SeedResult:
+    return SeedResult(
+        job.arm, job.seed, job.run_seed, outcome.steps, outcome.capped, outcome.elapsed_s, outcome.agent_steps
+    )
+
+
+def _source_done(
+    job: SourceJob, outcome: Outcome, schedule: _Schedule, on_source: Callable[..., None] | None
+) -> None:
+    schedule.store.put(
+        job.key,
+        description={**job.description, "label": job.label},
+        extra={"elapsed_s": outcome.elapsed_s, "capped": outcome.capped, "agent_steps": outcome.agent_steps},
+        q_tables=outcome.q_tables,
+        hunters=job.team.hunters,
+        task=job.team.task,
+        grid_size=job.game.grid_size,
+        steps=outcome.steps,
+    )
+    schedule.sources[job.key] = outcome.q_tables
+    if on_source:
+        on_source(job, outcome)
+
+
+def default_knowledge_root(run_dir: Path) -> Path:
+    """The knowledge store beside the run directories: ``<parent of RUN_DIR>/knowledge``."""
+    return Path(run_dir).resolve().parent / "knowledge"
+
+
+def run_experiments(
+    plans: Sequence[ExperimentPlan],
+    run_paths: Sequence[Path],
+    *,
+    knowledge_root: Path | None = None,
+    backend: BackendName = "local",
+    jobs: int = 1,
+    address: str | None = None,
+    resume: bool = False,
+    force: bool = False,
+    progress: Progress | None = None,
+) -> list[Path]:
+    """Prepare the run directories, run what is missing, write curves and metrics; returns the run
+    directories.
+
+    The report is not written here: load the runs (:func:`kcf.experiment.load_runs`) and hand them to
+    :func:`kcf.results.write_report`, as ``kcf run`` does.
+
+    Args:
+        plans: resolved experiments (:func:`kcf.experiment.plan.load_plans`), distinct names.
+        run_paths: one run directory per plan.
+        knowledge_root: the knowledge store (default: ``knowledge/`` beside the first run directory).
+        backend, jobs, address: where the jobs run (:func:`make_backend`).
+        resume, force: what to do with existing run directories (:meth:`RunDirectory.prepare`).
+    """
+    names = [plan.name for plan in plans]
+    if len(set(names)) != len(names):
+        raise ConfigError(f"two experiments share a name: {names}", element="name")
+    if backend == "ray" and address:
+        check_reachable(address)  # before anything is written
+    run_dirs = [RunDirectory(path) for path in run_paths]
+    for plan, run_dir in zip(plans, run_dirs, strict=True):
+        run_dir.prepare(plan, resume=resume, force=force)
+    store = KnowledgeStore(knowledge_root or default_knowledge_root(run_dirs[0].path))
+    run_plans(plans, run_dirs, store=store, backend=make_backend(backend, jobs, address), progress=progress)
+    for plan, run_dir in zip(plans, run_dirs, strict=True):
+        run_dir.finalize(plan)
+    return [run_dir.path for run_dir in run_dirs]

@@ -1,0 +1,201 @@
+"""Close an ontology graph under reasoning before it is queried: owlrl (default), HermiT, or none.
+
+- ``"owlrl"``: the W3C OWL 2 RL rule closure in pure Python (:mod:`owlrl`), about 0.3 s on the shipped
+  ontologies, no Java. It materialises every inferred type and subclass triple (transitive, reflexive),
+  including those of classes defined by ``owl:intersectionOf``. owlrl does not raise on an inconsistency: it
+  adds ``err:ErrorMessage`` triples, which :func:`close_graph` turns into an OntologyError.
+- ``"hermit"``: the HermiT OWL 2 DL reasoner shipped with owlready2 (needs Java; about 1 s, mostly JVM start).
+  Complete for OWL 2 DL, so use it when an ontology relies on constructs beyond OWL 2 RL (unions, existential
+  restrictions on the class side of a definition, ...). It returns the *direct* inferred types and
+  superclasses; the queries follow ``rdf:type/rdfs:subClassOf*`` paths, so both closures answer them the
+  same way.
+- ``"none"``: the asserted graph unchanged. Used to show that reasoning matters: the defined diagonal move
+  classes have no asserted superclass and sit nowhere in the hierarchy without it.
+
+>>> from rdflib import Graph, Namespace, RDF, RDFS, OWL
+>>> ex = Namespace("urn:ex#")
+>>> graph = Graph()
+>>> graph.add((ex.Child, RDFS.subClassOf, ex.Parent))
+<Graph identifier=... (<class 'rdflib.graph.Graph'>)>
+>>> graph.add((ex.x, RDF.type, ex.Child))
+<Graph identifier=... (<class 'rdflib.graph.Graph'>)>
+>>> (ex.x, RDF.type, ex.Parent) in close_graph(graph, "owlrl")
+True
+>>> (ex.x, RDF.type, ex.Parent) in close_graph(graph, "none")
+False
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+from io import BytesIO
+
+from rdflib import Graph, Namespace, URIRef
+from rdflib.namespace import OWL, RDF, RDFS
+
+from kcf.errors import OntologyError
+from kcf.semantic.sparql import rows
+from kcf.vocabulary import CLOSURE_REASONERS
+
+#: owlrl's vocabulary for the inconsistencies it finds.
+OWLRL_ERRORS = Namespace("http://www.daml.org/2002/03/agents/agent-ont#")
+
+#: The predicates taken back from HermiT's output.
+INFERRED_PREDICATES = frozenset({RDF.type, RDFS.subClassOf, OWL.equivalentClass})
+
+#: The IRI under which the merged graph is handed to owlready2 (never fetched).
+MERGED_IRI = "http://kcf/merged"
+
+
+def close_graph(graph: Graph, reasoner: str = "owlrl") -> Graph:
+    """A new graph: ``graph`` closed under ``reasoner`` (``graph`` itself is left unchanged).
+
+    Args:
+        graph: the merged ontology graph.
+        reasoner: ``"owlrl"``, ``"hermit"`` or ``"none"``.
+
+    Raises:
+        OntologyError: unknown reasoner, the ontology is inconsistent, or the reasoner cannot run.
+    """
+    if reasoner not in CLOSURE_REASONERS:
+        raise OntologyError(f"unknown reasoner {reasoner!r}; choose one of {', '.join(CLOSURE_REASONERS)}")
+    if reasoner == "owlrl":
+        return _close_owlrl(graph)
+    if reasoner == "hermit":
+        return _close_hermit(graph)
+    return _copy(graph)
+
+
+def _copy(graph: Graph) -> Graph:
+    """A new graph with the triples and prefixes of ``graph``."""
+    copy = Graph()
+    copy += graph
+    for prefix, namespace in graph.namespaces():
+        copy.bind(prefix, namespace, override=False)
+    return copy
+
+
+def _close_owlrl(graph: Graph) -> Graph:
+    """The OWL 2 RL closure; an inconsistency (owlrl's error triples) becomes an OntologyError."""
+    import owlrl
+
+    closed = _copy(graph)
+    owlrl.DeductiveClosure(owlrl.OWLRL_Semantics, axiomatic_triples=False, datatype_axioms=False).expand(
+        closed
+    )
+    messages = sorted(
+        str(closed.value(node, OWLRL_ERRORS.error))
+        for node in closed.subjects(RDF.type, OWLRL_ERRORS.ErrorMessage)
+    )
+    if messages:
+        raise OntologyError(
+            "the ontology is inconsistent (owlrl): " + "; ".join(messages),
+            hint="fix the clashing types or disjointness axioms it names",
+        )
+    return closed
+
+
+def _close_hermit(graph: Graph) -> Graph:
+    """``graph`` plus HermiT's inferred class assertions and subclass/equivalence axioms between named
+    entities (on a fresh owlready2 World); OntologyError when inconsistent or when Java cannot run."""
+    import owlready2
+
+    # owlready2 reads neither Turtle nor the catalog: hand it the merged graph as N-Triples, imports removed.
+    without_imports = Graph()
+    for triple in graph:
+        if triple[1] != OWL.imports:
+            without_imports.add(triple)
+    data = without_imports.serialize(format="nt", encoding="utf-8")
+    world = owlready2.World()
+    try:
+        world.get_ontology(MERGED_IRI).load(fileobj=BytesIO(data), format="ntriples")
+        owlready2.sync_reasoner(world, infer_property_values=False, debug=0)
+    except owlready2.OwlReadyInconsistentOntologyError as err:
+        raise OntologyError(
+            "the ontology is inconsistent (HermiT)",
+            hint="run with --reasoner owlrl to see the clashing triples",
+        ) from err
+    except (OSError, owlready2.OwlReadyError) as err:
+        raise OntologyError(f"HermiT could not run: {err}", hint="HermiT needs Java (java on PATH)") from err
+    except Exception as err:  # owlready2 raises a bare subprocess error when Java fails
+        raise OntologyError(f"HermiT failed: {err}", hint="try --reasoner owlrl") from err
+    # Keep what HermiT infers that the queries need: class assertions and subclass/equivalence axioms between
+    # named entities (owlready2 re-types literals and renames blank nodes, so the rest stays as asserted).
+    closed = _copy(graph)
+    for subject, predicate, obj in world.as_rdflib_graph():
+        if predicate in INFERRED_PREDICATES and isinstance(subject, URIRef) and isinstance(obj, URIRef):
+            closed.add((subject, predicate, obj))
+    # the queries follow rdfs:subClassOf paths: spell out equivalences between named classes as two subclass
+    # axioms (owlrl does the same in its closure)
+    for subject, obj in list(closed.subject_objects(OWL.equivalentClass)):
+        if isinstance(subject, URIRef) and isinstance(obj, URIRef):
+            closed.add((subject, RDFS.subClassOf, obj))
+            closed.add((obj, RDFS.subClassOf, subject))
+    world.close()
+    return closed
+
+
+@dataclass(frozen=True)
+class ClassHierarchy:
+    """The named classes below a top class and their levels (longest subclass chain up to the top, top = 1).
+
+    Build it with :meth:`from_pairs` from the subclass axioms of a graph (``queries/class_hierarchy.rq``); the
+    axioms may be the full transitive closure (owlrl), only the direct ones (HermiT), or the asserted ones. A
+    class equivalent to another (a cycle of subclass axioms) has that class's level.
+
+    >>> pairs = [("A", "T"), ("B", "A"), ("D", "B"), ("D", "C"), ("C", "T")]
+    >>> hierarchy = ClassHierarchy.from_pairs("T", pairs)
+    >>> hierarchy.levels["T"], hierarchy.levels["A"], hierarchy.levels["D"]
+    (1, 2, 4)
+    >>> hierarchy.level("Unrelated") is None
+    True
+    """
+
+    top: str
+    levels: dict[str, int]
+
+    @classmethod
+    def from_pairs(cls, top: str, pairs: Iterable[tuple[str, str]]) -> ClassHierarchy:
+        """Compute the levels from ``(class, superclass)`` pairs."""
+        direct: dict[str, set[str]] = {}
+        for sub, sup in pairs:
+            if sub != sup:
+                direct.setdefault(sub, set()).add(sup)
+        reach: dict[str, set[str]] = {}
+        for start in direct:
+            seen: set[str] = set()
+            stack = list(direct[start])
+            while stack:
+                node = stack.pop()
+                if node not in seen:
+                    seen.add(node)
+                    stack.extend(direct.get(node, ()))
+            seen.discard(start)
+            reach[start] = seen
+        levels: dict[str, int] = {top: 1}
+
+        def level_of(name: str) -> int:
+            if name not in levels and name in reach.get(top, ()):  # equivalent to the top class
+                levels[name] = 1
+            if name not in levels:
+                strict = [sup for sup in reach.get(name, ()) if name not in reach.get(sup, ())]
+                levels[name] = 1 + max(
+                    level_of(sup) for sup in strict if sup == top or top in reach.get(sup, ())
+                )
+            return levels[name]
+
+        for name, supers in reach.items():
+            if name != top and top in supers:
+                level_of(name)
+        return cls(top=top, levels=levels)
+
+    def level(self, iri: str) -> int | None:
+        """The level of a class, or None if it is not below the top class."""
+        return self.levels.get(iri)
+
+
+def read_hierarchy(graph: Graph, top: str) -> ClassHierarchy:
+    """The hierarchy below ``top`` of ``graph`` (through ``queries/class_hierarchy.rq``)."""
+    pairs = [(str(row["class"]), str(row["superClass"])) for row in rows(graph, "class_hierarchy")]
+    return ClassHierarchy.from_pairs(top, pairs)

@@ -1,0 +1,159 @@
+"""Load the SPARQL queries of ``queries/`` by name and run them with bound parameters.
+
+Every query file gets ``queries/prefixes.rq`` prepended (the one place the prefixes live); an error's line
+number refers to the query file itself. Parameters are passed with rdflib's ``initBindings``, never formatted
+into the query text.
+
+>>> query = load_query("agent_types")
+>>> query.path.name
+'agent_types.rq'
+>>> "?agentName" in query.variables
+True
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+from pyparsing import ParseBaseException
+from rdflib import Graph, Variable
+from rdflib.plugins.sparql import prepareQuery
+from rdflib.plugins.sparql.sparql import Query
+from rdflib.query import Result
+from rdflib.term import Node
+
+from kcf.errors import QueryError
+from kcf.paths import QUERY_DIR
+from kcf.vocabulary import PREFIX_FILE
+
+
+@dataclass(frozen=True)
+class LoadedQuery:
+    """A parsed query file.
+
+    Attributes:
+        path: the ``.rq`` file.
+        text: its text (without the shared prefixes).
+        prepared: the rdflib prepared query (shared prefixes included).
+        variables: the projected variable names, in order, with their ``?``.
+    """
+
+    path: Path
+    text: str
+    prepared: Query
+    variables: tuple[str, ...]
+
+
+def prefix_block(query_dir: Path | None = None) -> str:
+    """The shared ``PREFIX`` lines (``queries/prefixes.rq``)."""
+    path = (query_dir or QUERY_DIR) / PREFIX_FILE
+    try:
+        return path.read_text(encoding="utf-8")
+    except OSError as err:
+        raise QueryError(f"cannot read the shared prefixes: {err}", file=str(path)) from err
+
+
+def prefix_map(query_dir: Path | None = None) -> dict[str, str]:
+    """The shared prefixes as ``{prefix: namespace}``.
+
+    >>> prefix_map()["agt"]
+    'https://w3id.org/kcf/agents#'
+    """
+    return dict(
+        re.findall(r"^\s*PREFIX\s+([\w-]*):\s*<([^>]*)>", prefix_block(query_dir), flags=re.MULTILINE)
+    )
+
+
+def resolve_query_path(name_or_path: str | Path, query_dir: Path | None = None) -> Path:
+    """``action_mapping`` (or ``action_mapping.rq``) -> ``queries/action_mapping.rq``; an existing path is
+    returned as it is; ``queries/NAME.rq`` that is not a file here is the shipped one, but a path in any other
+    folder is never replaced by a shipped query of the same name.
+
+    Raises:
+        QueryError: no such file, or no such query in ``queries/`` (the known ones listed).
+    """
+    candidate = Path(name_or_path)
+    if candidate.suffix == ".rq" and candidate.is_file():
+        return candidate
+    if len(candidate.parts) > 1 and candidate.parent not in (Path("queries"), query_dir or QUERY_DIR):
+        raise QueryError("no such query file", file=str(candidate))
+    directory = query_dir or QUERY_DIR
+    named = directory / (candidate.name if candidate.suffix == ".rq" else f"{candidate.name}.rq")
+    if named.is_file():
+        return named
+    known = sorted(path.stem for path in directory.glob("*.rq") if path.name != PREFIX_FILE)
+    raise QueryError(f"no query {str(name_or_path)!r}; known: {', '.join(known)}", file=str(candidate))
+
+
+def load_query(name_or_path: str | Path, query_dir: Path | None = None) -> LoadedQuery:
+    """Read and parse a query file (by name in ``queries/`` or by path).
+
+    Raises:
+        QueryError: the file is missing or does not parse (with the line, counted in the file itself).
+    """
+    path = resolve_query_path(name_or_path, query_dir)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as err:
+        raise QueryError(f"cannot read query: {err}", file=str(path)) from err
+    prefixes = prefix_block(query_dir)
+    offset = prefixes.count("\n") + (0 if prefixes.endswith("\n") else 1)
+    try:
+        prepared = prepareQuery(prefixes + ("\n" if not prefixes.endswith("\n") else "") + text)
+    except ParseBaseException as err:
+        line = max(1, err.lineno - offset)
+        raise QueryError(
+            f"SPARQL syntax error at column {err.col}: {err.msg}", file=str(path), line=line
+        ) from err
+    except Exception as err:  # rdflib's algebra translation: unknown prefix, bad aggregate...
+        raise QueryError(f"invalid SPARQL: {err}", file=str(path), line=_guess_line(text, str(err))) from err
+    variables = tuple(f"?{variable}" for variable in getattr(prepared.algebra, "PV", []) or [])
+    return LoadedQuery(path=path, text=text, prepared=prepared, variables=variables)
+
+
+def _guess_line(text: str, message: str) -> int | None:
+    """The first line of ``text`` containing the prefixed name an rdflib message complains about, if any."""
+    match = re.search(r"[Pp]refix\s*:?\s*['\"]?([\w-]+)", message)
+    if not match:
+        return None
+    for number, line in enumerate(text.splitlines(), start=1):
+        if re.search(rf"(^|[^\w]){re.escape(match.group(1))}:", line) and not line.lstrip().startswith("#"):
+            return number
+    return None
+
+
+def run_query(
+    graph: Graph, query: LoadedQuery | str | Path, bindings: Mapping[str, Node] | None = None
+) -> Result:
+    """Run ``query`` on ``graph`` with ``bindings`` (variable name without ``?`` -> RDF term) as initBindings.
+
+    Raises:
+        QueryError: a binding names no variable of the query, or evaluation fails.
+    """
+    loaded = query if isinstance(query, LoadedQuery) else load_query(query)
+    init = {Variable(name.lstrip("?")): value for name, value in (bindings or {}).items()}
+    try:
+        return graph.query(loaded.prepared, initBindings=init)
+    except Exception as err:  # rdflib raises assorted errors while evaluating
+        raise QueryError(f"query failed: {err}", file=str(loaded.path)) from err
+
+
+def rows(
+    graph: Graph,
+    query: LoadedQuery | str | Path,
+    bindings: Mapping[str, Node] | None = None,
+) -> list[dict[str, Node | None]]:
+    """The solutions of a SELECT query as dicts ``{variable name: term or None}``.
+
+    Raises:
+        QueryError: the query is not a SELECT query (ASK, CONSTRUCT and DESCRIBE have no solution rows).
+    """
+    result = run_query(graph, query, bindings)
+    if result.type != "SELECT":
+        path = query.path if isinstance(query, LoadedQuery) else query
+        raise QueryError(f"expected a SELECT query, not {result.type}", file=str(path))
+    names = [str(variable) for variable in result.vars or []]
+    return [dict(zip(names, row, strict=True)) for row in result]

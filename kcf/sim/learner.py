@@ -1,0 +1,112 @@
+"""The learning call: the Python API over the compiled kernel.
+
+:func:`learn` takes agent types, a task and transfer setups built from mappings already resolved (plain data
+from :mod:`kcf.model` and :mod:`kcf.sim.transfer`), checks them, packs them into arrays once
+(:mod:`kcf.sim.packing`) and runs the whole learning loop in :mod:`kcf.sim.kernel`. Learning from names,
+through the ontologies, is :func:`kcf.experiment.simulate`.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from kcf.config import GameConfig, LearningConfig
+from kcf.errors import ConfigError
+from kcf.model import AgentType, TaskSpec
+from kcf.sim.game import build_rules
+from kcf.sim.packing import pack_rules, pack_transfer
+from kcf.sim.rng import new_state
+from kcf.sim.transfer import HunterSetup, TransferSource, check_run, check_sources, initial_tables
+
+__all__ = ["HunterSetup", "LearningResult", "TransferSource", "learn"]
+
+
+@dataclass(frozen=True)
+class LearningResult:
+    """The outcome of a learning run.
+
+    Attributes:
+        steps: steps (rounds) of every episode, int64; a capped episode counts ``GameConfig.step_cap``.
+        capped: number of episodes that hit the step cap uncaptured.
+        q_tables: one float32 table per hunter, shape (task.n_states(N), agent.n_actions).
+        elapsed_s: wall time of the learning loop.
+        agent_steps: hunter turns played (one turn = observe, update, select, move).
+        cpu_s: CPU time of the learning loop's thread (unaffected by other processes waiting for the core).
+    """
+
+    steps: NDArray[np.int64]
+    capped: int
+    q_tables: list[NDArray[np.float32]]
+    elapsed_s: float
+    agent_steps: int
+    cpu_s: float = 0.0
+
+    @property
+    def agent_steps_per_s(self) -> float:
+        return self.agent_steps / self.elapsed_s if self.elapsed_s > 0 else float("inf")
+
+
+def _check_memory(n_bytes: int, task: TaskSpec, game: GameConfig) -> None:
+    """A ConfigError (not a MemoryError traceback) when the Q-tables cannot fit in this machine's memory."""
+    try:
+        physical = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
+        return
+    if n_bytes > physical:
+        raise ConfigError(
+            f"the Q-tables of task {task.name} on a {game.grid_size}x{game.grid_size} grid need "
+            f"{n_bytes / 2**30:.1f} GiB; this machine has {physical / 2**30:.1f} GiB",
+            element="grid_size",
+        )
+
+
+def learn(
+    task: TaskSpec,
+    hunters: Sequence[HunterSetup],
+    prey: AgentType,
+    game: GameConfig,
+    learning: LearningConfig,
+    episodes: int,
+    seed: int,
+) -> LearningResult:
+    """Learn ``episodes`` episodes of the pursuit game; the same seed gives the bitwise-same result.
+
+    Raises:
+        ConfigError: bad line-up, grid, start cells or τ (see :func:`kcf.sim.game.build_rules` and
+            :func:`check_sources`).
+        MappingError, KnowledgeError: a transfer source that does not fit.
+    """
+    from kcf.sim.kernel import run_learning  # compiled on first use (cached on disk)
+
+    check_run(learning, episodes)
+    rules = build_rules(task, [setup.agent for setup in hunters], prey, game)
+    sources = check_sources(task, hunters, game, learning)
+    packed = pack_rules(rules)
+    n_states = task.n_states(game.grid_size)
+    sizes = [n_states * setup.agent.n_actions for setup in hunters]
+    offsets = np.cumsum([0, *sizes[:-1]]).astype(np.int64)
+    _check_memory(sum(sizes) * 4, task, game)
+    q = np.full(sum(sizes), np.float32(learning.q0), dtype=np.float32)  # pre-touched: every page written
+    for table, offset, size in zip(initial_tables(task, hunters, game), offsets, sizes, strict=True):
+        if table is not None:
+            q[offset : offset + size] = table.ravel()
+    transfer = pack_transfer(sources, packed["moves"].shape[2])
+    learn_float = np.array(
+        [learning.alpha, learning.gamma, learning.reward, learning.temperature, game.prey_flee_probability]
+    )
+    steps = np.zeros(episodes, dtype=np.int64)
+    started, started_cpu = time.perf_counter(), time.thread_time()
+    rule_arrays = [packed[key] for key in ("agents_int", "moves", "slot_agents", "starts", "game_int")]
+    capped, agent_steps = run_learning(
+        q, offsets, *rule_arrays, learn_float, *transfer, episodes, new_state(seed), steps
+    )
+    elapsed, cpu = time.perf_counter() - started, time.thread_time() - started_cpu
+    layout = zip(offsets, sizes, hunters, strict=True)
+    tables = [q[o : o + s].reshape(n_states, h.agent.n_actions) for o, s, h in layout]
+    return LearningResult(steps, int(capped), tables, elapsed, int(agent_steps), cpu)

@@ -1,0 +1,90 @@
+"""kcf's vocabulary: every term that more than one stage uses, defined once (as pySHACL's ``consts.py``).
+
+The words of the ontologies (namespaces, top classes), the kinds of things they describe (sight metrics,
+slot kinds, roles), the file conventions of an ontology folder (catalog, root file, formats), the reasoner
+names and the paper's Table II. Every other module imports them from here; this module imports nothing
+from kcf, so any stage may use it.
+
+>>> SIGHT_METRIC_CODES["manhattan"], ONTOLOGY_FORMATS[".owl"]
+(1, 'xml')
+>>> set(CLOSURE_REASONERS) | set(CONSISTENCY_REASONERS) <= set(REASONERS)
+True
+"""
+
+from __future__ import annotations
+
+from typing import Literal, get_args
+
+# --- the ontologies' namespaces (queries/prefixes.rq declares the same; a test checks that they agree) ---
+NAMESPACES: dict[str, str] = {
+    "kcf": "https://w3id.org/kcf/core#",
+    "act": "https://w3id.org/kcf/actions#",
+    "st": "https://w3id.org/kcf/states#",
+    "agt": "https://w3id.org/kcf/agents#",
+}
+KCF = NAMESPACES["kcf"]
+"""The core vocabulary: ``kcf:Action``, ``kcf:hasAction``, ``kcf:dx``..."""
+ACTION_TOP = KCF + "Action"
+"""Level 1 of the action hierarchy (C^A_1)."""
+STATE_TOP = KCF + "StateVariable"
+"""Level 1 of the state hierarchy."""
+
+# --- what the ontologies describe ---
+SightMetric = Literal["chebyshev", "manhattan", "euclidean"]
+"""Shape of a sight range (Fig. 6): chebyshev = square, manhattan = diamond, euclidean = disc."""
+SIGHT_METRICS: tuple[str, ...] = get_args(SightMetric)
+SIGHT_METRIC_CODES: dict[str, int] = {metric: code for code, metric in enumerate(SIGHT_METRICS)}
+"""The integer the compiled kernel uses for each metric."""
+SlotKind = Literal["self", "hunter", "prey"]
+"""What a task's state slot observes: the hunter itself, another hunter, or a prey."""
+SLOT_KINDS: tuple[str, ...] = get_args(SlotKind)
+Role = Literal["hunter", "prey"]
+"""An agent type's role: hunters learn, the prey follows a fixed policy."""
+ROLES: tuple[str, ...] = get_args(Role)
+
+# --- an ontology folder, as Protégé keeps it ---
+CATALOG_NAME = "catalog-v001.xml"
+"""The OASIS XML catalog Protégé writes beside the ontologies (ontology IRI -> file)."""
+ROOT_FILE = "kcf.ttl"
+"""The umbrella ontology that imports the others (open this one in Protégé)."""
+ONTOLOGY_FORMATS: dict[str, str] = {
+    ".ttl": "turtle",
+    ".owl": "xml",
+    ".rdf": "xml",
+    ".nt": "nt",
+    ".n3": "n3",
+    ".jsonld": "json-ld",
+}
+"""rdflib parser format by file suffix (Protégé can save any of these)."""
+PREFIX_FILE = "prefixes.rq"
+"""The file in ``queries/`` whose PREFIX lines are prepended to every query."""
+
+# --- reasoners ---
+Reasoner = Literal["owlrl", "hermit", "none"]
+"""A reasoner that closes the ontologies before the mappings are resolved."""
+CLOSURE_REASONERS: tuple[str, ...] = get_args(Reasoner)
+ConsistencyReasoner = Literal["hermit", "pellet", "owlrl"]
+"""A reasoner ``kcf validate`` checks consistency with (Pellet is refused with the reason on Java 17)."""
+CONSISTENCY_REASONERS: tuple[str, ...] = get_args(ConsistencyReasoner)
+REASONERS: tuple[str, ...] = ("owlrl", "hermit", "pellet", "none")
+"""Every reasoner name kcf knows."""
+DEFAULT_REASONER: Reasoner = "owlrl"
+
+# --- the paper's Table II (one run each, 10 000 episodes, window 100) ---
+PaperRow = Literal["self_transfer", "different_action_space", "different_state_space", "heterogeneous"]
+"""The four conditions of Table I / Table II."""
+PAPER_ROWS: tuple[str, ...] = get_args(PaperRow)
+PAPER_METRICS: tuple[str, ...] = ("JS", "RJS", "DCS", "RDCS")
+"""The four metrics of Table II (eq. 15-18), in its column order."""
+PAPER_TABLE_II: dict[str, dict[str, float]] = {
+    "self_transfer": {"JS": 297.16, "RJS": 0.20, "DCS": 42.84, "RDCS": 0.64},
+    "different_action_space": {"JS": 108.35, "RJS": 0.42, "DCS": -3.64, "RDCS": 1.06},
+    "different_state_space": {"JS": 4433.01, "RJS": 0.06, "DCS": 1095.25, "RDCS": 0.19},
+    "heterogeneous": {"JS": 3059.12, "RJS": 0.28, "DCS": 602.67, "RDCS": 0.51},
+}
+PAPER_TITLES: dict[str, str] = {
+    "self_transfer": "Self-transfer",
+    "different_action_space": "Different action space",
+    "different_state_space": "Different state space",
+    "heterogeneous": "Heterogeneous",
+}
