@@ -18,6 +18,8 @@ from pathlib import Path
 
 import pytest
 
+from kcf.experiment.fingerprint import module_imports
+
 PACKAGE = Path(__file__).resolve().parent.parent / "kcf"
 BASE = {"kcf", "kcf.errors", "kcf.model", "kcf.vocabulary", "kcf.fileio", "kcf.paths"}
 
@@ -54,33 +56,12 @@ def stage_of(module: str) -> str:
 
 
 def kcf_imports(path: Path) -> set[str]:
-    """Every kcf module ``path`` imports, at the top or inside a function (relative imports resolved)."""
-    tree = ast.parse(path.read_text(encoding="utf-8"))
-    package = module_name(path) if path.name == "__init__.py" else module_name(path).rpartition(".")[0]
-    found: set[str] = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            found |= {alias.name for alias in node.names if alias.name.split(".")[0] == "kcf"}
-        elif isinstance(node, ast.ImportFrom):
-            base = node.module or ""
-            if node.level:
-                anchor = package.split(".")[: len(package.split(".")) - node.level + 1]
-                base = ".".join(anchor + ([node.module] if node.module else []))
-            if base.split(".")[0] != "kcf":
-                continue
-            for alias in node.names:  # "from kcf.sim import kernel" imports the module kcf.sim.kernel
-                candidate = f"{base}.{alias.name}"
-                found.add(candidate if _is_module(candidate) else base)
-    return found
+    """Every kcf module ``path`` imports, at the top or inside a function (the code fingerprint's reader)."""
+    return module_imports(path, module_name(path))
 
 
 def _is_package(name: str) -> bool:
     return (PACKAGE.parent.joinpath(*name.split(".")) / "__init__.py").is_file()
-
-
-def _is_module(name: str) -> bool:
-    path = PACKAGE.parent.joinpath(*name.split("."))
-    return path.with_suffix(".py").is_file() or (path / "__init__.py").is_file()
 
 
 MODULES = sorted(PACKAGE.rglob("*.py"))
@@ -97,9 +78,8 @@ def test_every_module_sits_in_a_stage_package_or_the_base():
 
 @pytest.mark.parametrize("module", sorted(GRAPH))
 def test_imports_follow_the_data_flow(module):
-    stage = stage_of(module)
-    wrong = sorted(imported for imported in GRAPH[module] if stage_of(imported) not in ALLOWED[stage])
-    assert not wrong, f"{module} ({stage}) may not import {wrong}"
+    wrong = violations(module)
+    assert not wrong, f"{module} ({stage_of(module)}) may not import {wrong}"
 
 
 def test_there_is_no_import_cycle():
@@ -138,9 +118,16 @@ def test_modules_and_functions_are_small(path):
     assert not long, f"{path.name}: functions over 50 lines: {long}"
 
 
-def test_the_layering_check_sees_a_wrong_import(tmp_path):
-    # The checker itself: a sim module importing the semantic stage is refused.
-    bad = PACKAGE / "sim" / "game.py"
-    imports = kcf_imports(bad) | {"kcf.semantic.oitm"}
-    assert "semantic" not in ALLOWED[stage_of("kcf.sim.game")]
-    assert any(stage_of(module) == "semantic" for module in imports)
+def violations(module: str) -> list[str]:
+    allowed = ALLOWED[stage_of(module)]
+    return sorted(imported for imported in GRAPH[module] if stage_of(imported) not in allowed)
+
+
+def test_the_checker_sees_imports_inside_functions_and_from_package_imports(tmp_path, monkeypatch):
+    text = "from kcf.sim import kernel\n\ndef f():\n    from kcf.semantic import oitm\n    import kcf.results.report"
+    fake = tmp_path / "probe.py"
+    fake.write_text(text, encoding="utf-8")
+    found = module_imports(fake, "kcf.sim.game")
+    assert found == {"kcf.sim.kernel", "kcf.semantic.oitm", "kcf.results.report"}
+    monkeypatch.setitem(GRAPH, "kcf.sim.game", found)
+    assert violations("kcf.sim.game") == ["kcf.results.report", "kcf.semantic.oitm"]

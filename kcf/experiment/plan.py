@@ -64,7 +64,7 @@ class SourcePlan:
 
     def description(self, run_seed: int) -> dict[str, Any]:
         """Everything the learned knowledge depends on (the knowledge store's key is its hash)."""
-        from kcf.experiment.store import code_fingerprint
+        from kcf.experiment.fingerprint import code_fingerprint
 
         return {
             "kind": "source",

@@ -34,8 +34,9 @@ from numpy.typing import NDArray
 
 from kcf import __version__
 from kcf.errors import ConfigError
+from kcf.experiment.fingerprint import code_fingerprint
 from kcf.experiment.plan import ARMS, Arm, ExperimentPlan, plan_summary
-from kcf.experiment.store import code_fingerprint, content_key
+from kcf.experiment.store import content_key
 from kcf.fileio import atomic_write, atomic_write_text
 from kcf.results.metrics import MetricOptions, condition_metrics, pooled_ratios, threshold_for
 from kcf.results.report import REPORTED_KEYS, RunData

@@ -4,7 +4,8 @@ An entry is the result of learning one source task with one seed: one Q-table pe
 :func:`kcf.sim.qtable.save_q_table`, readable on their own), the source learning curve, and ``meta.json`` with
 the full description it was learned from. Its key is the SHA-256 of that description in canonical JSON: the
 task and agent types as read from the ontologies (actions, displacements, sight), the game rules, the learning
-parameters, the episodes, the run seed, the kcf version and a fingerprint of the simulator's source code. Any
+parameters, the episodes, the run seed, the kcf version and the fingerprint of the simulator's whole import
+closure (:func:`kcf.experiment.fingerprint.code_fingerprint`). Any
 change to one of these gives a new key, so stale knowledge is never reused silently.
 
 Layout: ``ROOT/<key[:2]>/<key>/{meta.json, steps.npy, hunter-0.npz, hunter-1.npz, ...}``. An entry is built
@@ -18,7 +19,6 @@ True
 from __future__ import annotations
 
 import hashlib
-import importlib.util
 import json
 import os
 import shutil
@@ -36,9 +36,6 @@ from kcf.errors import KnowledgeError
 from kcf.fileio import atomic_write, atomic_write_text
 from kcf.model import AgentType, TaskSpec
 
-SIMULATOR_MODULES = ("kcf.sim.game", "kcf.sim.kernel", "kcf.sim.learner", "kcf.sim.rng")
-"""Modules whose source text enters :func:`code_fingerprint`."""
-
 _CORRUPT = "delete this entry's directory: the source task is then learned again"
 
 
@@ -46,17 +43,6 @@ def content_key(description: Any) -> str:
     """SHA-256 (hex) of ``description`` as canonical JSON (sorted keys, no spaces)."""
     text = json.dumps(description, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
-
-
-def code_fingerprint(modules: Sequence[str] = SIMULATOR_MODULES) -> str:
-    """SHA-256 over the source files of ``modules`` (those that exist), to tie knowledge to the code."""
-    digest = hashlib.sha256()
-    for name in modules:
-        spec = importlib.util.find_spec(name)
-        if spec is not None and spec.origin and os.path.isfile(spec.origin):
-            digest.update(name.encode())
-            digest.update(Path(spec.origin).read_bytes())
-    return digest.hexdigest()
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,91 @@
+"""The code fingerprint that ties stored knowledge to the code that learned it.
+
+:func:`code_fingerprint` hashes the source text of the simulator's whole **import closure**: every kcf
+module that :mod:`kcf.sim.learner` imports, directly or through others, read statically (``ast``, nothing
+is imported). That covers the game rules and the kernel, the transfer checks and the array packing, the
+config defaults (:mod:`kcf.config.rules`: start positions, presets), the model (:mod:`kcf.model`:
+``ActionSpec.path_steps``) and the vocabulary. Editing any of them gives a new knowledge key, so stale
+Q-tables are never reused; editing a report or a command does not.
+
+>>> "kcf.model" in import_closure(["kcf.sim.learner"]) and "kcf.config.rules" in import_closure(["kcf.sim"])
+True
+>>> "kcf.semantic.oitm" in import_closure(["kcf.sim.learner"])
+False
+"""
+
+from __future__ import annotations
+
+import ast
+import hashlib
+from collections.abc import Iterable
+from pathlib import Path
+
+PACKAGE_ROOT = Path(__file__).resolve().parent.parent
+"""The folder of the ``kcf`` package."""
+LEARNING_ROOTS = ("kcf.sim.learner",)
+"""The modules whose import closure decides what is learned."""
+
+
+def source_path(module: str) -> Path | None:
+    """The ``.py`` file of a kcf module (a package: its ``__init__.py``), found on disk, not imported."""
+    parts = module.split(".")
+    if parts[0] != "kcf":
+        return None
+    base = PACKAGE_ROOT.joinpath(*parts[1:])
+    for candidate in (base.with_suffix(".py"), base / "__init__.py"):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def module_imports(path: Path, module: str) -> set[str]:
+    """Every kcf module the file ``path`` (the module named ``module``) imports, anywhere in its body.
+
+    ``from kcf.sim import kernel`` counts as the module ``kcf.sim.kernel`` when that is a module, else as the
+    package ``kcf.sim``; relative imports are resolved against ``module``.
+    """
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    found: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found |= {alias.name for alias in node.names if alias.name.split(".")[0] == "kcf"}
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parts = package.split(".")
+                base = ".".join(parts[: len(parts) - node.level + 1] + ([node.module] if node.module else []))
+            if base.split(".")[0] != "kcf":
+                continue
+            for alias in node.names:
+                candidate = f"{base}.{alias.name}"
+                found.add(candidate if source_path(candidate) is not None else base)
+    found.discard(module)
+    return found
+
+
+def import_closure(roots: Iterable[str]) -> list[str]:
+    """The kcf modules ``roots`` import, transitively (with the roots and the packages on the way), sorted."""
+    seen: set[str] = set()
+    todo = list(roots)
+    while todo:
+        module = todo.pop()
+        if module in seen:
+            continue
+        path = source_path(module)
+        if path is None:
+            continue
+        seen.add(module)
+        parents = [".".join(module.split(".")[:i]) for i in range(1, module.count(".") + 1)]
+        todo += [*module_imports(path, module), *parents]  # importing a.b.c runs a and a.b first
+    return sorted(seen)
+
+
+def code_fingerprint(roots: tuple[str, ...] = LEARNING_ROOTS) -> str:
+    """SHA-256 over the names and source texts of the import closure of ``roots``."""
+    digest = hashlib.sha256()
+    for module in import_closure(roots):
+        path = source_path(module)
+        assert path is not None
+        digest.update(module.encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()
