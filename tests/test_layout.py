@@ -124,7 +124,8 @@ def violations(module: str) -> list[str]:
 
 
 def test_the_checker_sees_imports_inside_functions_and_from_package_imports(tmp_path, monkeypatch):
-    text = "from kcf.sim import kernel\ndef f():\n    from kcf.semantic import oitm\n    import kcf.results.report"
+    text = "from kcf.sim import kernel\ndef f():\n    from kcf.semantic import oitm\n"
+    text += "    import kcf.results.report\n"
     fake = tmp_path / "probe.py"
     fake.write_text(text, encoding="utf-8")
     found = module_imports(fake, "kcf.sim.game")
