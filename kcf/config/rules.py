@@ -23,6 +23,7 @@ from typing import Any, Literal, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from kcf.config.presets import GAME_PRESETS
 from kcf.errors import ConfigError
 from kcf.vocabulary import SightMetric
 
@@ -83,46 +84,6 @@ class GameConfig(StrictModel):
                 f"unknown game preset {name!r}; known: {', '.join(sorted(GAME_PRESETS))}", element="preset"
             )
         return cls(**{**GAME_PRESETS[name], **overrides})
-
-
-GAME_PRESETS: dict[str, dict[str, Any]] = {
-    # Follows the paper's text: the prey flees what it sees; a flee move can be blocked; 8-neighbourhood
-    # capture (4-neighbourhood with a fleeing prey is never captured: see CALIBRATION / README); sight of one
-    # cell around every agent, the reading under which the 3-vs-1 first-100 levels match Table II.
-    "text": {
-        "adjacency": 8,
-        "prey_policy": "flee",
-        "prey_flee_blocked": "stay",
-        "long_move": "stop_before_obstacle",
-        "sight_all": {"metric": "chebyshev", "radius": 1},
-    },
-    # Calibrated to the paper's 2-vs-1 curve levels: 4-neighbourhood capture, random prey, the sight ranges
-    # of the ontology (Fig. 6 reading), all-or-nothing 2-cell moves.
-    "calibrated": {
-        "adjacency": 4,
-        "prey_policy": "random",
-        "prey_flee_blocked": "stay",
-        "long_move": "all_or_nothing",
-    },
-    # The closest to all four rows of Table II found by benchmarks/calibrate.py (docs/calibration.md):
-    # 4-neighbourhood capture tested after every single move, random prey, 2-cell moves that stop before an
-    # obstacle, every hunter sees a Chebyshev square of radius 4. First-100 levels of all four conditions
-    # without transfer within 0.7-1.3x of the paper's; worst row ~3x (3-vs-1 last-100 levels too low,
-    # with-transfer first-100 of the hunter-3 conditions too high), against ~6x for "calibrated".
-    # No preset found reproduces every row within 1.5x.
-    "closest-levels": {
-        "adjacency": 4,
-        "capture_check": "after_each_move",
-        "prey_policy": "random",
-        "prey_flee_blocked": "stay",
-        "long_move": "stop_before_obstacle",
-        "sight": {
-            "hunter1": {"metric": "chebyshev", "radius": 4},
-            "hunter2": {"metric": "chebyshev", "radius": 4},
-            "hunter3": {"metric": "chebyshev", "radius": 4},
-        },
-    },
-}
 
 
 class LearningConfig(StrictModel):
