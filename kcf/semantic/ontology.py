@@ -179,22 +179,8 @@ def load_ontologies(directory: Path | None = None, root: str = ROOT_FILE) -> Ont
         graph = parse_file(path)
         graphs[path] = graph
         files[ontology_iri(graph, path)] = path
-        for imported in graph.objects(None, OWL.imports):
-            target = catalog.get(str(imported))
-            if target is None:
-                raise OntologyError(
-                    f"owl:imports <{imported}> is not in the catalog {catalog_path}",
-                    file=str(path),
-                    element=str(imported),
-                    hint=f'add <uri name="{imported}" uri="FILE.ttl"/> to {catalog_path.name}',
-                )
-            if not target.is_file():
-                raise OntologyError(
-                    f"the catalog maps <{imported}> to {target}, which does not exist",
-                    file=str(catalog_path),
-                    element=str(imported),
-                )
-            pending.append(target)
+        pending += [_imported_file(str(imported), catalog, catalog_path, path)
+                    for imported in graph.objects(None, OWL.imports)]
     return OntologySet(
         directory=directory,
         catalog=catalog_path,
@@ -203,6 +189,25 @@ def load_ontologies(directory: Path | None = None, root: str = ROOT_FILE) -> Ont
         graphs=graphs,
         merged=union(graphs),
     )
+
+
+def _imported_file(imported: str, catalog: dict[str, Path], catalog_path: Path, importer: Path) -> Path:
+    """The file the catalog maps an ``owl:imports`` IRI to; OntologyError when it maps none or a missing one."""
+    target = catalog.get(imported)
+    if target is None:
+        raise OntologyError(
+            f"owl:imports <{imported}> is not in the catalog {catalog_path}",
+            file=str(importer),
+            element=imported,
+            hint=f'add <uri name="{imported}" uri="FILE.ttl"/> to {catalog_path.name}',
+        )
+    if not target.is_file():
+        raise OntologyError(
+            f"the catalog maps <{imported}> to {target}, which does not exist",
+            file=str(catalog_path),
+            element=imported,
+        )
+    return target
 
 
 def union(graphs: dict[Path, Graph]) -> Graph:

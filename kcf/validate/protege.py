@@ -32,7 +32,7 @@ from rdflib.term import Node
 from kcf.errors import KcfError, OntologyError
 from kcf.fileio import atomic_write_text
 from kcf.paths import PROJECT_ROOT
-from kcf.semantic.ontology import catalog_target, load_ontologies, read_catalog
+from kcf.semantic.ontology import OntologySet, catalog_target, load_ontologies, read_catalog
 from kcf.validate import java
 from kcf.vocabulary import CATALOG_NAME, ROOT_FILE
 
@@ -97,7 +97,23 @@ def round_trip(
     targets = {"turtle": out_dir, "rdfxml": out_dir / RDFXML_SUBDIR if fmt == "both" else out_dir}
     formats = ("turtle", "rdfxml") if fmt == "both" else (fmt,)
     arguments = java.map_arguments(read_catalog(expected.catalog))
-    for iri, path in sorted((additions or {}).items()):
+    arguments += _addition_arguments(additions or {}, expected)
+    for name in formats:
+        targets[name].mkdir(parents=True, exist_ok=True)
+        arguments += ["--save", f"{name}={targets[name].resolve()}"]
+    arguments += ["--base", str(ontology_dir.resolve()), str(expected.root)]
+    records = java.collect(java.start(tool, arguments), "the OWL API round trip (RoundTrip.java)", timeout_s)
+    saved = [record for record in records if record.get("kind") == "saved"]
+    written: list[Path] = [Path(str(record["file"])) for record in saved]
+    for name in formats:
+        written.append(_write_saved_catalog(expected, saved, name, targets[name]))
+    return written
+
+
+def _addition_arguments(additions: Mapping[str, Path], expected: OntologySet) -> list[str]:
+    """The ``--add IRI=FILE`` arguments of the Java tool, each ontology IRI checked against the closure."""
+    arguments: list[str] = []
+    for iri, path in sorted(additions.items()):
         if iri not in expected.files:
             raise KcfError(
                 f"cannot add axioms to <{iri}>: no such ontology in the imports closure of "
@@ -108,24 +124,22 @@ def round_trip(
         if not Path(path).is_file():
             raise KcfError("addition file not found", file=str(path), element=iri)
         arguments += ["--add", f"{iri}={Path(path).resolve()}"]
-    for name in formats:
-        targets[name].mkdir(parents=True, exist_ok=True)
-        arguments += ["--save", f"{name}={targets[name].resolve()}"]
-    arguments += ["--base", str(ontology_dir.resolve()), str(expected.root)]
-    records = java.collect(java.start(tool, arguments), "the OWL API round trip (RoundTrip.java)", timeout_s)
-    saved = [record for record in records if record.get("kind") == "saved"]
-    written: list[Path] = [Path(str(record["file"])) for record in saved]
-    for name in formats:
-        renamed = {
-            Path(str(record["source"])).resolve(): Path(str(record["file"]))
-            for record in saved
-            if record["format"] == name
-        }
-        missing = sorted(str(path) for path in expected.graphs if path not in renamed)
-        if missing:
-            raise KcfError(f"the OWL API did not save {', '.join(missing)}", file=str(expected.root))
-        written.append(write_catalog(expected.catalog, targets[name] / CATALOG_NAME, renamed))
-    return written
+    return arguments
+
+
+def _write_saved_catalog(
+    expected: OntologySet, saved: list[dict[str, object]], fmt: str, target: Path
+) -> Path:
+    """The catalog of the files saved in ``fmt`` (their new names), once every ontology was saved."""
+    renamed = {
+        Path(str(record["source"])).resolve(): Path(str(record["file"]))
+        for record in saved
+        if record["format"] == fmt
+    }
+    missing = sorted(str(path) for path in expected.graphs if path not in renamed)
+    if missing:
+        raise KcfError(f"the OWL API did not save {', '.join(missing)}", file=str(expected.root))
+    return write_catalog(expected.catalog, target / CATALOG_NAME, renamed)
 
 
 def round_trip_tool(
