@@ -192,7 +192,7 @@ def load_ontologies(directory: Path | None = None, root: str = ROOT_FILE) -> Ont
 
 
 def _imported_file(imported: str, catalog: dict[str, Path], catalog_path: Path, importer: Path) -> Path:
-    """The file the catalog maps an ``owl:imports`` IRI to; OntologyError when it maps none or a missing one."""
+    """The file the catalog maps an ``owl:imports`` IRI to (an error when it maps none, or a missing file)."""
     target = catalog.get(imported)
     if target is None:
         raise OntologyError(
