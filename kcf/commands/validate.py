@@ -16,6 +16,7 @@ from kcf.errors import ExitStatus, KcfError
 from kcf.fileio import atomic_write_text
 from kcf.validate import CHECKS, validate
 from kcf.validate.formats import FORMATS, render, render_checks
+from kcf.vocabulary import CONSISTENCY_REASONERS
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -35,7 +36,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     )
     parser.add_argument(
         "--reasoner",
-        choices=("hermit", "pellet", "owlrl"),
+        choices=CONSISTENCY_REASONERS,
         default="hermit",
         help="DL reasoner for consistency and unsatisfiable classes (default: hermit)",
     )

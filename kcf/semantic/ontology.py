@@ -80,7 +80,7 @@ def read_catalog(catalog: Path) -> dict[str, Path]:
         raise OntologyError(
             "catalog not found",
             file=str(catalog),
-            hint="every ontology folder needs a Protégé catalog-v001.xml",
+            hint=f"every ontology folder needs a Protégé {CATALOG_NAME}",
         )
     try:
         tree = ElementTree.parse(catalog)

@@ -20,6 +20,8 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Literal
 
+from kcf.vocabulary import CATALOG_NAME
+
 Severity = Literal["error", "warning", "info"]
 SEVERITY_RANK: dict[str, int] = {"info": 0, "warning": 1, "error": 2}
 
@@ -46,8 +48,8 @@ CHECKS: dict[str, CheckInfo] = {
         CheckInfo(
             "KCF-IMPORT",
             "error",
-            "every owl:imports resolves offline through ontologies/catalog-v001.xml",
-            'add <uri name="IRI" uri="file.ttl"/> to catalog-v001.xml or fix the imported IRI',
+            f"every owl:imports resolves offline through ontologies/{CATALOG_NAME}",
+            f'add <uri name="IRI" uri="file.ttl"/> to {CATALOG_NAME} or fix the imported IRI',
         ),
         CheckInfo(
             "KCF-DL-PROFILE",
