@@ -1,0 +1,59 @@
+"""Every exit status of ``kcf`` is an ExitStatus, every command is registered, ``python -m kcf`` works."""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+from kcf.cli import build_parser, main
+from kcf.errors import ExitStatus
+
+PACKAGE = Path(__file__).resolve().parent.parent / "kcf"
+COMMANDS = {"agents", "resolve", "query", "simulate", "bench", "run", "report", "reproduce", "validate",
+            "roundtrip"}
+
+
+def test_every_command_is_registered():
+    parser = build_parser()
+    (sub,) = [action for action in parser._actions if action.dest == "command"]
+    assert set(sub.choices) == COMMANDS
+
+
+def test_no_handler_returns_a_bare_number():
+    # A status is always an ExitStatus member: a literal number in a return or sys.exit is a code outside it.
+    bare = []
+    for path in [PACKAGE / "cli.py", *sorted((PACKAGE / "commands").glob("*.py"))]:
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            value = node.value if isinstance(node, ast.Return) else None
+            if isinstance(node, ast.Call) and getattr(node.func, "attr", "") == "exit" and node.args:
+                value = node.args[0]
+            if isinstance(value, ast.Constant) and isinstance(value.value, int):
+                bare.append(f"{path.name}:{node.lineno}")
+    assert not bare, bare
+
+
+def test_usage_errors_and_help_map_to_members(capsys):
+    assert main(["--help"]) == ExitStatus.OK
+    assert main(["no-such-command"]) == ExitStatus.ERROR
+    assert main([]) == ExitStatus.ERROR
+    capsys.readouterr()
+
+
+def test_interrupt_is_status_130(monkeypatch, capsys):
+    from kcf.commands import experiment
+
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(experiment, "report_command", interrupted)  # registered when main() builds the parser
+    assert main(["report", "somewhere"]) == ExitStatus.INTERRUPTED == 130
+    assert "interrupted" in capsys.readouterr().err
+
+
+def test_python_dash_m_kcf_is_the_command():
+    command = [sys.executable, "-m", "kcf", "--version"]
+    done = subprocess.run(command, capture_output=True, text=True, check=False)
+    assert done.returncode == 0 and done.stdout.strip().startswith("kcf ")
+    assert (PACKAGE / "py.typed").is_file()
