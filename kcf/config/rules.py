@@ -11,21 +11,72 @@ into these frozen pydantic models, and a misspelled key is an error naming the k
 >>> validate_model(LearningConfig, {"tau": 1.5})
 Traceback (most recent call last):
 ...
-kcf.errors.ConfigError: tau: Input should be less than 1
+kcf.errors.ConfigError: tau: τ = 1.5 must lie in (0, 1)
 """
 
 from __future__ import annotations
 
 import difflib
+import numbers
 from collections.abc import Iterable
 from collections.abc import Mapping as AnyMapping
-from typing import Any, Literal, TypeVar
+from typing import Annotated, Any, Literal, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError
+from pydantic_core import PydanticCustomError
 
 from kcf.config.presets import GAME_PRESETS
 from kcf.errors import ConfigError
 from kcf.vocabulary import SightMetric
+
+
+def check_tau(tau: object, element: str) -> float:
+    """τ of eq. 8 as a float: a real number strictly between 0 and 1 (the one place this rule is written).
+
+    Raises:
+        ConfigError: naming ``element``, for anything else (NaN, a string, 0, 1...).
+
+    >>> check_tau(0.3, "tau")
+    0.3
+    >>> check_tau(1.0, "transfer.0.tau")
+    Traceback (most recent call last):
+    ...
+    kcf.errors.ConfigError: transfer.0.tau: τ = 1.0 must lie in (0, 1)
+    """
+    if isinstance(tau, bool) or not isinstance(tau, numbers.Real) or not 0.0 < tau < 1.0:
+        raise ConfigError(f"τ = {tau!r} must lie in (0, 1)", element=element)
+    return float(tau)
+
+
+def check_tau_sum(taus: Iterable[float], element: str, whose: str = "its") -> None:
+    """Eq. 8 weighs a hunter's own value by 1 - Σ τ: the τ of one hunter's sources must sum to less than 1.
+
+    Raises:
+        ConfigError: naming ``element``; ``whose`` names the hunter in the message.
+
+    >>> check_tau_sum([0.5, 0.5], "transfer.1", "target hunter 0's")
+    Traceback (most recent call last):
+    ...
+    kcf.errors.ConfigError: transfer.1: the τ of target hunter 0's sources sum to 1; eq. 8 needs a sum below 1
+    """
+    total = sum(taus)
+    if total >= 1.0:
+        raise ConfigError(
+            f"the τ of {whose} sources sum to {total:g}; eq. 8 needs a sum below 1",
+            element=element,
+            hint="give each source of this hunter a smaller `tau`, or drop a source",
+        )
+
+
+def _tau_field(value: float) -> float:
+    try:
+        return check_tau(value, "tau")
+    except ConfigError as err:
+        raise PydanticCustomError("tau", err.message) from None
+
+
+Tau = Annotated[float, AfterValidator(_tau_field)]
+"""A config field holding τ of eq. 8, checked by :func:`check_tau`."""
 
 
 class StrictModel(BaseModel):
@@ -99,7 +150,7 @@ class LearningConfig(StrictModel):
     """Boltzmann temperature T."""
     q0: float = 0.0
     """Default (initial) Q-value."""
-    tau: float = Field(0.5, gt=0.0, lt=1.0)
+    tau: Tau = 0.5
     """Weight τ of the transferred knowledge in eq. 8, 0 < τ < 1."""
     aggregation: Literal["mean", "max"] = "mean"
     """How several matched source actions / state slots are combined into one transferred value."""

@@ -30,7 +30,15 @@ from typing import Annotated, Any
 from pydantic import Field, StrictInt, field_validator
 from pydantic_core import PydanticCustomError
 
-from kcf.config.rules import GAME_PRESETS, GameConfig, LearningConfig, StrictModel, validate_model
+from kcf.config.rules import (
+    GAME_PRESETS,
+    GameConfig,
+    LearningConfig,
+    StrictModel,
+    Tau,
+    check_tau_sum,
+    validate_model,
+)
 from kcf.config.yamlfile import Origin, YamlLocator, parse_yaml, read_yaml, with_line
 from kcf.errors import ConfigError
 from kcf.vocabulary import DEFAULT_REASONER, PaperRow, Reasoner
@@ -86,7 +94,7 @@ class Direction(StrictModel):
     """Position of the target hunter in ``target.hunters`` (0-based)."""
     source: int | list[int]
     """Position(s) of the source hunter(s) in ``source.hunters`` (several: each is a transfer source)."""
-    tau: float | None = Field(None, gt=0.0, lt=1.0)
+    tau: Tau | None = None
     """Weight of this source's knowledge (default: ``learning.tau``)."""
 
     @field_validator("source", mode="before")
@@ -346,18 +354,15 @@ def check_experiment(loaded: ExperimentFile) -> None:
 
 
 def _check_tau_sums(loaded: ExperimentFile) -> None:
-    """Eq. 8 needs the τ of one target hunter's sources to sum to less than 1."""
-    config, totals = loaded.config, {}
+    """Eq. 8 needs the τ of one target hunter's sources to sum to less than 1 (:func:`check_tau_sum`)."""
+    config, taus = loaded.config, {}
     for number, direction in enumerate(config.transfer):
         tau = config.learning.tau if direction.tau is None else direction.tau
-        total = totals[direction.target] = totals.get(direction.target, 0.0) + tau * len(direction.sources)
-        if total >= 1.0:
-            raise loaded.error(
-                f"transfer.{number}",
-                f"the τ of target hunter {direction.target}'s sources sum to {total:g}; eq. 8 needs a sum "
-                "below 1",
-                hint="give each direction of this hunter a smaller `tau`, or drop a source",
-            )
+        taus.setdefault(direction.target, []).extend([tau] * len(direction.sources))
+        try:
+            check_tau_sum(taus[direction.target], f"transfer.{number}", f"target hunter {direction.target}'s")
+        except ConfigError as err:
+            raise loaded.error(err.element or "", err.message, err.hint) from None
 
 
 def load_experiment(path: str | Path) -> ExperimentFile:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from kcf.config import GameConfig, LearningConfig
+from kcf.config.rules import GameConfig, LearningConfig, check_tau, check_tau_sum
 from kcf.errors import ConfigError, KnowledgeError, MappingError
 from kcf.model import AgentType, Mapping, TaskSpec
 
@@ -77,9 +77,7 @@ def check_sources(
         where = f"hunters[{number}] ({setup.agent.name})"
         result = []
         for source in setup.sources:
-            tau = learning.tau if source.tau is None else source.tau
-            if not isinstance(tau, numbers.Real) or not 0.0 < tau < 1.0:
-                raise ConfigError(f"τ = {tau!r} must lie in (0, 1)", element=f"{where}.tau")
+            tau = check_tau(learning.tau if source.tau is None else source.tau, f"{where}.tau")
             _check_mapping(source.mapping, setup.agent, task, where)
             table = np.ascontiguousarray(source.q_table, dtype=np.float32)
             n_slots = source.mapping.n_source_slots
@@ -98,14 +96,8 @@ def check_sources(
                     element=where,
                 )
             _check_finite(table, f"source Q-table of {source.mapping.source_agent}", where)
-            result.append(CheckedSource(table, source.mapping, float(tau), learning.aggregation == "max"))
-        total = 0.0
-        for source in result:
-            total += source.tau
-        if result and total >= 1.0:
-            raise ConfigError(
-                f"the τ of its sources sum to {total:g}; they must sum to less than 1", element=where
-            )
+            result.append(CheckedSource(table, source.mapping, tau, learning.aggregation == "max"))
+        check_tau_sum([source.tau for source in result], where)
         checked.append(result)
     return checked
 
