@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import pytest
 
-from kcf.config.rules import GAME_PRESETS, GameConfig, Sight, validate_model
+from kcf.config.presets import GAME_PRESETS
+from kcf.config.rules import GameConfig, GameSection, Sight, validate_model
 from kcf.errors import ConfigError
 
 
@@ -39,3 +40,17 @@ def test_existing_presets_keep_their_rules() -> None:
     assert GameConfig.preset("calibrated").capture_check == "end_of_round"
     assert GameConfig.preset("calibrated").long_move == "all_or_nothing"
     assert GameConfig.preset("text").sight_all == Sight(metric="chebyshev", radius=1)
+
+
+def test_a_game_section_names_its_preset_and_loads_back_from_its_dump() -> None:
+    # the run directory's config.yaml is such a dump: it must give the same rules and the same preset name
+    section = GameSection(preset="text", step_cap=500)
+    assert section.preset == "text" and section.rules.prey_policy == "flee" and section.rules.step_cap == 500
+    assert validate_model(GameSection, section.model_dump(mode="json")) == section
+    assert GameSection().preset is None and GameSection().rules == GameConfig()
+
+
+def test_an_unknown_preset_name_lists_the_known_ones() -> None:
+    with pytest.raises(ConfigError, match="'paper'; known: calibrated, closest-levels, text") as caught:
+        GameConfig.preset("paper")
+    assert caught.value.element == "preset"

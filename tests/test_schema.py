@@ -58,7 +58,7 @@ def test_the_valid_experiment_loads_with_its_values(tmp_path: Path, kb) -> None:
     assert config.target.hunters == ["hunter1", "hunter2", "hunter3"]
     assert config.source.name == "source_2v1" and config.source.hunters == ["hunter1", "hunter2"]
     assert config.seed_values == (0, 1)
-    assert config.game.adjacency == 4 and config.game_preset == "calibrated"  # the calibrated preset
+    assert config.game.rules.adjacency == 4 and config.game.preset == "calibrated"  # the calibrated preset
     assert config.learning.gamma == 0.99  # unset: the paper's default
     assert config.source_episodes == 200  # the source inherits the experiment's episodes
     plan = build_plan(loaded, kb)
@@ -177,7 +177,8 @@ def test_overrides_are_validated_too(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="longer than the curve"):
         with_overrides(loaded, episodes=10)
     preset = with_overrides(loaded, game_preset="text").config
-    assert preset.game.prey_policy == "flee" and preset.source_game.prey_policy == "flee"
+    assert preset.game.rules.prey_policy == "flee" and preset.source_game.rules.prey_policy == "flee"
+    assert preset.game.preset == preset.source_game.preset == "text"
 
 
 def test_seed_lists_must_be_distinct(tmp_path: Path) -> None:
@@ -205,7 +206,7 @@ def test_errors_in_an_inline_source_point_into_it(tmp_path: Path) -> None:
     )
     assert "did you mean 'adjacency'" in error.message
     good = load_experiment(write(tmp_path, inline.replace(", adjacensy: 4", ""))).config
-    assert good.source_game.prey_policy == "flee" and good.game.prey_policy == "random"
+    assert good.source_game.rules.prey_policy == "flee" and good.game.rules.prey_policy == "random"
 
 
 def test_unknown_key_is_reported_before_the_missing_field_it_misspells():

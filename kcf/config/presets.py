@@ -1,12 +1,23 @@
 """The named game presets: bundles of the paper's open rules (README "Where the paper is silent").
 
 Plain data, no pydantic: the command line lists the names (``--preset`` choices) without loading the config
-models. :class:`kcf.config.rules.GameConfig` validates a preset's values like any other.
+models. :func:`preset_rules` is the one lookup of a name; :class:`kcf.config.rules.GameSection` validates a
+preset's values with the keys written beside it.
+
+>>> preset_rules("calibrated")["adjacency"]
+4
+>>> preset_rules("paper")
+Traceback (most recent call last):
+...
+kcf.errors.ConfigError: preset: unknown game preset 'paper'; known: calibrated, closest-levels, text
 """
 
 from __future__ import annotations
 
+import copy
 from typing import Any
+
+from kcf.errors import ConfigError
 
 GAME_PRESETS: dict[str, dict[str, Any]] = {
     # Follows the paper's text: the prey flees what it sees; a flee move can be blocked; 8-neighbourhood
@@ -49,3 +60,14 @@ GAME_PRESETS: dict[str, dict[str, Any]] = {
 
 PRESET_NAMES: tuple[str, ...] = tuple(sorted(GAME_PRESETS))
 """The preset names, sorted (for ``--preset`` choices and messages)."""
+
+
+def preset_rules(name: str) -> dict[str, Any]:
+    """The rules of the game preset ``name``, as plain data (a copy: the caller may change it).
+
+    Raises:
+        ConfigError: there is no such preset (element ``preset``); the message lists the known names.
+    """
+    if not isinstance(name, str) or name not in GAME_PRESETS:
+        raise ConfigError(f"unknown game preset {name!r}; known: {', '.join(PRESET_NAMES)}", element="preset")
+    return copy.deepcopy(GAME_PRESETS[name])

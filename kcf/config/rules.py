@@ -8,6 +8,8 @@ into these frozen pydantic models, and a misspelled key is an error naming the k
 8
 >>> GameConfig.preset("calibrated").prey_policy
 'random'
+>>> GameSection(preset="calibrated", step_cap=5000).rules.step_cap
+5000
 >>> validate_model(LearningConfig, {"tau": 1.5})
 Traceback (most recent call last):
 ...
@@ -22,10 +24,19 @@ from collections.abc import Iterable
 from collections.abc import Mapping as AnyMapping
 from typing import Annotated, Any, Literal, TypeVar
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    model_serializer,
+    model_validator,
+)
 from pydantic_core import PydanticCustomError
 
-from kcf.config.presets import GAME_PRESETS
+from kcf.config.presets import GAME_PRESETS as GAME_PRESETS  # re-exported: the names, as plain data
+from kcf.config.presets import preset_rules
 from kcf.errors import ConfigError
 from kcf.vocabulary import SightMetric
 
@@ -127,14 +138,64 @@ class GameConfig(StrictModel):
     step_cap: int = Field(100_000, ge=1)
     """An episode that reaches this many steps ends uncaptured; capped episodes are counted and reported."""
 
+    @staticmethod
+    def preset(name: str | None, **overrides: Any) -> GameConfig:
+        """The rules of a named preset (None: the defaults) with overrides; see :class:`GameSection`.
+
+        Raises:
+            ConfigError: an unknown preset name, or an override that is no rule or out of range.
+        """
+        return validate_model(GameSection, {**overrides, "preset": name}).rules
+
+
+class GameSection(StrictModel):
+    """The ``game`` key of an experiment: the rules of a named preset with the keys written beside it.
+
+    Written flat, as ``{preset: NAME, <GameConfig key>: value, ...}``: the rules are the preset's
+    (:func:`kcf.config.presets.preset_rules`; no preset: :class:`GameConfig`'s defaults) with the other keys
+    on top. It is built from that form only, so the preset named and the rules always agree, and it dumps
+    back to it: a dumped section loads as the same rules and preset.
+
+    >>> section = GameSection(preset="calibrated", step_cap=5000)
+    >>> section.preset, section.rules.adjacency, section.rules.step_cap
+    ('calibrated', 4, 5000)
+    >>> {key: section.model_dump()[key] for key in ("preset", "adjacency", "step_cap")}
+    {'preset': 'calibrated', 'adjacency': 4, 'step_cap': 5000}
+    >>> validate_model(GameSection, {"preset": "calibrated", "adjacenci": 8}, prefix="game")
+    Traceback (most recent call last):
+    ...
+    kcf.errors.ConfigError: game.adjacenci: unknown key; did you mean 'adjacency'?
+    """
+
+    preset: str | None = None
+    """The preset the rules start from (a name of :data:`kcf.config.presets.GAME_PRESETS`); None: none."""
+    rules: GameConfig = Field(default_factory=GameConfig)
+    """The resolved rules: what the simulator plays (and what keys stored knowledge)."""
+
+    @model_validator(mode="before")
     @classmethod
-    def preset(cls, name: str, **overrides: Any) -> GameConfig:
-        """A named bundle of rules (see :data:`GAME_PRESETS`), with optional overrides."""
-        if name not in GAME_PRESETS:
-            raise ConfigError(
-                f"unknown game preset {name!r}; known: {', '.join(sorted(GAME_PRESETS))}", element="preset"
-            )
-        return cls(**{**GAME_PRESETS[name], **overrides})
+    def _resolve(cls, data: Any) -> Any:
+        """``{preset: NAME, key: value...}`` -> ``{preset, rules}``; errors keep their key path."""
+        if data is None or isinstance(data, cls):
+            return {} if data is None else data
+        if not isinstance(data, AnyMapping):
+            raise PydanticCustomError("kcf", f"expected a mapping, got {type(data).__name__}")
+        keys = dict(data)
+        name = keys.pop("preset", None)
+        try:
+            rules = validate_model(GameConfig, {**({} if name is None else preset_rules(name)), **keys})
+        except ConfigError as err:
+            # raised from a validator, a ValidationError is reported under this section's own key path
+            loc = tuple(str(err.element).split("."))
+            error = {"type": PydanticCustomError("kcf", err.message), "loc": loc, "input": data}
+            raise ValidationError.from_exception_data(cls.__name__, [error]) from None
+        return {"preset": name, "rules": rules}
+
+    @model_serializer(mode="wrap")
+    def _flat(self, handler: Any) -> dict[str, Any]:
+        """Dumped in the written form: ``preset`` (when set) beside every rule."""
+        data = handler(self)
+        return {**({"preset": self.preset} if self.preset else {}), **data["rules"]}
 
 
 class LearningConfig(StrictModel):

@@ -13,8 +13,8 @@ the YAML node tree, the line.
 ...        "target: {task: 2v1, hunters: [hunter1, hunter2]}\\nepisodes: 200\\nseeds: 2\\n" \\
 ...        "transfer: [{target: 0, source: 0}]\\ngame: {preset: calibrated, step_cap: 5000}\\n"
 >>> loaded = parse_experiment(text, file="demo.yaml")
->>> loaded.config.game.adjacency, loaded.config.game.step_cap, loaded.config.seed_values
-(4, 5000, (0, 1))
+>>> loaded.config.game.preset, loaded.config.game.rules.step_cap, loaded.config.seed_values
+('calibrated', 5000, (0, 1))
 >>> parse_experiment(text.replace("episodes", "episode"), file="demo.yaml")
 Traceback (most recent call last):
 ...
@@ -30,15 +30,7 @@ from typing import Annotated, Any
 from pydantic import Field, StrictInt, field_validator
 from pydantic_core import PydanticCustomError
 
-from kcf.config.rules import (
-    GAME_PRESETS,
-    GameConfig,
-    LearningConfig,
-    StrictModel,
-    Tau,
-    check_tau_sum,
-    validate_model,
-)
+from kcf.config.rules import GameSection, LearningConfig, StrictModel, Tau, check_tau_sum, validate_model
 from kcf.config.yamlfile import Origin, YamlLocator, parse_yaml, read_yaml, with_line
 from kcf.errors import ConfigError
 from kcf.vocabulary import DEFAULT_REASONER, PaperRow, Reasoner
@@ -81,10 +73,8 @@ class SourceConfig(TeamConfig):
     """Episodes learned in the source task (default: the experiment's ``episodes``)."""
     learning: LearningConfig | None = None
     """Learning parameters of the source task (default: the experiment's ``learning``)."""
-    game: GameConfig | None = None
-    """Game rules of the source task (default: the experiment's ``game``)."""
-    game_preset: str | None = None
-    """Set by the loader from ``game: {preset: ...}``; do not write it."""
+    game: GameSection | None = None
+    """Game rules of the source task, written like the experiment's ``game`` (default: the experiment's)."""
 
 
 class Direction(StrictModel):
@@ -145,10 +135,8 @@ class ExperimentConfig(StrictModel):
     """Episodes at the start (JS, RJS) and at the end (DCS, RDCS) of a curve that the metrics use."""
     metrics: MetricsConfig = Field(default_factory=MetricsConfig)
     """Further metric options."""
-    game: GameConfig = Field(default_factory=GameConfig)
-    """Game rules; written as ``game: {preset: NAME, <GameConfig key>: value, ...}``."""
-    game_preset: str | None = None
-    """Set by the loader from ``game: {preset: ...}``; do not write it."""
+    game: GameSection = Field(default_factory=GameSection)
+    """Game rules, written ``game: {preset: NAME, <GameConfig key>: value, ...}`` (:class:`GameSection`)."""
     reasoner: Reasoner = DEFAULT_REASONER
     """Reasoner applied to the ontologies before the mappings are resolved."""
     ontology: Path | None = None
@@ -176,29 +164,25 @@ class ExperimentConfig(StrictModel):
         return self.source.learning or self.learning
 
     @property
-    def source_game(self) -> GameConfig:
+    def source_game(self) -> GameSection:
+        """The source task's game section: its own, or the experiment's."""
         return self.source.game or self.game
 
     @property
-    def source_game_preset(self) -> str | None:
-        return self.source.game_preset if self.source.game is not None else self.game_preset
+    def game_preset(self) -> str | None:
+        """The preset the target task's rules start from (``game.preset``), for the metrics and the report."""
+        return self.game.preset
 
     def resolved_data(self) -> dict[str, Any]:
         """The experiment as YAML data with every inherited value written out: loading it gives the same
         experiment (the run directory's ``config.yaml``)."""
-
-        def game(rules: GameConfig, preset: str | None) -> dict[str, Any]:
-            return {**({"preset": preset} if preset else {}), **rules.model_dump(mode="json")}
-
-        data = self.model_dump(mode="json", exclude={"game_preset", "source"})
-        data["game"] = game(self.game, self.game_preset)
-        source = self.source.model_dump(mode="json", exclude={"game_preset"})
-        source.update(
-            episodes=self.source_episodes,
-            learning=self.source_learning.model_dump(mode="json"),
-            game=game(self.source_game, self.source_game_preset),
-        )
-        return {**data, "source": source}
+        source = {
+            **self.source.model_dump(mode="json"),
+            "episodes": self.source_episodes,
+            "learning": self.source_learning.model_dump(mode="json"),
+            "game": self.source_game.model_dump(mode="json"),
+        }
+        return {**self.model_dump(mode="json", exclude={"source"}), "source": source}
 
 
 @dataclass(frozen=True)
@@ -215,24 +199,6 @@ class ExperimentFile:
     def error(self, key_path: str, message: str, hint: str | None = None) -> ConfigError:
         """A ConfigError at ``key_path`` with the file and line where that key is written."""
         return self.origin.error(key_path, message, hint)
-
-
-def resolve_game(raw: Any, *, file: str | None, prefix: str) -> tuple[str | None, GameConfig]:
-    """``{preset: NAME, key: value...}`` -> (preset name, GameConfig of that preset with the overrides)."""
-    if raw is None:
-        return None, GameConfig()
-    if not isinstance(raw, dict):
-        raise ConfigError(f"expected a mapping, got {type(raw).__name__}", file=file, element=prefix)
-    overrides = dict(raw)
-    preset = overrides.pop("preset", None)
-    if preset is not None and preset not in GAME_PRESETS:
-        raise ConfigError(
-            f"unknown game preset {preset!r}; known: {', '.join(sorted(GAME_PRESETS))}",
-            file=file,
-            element=f"{prefix}.preset",
-        )
-    base = dict(GAME_PRESETS[preset]) if preset else {}
-    return preset, validate_model(GameConfig, {**base, **overrides}, file=file, prefix=prefix)
 
 
 def _source_section(raw: Any, base_dir: Path | None, file: str | None) -> tuple[Any, Path | None, str]:
@@ -260,25 +226,6 @@ def _source_section(raw: Any, base_dir: Path | None, file: str | None) -> tuple[
     return data, path, text
 
 
-def _prepare_game(section: dict[str, Any], file: str | None, locator: YamlLocator, prefix: str) -> None:
-    """Replace ``section['game']`` by a GameConfig (in place) and record the preset name.
-
-    ``prefix`` is the key path of ``section`` in ``file`` (``""`` or ``"source"`` for an inline source).
-    """
-    where = f"{prefix}." if prefix else ""
-    if "game_preset" in section:
-        error = ConfigError(
-            "unknown key; write game: {preset: NAME}", file=file, element=f"{where}game_preset"
-        )
-        raise with_line(error, locator)
-    if "game" in section:
-        try:
-            preset, game = resolve_game(section["game"], file=file, prefix=f"{where}game")
-        except ConfigError as err:
-            raise with_line(err, locator) from None
-        section["game"], section["game_preset"] = game, preset
-
-
 def parse_experiment(text: str, *, file: str | None = None, base_dir: Path | None = None) -> ExperimentFile:
     """Load an experiment from YAML text (``base_dir`` resolves the source file and the ontology dir)."""
     data = parse_yaml(text, file)
@@ -297,13 +244,7 @@ def parse_experiment(text: str, *, file: str | None = None, base_dir: Path | Non
     source, source_path, source_text = _source_section(data.get("source"), base_dir, file)
     source_locator = YamlLocator(source_text) if source_path else None
     if isinstance(source, dict):
-        source = dict(source)
-        if source_path is None:
-            source.setdefault("name", "source")
-        src_file = str(source_path) if source_path else file
-        _prepare_game(source, src_file, source_locator or locator, "" if source_path else "source")
-        data["source"] = source
-    _prepare_game(data, file, locator, "")
+        data["source"] = source if source_path else {"name": "source", **source}
     if base_dir is not None and isinstance(data.get("ontology"), str):
         data["ontology"] = str((base_dir / data["ontology"]).resolve())
     if isinstance(data.get("ontology"), str) and not Path(data["ontology"]).is_dir():
@@ -384,7 +325,8 @@ def with_overrides(
     """The experiment with command-line overrides applied and re-validated (``--seeds``, ``--episodes``...).
 
     ``game_preset`` replaces the game rules of the experiment and of its source by that preset (the
-    experiment's own overrides on top of its preset are dropped: a preset comparison compares presets).
+    experiment's own overrides on top of its preset are dropped: a preset comparison compares presets); an
+    unknown name is a ConfigError at ``game.preset`` without a file (it is not written in one).
     """
     data = loaded.config.model_dump()
     if seeds is not None:
@@ -396,9 +338,8 @@ def with_overrides(
     if window is not None:
         data["window"] = window
     if game_preset is not None:
-        _, game = resolve_game({"preset": game_preset}, file=None, prefix="game")
-        data["game"], data["game_preset"] = game, game_preset
-        data["source"]["game"], data["source"]["game_preset"] = None, None
+        data["game"] = validate_model(GameSection, {"preset": game_preset}, prefix="game")
+        data["source"]["game"] = None
     try:
         config = validate_model(ExperimentConfig, data, file=str(loaded.path) if loaded.path else None)
     except ConfigError as err:

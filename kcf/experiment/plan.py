@@ -189,7 +189,7 @@ def build_plan(loaded: ExperimentFile, kb: Any) -> ExperimentPlan:
     src = config.source
     source_team = _team(loaded, kb, "source", src.task, src.hunters, src.prey)
     team = _team(loaded, kb, "target", config.target.task, config.target.hunters, config.target.prey)
-    for prefix, game in (("", config.game), ("source.", config.source_game)):
+    for prefix, game in (("", config.game.rules), ("source.", config.source_game.rules)):
         try:
             check_names(game, kb.agent_types, kb.tasks)
         except KcfError as err:
@@ -200,7 +200,11 @@ def build_plan(loaded: ExperimentFile, kb: Any) -> ExperimentPlan:
         for source_position in direction.sources
     )
     source = SourcePlan(
-        src.name or "source", source_team, config.source_game, config.source_learning, config.source_episodes
+        src.name or "source",
+        source_team,
+        config.source_game.rules,
+        config.source_learning,
+        config.source_episodes,
     )
     return ExperimentPlan(config, source, team, directions)
 
@@ -274,7 +278,7 @@ def format_plan(plan: ExperimentPlan) -> str:
         f"  seeds   {list(plan.seeds)} (runs: {len(plan.seeds)} source, {2 * len(plan.seeds)} target)",
         f"  window  {config.window}; reasoner {config.reasoner}; "
         f"game preset {config.game_preset or '(none)'}",
-        f"  game    {config.game.model_dump(mode='json')}",
+        f"  game    {config.game.rules.model_dump(mode='json')}",
         f"  learning {config.learning.model_dump(mode='json')}",
         "  transfer:",
     ]

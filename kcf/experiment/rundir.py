@@ -274,7 +274,7 @@ def summarize(plan: ExperimentPlan, results: dict[Arm, list[SeedResult]]) -> dic
         **{name: estimate.to_json() for name, estimate in estimates.items()},
         "pooled": pooled_ratios(with_curves, without_curves, config.window),
         "capped": {arm: [r.capped for r in results[arm]] for arm in ARMS},
-        "step_cap": config.game.step_cap,
+        "step_cap": config.game.rules.step_cap,
         "threshold_steps": threshold_for(without_curves, options),
         "window": config.window,
         "confidence": config.metrics.confidence,

@@ -142,7 +142,7 @@ def _target_job(plan: ExperimentPlan, seed: int, arm: Arm, tables: Sequence[Any]
         plan.target_seed(seed, arm),
         plan.team,
         setups,
-        config.game,
+        config.game.rules,
         config.learning,
         config.episodes,
     )
