@@ -14,8 +14,9 @@ import pytest
 
 from kcf.cli import main
 from kcf.paths import ONTOLOGY_DIR
+from tests import TEST_DATA
 
-BROKEN = Path(__file__).parent / "data" / "broken"
+BROKEN = TEST_DATA / "broken"
 
 
 @pytest.fixture

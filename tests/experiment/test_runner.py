@@ -290,7 +290,7 @@ def test_ctrl_c_keeps_the_written_seeds_and_prints_the_command_that_continues(
 ) -> None:
     import shlex
 
-    from kcf import rundir
+    from kcf.experiment import rundir
 
     experiment = str(EXPERIMENT_DIR / "self_transfer.yaml")
     budget = ["--seeds", "2", "--episodes", "30", "--source-episodes", "30", "--window", "5", "--jobs", "1"]

@@ -19,8 +19,9 @@ from rdflib.namespace import OWL, RDF, RDFS
 from kcf.errors import UnknownNameError
 from kcf.paths import ONTOLOGY_DIR
 from kcf.semantic.oitm import KnowledgeBase, load_knowledge_base, mapping_as_dict
+from tests import TEST_DATA
 
-GOLDEN = sorted((Path(__file__).parent / "data" / "oitm").glob("*.json"))
+GOLDEN = sorted((TEST_DATA / "oitm").glob("*.json"))
 KCF = Namespace("https://w3id.org/kcf/core#")
 NON_NEGATIVE = URIRef("http://www.w3.org/2001/XMLSchema#nonNegativeInteger")
 ACT = Namespace("https://w3id.org/kcf/actions#")

@@ -6,13 +6,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from sim_specs import agent, task
 
 from kcf.config.rules import GameConfig, Sight
 from kcf.errors import ConfigError
 from kcf.sim import kernel
 from kcf.sim.game import PursuitGame, build_rules
 from kcf.sim.packing import pack_rules
+from tests.sim.sim_specs import agent, task
 
 # action indexes (eq. 11-14)
 FRONT, BACK, RIGHT, LEFT, STOP = 0, 1, 2, 3, 4

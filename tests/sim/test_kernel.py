@@ -7,13 +7,13 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import pytest
-from sim_specs import COMBOS_3V1_TO_2V1, H1_TO_H2, agent, identity_mapping, mapping, task
 
 from kcf.config.rules import GameConfig, LearningConfig
 from kcf.sim import CheckedSource, HunterSetup, TransferSource, kernel, learn
 from kcf.sim.packing import pack_transfer
 from kcf.sim.reference import blend_values, boltzmann_choice, reference_learn
 from kcf.sim.rng import PySplitMix64, new_state, next_u64, next_uniform
+from tests.sim.sim_specs import COMBOS_3V1_TO_2V1, H1_TO_H2, agent, identity_mapping, mapping, task
 
 # H2 -> H3 by the brief: long_front->{upper_right, upper_left}, long_right->{upper_right, lower_right},
 # lower_right->{lower_right}, lower_left->{lower_left}, long_left->{lower_left, upper_left}, stop->{stop}

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from sim_specs import COMBOS_3V1_TO_2V1, H1_TO_H2, agent, identity_mapping, mapping, task
 
 from kcf.config.rules import GameConfig, LearningConfig
 from kcf.errors import ConfigError, KnowledgeError, MappingError, UnknownNameError
 from kcf.experiment import simulate
 from kcf.sim import HunterSetup, TransferSource, learn
+from tests.sim.sim_specs import COMBOS_3V1_TO_2V1, H1_TO_H2, agent, identity_mapping, mapping, task
 
 CALIBRATED = GameConfig.preset("calibrated")
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from sim_specs import agent, task
+
+from tests.sim.sim_specs import agent, task
 
 pytest.importorskip("pettingzoo")
 

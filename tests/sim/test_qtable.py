@@ -7,10 +7,10 @@ import os
 
 import numpy as np
 import pytest
-from sim_specs import agent, task
 
 from kcf.errors import KnowledgeError
 from kcf.sim.qtable import load_q_table, read_metadata, save_q_table
+from tests.sim.sim_specs import agent, task
 
 N = 3  # 9 * 10 * 10 = 900 states for 2v1
 

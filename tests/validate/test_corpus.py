@@ -16,8 +16,9 @@ import pytest
 
 from kcf.cli import main
 from kcf.paths import PROJECT_ROOT
+from tests import TEST_DATA
 
-BROKEN = Path(__file__).parent / "data" / "broken"
+BROKEN = TEST_DATA / "broken"
 CASES = sorted(path.parent for path in BROKEN.glob("*/expected.json"))
 
 

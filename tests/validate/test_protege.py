@@ -31,6 +31,7 @@ from kcf.paths import ONTOLOGY_DIR
 from kcf.semantic.oitm import KnowledgeBase, load_knowledge_base, mapping_as_dict
 from kcf.semantic.ontology import load_ontologies
 from kcf.validate.protege import compare_round_trip, differences, round_trip, round_trip_tool
+from tests import TEST_DATA
 
 pytestmark = pytest.mark.skipif(
     shutil.which("java") is None or shutil.which("javac") is None,
@@ -47,7 +48,7 @@ AGENTS_IRI = "https://w3id.org/kcf/agents"
 SHIPPED = ("actions.ttl", "agents.ttl", "core.ttl", "kcf.ttl", "states.ttl")
 XSD_INTEGER = URIRef("http://www.w3.org/2001/XMLSchema#integer")
 XSD_NON_NEGATIVE = URIRef("http://www.w3.org/2001/XMLSchema#nonNegativeInteger")
-GOLDEN = sorted((Path(__file__).parent / "data" / "oitm").glob("*.json"))
+GOLDEN = sorted((TEST_DATA / "oitm").glob("*.json"))
 
 # The one thing the OWL API rewrites: a binary DisjointClasses axiom is a set of two classes, and the OWL API
 # writes it with the classes in IRI order. The shipped files write these three pairs the other way round, so
