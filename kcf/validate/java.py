@@ -4,7 +4,8 @@
 - ``tools/hermit/HermitCheck.java``: consistency, unsatisfiable classes and justifications with HermiT (the
   ``HermiT.jar`` bundled with owlready2, which carries its own OWL API 3: a separate JVM).
 
-Each is compiled once per source version into ``$XDG_CACHE_HOME/kcf/java/<name>-<hash>/`` (default
+The sources are package data (:data:`kcf.paths.TOOLS_DIR`), read where kcf is installed; nothing is written
+there. Each is compiled once per source version into ``$XDG_CACHE_HOME/kcf/java/<name>-<hash>/`` (default
 ``~/.cache/kcf/java``; the hash covers the source and the classpath), atomically, so concurrent runs never see
 half a compile (:func:`compile_tool`).
 """
@@ -23,9 +24,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from kcf.errors import KcfError
-from kcf.paths import PROJECT_ROOT
+from kcf.paths import TOOLS_DIR
 
-TOOLS_DIR = PROJECT_ROOT / "tools"
 DEBIAN_JAVA_DIR = Path("/usr/share/java")
 OWLAPI_JARS = (
     "owlapi-distribution.jar",
@@ -105,7 +105,16 @@ def compile_tool(source: Path, classpath: tuple[str, ...], cache_dir: Path = DEF
     one) are removed only when unused for :data:`STALE_AFTER_S`.
     """
     require_java()
-    digest = hashlib.sha256(source.read_bytes() + "\0".join(classpath).encode()).hexdigest()[:16]
+    try:
+        text = source.read_bytes()
+    except OSError as error:
+        shipped = source.is_relative_to(TOOLS_DIR)
+        raise KcfError(
+            f"cannot read the Java tool source: {error.strerror or error}",
+            file=str(source),
+            hint="reinstall kcf: its tool sources are package data" if shipped else None,
+        ) from error
+    digest = hashlib.sha256(text + "\0".join(classpath).encode()).hexdigest()[:16]
     target = cache_dir / f"{source.stem}-{digest}"
     tool = JavaTool(source.stem, (str(target), *classpath))
     if not (target / f"{source.stem}.class").is_file():

@@ -31,7 +31,7 @@ from rdflib.term import Node
 
 from kcf.errors import KcfError, OntologyError
 from kcf.fileio import atomic_write_text
-from kcf.paths import PROJECT_ROOT
+from kcf.paths import TOOLS_DIR
 from kcf.semantic.ontology import catalog_target, load_ontologies, read_catalog
 from kcf.validate import java
 from kcf.vocabulary import CATALOG_NAME, ROOT_FILE
@@ -40,7 +40,7 @@ RoundTripFormat = Literal["turtle", "rdfxml", "both"]
 FORMATS: tuple[str, ...] = ("turtle", "rdfxml", "both")
 #: With ``fmt="both"`` the RDF/XML copy goes into this subfolder of the output folder (with its own catalog).
 RDFXML_SUBDIR = "rdfxml"
-ROUND_TRIP_SOURCE = PROJECT_ROOT / "tools" / "owlapi" / "RoundTrip.java"
+ROUND_TRIP_SOURCE = TOOLS_DIR / "owlapi" / "RoundTrip.java"
 #: OWL's symmetric predicates: ``A p B`` and ``B p A`` state the same axiom, and the OWL API writes the pair
 #: of a binary ``DisjointClasses`` (etc.) in its own order, so the orientation of these triples is not
 #: compared.
