@@ -70,6 +70,12 @@ REASONERS: tuple[str, ...] = ("owlrl", "hermit", "pellet", "none")
 """Every reasoner name kcf knows."""
 DEFAULT_REASONER: Reasoner = "owlrl"
 
+# --- what the commands write (the command line lists them without loading the stage that writes them) ---
+REPORT_FORMATS: tuple[str, ...] = ("text", "json", "junit", "github")
+"""The formats ``kcf validate`` renders its report in (:mod:`kcf.validate.formats`)."""
+ROUND_TRIP_FORMATS: tuple[str, ...] = ("turtle", "rdfxml", "both")
+"""How ``kcf roundtrip`` saves the ontologies: Turtle under their names, RDF/XML (``.owl``), or both."""
+
 # --- the paper's Table II (one run each, 10 000 episodes, window 100) ---
 PaperRow = Literal["self_transfer", "different_action_space", "different_state_space", "heterogeneous"]
 """The four conditions of Table I / Table II."""

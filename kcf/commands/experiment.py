@@ -20,7 +20,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from kcf.config.rules import GAME_PRESETS
+from kcf.config.presets import PRESET_NAMES
 from kcf.errors import ConfigError, ExitStatus
 from kcf.paths import EXPERIMENT_DIR
 from kcf.vocabulary import PAPER_ROWS
@@ -155,9 +155,9 @@ def register(subparsers: Any) -> None:
     reproduce.add_argument("--quick", action="store_true", help="a small budget (2 seeds, 300 episodes)")
     reproduce.add_argument(
         "--preset",
-        choices=sorted(GAME_PRESETS),
+        choices=PRESET_NAMES,
         default="closest-levels",
-        help="game rules: a preset of kcf.config.rules.GAME_PRESETS (default: closest-levels)",
+        help="game rules: a preset of kcf.config.presets.GAME_PRESETS (default: closest-levels)",
     )
     reproduce.add_argument(
         "--out", type=Path, help="root directory (default: runs/reproduce-<preset>[-quick])"

@@ -20,20 +20,18 @@ import shutil
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
-
-from rdflib import Graph, Literal
-from rdflib.term import Node
-from rich.console import Console
-from rich.table import Table
-from rich.text import Text
+from typing import TYPE_CHECKING, Any
 
 from kcf.errors import ExitStatus
-from kcf.semantic.bindings import parse_bindings, plan_bindings, show_term
-from kcf.semantic.oitm import KnowledgeBase, load_knowledge_base, mapping_as_dict
-from kcf.semantic.readers import local_name
-from kcf.semantic.sparql import LoadedQuery, load_query, prefix_map, run_query
 from kcf.vocabulary import CLOSURE_REASONERS, DEFAULT_REASONER
+
+if TYPE_CHECKING:  # the handlers import rdflib, rich and the semantic stage when they run
+    from rdflib import Graph
+    from rdflib.term import Node
+    from rich.console import Console
+
+    from kcf.semantic.oitm import KnowledgeBase
+    from kcf.semantic.sparql import LoadedQuery
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -107,12 +105,17 @@ def _common(parser: argparse.ArgumentParser) -> None:
 
 def _console() -> Console:
     """A console on stdout as wide as the terminal (160 columns when piped), without syntax colouring."""
+    from rich.console import Console
+
     width = shutil.get_terminal_size((160, 40)).columns if sys.stdout.isatty() else 160
     return Console(file=sys.stdout, width=max(width, 100), highlight=False)
 
 
 def agents_command(args: argparse.Namespace) -> ExitStatus:
     """Print the agent types: role, sight, and each action's index, displacement and classes."""
+    from kcf.semantic.oitm import load_knowledge_base
+    from kcf.semantic.readers import local_name
+
     kb = load_knowledge_base(args.ontologies, args.reasoner)
     if args.json:
         listing = [
@@ -139,6 +142,8 @@ def agents_command(args: argparse.Namespace) -> ExitStatus:
         ]
         print(json.dumps(listing, indent=2))
         return ExitStatus.OK
+    from rich.table import Table
+
     console = _console()
     for agent in kb.agent_types.values():
         table = Table(
@@ -155,11 +160,15 @@ def agents_command(args: argparse.Namespace) -> ExitStatus:
 
 def resolve_command(args: argparse.Namespace) -> ExitStatus:
     """Print the χ_A and χ_S mapping tables, with meeting classes, levels and warnings."""
+    from kcf.semantic.oitm import load_knowledge_base, mapping_as_dict
+
     kb = load_knowledge_base(args.ontologies, args.reasoner)
     mapping = kb.resolve(args.source, args.target, args.source_task, args.target_task)
     if args.json:
         print(json.dumps(mapping_as_dict(mapping) | {"reasoner": kb.reasoner}, indent=2))
         return ExitStatus.OK
+    from rich.table import Table
+
     console = _console()
     for title, matches in (
         (
@@ -201,6 +210,10 @@ def query_command(args: argparse.Namespace) -> ExitStatus:
         QueryError: a bad ``--bind`` (no ``=``, unknown variable, a variable bound twice) or a failing
             query.
     """
+    from kcf.semantic.bindings import parse_bindings, plan_bindings
+    from kcf.semantic.oitm import load_knowledge_base
+    from kcf.semantic.sparql import load_query, run_query
+
     query = load_query(args.file)
     kb = load_knowledge_base(args.ontologies, args.reasoner)
     plan = plan_bindings(query, parse_bindings(args.bind, query, kb))
@@ -236,6 +249,8 @@ def _print_solutions(
     query: LoadedQuery, solutions: list[dict[str, Node | None]], args: argparse.Namespace
 ) -> None:
     """A SELECT query's solutions as a table, JSON or CSV."""
+    from kcf.semantic.bindings import show_term
+
     columns = [name.lstrip("?") for name in query.variables] or sorted(
         {key for row in solutions for key in row}
     )
@@ -247,6 +262,9 @@ def _print_solutions(
         for row in solutions:
             writer.writerow(["" if row.get(key) is None else show_term(row.get(key)) for key in columns])
     else:
+        from rich.table import Table
+        from rich.text import Text
+
         console = _console()
         console.print(f"{query.path.name}: {len(solutions)} solution(s)", markup=False)
         table = Table()
@@ -269,6 +287,9 @@ def _print_ask(answer: bool, args: argparse.Namespace) -> None:
 
 def _print_graph(graph: Graph, args: argparse.Namespace) -> None:
     """A CONSTRUCT/DESCRIBE query's graph: Turtle with the shared prefixes, JSON-LD, or CSV triples."""
+    from kcf.semantic.bindings import show_term
+    from kcf.semantic.sparql import prefix_map
+
     if args.csv:
         writer = csv.writer(sys.stdout, lineterminator="\n")
         writer.writerow(["subject", "predicate", "object"])
@@ -282,6 +303,8 @@ def _print_graph(graph: Graph, args: argparse.Namespace) -> None:
 
 def _plain(term: Node | None) -> Any:
     """A term for JSON: IRIs as strings, literals as their Python value when JSON can hold it."""
+    from rdflib import Literal
+
     if term is None:
         return None
     if isinstance(term, Literal):

@@ -12,10 +12,14 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from kcf.errors import ExitStatus
 from kcf.paths import ONTOLOGY_DIR
-from kcf.validate.protege import FORMATS, FileDifference, compare_round_trip, round_trip
+from kcf.vocabulary import ROUND_TRIP_FORMATS
+
+if TYPE_CHECKING:  # the handler imports rdflib and the OWL API tooling when it runs
+    from kcf.validate.protege import FileDifference
 
 #: At most this many changed statements are printed per file (all of them with --json).
 SHOWN_PER_FILE = 10
@@ -31,7 +35,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="where the saved copy goes")
     parser.add_argument(
         "--format",
-        choices=FORMATS,
+        choices=ROUND_TRIP_FORMATS,
         default="turtle",
         help="turtle (same names, default), rdfxml (.owl names) or both (RDF/XML in OUT/rdfxml)",
     )
@@ -41,6 +45,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def roundtrip_command(args: argparse.Namespace) -> ExitStatus:
     """Run the round trip, compare, print one line per file (and the changed statements)."""
+    from kcf.validate.protege import compare_round_trip, round_trip
+
     directory = args.ontologies if args.ontologies is not None else ONTOLOGY_DIR
     round_trip(directory, args.out, args.format)
     report = compare_round_trip(directory, args.out, args.format)

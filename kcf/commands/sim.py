@@ -13,9 +13,13 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from kcf.config.rules import GAME_PRESETS, GameConfig, LearningConfig, validate_model
+from kcf.config.presets import PRESET_NAMES
 from kcf.errors import ExitStatus
+
+if TYPE_CHECKING:  # the handlers import pydantic, numba and the ontologies when they run
+    from kcf.config.rules import GameConfig
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -29,7 +33,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     sim.add_argument("--episodes", type=int, default=1000, help="number of episodes (default 1000)")
     sim.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     sim.add_argument(
-        "--preset", default=None, choices=sorted(GAME_PRESETS), help="game preset (default: GameConfig())"
+        "--preset", default=None, choices=PRESET_NAMES, help="game preset (default: GameConfig())"
     )
     sim.add_argument("--grid-size", type=int, default=None, help="override the grid size N")
     sim.add_argument("--save", type=Path, default=None, help="directory to write the learned Q-tables to")
@@ -42,7 +46,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     bench.add_argument(
         "--preset",
         default=None,
-        choices=sorted(GAME_PRESETS),
+        choices=PRESET_NAMES,
         help="game preset to measure (default: GameConfig())",
     )
     bench.set_defaults(handler=bench_command)
@@ -50,6 +54,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def _game(preset: str | None, grid_size: int | None) -> GameConfig:
     """The preset (or the default rules) with ``--grid-size``; an out-of-range value is a ConfigError."""
+    from kcf.config.rules import GameConfig, validate_model
+
     game = GameConfig.preset(preset) if preset else GameConfig()
     if grid_size is None:
         return game
@@ -64,7 +70,7 @@ def simulate_command(args: argparse.Namespace) -> ExitStatus:
     game = _game(args.preset, args.grid_size)
     kb = load_knowledge_base()
     result = simulate(
-        args.task, args.hunters, args.episodes, args.seed, game, LearningConfig(), kb, args.prey
+        args.task, args.hunters, args.episodes, args.seed, game, None, kb, args.prey  # None: LearningConfig()
     )
     head, tail = result.steps[:100], result.steps[-100:]
     summary = {

@@ -13,9 +13,8 @@ import sys
 from pathlib import Path
 
 from kcf.errors import ExitStatus, KcfError
-from kcf.fileio import atomic_write_text
-from kcf.validate import CHECKS, validate
-from kcf.validate.formats import FORMATS, render, render_checks
+from kcf.validate.findings import CHECKS
+from kcf.vocabulary import REPORT_FORMATS
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -42,7 +41,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     parser.add_argument(
         "--format",
         dest="output_format",
-        choices=FORMATS,
+        choices=REPORT_FORMATS,
         default="text",
         help="text (table), json, junit (XML) or github (Actions annotations)",
     )
@@ -89,6 +88,9 @@ def default_paths(working_dir: Path) -> list[Path]:
 def run(args: argparse.Namespace) -> ExitStatus:
     """Validate, print (or write) the report, and map it to the exit status: 0 clean, 1 findings at or
     above ``--fail-on`` (2, a usage error or unreadable input, comes from the KcfError raised)."""
+    from kcf.validate import validate
+    from kcf.validate.formats import render, render_checks
+
     if args.list_checks:
         print(render_checks())
         return ExitStatus.OK
@@ -114,6 +116,8 @@ def write_atomically(path: Path, text: str) -> None:
     Raises:
         KcfError: the folder cannot be created or the file cannot be written (exit status 2).
     """
+    from kcf.fileio import atomic_write_text
+
     try:
         atomic_write_text(path, text)
     except OSError as error:

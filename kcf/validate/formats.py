@@ -20,8 +20,9 @@ from rich.table import Table
 from rich.text import Text
 
 from kcf.validate.findings import CHECKS, SEVERITY_RANK, Finding, Severity, ValidationReport
+from kcf.vocabulary import REPORT_FORMATS
 
-FORMATS = ("text", "json", "junit", "github")
+FORMATS = REPORT_FORMATS
 
 
 def summary(report: ValidationReport) -> str:

@@ -34,10 +34,10 @@ from kcf.fileio import atomic_write_text
 from kcf.paths import PROJECT_ROOT
 from kcf.semantic.ontology import catalog_target, load_ontologies, read_catalog
 from kcf.validate import java
-from kcf.vocabulary import CATALOG_NAME, ROOT_FILE
+from kcf.vocabulary import CATALOG_NAME, ROOT_FILE, ROUND_TRIP_FORMATS
 
 RoundTripFormat = Literal["turtle", "rdfxml", "both"]
-FORMATS: tuple[str, ...] = ("turtle", "rdfxml", "both")
+FORMATS = ROUND_TRIP_FORMATS
 #: With ``fmt="both"`` the RDF/XML copy goes into this subfolder of the output folder (with its own catalog).
 RDFXML_SUBDIR = "rdfxml"
 ROUND_TRIP_SOURCE = PROJECT_ROOT / "tools" / "owlapi" / "RoundTrip.java"
