@@ -13,8 +13,9 @@ from typing import TYPE_CHECKING, Any
 from kcf import lazy_export
 
 if TYPE_CHECKING:
+    from kcf.semantic.catalog import read_catalog
     from kcf.semantic.oitm import KnowledgeBase, load_knowledge_base, mapping_as_dict
-    from kcf.semantic.ontology import OntologySet, load_ontologies, read_catalog
+    from kcf.semantic.ontology import OntologySet, load_ontologies
     from kcf.semantic.sparql import load_query, run_query
 
 EXPORTS: dict[str, str] = {
@@ -23,7 +24,7 @@ EXPORTS: dict[str, str] = {
     "mapping_as_dict": "kcf.semantic.oitm",
     "OntologySet": "kcf.semantic.ontology",
     "load_ontologies": "kcf.semantic.ontology",
-    "read_catalog": "kcf.semantic.ontology",
+    "read_catalog": "kcf.semantic.catalog",
     "load_query": "kcf.semantic.sparql",
     "run_query": "kcf.semantic.sparql",
 }

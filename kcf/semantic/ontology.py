@@ -19,10 +19,8 @@ from kcf.vocabulary import CATALOG_NAME, ONTOLOGY_FORMATS, ROOT_FILE
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass
 from pathlib import Path
-from urllib.parse import unquote, urlsplit
 
 from rdflib import Graph, URIRef
 from rdflib.namespace import OWL, RDF
@@ -30,9 +28,8 @@ from rdflib.plugins.parsers.notation3 import BadSyntax
 
 from kcf.errors import OntologyError
 from kcf.paths import ONTOLOGY_DIR
+from kcf.semantic.catalog import catalog_target, read_catalog  # noqa: F401 (catalog_target: re-exported)
 from kcf.vocabulary import CATALOG_NAME, ONTOLOGY_FORMATS, ROOT_FILE
-
-CATALOG_NAMESPACE = "urn:oasis:names:tc:entity:xmlns:xml:catalog"
 
 
 @dataclass(frozen=True)
@@ -65,48 +62,6 @@ class OntologySet:
             if (subject, None, None) in graph:
                 return path
         return None
-
-
-def read_catalog(catalog: Path) -> dict[str, Path]:
-    """Parse a Protégé XML catalog into ``{ontology IRI: local file}``.
-
-    Args:
-        catalog: path of ``catalog-v001.xml``; relative ``uri`` attributes are resolved against its folder.
-
-    Raises:
-        OntologyError: the catalog is missing or is not well-formed XML.
-    """
-    if not catalog.is_file():
-        raise OntologyError(
-            "catalog not found",
-            file=str(catalog),
-            hint="every ontology folder needs a Protégé catalog-v001.xml",
-        )
-    try:
-        tree = ElementTree.parse(catalog)
-    except ElementTree.ParseError as err:
-        line = err.position[0] if err.position else None
-        raise OntologyError(f"catalog is not well-formed XML ({err})", file=str(catalog), line=line) from err
-    entries: dict[str, Path] = {}
-    for element in tree.getroot().iter():
-        if element.tag in (f"{{{CATALOG_NAMESPACE}}}uri", "uri"):
-            name, uri = element.get("name"), element.get("uri")
-            if name and uri:
-                entries[name] = catalog_target(catalog.parent, uri)
-    return entries
-
-
-def catalog_target(directory: Path, uri: str) -> Path:
-    """The file a catalog entry's ``uri`` names: relative to the catalog's folder, ``file:`` URIs and
-    percent-escapes (``my%20actions.ttl``, as Protégé writes a space) decoded.
-
-    >>> catalog_target(Path("/onto"), "actions.ttl"), catalog_target(Path("/onto"), "my%20actions.ttl")
-    (PosixPath('/onto/actions.ttl'), PosixPath('/onto/my actions.ttl'))
-    >>> catalog_target(Path("/onto"), "file:sub/a.ttl"), catalog_target(Path("/onto"), "file:///data/a.ttl")
-    (PosixPath('/onto/sub/a.ttl'), PosixPath('/data/a.ttl'))
-    """
-    location = urlsplit(uri).path if uri.startswith("file:") else uri
-    return (directory / unquote(location)).resolve()
 
 
 def parse_file(path: Path) -> Graph:

@@ -23,19 +23,10 @@ from rdflib import Graph, Literal, URIRef
 
 from kcf.errors import OntologyError
 from kcf.model import ActionSpec, AgentType, StateSlot, TaskSpec
+from kcf.semantic.hierarchy import ClassHierarchy, local_name
 from kcf.semantic.ontology import OntologySet
-from kcf.semantic.reasoning import ClassHierarchy
 from kcf.semantic.sparql import rows
 from kcf.vocabulary import SIGHT_METRICS, SLOT_KINDS
-
-
-def local_name(iri: str) -> str:
-    """The part of an IRI after its last ``#`` or ``/``.
-
-    >>> local_name("https://w3id.org/kcf/actions#hunter3_long_right")
-    'hunter3_long_right'
-    """
-    return iri.rsplit("#", 1)[-1] if "#" in iri else iri.rstrip("/").rsplit("/", 1)[-1]
 
 
 def _where(ontologies: OntologySet, iri: str) -> str | None:

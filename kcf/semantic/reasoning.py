@@ -27,14 +27,13 @@ False
 
 from __future__ import annotations
 
-from collections.abc import Iterable
-from dataclasses import dataclass
 from io import BytesIO
 
 from rdflib import Graph, Namespace, URIRef
 from rdflib.namespace import OWL, RDF, RDFS
 
 from kcf.errors import OntologyError
+from kcf.semantic.hierarchy import ClassHierarchy
 from kcf.semantic.sparql import rows
 from kcf.vocabulary import CLOSURE_REASONERS
 
@@ -134,65 +133,6 @@ def _close_hermit(graph: Graph) -> Graph:
             closed.add((obj, RDFS.subClassOf, subject))
     world.close()
     return closed
-
-
-@dataclass(frozen=True)
-class ClassHierarchy:
-    """The named classes below a top class and their levels (longest subclass chain up to the top, top = 1).
-
-    Build it with :meth:`from_pairs` from the subclass axioms of a graph (``queries/class_hierarchy.rq``); the
-    axioms may be the full transitive closure (owlrl), only the direct ones (HermiT), or the asserted ones. A
-    class equivalent to another (a cycle of subclass axioms) has that class's level.
-
-    >>> pairs = [("A", "T"), ("B", "A"), ("D", "B"), ("D", "C"), ("C", "T")]
-    >>> hierarchy = ClassHierarchy.from_pairs("T", pairs)
-    >>> hierarchy.levels["T"], hierarchy.levels["A"], hierarchy.levels["D"]
-    (1, 2, 4)
-    >>> hierarchy.level("Unrelated") is None
-    True
-    """
-
-    top: str
-    levels: dict[str, int]
-
-    @classmethod
-    def from_pairs(cls, top: str, pairs: Iterable[tuple[str, str]]) -> ClassHierarchy:
-        """Compute the levels from ``(class, superclass)`` pairs."""
-        direct: dict[str, set[str]] = {}
-        for sub, sup in pairs:
-            if sub != sup:
-                direct.setdefault(sub, set()).add(sup)
-        reach: dict[str, set[str]] = {}
-        for start in direct:
-            seen: set[str] = set()
-            stack = list(direct[start])
-            while stack:
-                node = stack.pop()
-                if node not in seen:
-                    seen.add(node)
-                    stack.extend(direct.get(node, ()))
-            seen.discard(start)
-            reach[start] = seen
-        levels: dict[str, int] = {top: 1}
-
-        def level_of(name: str) -> int:
-            if name not in levels and name in reach.get(top, ()):  # equivalent to the top class
-                levels[name] = 1
-            if name not in levels:
-                strict = [sup for sup in reach.get(name, ()) if name not in reach.get(sup, ())]
-                levels[name] = 1 + max(
-                    level_of(sup) for sup in strict if sup == top or top in reach.get(sup, ())
-                )
-            return levels[name]
-
-        for name, supers in reach.items():
-            if name != top and top in supers:
-                level_of(name)
-        return cls(top=top, levels=levels)
-
-    def level(self, iri: str) -> int | None:
-        """The level of a class, or None if it is not below the top class."""
-        return self.levels.get(iri)
 
 
 def read_hierarchy(graph: Graph, top: str) -> ClassHierarchy:
