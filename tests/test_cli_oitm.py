@@ -6,6 +6,7 @@ import csv
 import io
 import json
 import shutil
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -16,6 +17,14 @@ from kcf.paths import ONTOLOGY_DIR
 
 AGENTS = "https://w3id.org/kcf/agents#"
 ACTIONS = "https://w3id.org/kcf/actions#"
+
+
+@pytest.fixture(autouse=True, scope="module")
+def user_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
+    """The commands cache the closed ontologies in the user cache folder: a fresh one for this module."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("XDG_CACHE_HOME", str(tmp_path_factory.mktemp("xdg-cache")))
+        yield
 
 
 def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:

@@ -5,7 +5,10 @@
   mapping table (target element -> source elements, the class where they met and its level) and its warnings.
 - ``kcf query FILE.rq --bind target=hunter3 [--json | --csv]``: any SPARQL query, run on the closed ontology.
 
-Each takes ``--ontologies DIR`` (default: the shipped ``ontologies/``) and ``--reasoner owlrl|hermit|none``.
+Each takes ``--ontologies DIR`` (default: the shipped ``ontologies/``), ``--reasoner owlrl|hermit|none`` and
+``--no-cache``. Without it the closed ontologies and what was read from them are cached in the user cache
+folder (``$XDG_CACHE_HOME/kcf`` on Linux; :mod:`kcf.semantic.cache`), keyed by the files' contents and the
+reasoner: a second run on unchanged files neither reasons nor runs the mapping queries.
 """
 
 from __future__ import annotations
@@ -101,6 +104,24 @@ def _common(parser: argparse.ArgumentParser) -> None:
         default=DEFAULT_REASONER,
         help=f"reasoner (default {DEFAULT_REASONER})",
     )
+    parser.add_argument(
+        "--no-cache",
+        action="store_true",
+        help="load and reason afresh, without reading or writing the cache of the closed ontologies",
+    )
+
+
+def _load(args: argparse.Namespace) -> KnowledgeBase:
+    """The knowledge base of ``--ontologies`` under ``--reasoner``, through the user cache unless
+    ``--no-cache``."""
+    from kcf.semantic.oitm import load_knowledge_base
+
+    cache_dir = None
+    if not args.no_cache:
+        from platformdirs import user_cache_path
+
+        cache_dir = user_cache_path("kcf")
+    return load_knowledge_base(args.ontologies, args.reasoner, cache_dir=cache_dir)
 
 
 def _console() -> Console:
@@ -113,10 +134,9 @@ def _console() -> Console:
 
 def agents_command(args: argparse.Namespace) -> ExitStatus:
     """Print the agent types: role, sight, and each action's index, displacement and classes."""
-    from kcf.semantic.oitm import load_knowledge_base
-    from kcf.semantic.readers import local_name
+    from kcf.semantic.hierarchy import local_name
 
-    kb = load_knowledge_base(args.ontologies, args.reasoner)
+    kb = _load(args)
     if args.json:
         listing = [
             {
@@ -160,9 +180,9 @@ def agents_command(args: argparse.Namespace) -> ExitStatus:
 
 def resolve_command(args: argparse.Namespace) -> ExitStatus:
     """Print the χ_A and χ_S mapping tables, with meeting classes, levels and warnings."""
-    from kcf.semantic.oitm import load_knowledge_base, mapping_as_dict
+    from kcf.semantic.oitm import mapping_as_dict
 
-    kb = load_knowledge_base(args.ontologies, args.reasoner)
+    kb = _load(args)
     mapping = kb.resolve(args.source, args.target, args.source_task, args.target_task)
     if args.json:
         print(json.dumps(mapping_as_dict(mapping) | {"reasoner": kb.reasoner}, indent=2))
@@ -193,7 +213,7 @@ def resolve_command(args: argparse.Namespace) -> ExitStatus:
             )
         console.print(table)
     console.print(f"state combos (target slot filling each source slot): {mapping.state_combos.tolist()}")
-    console.print(f"reasoner: {kb.reasoner}; ontologies: {kb.ontologies.directory}", markup=False)
+    console.print(f"reasoner: {kb.reasoner}; ontologies: {kb.directory}", markup=False)
     for warning in mapping.warnings:
         console.print(f"warning: {warning}", markup=False)
     return ExitStatus.OK
@@ -211,11 +231,10 @@ def query_command(args: argparse.Namespace) -> ExitStatus:
             query.
     """
     from kcf.semantic.bindings import parse_bindings, plan_bindings
-    from kcf.semantic.oitm import load_knowledge_base
     from kcf.semantic.sparql import load_query, run_query
 
     query = load_query(args.file)
-    kb = load_knowledge_base(args.ontologies, args.reasoner)
+    kb = _load(args)
     plan = plan_bindings(query, parse_bindings(args.bind, query, kb))
     result = run_query(kb.graph, query, plan.initial)
     if result.type == "ASK":

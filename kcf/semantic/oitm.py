@@ -16,22 +16,25 @@ class and level) and the integer index arrays the simulator uses directly.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import functools
+from collections.abc import Callable, Iterable, Sequence
 from itertools import product
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
-from rdflib import Graph, URIRef
 
 from kcf.errors import MappingError, UnknownNameError
 from kcf.model import AgentType, Mapping, Match, TaskSpec
-from kcf.semantic.ontology import OntologySet, load_ontologies
-from kcf.semantic.readers import check_asserted_types, local_name, read_agent_types, read_tasks
-from kcf.semantic.reasoning import ClassHierarchy, close_graph, read_hierarchy
-from kcf.semantic.sparql import rows
+from kcf.paths import ONTOLOGY_DIR
+from kcf.semantic.hierarchy import ClassHierarchy, local_name
 from kcf.vocabulary import ACTION_TOP, DEFAULT_REASONER, STATE_TOP, Reasoner
+
+if TYPE_CHECKING:  # rdflib and the loaders are imported where they run (a base read from the cache: never)
+    from rdflib import Graph
+
+    from kcf.semantic.ontology import OntologySet
 
 #: Above this many ways of filling the source slots, resolution stops (a badly designed state ontology).
 MAX_STATE_COMBOS = 10_000
@@ -41,11 +44,14 @@ class KnowledgeBase:
     """The ontologies closed under reasoning, the agent types and tasks read from them, and mapping
     resolution.
 
-    Build it with :func:`load_knowledge_base`. Resolved mappings are cached in the object.
+    Build it with :func:`load_knowledge_base`. Resolved mappings are cached in the object. ``ontologies`` and
+    ``graph`` may be given as functions that make them, called on first use: a base read from the cache
+    (:mod:`kcf.semantic.cache`) parses neither unless asked for.
 
     Attributes:
         ontologies: the loaded files (one graph per file, and their union).
         graph: the union closed under :attr:`reasoner`; the queries run on it.
+        directory: the ontology folder.
         reasoner: ``owlrl``, ``hermit`` or ``none``.
         agent_types: agent type name (``kcf:agentName``) -> :class:`~kcf.model.AgentType`.
         tasks: task name (``kcf:taskName``) -> :class:`~kcf.model.TaskSpec`.
@@ -55,16 +61,17 @@ class KnowledgeBase:
 
     def __init__(
         self,
-        ontologies: OntologySet,
-        graph: Graph,
+        ontologies: OntologySet | Callable[[], OntologySet],
+        graph: Graph | Callable[[], Graph],
         reasoner: str,
         agent_types: dict[str, AgentType],
         tasks: dict[str, TaskSpec],
         action_hierarchy: ClassHierarchy,
         state_hierarchy: ClassHierarchy,
+        directory: Path | None = None,
     ) -> None:
-        self.ontologies = ontologies
-        self.graph = graph
+        self._ontologies, self._graph = ontologies, graph
+        self.directory = directory if directory is not None else ontologies.directory  # type: ignore[union-attr]
         self.reasoner = reasoner
         self.agent_types = agent_types
         self.tasks = tasks
@@ -72,6 +79,14 @@ class KnowledgeBase:
         self.state_hierarchy = state_hierarchy
         self._mappings: dict[tuple[str, str, str, str], Mapping] = {}
         self._rows: dict[tuple[str, str, str], list[dict]] = {}
+
+    @functools.cached_property
+    def ontologies(self) -> OntologySet:
+        return self._ontologies() if callable(self._ontologies) else self._ontologies
+
+    @functools.cached_property
+    def graph(self) -> Graph:
+        return self._graph() if callable(self._graph) else self._graph
 
     def agent(self, name: str) -> AgentType:
         """The agent type called ``name``; UnknownNameError listing the known names otherwise."""
@@ -85,7 +100,7 @@ class KnowledgeBase:
         try:
             return table[name]
         except KeyError:
-            hint = f"{kind}s are the {prop} values in {self.ontologies.directory}"
+            hint = f"{kind}s are the {prop} values in {self.directory}"
             raise UnknownNameError(kind, name, list(table), hint=hint) from None
 
     def resolve(
@@ -114,21 +129,9 @@ class KnowledgeBase:
         Runs each mapping query once, unbound, for all pairs (a few seconds in all, instead of about half a
         second per pair and query), and caches the results, so later :meth:`resolve` calls are free.
         """
-        for query, source_key, target_key, iris in (
-            (
-                "action_mapping",
-                "sourceAgent",
-                "targetAgent",
-                [agent.iri for agent in self.agent_types.values()],
-            ),
-            ("state_mapping", "sourceTask", "targetTask", [task.iri for task in self.tasks.values()]),
-        ):
-            grouped: dict[tuple[str, str, str], list[dict]] = {
-                (query, source, target): [] for source in iris for target in iris
-            }
-            for row in rows(self.graph, query):
-                grouped.setdefault((query, str(row[source_key]), str(row[target_key])), []).append(row)
-            self._rows.update(grouped)
+        from kcf.semantic.sparql import rows
+
+        self.use_mapping_rows({name: rows(self.graph, name) for name in ("action_mapping", "state_mapping")})
         return {
             (source, target, source_task, target_task): self.resolve(source, target, source_task, target_task)
             for source in self.agent_types
@@ -137,15 +140,32 @@ class KnowledgeBase:
             for target_task in self.tasks
         }
 
+    def use_mapping_rows(self, found: dict[str, Iterable[dict]]) -> None:
+        """Use the unbound rows of both mapping queries (query name -> rows) as the answers for every pair."""
+        for query, source_key, target_key, named in (
+            ("action_mapping", "sourceAgent", "targetAgent", self.agent_types),
+            ("state_mapping", "sourceTask", "targetTask", self.tasks),
+        ):
+            iris = [item.iri for item in named.values()]
+            grouped: dict[tuple[str, str, str], list[dict]] = {
+                (query, source, target): [] for source in iris for target in iris
+            }
+            for row in found[query]:
+                grouped.setdefault((query, str(row[source_key]), str(row[target_key])), []).append(row)
+            self._rows.update(grouped)
+
     def _query_rows(
         self, query: str, source_key: str, target_key: str, source: str, target: str
     ) -> list[dict]:
         """The rows of a mapping query for one (source, target) pair, bound with initBindings, cached."""
         key = (query, source, target)
-        if key not in self._rows:
-            self._rows[key] = rows(
-                self.graph, query, {source_key: URIRef(source), target_key: URIRef(target)}
-            )
+        if key not in self._rows:  # a base read from the cache has every pair's rows: no rdflib, no SPARQL
+            from rdflib import URIRef
+
+            from kcf.semantic.sparql import rows
+
+            bindings = {source_key: URIRef(source), target_key: URIRef(target)}
+            self._rows[key] = rows(self.graph, query, bindings)
         return self._rows[key]
 
     def _resolve(self, source_agent: str, target_agent: str, source_task: str, target_task: str) -> Mapping:
@@ -335,18 +355,35 @@ def mapping_as_dict(mapping: Mapping) -> dict[str, Any]:
 
 
 def load_knowledge_base(
-    ontology_dir: Path | None = None, reasoner: Reasoner = DEFAULT_REASONER
+    ontology_dir: Path | None = None, reasoner: Reasoner = DEFAULT_REASONER, cache_dir: Path | None = None
 ) -> KnowledgeBase:
     """Load, reason over and read the ontologies of ``ontology_dir`` (default: the shipped ``ontologies/``).
 
     Args:
         ontology_dir: folder with ``kcf.ttl`` and ``catalog-v001.xml``.
         reasoner: ``"owlrl"`` (default, pure Python), ``"hermit"`` (OWL 2 DL, needs Java) or ``"none"``.
+        cache_dir: where to keep the closed graph and what was read from it (:mod:`kcf.semantic.cache`): the
+            next load of the same files with the same reasoner skips reasoning and SPARQL. None (default):
+            no cache, everything is loaded and reasoned afresh.
 
     Raises:
         OntologyError: unreadable or inconsistent ontologies, or an element the simulator cannot use.
     """
-    ontologies = load_ontologies(ontology_dir)
+    directory = Path(ontology_dir) if ontology_dir is not None else ONTOLOGY_DIR
+    if cache_dir is None:
+        return build_knowledge_base(directory, reasoner)
+    from kcf.semantic.cache import load_cached
+
+    return load_cached(directory, reasoner, cache_dir, build=build_knowledge_base, restore=KnowledgeBase)
+
+
+def build_knowledge_base(directory: Path, reasoner: Reasoner) -> KnowledgeBase:
+    """Load, check, reason and read, without a cache (see :func:`load_knowledge_base`)."""
+    from kcf.semantic.ontology import load_ontologies
+    from kcf.semantic.readers import check_asserted_types, read_agent_types, read_tasks
+    from kcf.semantic.reasoning import close_graph, read_hierarchy
+
+    ontologies = load_ontologies(directory)
     check_asserted_types(ontologies)
     graph = close_graph(ontologies.merged, reasoner)
     action_hierarchy = read_hierarchy(graph, ACTION_TOP)
