@@ -19,12 +19,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from math import gcd
-from typing import Protocol
-
-import numpy as np
-from numpy.typing import NDArray
+from typing import TYPE_CHECKING, Protocol
 
 from kcf.vocabulary import Role, SightMetric, SlotKind
+
+if TYPE_CHECKING:  # numpy is imported where an array is made: reading agent types needs none
+    import numpy as np
+    from numpy.typing import NDArray
 
 __all__ = ["ActionSpec", "AgentCatalog", "AgentType", "Mapping", "Match", "Role", "SightMetric", "SlotKind",
            "StateSlot", "TaskSpec"]
@@ -102,6 +103,8 @@ class AgentType:
 
     def displacements(self) -> NDArray[np.int64]:
         """``(n_actions, 2)`` array of ``(dx, dy)`` in action-index order."""
+        import numpy as np
+
         return np.array([(a.dx, a.dy) for a in self.actions], dtype=np.int64).reshape(-1, 2)
 
     def action(self, name: str) -> ActionSpec:

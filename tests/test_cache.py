@@ -207,17 +207,20 @@ def test_a_warm_command_line_needs_no_reasoning_and_no_sparql(tmp_path: Path) ->
     assert len(entries(tmp_path / "kcf")) == 1
     code = (
         "import io, contextlib, json, sys\nfrom kcf.cli import main\n"
-        "out = io.StringIO()\nwith contextlib.redirect_stdout(out):\n"
-        f"    assert main(['agents', '--json']) == 0\n    assert main({RESOLVE!r} + ['--json']) == 0\n"
-        "heavy = [m for m in ('rdflib', 'owlrl', 'owlready2', 'pyoxigraph', 'pyparsing')"
+        "def loaded():\n"
+        "    return [m for m in ('rdflib', 'owlrl', 'owlready2', 'pyoxigraph', 'pyparsing', 'numpy', 'rich')"
         " if m in sys.modules]\n"
-        "print(json.dumps({'heavy': heavy, 'out': out.getvalue()}))\n"
+        "out = io.StringIO()\nwith contextlib.redirect_stdout(out):\n"
+        "    assert main(['agents', '--json']) == 0\n"
+        "    after_agents = loaded()\n"
+        f"    assert main({RESOLVE!r} + ['--json']) == 0\n"
+        "print(json.dumps({'agents': after_agents, 'resolve': loaded(), 'out': out.getvalue()}))\n"
     )
     warm = subprocess.run([sys.executable, "-c", code], env=environment, capture_output=True, text=True,
                           timeout=300)
     assert warm.returncode == 0, warm.stderr
     report = json.loads(warm.stdout)
-    assert report["heavy"] == []
+    assert report["agents"] == [] and report["resolve"] == ["numpy"]  # the mapping's arrays
     assert report["out"].startswith(cold.stdout)
     resolved = json.loads(report["out"][len(cold.stdout):])
     assert resolved["state_combos"] == [[0, 1, 3], [0, 2, 3]] and resolved["reasoner"] == "owlrl"

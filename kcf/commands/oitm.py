@@ -14,12 +14,10 @@ reasoner: a second run on unchanged files neither reasons nor runs the mapping q
 from __future__ import annotations
 
 import argparse
-import csv
 import functools
 import json
 import os
 import re
-import shutil
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -126,6 +124,8 @@ def _load(args: argparse.Namespace) -> KnowledgeBase:
 
 def _console() -> Console:
     """A console on stdout as wide as the terminal (160 columns when piped), without syntax colouring."""
+    import shutil
+
     from rich.console import Console
 
     width = shutil.get_terminal_size((160, 40)).columns if sys.stdout.isatty() else 160
@@ -276,6 +276,8 @@ def _print_solutions(
     if args.json:
         print(json.dumps([{key: _plain(row.get(key)) for key in columns} for row in solutions], indent=2))
     elif args.csv:
+        import csv
+
         writer = csv.writer(sys.stdout, lineterminator="\n")
         writer.writerow(columns)
         for row in solutions:
@@ -310,6 +312,8 @@ def _print_graph(graph: Graph, args: argparse.Namespace) -> None:
     from kcf.semantic.sparql import prefix_map
 
     if args.csv:
+        import csv
+
         writer = csv.writer(sys.stdout, lineterminator="\n")
         writer.writerow(["subject", "predicate", "object"])
         for triple in sorted(graph):

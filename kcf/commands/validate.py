@@ -8,12 +8,10 @@ from __future__ import annotations
 
 import argparse
 import os
-import shutil
 import sys
 from pathlib import Path
 
 from kcf.errors import ExitStatus, KcfError
-from kcf.validate.findings import CHECKS
 from kcf.vocabulary import REPORT_FORMATS
 
 
@@ -23,7 +21,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         "validate",
         help="check the ontologies, queries and experiments (syntax, imports, OWL 2 DL, HTL, SHACL)",
         description="Check ontologies for CI and Protégé users. Exit 0: clean; 1: findings at or above "
-        "--fail-on; 2: usage error or unreadable input. Checks: " + ", ".join(CHECKS) + ".",
+        "--fail-on; 2: usage error or unreadable input. --list-checks lists the checks.",
     )
     parser.add_argument(
         "paths",
@@ -96,6 +94,8 @@ def run(args: argparse.Namespace) -> ExitStatus:
         return ExitStatus.OK
     paths = args.paths or default_paths(Path.cwd())
     report = validate(paths, reasoner=args.reasoner, skip=args.skip)
+    import shutil
+
     width = 140 if args.output or not sys.stdout.isatty() else max(80, shutil.get_terminal_size().columns)
     text = render(report, args.output_format, fail_on=args.fail_on, width=width)
     if args.output:

@@ -33,7 +33,6 @@ from typing import TYPE_CHECKING, Any, Protocol, TypeVar
 
 import kcf
 from kcf.errors import KcfError
-from kcf.fileio import atomic_write_text
 from kcf.model import AgentType, TaskSpec
 from kcf.paths import QUERY_DIR
 from kcf.semantic.cache_entry import MAPPING_QUERIES, CacheEntry, Row, decode, encode, graph_record
@@ -190,6 +189,8 @@ def write_entry(cache_dir: Path, key: str, entry: CacheEntry) -> None:
 
     A cache that cannot be written (a read-only folder, a full disk) is a warning, not an error.
     """
+    from kcf.fileio import atomic_write_text  # tempfile and friends: only when writing
+
     body = json.dumps(encode(entry), ensure_ascii=False, separators=(",", ":"))
     digest = hashlib.sha256(body.encode("utf-8")).hexdigest()
     header = json.dumps({"format": FORMAT, "version": VERSION, "key": key, "body_sha256": digest})

@@ -22,16 +22,15 @@ from itertools import product
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-from numpy.typing import NDArray
-
 from kcf.errors import MappingError, UnknownNameError
 from kcf.model import AgentType, Mapping, Match, TaskSpec
 from kcf.paths import ONTOLOGY_DIR
 from kcf.semantic.hierarchy import ClassHierarchy, local_name
 from kcf.vocabulary import ACTION_TOP, DEFAULT_REASONER, STATE_TOP, Reasoner
 
-if TYPE_CHECKING:  # rdflib and the loaders are imported where they run (a base read from the cache: never)
+if TYPE_CHECKING:  # rdflib, numpy, the loaders: imported where they run (from the cache: no rdflib at all)
+    import numpy as np
+    from numpy.typing import NDArray
     from rdflib import Graph
 
     from kcf.semantic.ontology import OntologySet
@@ -270,6 +269,7 @@ def compile_actions(
     matches: Sequence[Match], source: AgentType
 ) -> tuple[NDArray[np.int32], NDArray[np.float64]]:
     """``action_sources`` (target actions x max sources, -1 padded) and ``action_weights`` (0 padded)."""
+    import numpy as np
     width = max([len(match.sources) for match in matches] + [1])
     action_sources = np.full((len(matches), width), -1, dtype=np.int32)
     action_weights = np.zeros((len(matches), width), dtype=np.float64)
@@ -297,6 +297,7 @@ def compile_states(
     Raises:
         MappingError: more than :data:`MAX_STATE_COMBOS` combos.
     """
+    import numpy as np
     source_index = {slot.name: slot.index for slot in source.slots}
     target_index = {slot.name: slot.index for slot in target.slots}
     candidates: list[list[int]] = [[] for _ in source.slots]
