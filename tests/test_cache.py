@@ -106,14 +106,14 @@ def test_an_edit_is_seen_on_the_next_load(ontologies: Path, tmp_path: Path) -> N
     assert load_knowledge_base(ontologies, "none", cache_dir).agent("hunter1").sight_radius == 5  # warm
 
 
-def corrupt_entries(path: Path) -> dict[str, str]:
+def corrupt_entries(path: Path) -> dict[str, bytes]:
     """Ways an entry can go bad: each is read as a miss."""
     text = path.read_text(encoding="utf-8")
     header_line, _, body = text.partition("\n")
     header = json.loads(header_line)
 
-    def resealed(new_body: dict) -> str:  # a well-formed entry whose content is of the wrong shape
-        body_text = json.dumps(new_body)
+    def resealed(new_body: object, body_text: str | None = None) -> str:  # sealed, of the wrong shape
+        body_text = json.dumps(new_body) if body_text is None else body_text
         sealed = header | {"body_sha256": hashlib.sha256(body_text.encode("utf-8")).hexdigest()}
         return json.dumps(sealed) + "\n" + body_text
 
@@ -123,18 +123,20 @@ def corrupt_entries(path: Path) -> dict[str, str]:
     extra_field["tasks"][0]["colour"] = "red"
     bad_triple = json.loads(body)
     bad_triple["graph"]["triples"][0] = [["i", "urn:x"], ["q", "urn:y"], ["i", "urn:z"]]
-    return {
+    texts = {
         "empty": "",
         "truncated": text[: len(text) // 2],
         "edited": text.replace("hunter1", "hunter9", 1),
         "not json": "\x00\x01 garbage",
+        "deeply nested": resealed(None, "[" * 100_000 + "]" * 100_000),
         "another key": json.dumps(header | {"key": "0" * 64}) + "\n" + body,
         "another version": json.dumps(header | {"version": cache.VERSION + 1}) + "\n" + body,
         "a text where a number goes": resealed(radius_as_text),
         "an unknown field": resealed(extra_field),
         "a bad triple": resealed(bad_triple),
-        "a list for a body": resealed([]),  # type: ignore[arg-type]
+        "a list for a body": resealed([]),
     }
+    return {what: text.encode("utf-8") for what, text in texts.items()} | {"not UTF-8": b"\xff\xfe{"}
 
 
 def test_a_corrupt_or_foreign_entry_is_a_miss_and_is_built_again(tmp_path: Path) -> None:
@@ -143,11 +145,11 @@ def test_a_corrupt_or_foreign_entry_is_a_miss_and_is_built_again(tmp_path: Path)
     key = path.stem
     assert cache.read_entry(tmp_path, key) is not None
     for what, text in corrupt_entries(path).items():
-        path.write_text(text, encoding="utf-8")
+        path.write_bytes(text)
         assert cache.read_entry(tmp_path, key) is None, what
     rebuilt = load_knowledge_base(reasoner="none", cache_dir=tmp_path)  # the last bad entry: no crash
     assert rebuilt.agent("hunter1").sight_radius == 3
-    assert cache.read_entry(tmp_path, key) is not None and path.read_text(encoding="utf-8") != text
+    assert cache.read_entry(tmp_path, key) is not None and path.read_bytes() != text
 
 
 def test_two_processes_building_at_once_leave_one_whole_entry(tmp_path: Path) -> None:

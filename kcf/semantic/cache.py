@@ -180,8 +180,8 @@ def read_entry(cache_dir: Path, key: str) -> CacheEntry | None:
         if header.get("body_sha256") != hashlib.sha256(body.encode("utf-8")).hexdigest():
             return None
         return decode(json.loads(body))
-    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
-        return None  # json.JSONDecodeError and CorruptEntry are ValueErrors
+    except (OSError, ValueError, KeyError, TypeError, RecursionError):
+        return None  # bad UTF-8, bad JSON and CorruptEntry are ValueErrors; RecursionError: deep nesting
 
 
 def write_entry(cache_dir: Path, key: str, entry: CacheEntry) -> None:
