@@ -9,7 +9,6 @@ Errors (a syntax error, an import missing from the catalog, a catalog entry poin
 :class:`~kcf.errors.OntologyError` naming the file and, when known, the line.
 
 >>> from kcf.paths import ONTOLOGY_DIR
-from kcf.vocabulary import CATALOG_NAME, ONTOLOGY_FORMATS, ROOT_FILE
 >>> ontologies = load_ontologies(ONTOLOGY_DIR)
 >>> sorted(path.name for path in ontologies.graphs)
 ['actions.ttl', 'agents.ttl', 'core.ttl', 'kcf.ttl', 'states.ttl']

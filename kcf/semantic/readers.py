@@ -8,6 +8,7 @@ unknown sight metric or slot kind, a task whose slots do not match its hunter an
 
 >>> from kcf.semantic.ontology import load_ontologies
 >>> from kcf.semantic.reasoning import close_graph, read_hierarchy
+>>> from kcf.vocabulary import ACTION_TOP
 >>> ontologies = load_ontologies()
 >>> graph = close_graph(ontologies.merged, "owlrl")
 >>> agents = read_agent_types(ontologies, graph, read_hierarchy(graph, ACTION_TOP))
