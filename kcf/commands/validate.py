@@ -8,15 +8,11 @@ from __future__ import annotations
 
 import argparse
 import os
-import shutil
 import sys
 from pathlib import Path
 
 from kcf.errors import ExitStatus, KcfError
-from kcf.fileio import atomic_write_text
-from kcf.validate import CHECKS, validate
-from kcf.validate.formats import FORMATS, render, render_checks
-from kcf.vocabulary import CONSISTENCY_REASONERS
+from kcf.vocabulary import CONSISTENCY_REASONERS, REPORT_FORMATS
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -25,7 +21,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         "validate",
         help="check the ontologies, queries and experiments (syntax, imports, OWL 2 DL, HTL, SHACL)",
         description="Check ontologies for CI and Protégé users. Exit 0: clean; 1: findings at or above "
-        "--fail-on; 2: usage error or unreadable input. Checks: " + ", ".join(CHECKS) + ".",
+        "--fail-on; 2: usage error or unreadable input. --list-checks lists the checks.",
     )
     parser.add_argument(
         "paths",
@@ -43,7 +39,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     parser.add_argument(
         "--format",
         dest="output_format",
-        choices=FORMATS,
+        choices=REPORT_FORMATS,
         default="text",
         help="text (table), json, junit (XML) or github (Actions annotations)",
     )
@@ -90,11 +86,16 @@ def default_paths(working_dir: Path) -> list[Path]:
 def run(args: argparse.Namespace) -> ExitStatus:
     """Validate, print (or write) the report, and map it to the exit status: 0 clean, 1 findings at or
     above ``--fail-on`` (2, a usage error or unreadable input, comes from the KcfError raised)."""
+    from kcf.validate import validate
+    from kcf.validate.formats import render, render_checks
+
     if args.list_checks:
         print(render_checks())
         return ExitStatus.OK
     paths = args.paths or default_paths(Path.cwd())
     report = validate(paths, reasoner=args.reasoner, skip=args.skip)
+    import shutil
+
     width = 140 if args.output or not sys.stdout.isatty() else max(80, shutil.get_terminal_size().columns)
     text = render(report, args.output_format, fail_on=args.fail_on, width=width)
     if args.output:
@@ -115,6 +116,8 @@ def write_atomically(path: Path, text: str) -> None:
     Raises:
         KcfError: the folder cannot be created or the file cannot be written (exit status 2).
     """
+    from kcf.fileio import atomic_write_text
+
     try:
         atomic_write_text(path, text)
     except OSError as error:
