@@ -3,7 +3,8 @@
 - ``kcf agents [--json]``: the agent types read from the ontology, their sight and actions.
 - ``kcf resolve --source hunter1 --target hunter3 [--source-task 2v1 --target-task 3v1] [--json]``: the
   mapping table (target element -> source elements, the class where they met and its level) and its warnings.
-- ``kcf query FILE.rq --bind target=hunter3 [--json | --csv]``: any SPARQL query, run on the closed ontology.
+- ``kcf query FILE.rq --bind target=hunter3 [--json | --csv] [--allow-service]``: any SPARQL query, run on the
+  closed ontology; it reads no file and opens no connection (SERVICE only with ``--allow-service``).
 
 Each takes ``--ontologies DIR`` (default: the shipped ``ontologies/``), ``--reasoner owlrl|hermit|none`` and
 ``--no-cache``. Without it the closed ontologies and what was read from them are cached in the user cache
@@ -67,10 +68,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="NAME=VALUE",
         help='bind a variable: VALUE is a CURIE (agt:hunter3), an <IRI>, an agent/task name, or a "literal"',
     )
+    add_allow_service(query, "the query")
     output = query.add_mutually_exclusive_group()
     output.add_argument("--json", action="store_true", help="print the solutions as JSON")
     output.add_argument("--csv", action="store_true", help="print the solutions as CSV")
     query.set_defaults(handler=survives_closed_pipe(query_command))
+
+
+def add_allow_service(parser: argparse.ArgumentParser, queries: str) -> None:
+    """``--allow-service`` (``kcf query``, ``kcf validate``): without it a SERVICE is refused."""
+    parser.add_argument(
+        "--allow-service",
+        action="store_true",
+        help=f"let a SERVICE <http(s)://...> in {queries} ask that endpoint (else kcf opens no connection)",
+    )
 
 
 def survives_closed_pipe(handler: Callable[[argparse.Namespace], ExitStatus]) -> Callable[..., ExitStatus]:
@@ -226,9 +237,12 @@ def query_command(args: argparse.Namespace) -> ExitStatus:
     ``false``; a CONSTRUCT or DESCRIBE query the graph it builds (Turtle, ``--json``: JSON-LD, ``--csv``: one
     subject,predicate,object row per triple).
 
+    The query reads the closed graph and nothing else (:mod:`kcf.semantic.sandbox`): an update, a ``FROM``
+    naming no loaded graph and (without ``--allow-service``) a ``SERVICE`` are refused before it runs.
+
     Raises:
-        QueryError: a bad ``--bind`` (no ``=``, unknown variable, a variable bound twice) or a failing
-            query.
+        QueryError: a bad ``--bind`` (no ``=``, unknown variable, a variable bound twice), a query file that
+            is not UTF-8, a refused or a failing query.
     """
     from kcf.semantic.bindings import parse_bindings, plan_bindings
     from kcf.semantic.sparql import load_query, run_query
@@ -236,7 +250,7 @@ def query_command(args: argparse.Namespace) -> ExitStatus:
     query = load_query(args.file)
     kb = _load(args)
     plan = plan_bindings(query, parse_bindings(args.bind, query, kb))
-    result = run_query(kb.graph, query, plan.initial)
+    result = run_query(kb.graph, query, plan.initial, allow_service=args.allow_service)
     if result.type == "ASK":
         _print_ask(bool(result.askAnswer), args)
     elif result.type in ("CONSTRUCT", "DESCRIBE"):

@@ -226,6 +226,7 @@ def mapping_rows(graph: Graph) -> dict[str, list[Row]]:
     import pyoxigraph
     from rdflib import Graph, Literal
 
+    from kcf.semantic.sandbox import enforce, reach_of_text
     from kcf.semantic.sparql import prefix_block, resolve_query_path
 
     plain = Graph()
@@ -236,7 +237,9 @@ def mapping_rows(graph: Graph) -> dict[str, list[Row]]:
     store.load(plain.serialize(format="nt", encoding="utf-8"), format=pyoxigraph.RdfFormat.N_TRIPLES)
     answers: dict[str, list[Row]] = {}
     for name in MAPPING_QUERIES:
-        text = resolve_query_path(name).read_text(encoding="utf-8")  # parsed by Oxigraph only (rdflib: ~1 s)
+        path = resolve_query_path(name)
+        text = path.read_text(encoding="utf-8")  # parsed by Oxigraph only (rdflib: ~1 s)
+        enforce(reach_of_text(text), file=str(path), text=text)  # Oxigraph would fetch a SERVICE endpoint
         solutions = store.query(prefix_block() + "\n" + text)
         variables = [variable.value for variable in solutions.variables]
         answers[name] = [{var: _plain(solution[var]) for var in variables} for solution in solutions]

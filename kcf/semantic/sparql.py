@@ -49,11 +49,26 @@ class LoadedQuery:
 
 def prefix_block(query_dir: Path | None = None) -> str:
     """The shared ``PREFIX`` lines (``queries/prefixes.rq``)."""
-    path = (query_dir or QUERY_DIR) / PREFIX_FILE
+    return read_query_text((query_dir or QUERY_DIR) / PREFIX_FILE, "cannot read the shared prefixes")
+
+
+def read_query_text(path: Path, failure: str = "cannot read query") -> str:
+    """The text of a query file, which SPARQL wants in UTF-8.
+
+    Raises:
+        QueryError: the file cannot be read (``failure: why``), or is not UTF-8 (with the line of the first
+            byte that is not).
+    """
     try:
-        return path.read_text(encoding="utf-8")
+        data = path.read_bytes()
     except OSError as err:
-        raise QueryError(f"cannot read the shared prefixes: {err}", file=str(path)) from err
+        raise QueryError(f"{failure}: {err}", file=str(path)) from err
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        line = data.count(b"\n", 0, err.start) + 1
+        message = f"not UTF-8 text (byte 0x{data[err.start]:02x}); save the query file as UTF-8"
+        raise QueryError(message, file=str(path), line=line) from None
 
 
 def prefix_map(query_dir: Path | None = None) -> dict[str, str]:
@@ -95,23 +110,32 @@ def load_query(name_or_path: str | Path, query_dir: Path | None = None) -> Loade
         QueryError: the file is missing or does not parse (with the line, counted in the file itself).
     """
     path = resolve_query_path(name_or_path, query_dir)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as err:
-        raise QueryError(f"cannot read query: {err}", file=str(path)) from err
-    prefixes = prefix_block(query_dir)
-    offset = prefixes.count("\n") + (0 if prefixes.endswith("\n") else 1)
-    try:
-        prepared = prepareQuery(prefixes + ("\n" if not prefixes.endswith("\n") else "") + text)
-    except ParseBaseException as err:
-        line = max(1, err.lineno - offset)
-        raise QueryError(
-            f"SPARQL syntax error at column {err.col}: {err.msg}", file=str(path), line=line
-        ) from err
-    except Exception as err:  # rdflib's algebra translation: unknown prefix, bad aggregate...
-        raise QueryError(f"invalid SPARQL: {err}", file=str(path), line=_guess_line(text, str(err))) from err
+    text = read_query_text(path)
+    prepared = parse_query_text(text, prefix_block(query_dir), str(path))
     variables = tuple(f"?{variable}" for variable in getattr(prepared.algebra, "PV", []) or [])
     return LoadedQuery(path=path, text=text, prepared=prepared, variables=variables)
+
+
+def parse_query_text(text: str, prefixes: str, file: str) -> Query:
+    """rdflib's parse of ``text`` after the ``prefixes`` block.
+
+    Raises:
+        QueryError: an update (refused by name: :func:`kcf.semantic.sandbox.enforce`), or a text that does
+            not parse (with the line, counted in ``text`` itself).
+    """
+    from kcf.semantic.sandbox import Reach, enforce, update_forms
+
+    head = prefixes + ("\n" if prefixes and not prefixes.endswith("\n") else "")
+    try:
+        return prepareQuery(head + text)
+    except ParseBaseException as err:
+        forms = update_forms(head + text)
+        if forms:
+            enforce(Reach(updates=forms), file=file, text=text)
+        line = max(1, err.lineno - head.count("\n"))
+        raise QueryError(f"SPARQL syntax error at column {err.col}: {err.msg}", file=file, line=line) from err
+    except Exception as err:  # rdflib's algebra translation: unknown prefix, bad aggregate...
+        raise QueryError(f"invalid SPARQL: {err}", file=file, line=_guess_line(text, str(err))) from err
 
 
 def _guess_line(text: str, message: str) -> int | None:
@@ -126,19 +150,25 @@ def _guess_line(text: str, message: str) -> int | None:
 
 
 def run_query(
-    graph: Graph, query: LoadedQuery | str | Path, bindings: Mapping[str, Node] | None = None
+    graph: Graph,
+    query: LoadedQuery | str | Path,
+    bindings: Mapping[str, Node] | None = None,
+    *,
+    allow_service: bool = False,
 ) -> Result:
-    """Run ``query`` on ``graph`` with ``bindings`` (variable name without ``?`` -> RDF term) as initBindings.
+    """Run ``query`` on ``graph`` with ``bindings`` (variable name without ``?`` -> RDF term) as initBindings,
+    inside the rules of :mod:`kcf.semantic.sandbox` (no file read, no connection opened).
 
     Raises:
-        QueryError: a binding names no variable of the query, or evaluation fails.
+        QueryError: the query reaches beyond ``graph`` (FROM, SERVICE unless ``allow_service``), or a
+            binding names no variable of the query, or evaluation fails.
     """
+    from kcf.semantic.sandbox import run_sandboxed
+
     loaded = query if isinstance(query, LoadedQuery) else load_query(query)
     init = {Variable(name.lstrip("?")): value for name, value in (bindings or {}).items()}
-    try:
-        return graph.query(loaded.prepared, initBindings=init)
-    except Exception as err:  # rdflib raises assorted errors while evaluating
-        raise QueryError(f"query failed: {err}", file=str(loaded.path)) from err
+    where = {"file": str(loaded.path), "text": loaded.text}
+    return run_sandboxed(graph, loaded.prepared, bindings=init, allow_service=allow_service, **where)
 
 
 def rows(
