@@ -11,6 +11,7 @@ import os
 import sys
 from pathlib import Path
 
+from kcf.commands.oitm import add_allow_service
 from kcf.errors import ExitStatus, KcfError
 from kcf.vocabulary import CONSISTENCY_REASONERS, REPORT_FORMATS
 
@@ -44,9 +45,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         help="text (table), json, junit (XML) or github (Actions annotations)",
     )
     parser.add_argument(
-        "--fail-on",
-        choices=("error", "warning"),
-        default="error",
+        "--fail-on", choices=("error", "warning"), default="error",
         help="lowest severity that makes the exit status 1 (default: error)",
     )
     parser.add_argument(
@@ -59,6 +58,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         metavar="CHECK",
         help="a check identifier not to run (repeatable), e.g. KCF-DL-PROFILE",
     )
+    add_allow_service(parser, "a check query")
     parser.add_argument(
         "--list-checks", action="store_true", help="print the checks (id, severity, what) and exit"
     )
@@ -93,7 +93,7 @@ def run(args: argparse.Namespace) -> ExitStatus:
         print(render_checks())
         return ExitStatus.OK
     paths = args.paths or default_paths(Path.cwd())
-    report = validate(paths, reasoner=args.reasoner, skip=args.skip)
+    report = validate(paths, reasoner=args.reasoner, skip=args.skip, allow_service=args.allow_service)
     import shutil
 
     width = 140 if args.output or not sys.stdout.isatty() else max(80, shutil.get_terminal_size().columns)

@@ -22,8 +22,10 @@ from rdflib import BNode, Graph, Literal, URIRef
 from rdflib.namespace import RDF
 
 from kcf.errors import QueryError
+from kcf.semantic.sandbox import run_sandboxed
+from kcf.semantic.sparql import parse_query_text
 from kcf.validate.findings import Finding
-from kcf.validate.sources import SHACL, Locator, display_path, prepare_query, query_with_prefixes
+from kcf.validate.sources import SHACL, Locator, display_path, query_with_prefixes
 
 HEADER = re.compile(r"^#\s*(id|severity|title)\s*:\s*(.+?)\s*$", re.MULTILINE)
 SEVERITIES = ("error", "warning", "info")
@@ -47,12 +49,16 @@ def term_text(term: object, locator: Locator) -> str:
     return str(term)
 
 
-def run_check_query(path: Path, text: str, graph: Graph, locator: Locator) -> list[Finding]:
+def run_check_query(
+    path: Path, text: str, graph: Graph, locator: Locator, *, allow_service: bool = False
+) -> list[Finding]:
     """Run one check query over ``graph``: a SELECT gives one finding per returned row, an ASK one finding
-    when it answers true.
+    when it answers true. It runs inside the rules of :mod:`kcf.semantic.sandbox`: no update, no FROM beyond
+    the loaded graphs, no SERVICE unless ``allow_service``.
 
     Raises:
-        QueryError: a bad ``# severity:`` header, a CONSTRUCT/DESCRIBE query, or a failure while evaluating.
+        QueryError: a bad ``# severity:`` header, a query refused by the sandbox, a CONSTRUCT/DESCRIBE query,
+            or a failure while evaluating.
     """
     header = query_header(text)
     check = header.get("id", "KCF-USER-CHECK")
@@ -61,10 +67,8 @@ def run_check_query(path: Path, text: str, graph: Graph, locator: Locator) -> li
         raise QueryError(f"severity must be one of {', '.join(SEVERITIES)}, not {severity!r}", file=str(path))
     title = header.get("title", path.stem.replace("-", " ").replace("_", " "))
     full, _ = query_with_prefixes(path, text)
-    try:
-        result = graph.query(prepare_query(full))
-    except Exception as error:  # a parsed query can still fail at evaluation (bad function arguments...)
-        raise QueryError(f"check query failed: {error}", file=str(path)) from error
+    prepared = parse_query_text(text, full[: len(full) - len(text)], str(path))
+    result = run_sandboxed(graph, prepared, allow_service=allow_service, file=str(path), text=text)
     if result.type == "ASK":
         if not result.askAnswer:
             return []

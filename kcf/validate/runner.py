@@ -33,6 +33,7 @@ def validate(
     cache_dir: Path = java.DEFAULT_CACHE,
     shipped_checks: Path = SHIPPED_CHECKS,
     shipped_shapes: Path = SHIPPED_SHAPES,
+    allow_service: bool = False,
 ) -> ValidationReport:
     """Validate the ontologies, queries and experiments under ``paths``.
 
@@ -45,6 +46,8 @@ def validate(
         shipped_checks: the shipped ``queries/checks`` folder, always run (a check file of the same name under
             ``paths`` replaces the shipped one).
         shipped_shapes: the SHACL shapes used when ``paths`` hold none.
+        allow_service: let a check query's ``SERVICE`` query an http(s) endpoint (refused otherwise: a
+            KCF-USER-CHECK error).
 
     Raises:
         KcfError: a path does not exist, the reasoner is unknown or unavailable, a Java tool cannot run.
@@ -55,18 +58,13 @@ def validate(
     findings: list[Finding] = [f for f in sources.findings if f.check not in skip]
     ran = ["KCF-SYNTAX", "KCF-IMPORT"]
     skipped: dict[str, str] = {}
-    blocking = [f for f in findings if f.severity == "error"]
-    later = [c for c in CHECKS if c not in ran]
+    blocking = any(f.severity == "error" for f in findings)
     if blocking or not sources.ontology_graphs:
-        reason = "syntax or import errors: fix them first" if blocking else "no ontology file given"
-        skipped = {check: reason for check in later}
-        if not blocking and sources.experiments and "KCF-MAPPING-GAP" not in skip:
-            # experiments alone: their mappings resolve on the ontology folder each names (or kcf's default)
-            del skipped["KCF-MAPPING-GAP"]
-            findings += run_mapping(sources, ran, skipped)
+        findings += run_blocked(sources, blocking, skip, ran, skipped)
     else:
         findings += run_semantic_checks(
-            sources, reasoner, set(skip), cache_dir, shipped_checks, shipped_shapes, ran, skipped
+            sources, reasoner, set(skip), cache_dir, shipped_checks, shipped_shapes, ran, skipped,
+            allow_service=allow_service,
         )
     return ValidationReport(
         findings=sort_findings(f for f in findings if f.check not in skip),
@@ -75,6 +73,20 @@ def validate(
         files=tuple(display_path(p) for p in sources.texts),
         elapsed_s=time.perf_counter() - start,
     )
+
+
+def run_blocked(
+    sources: Sources, blocking: bool, skip: Sequence[str], ran: list[str], skipped: dict[str, str]
+) -> list[Finding]:
+    """After syntax or import errors (``blocking``), or without an ontology file: every later check is
+    skipped with the reason, but experiments given alone still get their mapping check."""
+    reason = "syntax or import errors: fix them first" if blocking else "no ontology file given"
+    skipped.update({check: reason for check in CHECKS if check not in ran})
+    if blocking or not sources.experiments or "KCF-MAPPING-GAP" in skip:
+        return []
+    # experiments alone: their mappings resolve on the ontology folder each names (or kcf's default)
+    del skipped["KCF-MAPPING-GAP"]
+    return run_mapping(sources, ran, skipped)
 
 
 def check_options(reasoner: str, skip: Sequence[str]) -> None:
@@ -97,6 +109,7 @@ def run_semantic_checks(
     shipped_shapes: Path,
     ran: list[str],
     skipped: dict[str, str],
+    allow_service: bool = False,
 ) -> list[Finding]:
     """Every check after syntax and imports; appends to ``ran`` and ``skipped``."""
     runs = logic.start_java_checks(
@@ -117,7 +130,7 @@ def run_semantic_checks(
         for check, run in python_checks:
             ran.append(check)
             findings += run()
-        findings += run_query_checks(sources, graph, shipped_checks, ran)
+        findings += run_query_checks(sources, graph, shipped_checks, ran, allow_service)
         findings += run_shacl(sources, graph, shipped_shapes, ran, skipped)
         findings += run_mapping(sources, ran, skipped)
         if reasoner == "owlrl":
@@ -138,21 +151,28 @@ def run_semantic_checks(
     return findings
 
 
-def run_query_checks(sources: Sources, graph: object, shipped_checks: Path, ran: list[str]) -> list[Finding]:
+def run_query_checks(
+    sources: Sources, graph: object, shipped_checks: Path, ran: list[str], allow_service: bool = False
+) -> list[Finding]:
     """The check queries (shipped, and the validated folders' ``checks/*.rq``); a check file that cannot run
-    (bad header, not a SELECT or ASK, evaluation error) is a KCF-USER-CHECK error naming it, and the other
-    checks still run."""
+    (bad header, refused by :mod:`kcf.semantic.sandbox`: an update, a SERVICE, a FROM beyond the loaded
+    graphs; not a SELECT or ASK, evaluation error) is a KCF-USER-CHECK error naming it, and the other checks
+    still run."""
+    from kcf.semantic.sparql import read_query_text
+
     locator = sources.locator()
     findings: list[Finding] = []
     for path in queries.check_query_paths(sources.check_queries, shipped_checks):
-        text = sources.queries.get(path) or path.read_text(encoding="utf-8")
-        header = queries.query_header(text)
-        ran.append(header.get("id", "KCF-USER-CHECK"))
         try:
-            findings += queries.run_check_query(path, text, graph, locator)  # type: ignore[arg-type]
+            text = sources.queries.get(path) or read_query_text(path)
+            ran.append(queries.query_header(text).get("id", "KCF-USER-CHECK"))
+            findings += queries.run_check_query(
+                path, text, graph, locator, allow_service=allow_service  # type: ignore[arg-type]
+            )
         except QueryError as error:
             message = f"the check query cannot run: {error.message}"
-            findings.append(Finding("KCF-USER-CHECK", "error", message, file=display_path(path)))
+            where = {"file": display_path(path), "line": error.line}
+            findings.append(Finding("KCF-USER-CHECK", "error", message, **where))  # type: ignore[arg-type]
     ran.append("KCF-USER-CHECK")
     return findings
 

@@ -299,6 +299,12 @@ def parse_query(sources: Sources, path: Path) -> None:
     try:
         prepare_query(full)
     except Exception as error:  # pyparsing ParseException carries lineno; rdflib raises others
+        from kcf.semantic.sandbox import update_forms
+
+        forms = update_forms(full)
+        if forms and path.parent.name == "checks":
+            sources.check_queries.append(path)  # an update: refused by name when it runs, a KCF-USER-CHECK
+            return
         line = getattr(error, "lineno", None)
         line = line - offset if isinstance(line, int) and line > offset else None
         unknown = re.search(r"Unknown namespace prefix : (\w*)", str(error))
@@ -311,7 +317,8 @@ def parse_query(sources: Sources, path: Path) -> None:
                 ),
                 None,
             )
-        syntax_finding(sources, path, error, line)
+        refused = f"{forms[0]} is an update; kcf runs queries only" if forms else None
+        syntax_finding(sources, path, refused or error, line)
         return
     if path.parent.name == "checks":
         sources.check_queries.append(path)

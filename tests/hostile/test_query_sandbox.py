@@ -13,6 +13,7 @@ of ``kcf validate`` and the Oxigraph path of the knowledge-base cache. Two witne
 from __future__ import annotations
 
 import json
+import shutil
 import threading
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -26,11 +27,13 @@ from rdflib.plugins.sparql.sparql import QueryContext
 
 from kcf.cli import main
 from kcf.errors import QueryError
+from kcf.paths import ONTOLOGY_DIR
 from kcf.semantic.sandbox import enforce, reach_of_algebra, reach_of_text
 from kcf.semantic.sparql import load_query, rows, run_query
 
 CANARY = URIRef("urn:kcf-test:canary")
 REMOTE = '{"head": {"vars": ["x"]}, "results": {"bindings": [{"x": {"type": "literal", "value": "remote"}}]}}'
+FAST = ["--reasoner", "owlrl", "--skip", "KCF-DL-PROFILE"]  # no JVM: the check queries are the point here
 
 
 @dataclass
@@ -371,3 +374,31 @@ def test_kcf_query_names_a_file_that_is_not_utf8(tmp_path: Path, capsys: pytest.
     status, _, err = run(capsys, "query", str(path))
     assert status == 2
     assert err == f"kcf query: error: {path}:1: not UTF-8 text (byte 0xe9); save the query file as UTF-8\n"
+
+
+def test_kcf_validate_turns_refused_check_queries_into_findings(
+    tmp_path: Path, canary: str, endpoint: Endpoint, loads: list[object], capsys: pytest.CaptureFixture[str]
+) -> None:
+    shutil.copytree(ONTOLOGY_DIR, tmp_path / "ontologies")
+    checks = tmp_path / "queries" / "checks"
+    checks.mkdir(parents=True)
+    hostile = {
+        "service.rq": SERVICE_PLACES["exists"].format(iri=endpoint.iri),
+        "from.rq": f"SELECT ?element\nFROM <{canary}>\nWHERE {{ ?element ?p ?o }}",
+        "load.rq": f"# id: KCF-LOADER\nLOAD <{canary}>",
+        "tasks.rq": '# severity: warning\nSELECT ?element WHERE { ?element kcf:taskName "2v1" }',
+    }
+    for name, text in hostile.items():
+        (checks / name).write_text(text + "\n", encoding="utf-8")
+    status, out, _ = run(capsys, "validate", str(tmp_path), *FAST, "--format", "json")
+    assert status == 1
+    findings = [f for f in json.loads(out)["findings"] if f["check"] == "KCF-USER-CHECK"]
+    found = {Path(f["file"]).name: f for f in findings if f["severity"] == "error"}
+    assert sorted(found) == ["from.rq", "load.rq", "service.rq"]
+    assert "SERVICE <" in found["service.rq"]["message"]
+    assert "--allow-service" in found["service.rq"]["message"]
+    assert (found["from.rq"]["line"], found["load.rq"]["line"]) == (2, 2)
+    assert "names no loaded graph" in found["from.rq"]["message"]
+    assert "LOAD is an update, refused" in found["load.rq"]["message"]
+    assert [f["message"] for f in findings if f["severity"] == "warning"] == ["tasks [tasks.rq]"]  # still ran
+    assert endpoint.requests == [] and loads == []
