@@ -402,3 +402,16 @@ def test_kcf_validate_turns_refused_check_queries_into_findings(
     assert "LOAD is an update, refused" in found["load.rq"]["message"]
     assert [f["message"] for f in findings if f["severity"] == "warning"] == ["tasks [tasks.rq]"]  # still ran
     assert endpoint.requests == [] and loads == []
+
+
+def test_a_check_query_that_is_not_utf8_is_a_finding(tmp_path: Path) -> None:
+    from kcf.validate.runner import run_query_checks
+    from kcf.validate.sources import Sources
+
+    shipped = tmp_path / "checks"
+    shipped.mkdir()
+    (shipped / "latin1.rq").write_bytes('# title: caf\u00e9\nASK { ?s ?p ?o }\n'.encode("latin-1"))
+    ran: list[str] = []
+    [finding] = run_query_checks(Sources(), small_graph(), shipped, ran)
+    assert (finding.check, finding.severity, finding.line) == ("KCF-USER-CHECK", "error", 1)
+    assert "not UTF-8 text (byte 0xe9)" in finding.message and ran == ["KCF-USER-CHECK"]
