@@ -5,6 +5,7 @@ Done once per learning run; :mod:`kcf.sim.kernel` sees only what these functions
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -53,6 +54,21 @@ def pack_rules(rules: Rules) -> dict[str, Any]:
     }
 
 
+def keep_weight(sources: Sequence[CheckedSource]) -> float:
+    """The weight of the target's own value in eq. 8, ``1 - Σ τ_k`` over one hunter's sources (1 with none).
+
+    The one place the τ are summed (in source order, from 0.0), so the kernel's packed weight and the
+    reference's (:func:`kcf.sim.reference.blend_values`) are the same float.
+
+    >>> keep_weight([])
+    1.0
+    """
+    total = 0.0
+    for source in sources:
+        total += source.tau
+    return 1.0 - total
+
+
 def pack_transfer(sources: list[list[CheckedSource]], max_actions: int) -> tuple[NDArray[Any], ...]:
     """The eq. 8 arrays: per hunter its source range and 1 - Σ τ; per source offsets, τ, combos, χ_A."""
     flat = [source for per_hunter in sources for source in per_hunter]
@@ -72,9 +88,8 @@ def pack_transfer(sources: list[list[CheckedSource]], max_actions: int) -> tuple
     k = 0
     for hunter, per_hunter in enumerate(sources):
         hunter_sources[hunter] = (k, k + len(per_hunter))
-        total = 0.0
+        keep[hunter] = keep_weight(per_hunter)
         for source in per_hunter:
-            total += source.tau
             mapping = source.mapping
             n_combos, n_slots = mapping.state_combos.shape
             source_int[k] = (offset, source.q_table.shape[1], n_slots, n_combos)
@@ -86,6 +101,5 @@ def pack_transfer(sources: list[list[CheckedSource]], max_actions: int) -> tuple
             act_w[k, :rows, :matches] = mapping.action_weights
             offset += source.q_table.size
             k += 1
-        keep[hunter] = 1.0 - total
     src_q = np.concatenate([s.q_table.ravel() for s in flat]) if flat else np.zeros(1, dtype=np.float32)
     return (hunter_sources, keep, source_int, source_float, src_q, combos, combo_w, act_src, act_w)

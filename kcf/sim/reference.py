@@ -24,6 +24,7 @@ from kcf.config.rules import GameConfig, LearningConfig
 from kcf.model import AgentType, TaskSpec
 from kcf.sim.game import PursuitGame, build_rules, pack_observation
 from kcf.sim.learner import LearningResult
+from kcf.sim.packing import keep_weight
 from kcf.sim.rng import PySplitMix64
 from kcf.sim.transfer import CheckedSource, HunterSetup, check_run, check_sources, initial_tables
 
@@ -80,10 +81,7 @@ def blend_values(
     actions (χ_A): the weighted mean (combo weight × action weight), or the max; a target action with no
     matched source action uses ``Q_t(s,a)``.
     """
-    total_tau = 0.0
-    for source in sources:
-        total_tau += source.tau
-    keep = 1.0 - total_tau
+    keep = keep_weight(sources)
     out = [keep * value for value in target_row]
     for source in sources:
         mapping = source.mapping
