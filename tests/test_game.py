@@ -11,8 +11,9 @@ from sim_specs import agent, task
 from kcf.config.rules import GameConfig, Sight
 from kcf.errors import ConfigError
 from kcf.sim import kernel
+from kcf.sim.arrays import N_ACTIONS, SIGHT_METRIC, SIGHT_RADIUS, Board
 from kcf.sim.game import PursuitGame, build_rules
-from kcf.sim.packing import pack_rules
+from kcf.sim.packing import new_scratch, pack_rules
 
 # action indexes (eq. 11-14)
 FRONT, BACK, RIGHT, LEFT, STOP = 0, 1, 2, 3, 4
@@ -38,32 +39,23 @@ class Both:
         self.occ = np.zeros(self.n * self.n, dtype=np.int64)
         for i, (x, y) in enumerate(positions):
             self.occ[x * self.n + y] = i + 1
+        self.board = Board(self.pos, self.occ)
 
     def move_result(self, agent_index, action):
         expected = self.game.move_result(agent_index, action)
-        code = kernel._move_result(
-            agent_index, action, self.pos, self.occ, self.n, self.packed["moves"], self.rules.all_or_nothing
-        )
+        code = kernel._move_result(self.packed, self.board, agent_index, action)
         assert (code // self.n, code % self.n) == expected
         return expected
 
     def captured(self):
         expected = self.game.captured()
-        assert kernel._captured(self.pos, self.rules.n_hunters, self.rules.adjacency) == expected
+        assert kernel._captured(self.packed, self.board) == expected
         return expected
 
     def observation(self, hunter):
         expected = self.game.observation(hunter)
         obs = np.zeros(8, dtype=np.int64)
-        code = kernel._observe(
-            hunter,
-            self.pos,
-            self.packed["slot_agents"],
-            len(expected),
-            self.packed["agents_int"],
-            self.n,
-            obs,
-        )
+        code = kernel._observe(self.packed, self.board, hunter, obs)
         assert tuple(obs[: len(expected)]) == expected
         assert code == self.game.state_code(hunter)
         return expected
@@ -71,31 +63,19 @@ class Both:
     def prey_candidates(self):
         expected = self.game.prey_candidates()
         prey = self.rules.prey_index
-        agents_int = self.packed["agents_int"]
+        metric, radius = self.packed.agents[prey, SIGHT_METRIC], self.packed.agents[prey, SIGHT_RADIUS]
         seen = [
             h
             for h in range(self.rules.n_hunters)
-            if kernel._sees(agents_int[prey, 1], agents_int[prey, 2], *(self.pos[h] - self.pos[prey]))
+            if kernel._sees(metric, radius, *(self.pos[h] - self.pos[prey]))
         ]
         if self.rules.prey_policy == "random" or not seen:
-            got = list(range(agents_int[prey, 0]))
+            got = list(range(self.packed.agents[prey, N_ACTIONS]))
         else:
-            cand, dist = np.zeros(8, dtype=np.int64), np.zeros(8, dtype=np.int64)
-            count = kernel._flee(
-                self.pos,
-                self.occ,
-                self.n,
-                prey,
-                agents_int,
-                self.packed["moves"],
-                self.rules.prey_choose_free,
-                self.rules.all_or_nothing,
-                np.array(seen + [0] * 4, dtype=np.int64),
-                len(seen),
-                cand,
-                dist,
-            )
-            got = list(cand[:count])
+            scratch = new_scratch(self.packed)
+            scratch.seen[: len(seen)] = seen
+            count = kernel._flee(self.packed, self.board, scratch, len(seen))
+            got = list(scratch.candidates[:count])
         assert got == expected
         return expected
 

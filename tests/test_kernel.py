@@ -179,7 +179,7 @@ def test_eq8_on_a_toy_table(aggregation, expected):
     packed = pack_transfer([[source]], 5)
     q = np.full(5, 0.1, dtype=np.float32)
     out, bases = np.zeros(5), np.zeros(4, dtype=np.int64)
-    kernel.blend(0, 0, 5, np.array(observation, dtype=np.int64), q, n_cells, out, bases, *packed)
+    kernel.blend(packed, 0, 0, 5, np.array(observation, dtype=np.int64), q, n_cells, out, bases)
     np.testing.assert_allclose(out, expected, rtol=1e-6)
     np.testing.assert_array_equal(out, blend_values([float(v) for v in q], observation, [source], n_cells))
 

@@ -1,13 +1,15 @@
 """The compiled learning run: pursuit game + Q-learning (eq. 1-3) + eq. 8 transfer in one numba loop.
 
-Only arrays and scalars cross into this module; :func:`kcf.sim.learner.pack_rules` and
-:func:`kcf.sim.learner.pack_transfer` pack them.
+Only the named structures of :mod:`kcf.sim.arrays` cross into this module (:mod:`kcf.sim.packing` fills
+them): ``game`` (:class:`~kcf.sim.arrays.GameArrays`, the rules), ``learning`` (α, γ, r, 1/T), ``transfer``
+(the eq. 8 tables), ``state`` (the learner: Q-tables, previous pairs, RNG, curve), ``board`` (positions)
+and ``scratch`` (work space of one turn).
 The rules are those of :mod:`kcf.sim.game` (the readable specification) and the learner is that of
 :mod:`kcf.sim.reference`; tests check that all three agree bit for bit on the same seed.
 
-Layout: every hunter's Q-table lives in one flat ``float32`` array ``q`` at ``q_offset[h]``, row-major
-``(n_states, n_actions[h])``; a state code is the mixed-radix packing of the observation (self most
-significant). Values are read as float64, all arithmetic is float64, stores round to float32.
+Layout: every hunter's Q-table lives in one flat ``float32`` array ``state.q`` at ``state.q_offset[h]``,
+row-major ``(n_states, n_actions[h])``; a state code is the mixed-radix packing of the observation (self
+most significant). Values are read as float64, all arithmetic is float64, stores round to float32.
 An "agent-step" is one hunter's turn: observe, update its previous pair, select (with transfer), move.
 """
 
@@ -18,6 +20,21 @@ import math
 import numpy as np
 from numba import njit
 
+from kcf.sim.arrays import (
+    DX,
+    DY,
+    N_ACTIONS,
+    N_COMBOS,
+    N_SOURCE_SLOTS,
+    PATH_STEPS,
+    ROW_LENGTH,
+    SIGHT_METRIC,
+    SIGHT_RADIUS,
+    TABLE_OFFSET,
+    UNIT_DX,
+    UNIT_DY,
+    USE_MAX,
+)
 from kcf.sim.rng import next_index, next_uniform
 from kcf.vocabulary import SIGHT_METRIC_CODES
 
@@ -34,34 +51,36 @@ def _sees(metric, radius, dx, dy):
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _observe(hunter, pos, slot_agents, n_slots, agents_int, n, obs):
-    """Fill ``obs`` with the slot values and return the state code."""
+def _observe(game, board, hunter, observation):
+    """Fill ``observation`` with the slot values and return the state code."""
+    n, pos = game.grid_size, board.positions
     n_cells = n * n
     sx, sy = pos[hunter, 0], pos[hunter, 1]
     code = sx * n + sy
-    obs[0] = code
-    for slot in range(1, n_slots):
-        other = slot_agents[hunter, slot]
+    observation[0] = code
+    for slot in range(1, game.n_slots):
+        other = game.slot_agents[hunter, slot]
         ox, oy = pos[other, 0], pos[other, 1]
         value = n_cells
-        if _sees(agents_int[hunter, 1], agents_int[hunter, 2], ox - sx, oy - sy):
+        if _sees(game.agents[hunter, SIGHT_METRIC], game.agents[hunter, SIGHT_RADIUS], ox - sx, oy - sy):
             value = ox * n + oy
-        obs[slot] = value
+        observation[slot] = value
         code = code * (n_cells + 1) + value
     return code
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _move_target(agent, action, pos, occ, n, moves, all_or_nothing):
-    """The cell (x, y) where ``agent`` would end up (its own if blocked). ``moves``: dx, dy, steps, ux, uy."""
+def _move_target(game, board, agent, action):
+    """The cell (x, y) where ``agent`` would end up (its own if blocked)."""
+    n, pos, occupant, moves = game.grid_size, board.positions, board.occupant, game.moves
     x, y = pos[agent, 0], pos[agent, 1]
     rx, ry = x, y
-    ux, uy = moves[3, agent, action], moves[4, agent, action]
-    for step in range(1, moves[2, agent, action] + 1):
+    ux, uy = moves[UNIT_DX, agent, action], moves[UNIT_DY, agent, action]
+    for step in range(1, moves[PATH_STEPS, agent, action] + 1):
         cx = x + ux * step
         cy = y + uy * step
-        if cx < 0 or cy < 0 or cx >= n or cy >= n or occ[cx * n + cy] != 0:
-            if all_or_nothing:
+        if cx < 0 or cy < 0 or cx >= n or cy >= n or occupant[cx * n + cy] != 0:
+            if game.all_or_nothing:
                 return x, y
             return rx, ry
         rx, ry = cx, cy
@@ -69,27 +88,29 @@ def _move_target(agent, action, pos, occ, n, moves, all_or_nothing):
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _move_result(agent, action, pos, occ, n, moves, all_or_nothing):
-    """The cell code ``x * n + y`` where ``agent`` would end up."""
-    x, y = _move_target(agent, action, pos, occ, n, moves, all_or_nothing)
-    return x * n + y
+def _move_result(game, board, agent, action):
+    """The cell code ``x * N + y`` where ``agent`` would end up."""
+    x, y = _move_target(game, board, agent, action)
+    return x * game.grid_size + y
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _move(agent, action, pos, occ, n, moves, all_or_nothing):
-    x, y = _move_target(agent, action, pos, occ, n, moves, all_or_nothing)
-    occ[pos[agent, 0] * n + pos[agent, 1]] = 0
+def _move(game, board, agent, action):
+    n, pos, occupant = game.grid_size, board.positions, board.occupant
+    x, y = _move_target(game, board, agent, action)
+    occupant[pos[agent, 0] * n + pos[agent, 1]] = 0
     pos[agent, 0] = x
     pos[agent, 1] = y
-    occ[x * n + y] = agent + 1
+    occupant[x * n + y] = agent + 1
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _captured(pos, n_hunters, adjacency):
+def _captured(game, board):
+    pos, n_hunters = board.positions, game.n_hunters
     px, py = pos[n_hunters, 0], pos[n_hunters, 1]
     for h in range(n_hunters):
         dx, dy = abs(pos[h, 0] - px), abs(pos[h, 1] - py)
-        if adjacency == 4:
+        if game.adjacency == 4:
             if dx + dy != 1:
                 return False
         elif max(dx, dy) != 1:
@@ -107,36 +128,36 @@ def _nearest(x, y, pos, seen, n_seen):
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _prey_options(
-    pos, occ, n, prey, agents_int, moves, choose_free, all_or_nothing, seen, n_seen, cand, dist
-):
-    """Fill ``cand``/``dist`` with the moves the prey may consider and their distance to the nearest."""
+def _prey_options(game, board, scratch, n_seen):
+    """Fill ``scratch.candidates``/``distances`` with the moves the prey may consider and their distance to
+    the nearest of the ``n_seen`` hunters in ``scratch.seen``."""
+    n, pos, prey = game.grid_size, board.positions, game.n_hunters
     x, y = pos[prey, 0], pos[prey, 1]
     n_options = 0
-    for a in range(agents_int[prey, 0]):
-        tx, ty = x + moves[0, prey, a], y + moves[1, prey, a]
-        if choose_free:
+    for a in range(game.agents[prey, N_ACTIONS]):
+        tx, ty = x + game.moves[DX, prey, a], y + game.moves[DY, prey, a]
+        if game.prey_choose_free:
             inside = 0 <= tx < n and 0 <= ty < n
-            if not inside or _move_result(prey, a, pos, occ, n, moves, all_or_nothing) != tx * n + ty:
+            if not inside or _move_result(game, board, prey, a) != tx * n + ty:
                 continue
-        cand[n_options] = a
-        dist[n_options] = _nearest(tx, ty, pos, seen, n_seen)
+        scratch.candidates[n_options] = a
+        scratch.distances[n_options] = _nearest(tx, ty, pos, scratch.seen, n_seen)
         n_options += 1
     return n_options
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _flee(pos, occ, n, prey, agents_int, moves, choose_free, all_or_nothing, seen, n_seen, cand, dist):
-    """The number of flee candidates left at the front of ``cand`` (as ``PursuitGame.prey_candidates``)."""
-    n_options = _prey_options(
-        pos, occ, n, prey, agents_int, moves, choose_free, all_or_nothing, seen, n_seen, cand, dist
-    )
+def _flee(game, board, scratch, n_seen):
+    """The number of flee candidates left at the front of ``scratch.candidates`` (as
+    ``PursuitGame.prey_candidates``)."""
+    pos, prey, cand, dist = board.positions, game.n_hunters, scratch.candidates, scratch.distances
+    n_options = _prey_options(game, board, scratch, n_seen)
     chosen = 0
     if n_seen > 1:
-        now = _nearest(pos[prey, 0], pos[prey, 1], pos, seen, n_seen)
+        now = _nearest(pos[prey, 0], pos[prey, 1], pos, scratch.seen, n_seen)
         for i in range(n_options):
             a = cand[i]
-            if (moves[0, prey, a] != 0 or moves[1, prey, a] != 0) and dist[i] > now:
+            if (game.moves[DX, prey, a] != 0 or game.moves[DY, prey, a] != 0) and dist[i] > now:
                 cand[chosen] = a
                 chosen += 1
     if chosen == 0:
@@ -151,25 +172,21 @@ def _flee(pos, occ, n, prey, agents_int, moves, choose_free, all_or_nothing, see
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _prey_action(
-    rng, pos, occ, n, n_hunters, agents_int, moves, game_int, flee_probability, seen, cand, dist
-):
-    """The prey's action for one uniform draw, as :meth:`kcf.sim.game.PursuitGame.prey_action` chooses it."""
-    prey = n_hunters
+def _prey_action(game, board, scratch, rng):
+    """The prey's action, as :meth:`kcf.sim.game.PursuitGame.prey_action` chooses it."""
+    pos, prey, agents = board.positions, game.n_hunters, game.agents
     x, y = pos[prey, 0], pos[prey, 1]
     n_seen = 0
-    for h in range(n_hunters):
-        if _sees(agents_int[prey, 1], agents_int[prey, 2], pos[h, 0] - x, pos[h, 1] - y):
-            seen[n_seen] = h
+    for h in range(game.n_hunters):
+        if _sees(agents[prey, SIGHT_METRIC], agents[prey, SIGHT_RADIUS], pos[h, 0] - x, pos[h, 1] - y):
+            scratch.seen[n_seen] = h
             n_seen += 1
-    if game_int[4] == 0 or n_seen == 0:
-        return next_index(rng, agents_int[prey, 0])
-    if flee_probability < 1.0 and next_uniform(rng) >= flee_probability:
-        return next_index(rng, agents_int[prey, 0])
-    chosen = _flee(
-        pos, occ, n, prey, agents_int, moves, game_int[5] != 0, game_int[6] != 0, seen, n_seen, cand, dist
-    )
-    return cand[next_index(rng, chosen)]
+    if not game.prey_flees or n_seen == 0:
+        return next_index(rng, agents[prey, N_ACTIONS])
+    if game.prey_flee_probability < 1.0 and next_uniform(rng) >= game.prey_flee_probability:
+        return next_index(rng, agents[prey, N_ACTIONS])
+    chosen = _flee(game, board, scratch, n_seen)
+    return scratch.candidates[next_index(rng, chosen)]
 
 
 @njit(cache=True, inline="always", _nrt=False)
@@ -206,52 +223,50 @@ def boltzmann(values, count, inverse_temperature, rng, weights):
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _source_base(k, combo, obs, combos, source_int, n_cells):
-    """Flat index of the source row that combo ``combo`` of source ``k`` builds from the target slots."""
+def _source_base(transfer, k, combo, observation, n_cells):
+    """Flat index in ``source_q`` of the row that combo ``combo`` of source ``k`` builds from the target's."""
     code = 0
-    for j in range(source_int[k, 2]):
-        slot = combos[k, combo, j]
-        value = n_cells if slot < 0 else obs[slot]
+    for j in range(transfer.sources[k, N_SOURCE_SLOTS]):
+        slot = transfer.combos[k, combo, j]
+        value = n_cells if slot < 0 else observation[slot]
         code = value if j == 0 else code * (n_cells + 1) + value
-    return source_int[k, 0] + code * source_int[k, 1]
+    return transfer.sources[k, TABLE_OFFSET] + code * transfer.sources[k, ROW_LENGTH]
 
 
-# fmt: off
 @njit(cache=True, _nrt=False)
-def blend(hunter, row, count, obs, q, n_cells, out, bases, hunter_sources, keep, source_int, source_float,
-          src_q, combos, combo_w, act_src, act_w):
-    # fmt: on
+def blend(transfer, hunter, row, count, observation, q, n_cells, out, bases):
     """Eq. 8: ``out[a] = (1 - Σ τ_k) Q_t(s,a) + Σ_k τ_k · T_k(s,a)`` over the hunter's sources ``k``.
 
     ``T_k(s,a)`` aggregates ``Q_k`` over the state combos and the matched source actions: the weighted mean
     (state weight × action weight) or the max; a target action without a source uses ``Q_t(s,a)``.
-    The transfer arrays are those packed by :func:`kcf.sim.learner.pack_transfer`.
+    ``transfer`` is packed by :func:`kcf.sim.packing.pack_transfer`; ``bases`` is work space.
     """
+    action_sources, source_q = transfer.action_sources, transfer.source_q
     for a in range(count):
-        out[a] = keep[hunter] * np.float64(q[row + a])
-    for k in range(hunter_sources[hunter, 0], hunter_sources[hunter, 1]):
-        n_combos = source_int[k, 3]
-        tau, use_max = source_float[k, 0], source_float[k, 1] != 0.0
+        out[a] = transfer.keep[hunter] * np.float64(q[row + a])
+    for k in range(transfer.first_source[hunter], transfer.first_source[hunter + 1]):
+        n_combos = transfer.sources[k, N_COMBOS]
+        tau, use_max = transfer.tau[k], transfer.sources[k, USE_MAX] != 0
         for c in range(n_combos):
-            bases[c] = _source_base(k, c, obs, combos, source_int, n_cells)
+            bases[c] = _source_base(transfer, k, c, observation, n_cells)
         for a in range(count):
-            if act_src[k, a, 0] < 0:
+            if action_sources[k, a, 0] < 0:
                 out[a] += tau * np.float64(q[row + a])
                 continue
             value = 0.0
             for c in range(n_combos):
                 inner = 0.0
-                for i in range(act_src.shape[2]):
-                    source_action = act_src[k, a, i]
+                for i in range(action_sources.shape[2]):
+                    source_action = action_sources[k, a, i]
                     if source_action < 0:
                         break
-                    sq = np.float64(src_q[bases[c] + source_action])
+                    sq = np.float64(source_q[bases[c] + source_action])
                     if use_max:
                         value = sq if (c == 0 and i == 0) else max(value, sq)
                     else:
-                        inner += act_w[k, a, i] * sq
+                        inner += transfer.action_weights[k, a, i] * sq
                 if not use_max:
-                    value += combo_w[k, c] * inner
+                    value += transfer.combo_weights[k, c] * inner
             out[a] += tau * value
 
 
@@ -270,111 +285,86 @@ def _row_max(q, row, count):
     return best
 
 
-# fmt: off
-@njit(cache=True)
-def run_learning(q, q_offset, agents_int, moves, slot_agents, starts, game_int, learn_float, hunter_sources,
-                 keep, source_int, source_float, src_q, combos, combo_w, act_src, act_w, episodes, rng,
-                 steps_out):
-    # fmt: on
-    """Run ``episodes`` learning episodes in place on ``q``; returns (capped episodes, agent-steps).
-
-    Args:
-        q: all hunters' Q-tables, flat float32 (updated in place).
-        q_offset: per hunter, the index of its table in ``q``.
-        agents_int: per agent (hunters, then prey): n_actions, sight metric code, sight radius.
-        moves: ``(5, n_agents, max_actions)``: dx, dy, path steps, unit dx, unit dy.
-        slot_agents: per hunter, the agent observed in each slot.
-        starts: per agent, the start cell (x, y).
-        game_int: N, n_hunters, adjacency, capture after each move, flee, choose_free, all_or_nothing,
-            step cap, n_slots.
-        learn_float: alpha, gamma, reward, temperature, prey flee probability.
-        hunter_sources ... act_w: the eq. 8 arrays packed by :func:`kcf.sim.learner.pack_transfer`.
-        episodes: number of episodes.
-        rng: SplitMix64 state (advanced in place).
-        steps_out: int64 array receiving the steps of each episode.
-    """
-    n_hunters = game_int[1]
-    size = max(n_hunters + 1, moves.shape[2], game_int[8], combos.shape[1]) + 1
-    pos, occ = np.zeros((n_hunters + 1, 2), dtype=np.int64), np.zeros(game_int[0] ** 2, dtype=np.int64)
-    ints = np.zeros((7, size), dtype=np.int64)  # prev, obs, seen, cand, dist, bases
-    floats = np.zeros((2, size), dtype=np.float64)  # values, weights
-    # The work arrays are arguments of the loop function so that numba does not reference-count them per use.
-    # fmt: off
-    return _run_episodes(q, q_offset, agents_int, moves, slot_agents, starts, game_int, learn_float,
-                         hunter_sources, keep, source_int, source_float, src_q, combos, combo_w, act_src,
-                         act_w, episodes, rng, steps_out, pos, occ, ints[0], ints[1], ints[2], ints[3],
-                         ints[4], ints[5], floats[0], floats[1])
-    # fmt: on
-
-
 @njit(cache=True, inline="always", _nrt=False)
-def _start_episode(pos, occ, prev, starts, n, n_agents):
-    """Every agent back on its start cell; no previous (state, action) pair."""
-    occ[:] = 0
-    for agent in range(n_agents):
-        pos[agent, 0], pos[agent, 1] = starts[agent, 0], starts[agent, 1]
-        occ[starts[agent, 0] * n + starts[agent, 1]] = agent + 1
-        prev[agent] = -1
-
-
-# fmt: off
-@njit(cache=True, inline="always", _nrt=False)
-def _select(h, row, count, obs, q, n_cells, values, weights, bases, rng, inverse_temperature, hunter_sources,
-            keep, source_int, source_float, src_q, combos, combo_w, act_src, act_w):
-    # fmt: on
+def _select(game, learning, transfer, state, scratch, hunter, row, count):
     """Eq. 3 on ``Q_j`` (eq. 8) when the hunter has sources, else on its own row of ``Q_t``."""
-    if hunter_sources[h, 1] > hunter_sources[h, 0]:
-        blend(h, row, count, obs, q, n_cells, values, bases, hunter_sources, keep, source_int, source_float,
-              src_q, combos, combo_w, act_src, act_w)  # fmt: skip
+    q, values = state.q, scratch.values
+    if transfer.first_source[hunter + 1] > transfer.first_source[hunter]:
+        n_cells = game.grid_size * game.grid_size
+        blend(transfer, hunter, row, count, scratch.observation, q, n_cells, values, scratch.bases)
     else:
         for a in range(count):
             values[a] = np.float64(q[row + a])
-    return boltzmann(values, count, inverse_temperature, rng, weights)
+    return boltzmann(values, count, learning.inverse_temperature, state.rng, scratch.weights)
 
 
-# fmt: off
+@njit(cache=True, inline="always", _nrt=False)
+def _hunter_turn(game, learning, transfer, state, board, scratch, hunter):
+    """Observe, update the previous pair with reward 0 (eq. 1-2), select (eq. 3, 8) and move."""
+    count, q, previous = game.agents[hunter, N_ACTIONS], state.q, state.previous
+    row = state.q_offset[hunter] + _observe(game, board, hunter, scratch.observation) * count
+    if previous[hunter] >= 0:
+        _q_update(q, previous[hunter], learning.gamma * _row_max(q, row, count), learning.alpha)
+    action = _select(game, learning, transfer, state, scratch, hunter, row, count)
+    previous[hunter] = row + action
+    _move(game, board, hunter, action)
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _start_episode(game, state, board):
+    """Every agent back on its start cell; no previous (state, action) pair."""
+    n, pos, starts, occupant = game.grid_size, board.positions, game.starts, board.occupant
+    occupant[:] = 0
+    for agent in range(game.n_hunters + 1):
+        pos[agent, 0], pos[agent, 1] = starts[agent, 0], starts[agent, 1]
+        occupant[starts[agent, 0] * n + starts[agent, 1]] = agent + 1
+    for hunter in range(game.n_hunters):
+        state.previous[hunter] = -1
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _episode(game, learning, transfer, state, board, scratch):
+    """One episode, rewarded at capture; returns (steps, captured, hunter turns)."""
+    _start_episode(game, state, board)
+    n_hunters, steps, turns, captured = game.n_hunters, 0, 0, False
+    while steps < game.step_cap and not captured:
+        steps += 1
+        for h in range(n_hunters):
+            _hunter_turn(game, learning, transfer, state, board, scratch, h)
+            turns += 1
+            if game.capture_each_move and _captured(game, board):
+                captured = True
+                break
+        if not captured:
+            _move(game, board, n_hunters, _prey_action(game, board, scratch, state.rng))
+            captured = _captured(game, board)
+    if captured:
+        for h in range(n_hunters):
+            if state.previous[h] >= 0:
+                _q_update(state.q, state.previous[h], learning.reward, learning.alpha)
+    return steps, captured, turns
+
+
 @njit(cache=True, _nrt=False)
-def _run_episodes(q, q_offset, agents_int, moves, slot_agents, starts, game_int, learn_float, hunter_sources,
-                  keep, source_int, source_float, src_q, combos, combo_w, act_src, act_w, episodes, rng,
-                  steps_out, pos, occ, prev, obs, seen, cand, dist, bases, values, weights):
-    # fmt: on
-    """The episode loop of :func:`run_learning` (work arrays passed in)."""
-    n, n_hunters, adjacency, each_move = game_int[0], game_int[1], game_int[2], game_int[3] != 0
-    all_or_nothing, step_cap, n_slots = game_int[6] != 0, game_int[7], game_int[8]
-    alpha, gamma, reward = learn_float[0], learn_float[1], learn_float[2]
-    inverse_temperature, flee_probability = 1.0 / learn_float[3], learn_float[4]
+def run_learning(game, learning, transfer, state, board, scratch, episodes):
+    """Run ``episodes`` learning episodes in place on ``state``; returns (capped episodes, agent-steps).
+
+    Args:
+        game: the rules (:func:`kcf.sim.packing.pack_rules`).
+        learning: α, γ, r, 1/T (:func:`kcf.sim.packing.pack_learning`).
+        transfer: the eq. 8 tables (:func:`kcf.sim.packing.pack_transfer`).
+        state: Q-tables, previous pairs, RNG (all advanced in place) and ``steps``, which receives the steps
+            of each episode.
+        board: the positions, overwritten (:func:`kcf.sim.packing.new_board`).
+        scratch: work space (:func:`kcf.sim.packing.new_scratch`).
+        episodes: number of episodes.
+    """
     capped = 0
     turns = 0
     for episode in range(episodes):
-        _start_episode(pos, occ, prev, starts, n, n_hunters + 1)
-        steps = 0
-        captured = False
-        while steps < step_cap and not captured:
-            steps += 1
-            for h in range(n_hunters):
-                count = agents_int[h, 0]
-                row = q_offset[h] + _observe(h, pos, slot_agents, n_slots, agents_int, n, obs) * count
-                if prev[h] >= 0:
-                    _q_update(q, prev[h], gamma * _row_max(q, row, count), alpha)
-                action = _select(h, row, count, obs, q, n * n, values, weights, bases, rng,
-                                 inverse_temperature, hunter_sources, keep, source_int, source_float, src_q,
-                                 combos, combo_w, act_src, act_w)  # fmt: skip
-                prev[h] = row + action
-                _move(h, action, pos, occ, n, moves, all_or_nothing)
-                turns += 1
-                if each_move and _captured(pos, n_hunters, adjacency):
-                    captured = True
-                    break
-            if not captured:
-                action = _prey_action(rng, pos, occ, n, n_hunters, agents_int, moves, game_int,
-                                      flee_probability, seen, cand, dist)  # fmt: skip
-                _move(n_hunters, action, pos, occ, n, moves, all_or_nothing)
-                captured = _captured(pos, n_hunters, adjacency)
-        if captured:
-            for h in range(n_hunters):
-                if prev[h] >= 0:
-                    _q_update(q, prev[h], reward, alpha)
-        else:
+        steps, captured, episode_turns = _episode(game, learning, transfer, state, board, scratch)
+        state.steps[episode] = steps
+        turns += episode_turns
+        if not captured:
             capped += 1
-        steps_out[episode] = steps
     return capped, turns

@@ -19,8 +19,9 @@ from numpy.typing import NDArray
 from kcf.config import GameConfig, LearningConfig
 from kcf.errors import ConfigError
 from kcf.model import AgentType, TaskSpec
+from kcf.sim.arrays import LearnerState
 from kcf.sim.game import build_rules
-from kcf.sim.packing import pack_rules, pack_transfer
+from kcf.sim.packing import new_board, new_scratch, pack_learning, pack_rules, pack_transfer
 from kcf.sim.rng import new_state
 from kcf.sim.transfer import HunterSetup, TransferSource, check_run, check_sources, initial_tables
 
@@ -87,7 +88,7 @@ def learn(
     check_run(learning, episodes)
     rules = build_rules(task, [setup.agent for setup in hunters], prey, game)
     sources = check_sources(task, hunters, game, learning)
-    packed = pack_rules(rules)
+    game_arrays = pack_rules(rules)
     n_states = task.n_states(game.grid_size)
     sizes = [n_states * setup.agent.n_actions for setup in hunters]
     offsets = np.cumsum([0, *sizes[:-1]]).astype(np.int64)
@@ -96,16 +97,13 @@ def learn(
     for table, offset, size in zip(initial_tables(task, hunters, game), offsets, sizes, strict=True):
         if table is not None:
             q[offset : offset + size] = table.ravel()
-    transfer = pack_transfer(sources, packed["moves"].shape[2])
-    learn_float = np.array(
-        [learning.alpha, learning.gamma, learning.reward, learning.temperature, game.prey_flee_probability]
-    )
+    transfer = pack_transfer(sources, game_arrays.moves.shape[2])
     steps = np.zeros(episodes, dtype=np.int64)
+    state = LearnerState(q, offsets, np.full(len(hunters), -1, dtype=np.int64), new_state(seed), steps)
+    params, board = pack_learning(learning), new_board(game_arrays)
+    scratch = new_scratch(game_arrays, transfer.combos.shape[1])
     started, started_cpu = time.perf_counter(), time.thread_time()
-    rule_arrays = [packed[key] for key in ("agents_int", "moves", "slot_agents", "starts", "game_int")]
-    capped, agent_steps = run_learning(
-        q, offsets, *rule_arrays, learn_float, *transfer, episodes, new_state(seed), steps
-    )
+    capped, agent_steps = run_learning(game_arrays, params, transfer, state, board, scratch, episodes)
     elapsed, cpu = time.perf_counter() - started, time.thread_time() - started_cpu
     layout = zip(offsets, sizes, hunters, strict=True)
     tables = [q[o : o + s].reshape(n_states, h.agent.n_actions) for o, s, h in layout]

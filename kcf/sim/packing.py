@@ -1,4 +1,5 @@
-"""Array packing: the game rules and the eq. 8 transfer setups as the integer and float arrays of the kernel.
+"""Array packing: the game rules, the learning parameters and the eq. 8 transfer setups as the named
+structures of :mod:`kcf.sim.arrays`, and the kernel's work space.
 
 Done once per learning run; :mod:`kcf.sim.kernel` sees only what these functions return.
 """
@@ -6,52 +7,76 @@ Done once per learning run; :mod:`kcf.sim.kernel` sees only what these functions
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from kcf.config import LearningConfig
+from kcf.sim.arrays import (
+    AGENT_COLUMNS,
+    DX,
+    DY,
+    MOVE_PLANES,
+    N_ACTIONS,
+    N_COMBOS,
+    N_SOURCE_SLOTS,
+    PATH_STEPS,
+    ROW_LENGTH,
+    SIGHT_METRIC,
+    SIGHT_RADIUS,
+    SOURCE_COLUMNS,
+    TABLE_OFFSET,
+    UNIT_DX,
+    UNIT_DY,
+    USE_MAX,
+    Board,
+    GameArrays,
+    LearningParams,
+    Scratch,
+    TransferArrays,
+)
 from kcf.sim.game import Rules
 from kcf.sim.transfer import CheckedSource
 from kcf.vocabulary import SIGHT_METRIC_CODES
 
 
-def pack_rules(rules: Rules) -> dict[str, Any]:
-    """The integer arrays of the game rules for :func:`kcf.sim.kernel.run_learning`."""
+def pack_rules(rules: Rules) -> GameArrays:
+    """The game rules for :func:`kcf.sim.kernel.run_learning`."""
     agents = rules.agents
     max_actions = max(agent.n_actions for agent in agents)
-    moves = np.zeros((5, len(agents), max_actions), dtype=np.int64)
-    for i, agent in enumerate(agents):
+    moves = np.zeros((MOVE_PLANES, len(agents), max_actions), dtype=np.int64)
+    table = np.zeros((len(agents), AGENT_COLUMNS), dtype=np.int64)
+    for i, (agent, (metric, radius)) in enumerate(zip(agents, rules.sights, strict=True)):
+        table[i, N_ACTIONS], table[i, SIGHT_METRIC], table[i, SIGHT_RADIUS] = (
+            agent.n_actions,
+            SIGHT_METRIC_CODES[metric],
+            radius,
+        )
         for spec in agent.actions:
-            moves[:, i, spec.index] = (spec.dx, spec.dy, spec.path_steps, *spec.unit_step)
-    agents_int = np.array(
-        [
-            (a.n_actions, SIGHT_METRIC_CODES[metric], radius)
-            for a, (metric, radius) in zip(agents, rules.sights, strict=True)
-        ],
-        dtype=np.int64,
+            a = spec.index
+            moves[DX, i, a], moves[DY, i, a], moves[PATH_STEPS, i, a] = spec.dx, spec.dy, spec.path_steps
+            moves[UNIT_DX, i, a], moves[UNIT_DY, i, a] = spec.unit_step
+    return GameArrays(
+        grid_size=int(rules.grid_size),
+        n_hunters=int(rules.n_hunters),
+        n_slots=len(rules.task.slots),
+        adjacency=int(rules.adjacency),
+        capture_each_move=bool(rules.capture_each_move),
+        prey_flees=rules.prey_policy == "flee",
+        prey_choose_free=bool(rules.prey_choose_free),
+        all_or_nothing=bool(rules.all_or_nothing),
+        step_cap=int(rules.step_cap),
+        prey_flee_probability=float(rules.prey_flee_probability),
+        agents=table,
+        moves=moves,
+        slot_agents=np.array(rules.slot_agents, dtype=np.int64),
+        starts=np.array(rules.starts, dtype=np.int64),
     )
-    game_int = np.array(
-        [
-            rules.grid_size,
-            rules.n_hunters,
-            rules.adjacency,
-            rules.capture_each_move,
-            rules.prey_policy == "flee",
-            rules.prey_choose_free,
-            rules.all_or_nothing,
-            rules.step_cap,
-            len(rules.task.slots),
-        ],
-        dtype=np.int64,
-    )
-    return {
-        "agents_int": agents_int,
-        "moves": moves,
-        "slot_agents": np.array(rules.slot_agents, dtype=np.int64),
-        "starts": np.array(rules.starts, dtype=np.int64),
-        "game_int": game_int,
-    }
+
+
+def pack_learning(learning: LearningConfig) -> LearningParams:
+    """Eq. 1-3's parameters for :func:`kcf.sim.kernel.run_learning`."""
+    alpha, gamma, reward = float(learning.alpha), float(learning.gamma), float(learning.reward)
+    return LearningParams(alpha, gamma, reward, inverse_temperature=1.0 / float(learning.temperature))
 
 
 def keep_weight(sources: Sequence[CheckedSource]) -> float:
@@ -60,8 +85,9 @@ def keep_weight(sources: Sequence[CheckedSource]) -> float:
     The one place the τ are summed (in source order, from 0.0), so the kernel's packed weight and the
     reference's (:func:`kcf.sim.reference.blend_values`) are the same float.
 
-    >>> keep_weight([])
-    1.0
+    >>> from types import SimpleNamespace as Source
+    >>> keep_weight([Source(tau=0.3), Source(tau=0.4)]), keep_weight([])
+    (0.30000000000000004, 1.0)
     """
     total = 0.0
     for source in sources:
@@ -69,37 +95,58 @@ def keep_weight(sources: Sequence[CheckedSource]) -> float:
     return 1.0 - total
 
 
-def pack_transfer(sources: list[list[CheckedSource]], max_actions: int) -> tuple[NDArray[Any], ...]:
-    """The eq. 8 arrays: per hunter its source range and 1 - Σ τ; per source offsets, τ, combos, χ_A."""
+def pack_transfer(sources: list[list[CheckedSource]], max_actions: int) -> TransferArrays:
+    """The eq. 8 tables: per hunter its sources and 1 - Σ τ; per source τ, its table, combos and χ_A."""
     flat = [source for per_hunter in sources for source in per_hunter]
     n_sources = max(len(flat), 1)
     max_combos = max([s.mapping.state_combos.shape[0] for s in flat] or [1])
     max_slots = max([s.mapping.n_source_slots for s in flat] or [1])
     max_matches = max([s.mapping.action_sources.shape[1] for s in flat] or [1])
-    hunter_sources = np.zeros((len(sources), 2), dtype=np.int64)
-    keep = np.ones(len(sources), dtype=np.float64)
-    source_int = np.zeros((n_sources, 4), dtype=np.int64)
-    source_float = np.zeros((n_sources, 2), dtype=np.float64)
+    table = np.zeros((n_sources, SOURCE_COLUMNS), dtype=np.int64)
     combos = np.full((n_sources, max_combos, max_slots), -1, dtype=np.int64)
-    combo_w = np.zeros((n_sources, max_combos), dtype=np.float64)
-    act_src = np.full((n_sources, max_actions, max_matches), -1, dtype=np.int64)
-    act_w = np.zeros((n_sources, max_actions, max_matches), dtype=np.float64)
+    combo_weights = np.zeros((n_sources, max_combos), dtype=np.float64)
+    action_sources = np.full((n_sources, max_actions, max_matches), -1, dtype=np.int64)
+    action_weights = np.zeros((n_sources, max_actions, max_matches), dtype=np.float64)
     offset = 0
-    k = 0
-    for hunter, per_hunter in enumerate(sources):
-        hunter_sources[hunter] = (k, k + len(per_hunter))
-        keep[hunter] = keep_weight(per_hunter)
-        for source in per_hunter:
-            mapping = source.mapping
-            n_combos, n_slots = mapping.state_combos.shape
-            source_int[k] = (offset, source.q_table.shape[1], n_slots, n_combos)
-            source_float[k] = (source.tau, float(source.use_max))
-            combos[k, :n_combos, :n_slots] = mapping.state_combos
-            combo_w[k, :n_combos] = mapping.state_weights
-            rows, matches = mapping.action_sources.shape
-            act_src[k, :rows, :matches] = mapping.action_sources
-            act_w[k, :rows, :matches] = mapping.action_weights
-            offset += source.q_table.size
-            k += 1
-    src_q = np.concatenate([s.q_table.ravel() for s in flat]) if flat else np.zeros(1, dtype=np.float32)
-    return (hunter_sources, keep, source_int, source_float, src_q, combos, combo_w, act_src, act_w)
+    for k, source in enumerate(flat):
+        mapping = source.mapping
+        n_combos, n_slots = mapping.state_combos.shape
+        table[k, TABLE_OFFSET], table[k, ROW_LENGTH] = offset, source.q_table.shape[1]
+        table[k, N_SOURCE_SLOTS], table[k, N_COMBOS], table[k, USE_MAX] = n_slots, n_combos, source.use_max
+        combos[k, :n_combos, :n_slots] = mapping.state_combos
+        combo_weights[k, :n_combos] = mapping.state_weights
+        rows, matches = mapping.action_sources.shape
+        action_sources[k, :rows, :matches] = mapping.action_sources
+        action_weights[k, :rows, :matches] = mapping.action_weights
+        offset += source.q_table.size
+    return TransferArrays(
+        first_source=np.cumsum([0, *map(len, sources)]).astype(np.int64),
+        keep=np.array([keep_weight(per_hunter) for per_hunter in sources], dtype=np.float64),
+        tau=np.array([s.tau for s in flat] or [0.0], dtype=np.float64),
+        sources=table,
+        source_q=np.concatenate([s.q_table.ravel() for s in flat]) if flat else np.zeros(1, dtype=np.float32),
+        combos=combos,
+        combo_weights=combo_weights,
+        action_sources=action_sources,
+        action_weights=action_weights,
+    )
+
+
+def new_board(game: GameArrays) -> Board:
+    """An empty board (the kernel puts the agents on their start cells at every episode)."""
+    n_agents = game.n_hunters + 1
+    return Board(np.zeros((n_agents, 2), dtype=np.int64), np.zeros(game.grid_size**2, dtype=np.int64))
+
+
+def new_scratch(game: GameArrays, max_combos: int = 1) -> Scratch:
+    """The work space of one turn, for these rules and sources with up to ``max_combos`` state combos."""
+    max_actions = game.moves.shape[2]
+    return Scratch(
+        observation=np.zeros(game.n_slots, dtype=np.int64),
+        seen=np.zeros(game.n_hunters, dtype=np.int64),
+        candidates=np.zeros(max_actions, dtype=np.int64),
+        distances=np.zeros(max_actions, dtype=np.int64),
+        bases=np.zeros(max_combos, dtype=np.int64),
+        values=np.zeros(max_actions, dtype=np.float64),
+        weights=np.zeros(max_actions, dtype=np.float64),
+    )
