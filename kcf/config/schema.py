@@ -23,6 +23,7 @@ kcf.errors.ConfigError: demo.yaml:4: episode: unknown key; did you mean 'episode
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
@@ -34,6 +35,9 @@ from kcf.config.rules import GameSection, LearningConfig, StrictModel, Tau, chec
 from kcf.config.yamlfile import Origin, YamlLocator, parse_yaml, read_yaml, with_line
 from kcf.errors import ConfigError
 from kcf.vocabulary import DEFAULT_REASONER, PaperRow, Reasoner
+
+RUN_NAME = re.compile(r"[A-Za-z0-9_.-]+")
+"""The characters of an experiment name (it names a folder; :meth:`ExperimentConfig._check_name`)."""
 
 
 def _whole(value: Any) -> bool:
@@ -113,8 +117,10 @@ class MetricsConfig(StrictModel):
 class ExperimentConfig(StrictModel):
     """One transfer experiment (a condition of Table I), as resolved from its YAML file."""
 
-    name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$")
-    """Condition name; names the run directory and the rows of the report."""
+    name: str
+    """Condition name; names the run directory ``runs/<name>`` and the rows of the report. One path
+    component: letters, digits, ``_``, ``.`` and ``-``, but not ``.`` or ``..`` (which name the current or
+    the parent folder: a run there would write into, and with ``--force`` delete from, a user's folder)."""
     description: str = ""
     """Free text shown in the report."""
     paper_row: PaperRow | None = None
@@ -143,6 +149,17 @@ class ExperimentConfig(StrictModel):
     """Ontology directory (relative to this file); default: the shipped ``ontologies/``."""
     allow_gaps: bool = False
     """Accept mappings with unmatched target actions or slots (they get no transferred value)."""
+
+    @field_validator("name")
+    @classmethod
+    def _check_name(cls, value: str) -> str:
+        if not RUN_NAME.fullmatch(value) or value in {".", ".."}:
+            raise PydanticCustomError(
+                "kcf",
+                'a name is one folder name (runs/<name>): letters, digits, _ . -, not . or ..; got "{name}"',
+                {"name": value},
+            )
+        return value
 
     @field_validator("seeds", mode="before")
     @classmethod
