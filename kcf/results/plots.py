@@ -3,6 +3,9 @@
 Each panel shows the steps per episode of both arms (without transfer, with transfer): per seed a trailing
 moving average, then the geometric mean over seeds with a confidence band (Student t over seeds on the log
 of the steps, per episode), on a logarithmic steps axis (the curves span orders of magnitude in 3 vs. 1).
+
+A PNG is written like every other file kcf writes: into a temporary file beside it, then moved into place
+(:func:`kcf.fileio.atomic_write`), so a failed write (a full disk) leaves the previous figure whole.
 """
 
 from __future__ import annotations
@@ -18,8 +21,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
+from kcf.fileio import atomic_write  # noqa: E402
 from kcf.results.metrics import moving_average, student_t_quantile  # noqa: E402
 
 ARM_STYLE = {
@@ -86,7 +91,7 @@ def draw_panel(axes: Axes, panel: CurvePanel, *, legend: bool = True) -> None:
         axes.set_ylim(min(low for low, _ in ranges) / 1.5, max(high for _, high in ranges) * 1.5)
     axes.set_xlabel("episode")
     axes.set_ylabel("steps per episode")
-    axes.set_title(panel.title, fontsize=10)
+    axes.set_title(panel.title.replace("$", r"\$"), fontsize=10)  # a title is text, never mathtext
     axes.grid(True, which="major", alpha=0.3)
     if legend:
         axes.legend(fontsize=8, loc="upper right")
@@ -108,10 +113,7 @@ def save_panel(path: Path, panel: CurvePanel) -> Path:
     draw_panel(axes, panel)
     figure.text(0.5, 0.005, _caption([panel]), ha="center", va="bottom", fontsize=7, color="#555555")
     figure.tight_layout(rect=(0, 0.03, 1, 1))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path)
-    plt.close(figure)
-    return path
+    return save_figure(path, figure)
 
 
 def save_overview(path: Path, panels: Sequence[CurvePanel]) -> Path:
@@ -130,7 +132,13 @@ def save_overview(path: Path, panels: Sequence[CurvePanel]) -> Path:
         draw_panel(axes, titled, legend=number == 0)
     figure.text(0.5, 0.005, _caption(panels), ha="center", va="bottom", fontsize=8, color="#555555")
     figure.tight_layout(rect=(0, 0.02, 1, 1))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path)
-    plt.close(figure)
+    return save_figure(path, figure)
+
+
+def save_figure(path: Path, figure: Figure) -> Path:
+    """Write ``figure`` as a PNG atomically, then close it (also when the write fails: OSError)."""
+    try:
+        atomic_write(path, lambda stream: figure.savefig(stream, format="png"), binary=True)
+    finally:
+        plt.close(figure)
     return path

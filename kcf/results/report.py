@@ -8,15 +8,19 @@ The paper's values are the published Table II; the mean steps per episode they i
 100 episodes of each arm) follow from ``without = JS / (1 - RJS)``, ``with = RJS * without`` (likewise DCS,
 RDCS) and are shown beside our measured levels.
 
+Names from the run data never reach a path or a page raw (:mod:`kcf.results.markup`): a figure's file name
+is sanitised, every cell and title escaped for its page.
+
 >>> implied_levels(PAPER_TABLE_II["self_transfer"])["early_without"]
 371.45
 """
 
 from __future__ import annotations
 
+import contextlib
 import html
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -24,7 +28,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from kcf.errors import ConfigError
 from kcf.fileio import atomic_write_text
+from kcf.results.markup import OVERVIEW, figure_stem, html_text, markdown_text, plain_text
 from kcf.results.plots import CurvePanel, save_overview, save_panel
 from kcf.vocabulary import PAPER_TABLE_II, PAPER_TITLES
 
@@ -61,12 +67,13 @@ class RunData:
 
     @property
     def title(self) -> str:
-        title = PAPER_TITLES.get(self.paper_row or "", self.name)
+        title = plain_text(PAPER_TITLES.get(self.paper_row or "", self.name))
         return f"{title} [{self.tag}]" if self.tag else title
 
     @property
     def figure_name(self) -> str:
-        return f"{self.name}-{self.tag}" if self.tag else self.name
+        """The file name of this run's figure, without ``.png`` (:func:`figure_stem`)."""
+        return figure_stem(f"{self.name}-{self.tag}" if self.tag else self.name)
 
 
 def tag_repeated_conditions(runs: Sequence[RunData]) -> list[RunData]:
@@ -241,14 +248,15 @@ def setup_table(runs: Sequence[RunData]) -> tuple[list[str], list[list[str]]]:
 
 
 def markdown_table(header: list[str], rows: list[list[str]]) -> str:
+    """A GitHub-flavoured table; every cell is literal text (:func:`markdown_text`)."""
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    lines += ["| " + " | ".join(markdown_text(cell) for cell in row) + " |" for row in rows]
     return "\n".join(lines)
 
 
 def html_table(header: list[str], rows: list[list[str]]) -> str:
-    head = "".join(f"<th>{html.escape(cell)}</th>" for cell in header)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in rows)
+    head = "".join(f"<th>{html_text(cell)}</th>" for cell in header)
+    body = "".join("<tr>" + "".join(f"<td>{html_text(c)}</td>" for c in row) + "</tr>" for row in rows)
     return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
@@ -260,8 +268,22 @@ SECTIONS = (
 )
 
 
-def write_figures(runs: Sequence[RunData], out: Path) -> list[Path]:
-    """One PNG per condition and the overview; returns their paths (overview last)."""
+@contextlib.contextmanager
+def _writing(path: Path, on_write: Callable[[Path], None] | None) -> Iterator[None]:
+    """Tell ``on_write`` (a run directory's manifest) of ``path``, then write it; OSError -> ConfigError."""
+    if on_write is not None:
+        on_write(path)
+    try:
+        yield
+    except OSError as err:
+        message = f"cannot write the report: {err.strerror or err}"
+        raise ConfigError(message, file=str(path), hint="choose a folder you can write with --out") from None
+
+
+def write_figures(
+    runs: Sequence[RunData], out: Path, on_write: Callable[[Path], None] | None = None
+) -> list[Path]:
+    """One PNG per condition and the overview, each written atomically; returns the paths (overview last)."""
     panels = []
     paths = []
     for run in runs:
@@ -269,8 +291,12 @@ def write_figures(runs: Sequence[RunData], out: Path) -> list[Path]:
             run.title, run.curves, smooth=run.metrics["window"], confidence=run.metrics["confidence"]
         )
         panels.append(panel)
-        paths.append(save_panel(out / "figures" / f"{run.figure_name}.png", panel))
-    paths.append(save_overview(out / "figures" / "overview.png", panels))
+        path = out / "figures" / f"{run.figure_name}.png"
+        with _writing(path, on_write):
+            paths.append(save_panel(path, panel))
+    path = out / "figures" / f"{OVERVIEW}.png"
+    with _writing(path, on_write):
+        paths.append(save_overview(path, panels))
     return paths
 
 
@@ -280,41 +306,58 @@ def default_report_dir(runs: Sequence[RunData]) -> Path:
     return runs[0].path if len(runs) == 1 else (parents.pop() if len(parents) == 1 else Path.cwd())
 
 
-def write_report(loaded: Sequence[RunData], out: str | Path | None = None) -> list[Path]:
-    """Write ``report.md``, ``report.html`` and the figures for the given runs into ``out``.
+INTRO = (
+    "Paper: Table II of the KCF/HTL paper (one run per condition). Ours: every metric per seed, mean "
+    "and 95% Student-t confidence interval over seeds. Steps per episode: lower is better; "
+    "RJS/RDCS < 1 and JS/DCS > 0 mean transfer helped."
+)
 
-    The runs are loaded beforehand (:func:`kcf.experiment.load_runs`); ``out`` defaults to
-    :func:`default_report_dir`. Returns the paths written.
-    """
-    runs = tag_repeated_conditions(paper_order(loaded))
-    out = Path(out) if out is not None else default_report_dir(runs)
-    figures = write_figures(runs, out)
-    relative = [figure.relative_to(out).as_posix() for figure in figures]
-    intro = (
-        "Paper: Table II of the KCF/HTL paper (one run per condition). Ours: every metric per seed, mean "
-        "and 95% Student-t confidence interval over seeds. Steps per episode: lower is better; "
-        "RJS/RDCS < 1 and JS/DCS > 0 mean transfer helped."
-    )
-    markdown = ["# kcf transfer report", "", intro, ""]
-    body = [f"<h1>kcf transfer report</h1><p>{html.escape(intro)}</p>"]
+
+def report_pages(runs: Sequence[RunData], figures: Sequence[str]) -> tuple[str, str]:
+    """The Markdown and the HTML report; ``figures`` are the figures' paths relative to the report."""
+    markdown = ["# kcf transfer report", "", INTRO, ""]
+    body = [f"<h1>kcf transfer report</h1><p>{html.escape(INTRO)}</p>"]
     for title, build in SECTIONS:
         header, rows = build(runs)
         markdown += [f"## {title}", "", markdown_table(header, rows), ""]
         body.append(f"<h2>{html.escape(title)}</h2>{html_table(header, rows)}")
-    markdown += ["## Learning curves", "", f"![overview]({relative[-1]})", ""]
-    markdown += [f"- [{run.title}]({path})" for run, path in zip(runs, relative, strict=False)]
-    body.append(f'<h2>Learning curves</h2><img src="{relative[-1]}" alt="overview" style="max-width:100%">')
+    markdown += ["## Learning curves", "", f"![overview]({figures[-1]})", ""]
+    markdown += [f"- [{markdown_text(run.title)}]({path})" for run, path in zip(runs, figures, strict=False)]
+    body.append(f'<h2>Learning curves</h2><img src="{figures[-1]}" alt="overview" style="max-width:100%">')
     body.append(
         "<ul>"
         + "".join(
-            f'<li><a href="{html.escape(path)}">{html.escape(run.title)}</a></li>'
-            for run, path in zip(runs, relative, strict=False)
+            f'<li><a href="{html.escape(path)}">{html_text(run.title)}</a></li>'
+            for run, path in zip(runs, figures, strict=False)
         )
         + "</ul>"
     )
     style = "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 6px;font-size:13px}"
     page = f"<!doctype html><html><head><meta charset='utf-8'><title>kcf report</title><style>{style}</style>"
     page += "</head><body>" + "".join(body) + "</body></html>\n"
-    atomic_write_text(out / "report.md", "\n".join(markdown) + "\n")
-    atomic_write_text(out / "report.html", page)
+    return "\n".join(markdown) + "\n", page
+
+
+def write_report(
+    loaded: Sequence[RunData],
+    out: str | Path | None = None,
+    *,
+    on_write: Callable[[Path], None] | None = None,
+) -> list[Path]:
+    """Write ``report.md``, ``report.html`` and the figures for the given runs into ``out``.
+
+    The runs are loaded beforehand (:func:`kcf.experiment.load_runs`); ``out`` defaults to
+    :func:`default_report_dir`. ``on_write`` is told each path before its file is written (a run
+    directory records it in its manifest). Returns the paths written.
+
+    Raises:
+        ConfigError: a file cannot be written (a read-only folder, a full disk); it names the file.
+    """
+    runs = tag_repeated_conditions(paper_order(loaded))
+    out = Path(out) if out is not None else default_report_dir(runs)
+    figures = write_figures(runs, out, on_write)
+    markdown, page = report_pages(runs, [figure.relative_to(out).as_posix() for figure in figures])
+    for name, text in (("report.md", markdown), ("report.html", page)):
+        with _writing(out / name, on_write):
+            atomic_write_text(out / name, text)
     return [out / "report.md", out / "report.html", *figures]
