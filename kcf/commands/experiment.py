@@ -16,14 +16,17 @@ import shlex
 import signal
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from kcf.config.presets import PRESET_NAMES
 from kcf.errors import ConfigError, ExitStatus
 from kcf.paths import EXPERIMENT_DIR
 from kcf.vocabulary import PAPER_ROWS
+
+if TYPE_CHECKING:
+    from kcf.experiment.rundir import RunDirectory
 
 QUICK = {"seeds": 2, "episodes": 300, "source_episodes": 1000, "window": 50}
 
@@ -166,20 +169,28 @@ def register(subparsers: Any) -> None:
     reproduce.set_defaults(handler=reproduce_command)
 
 
-def _execute(loaded: list[Any], run_paths: list[Path], args: argparse.Namespace) -> list[Path] | None:
-    """Run the experiments; None when interrupted (Ctrl-C), after saying how to continue."""
+def _execute(
+    loaded: list[Any], run_dirs: list[RunDirectory], args: argparse.Namespace, report: Callable[[], None]
+) -> list[Path] | None:
+    """Run the experiments, then ``report()``, holding the run directories' locks throughout; None when
+    interrupted (Ctrl-C), after saying how to continue."""
     from kcf.experiment.plan import load_plans
+    from kcf.experiment.rundir import locked
     from kcf.experiment.runner import run_experiments
 
+    for run_dir in run_dirs:
+        run_dir.check()  # before the ontologies are loaded: a refusal comes at once
     plans = load_plans(loaded)
+    run_paths = [run_dir.path for run_dir in run_dirs]
     try:
         with (
             RichProgress(enabled=not args.quiet and sys.stderr.isatty()) as progress,
             _terminate_as_interrupt(),
+            locked(run_dirs),
         ):
-            return run_experiments(
+            done = run_experiments(
                 plans,
-                run_paths,
+                run_dirs,
                 knowledge_root=args.knowledge,
                 backend=args.backend,
                 jobs=args.jobs,
@@ -188,6 +199,8 @@ def _execute(loaded: list[Any], run_paths: list[Path], args: argparse.Namespace)
                 force=args.force,
                 progress=progress,
             )
+            report()
+            return done
     except KeyboardInterrupt:
         kept = sum(len(list((path / "seeds").glob("*.npz"))) for path in run_paths)
         where = run_paths[0] if len(run_paths) == 1 else run_paths[0].parent
@@ -268,14 +281,19 @@ def run_command(args: argparse.Namespace) -> ExitStatus | int:
     if args.dry_run:
         print(format_plan(load_plans([loaded])[0]))
         return ExitStatus.OK
-    out = args.out or Path("runs") / loaded.config.name
+    from kcf.experiment.rundir import RunDirectory
+
+    run_dir = RunDirectory(args.out or Path("runs") / loaded.config.name)
     started = time.perf_counter()
-    done = _execute([loaded], [out], args)
+
+    def report() -> None:
+        if not args.no_report:
+            _write_report([run_dir.path], run_dir)
+
+    done = _execute([loaded], [run_dir], args, report)
     if done is None:
         return ExitStatus.INTERRUPTED
     (path,) = done
-    if not args.no_report:
-        _write_report([path], path)
     print(f"{loaded.config.name}: done in {time.perf_counter() - started:.1f} s; results in {path}")
     _print_metrics(path)
     return ExitStatus.OK
@@ -290,12 +308,22 @@ def _print_metrics(path: Path) -> None:
         print(f"  {name}: " + ", ".join(parts))
 
 
-def _write_report(runs: list[Path], out: Path | None) -> list[Path]:
-    """Load the run directories, then write their report (the runner never writes one)."""
-    from kcf.experiment import load_runs
-    from kcf.results import write_report
+def _write_report(runs: list[Path], out: Path | RunDirectory | None) -> list[Path]:
+    """Load the run directories, then write their report (the runner never writes one).
 
-    return write_report(load_runs(runs), out)
+    ``out`` is a folder, or a :class:`~kcf.experiment.rundir.RunDirectory`; a report that goes into a run
+    directory is written under its lock and recorded in its manifest (so ``--force`` deletes it later).
+    """
+    from kcf.experiment import RunDirectory, load_runs
+    from kcf.results import write_report
+    from kcf.results.report import default_report_dir
+
+    loaded = load_runs(runs)
+    target = out if isinstance(out, RunDirectory) else RunDirectory(out or default_report_dir(loaded))
+    if not target.manifest.exists():
+        return write_report(loaded, target.path)
+    with target.lock():
+        return write_report(loaded, target.path, on_write=target.record)
 
 
 def report_command(args: argparse.Namespace) -> ExitStatus:
@@ -316,13 +344,19 @@ def reproduce_command(args: argparse.Namespace) -> ExitStatus | int:
         args.window = args.window or QUICK["window"]
     extra = {"game_preset": args.preset}
     loaded = [_overridden(EXPERIMENT_DIR / f"{name}.yaml", args, **extra) for name in PAPER_ROWS]
+    from kcf.experiment.rundir import RunDirectory
+
     root = args.out or Path("runs") / f"reproduce-{args.preset}{'-quick' if args.quick else ''}"
+    run_dirs = [RunDirectory(root / item.config.name) for item in loaded]
     started = time.perf_counter()
-    paths = _execute(loaded, [root / item.config.name for item in loaded], args)
+
+    def reports() -> None:
+        for run_dir in run_dirs:
+            _write_report([run_dir.path], run_dir)
+
+    paths = _execute(loaded, run_dirs, args, reports)
     if paths is None:
         return ExitStatus.INTERRUPTED
-    for path in paths:
-        _write_report([path], path)
     written = _write_report(paths, root)
     print(
         f"reproduce ({args.preset}{', quick' if args.quick else ''}): {time.perf_counter() - started:.1f} s; "

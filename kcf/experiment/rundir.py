@@ -10,19 +10,23 @@ Layout (see docs/experiments.md)::
     RUN_DIR/seeds/<arm>-<seed>.npz   one learning run's curve, written atomically when it finishes
     RUN_DIR/curves.csv        long format: condition, arm, seed, episode, steps (episodes from 1)
     RUN_DIR/metrics.json      per condition: JS, RJS, DCS, RDCS, Taylor & Stone metrics, capped episodes
+    RUN_DIR/manifest.json     every file kcf wrote here, recorded before writing it (``--force`` deletes them)
+    RUN_DIR/run.lock          held by the process writing the run, its id inside
 
-Every file is written to a temporary file beside it and moved into place with ``os.replace``.
+Every file is written to a temporary file beside it and moved into place with ``os.replace``. The manifest
+and the lock are :mod:`kcf.experiment.ownership`'s: a directory kcf did not make is never written to, and
+two commands never write one run directory at once.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import json
 import platform
-import shutil
 import zipfile
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
@@ -35,6 +39,7 @@ from numpy.typing import NDArray
 from kcf import __version__
 from kcf.errors import ConfigError
 from kcf.experiment.fingerprint import code_fingerprint
+from kcf.experiment.ownership import Manifest, RunLock, check_owned, holding
 from kcf.experiment.plan import ARMS, Arm, ExperimentPlan, plan_summary
 from kcf.experiment.store import content_key
 from kcf.fileio import atomic_write, atomic_write_text
@@ -53,16 +58,6 @@ PACKAGES = (
     "rich",
     "ray",
 )
-OUTPUT_FILES = ("curves.csv", "metrics.json", "report.md", "report.html")
-
-
-def write_text(path: Path, text: str) -> None:
-    """Write ``text`` atomically (:func:`kcf.fileio.atomic_write_text`)."""
-    atomic_write_text(path, text)
-
-
-def write_json(path: Path, data: Any) -> None:
-    write_text(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
 
 
 def package_versions() -> dict[str, str]:
@@ -102,6 +97,40 @@ class RunDirectory:
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
+        self.manifest = Manifest(self.path)
+        self._lock = RunLock(self.path)
+
+    @contextlib.contextmanager
+    def lock(self) -> Iterator[RunDirectory]:
+        """Hold the run directory for writing (re-entrant); creates it, but never writes in a foreign folder.
+
+        Raises:
+            ConfigError: the path is a file or a folder that is not a kcf run directory, or another process
+                holds the run (the message names its process id).
+        """
+        if self._lock.held:
+            yield self
+            return
+        check_owned(self.path, self.manifest)
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            message = f"cannot write the run directory: {err.strerror or err}"
+            raise ConfigError(message, file=str(self.path)) from None
+        with holding(self._lock):
+            self.manifest.forget()
+            check_owned(self.path, self.manifest)  # again, now that no other writer can change it
+            self.record(self._lock.path)
+            yield self
+
+    def check(self) -> None:
+        """Refuse early what :meth:`lock` would refuse (a foreign folder, another writer), writing nothing."""
+        check_owned(self.path, self.manifest)
+        self._lock.probe()
+
+    def record(self, path: Path) -> None:
+        """Add a file of this run directory to its manifest; call it before writing the file."""
+        self.manifest.record(path)
 
     @property
     def seeds_dir(self) -> Path:
@@ -117,40 +146,39 @@ class RunDirectory:
         """Create the directory and its snapshot; an existing run is refused unless ``resume`` or ``force``.
 
         ``resume`` continues a run of the same experiment (same identity; the seed list may grow);
-        ``force`` deletes the previous results first. A directory that is not a run is never touched.
+        ``force`` deletes the previous results first (the files in the manifest, no others). A directory
+        that is not a run is never touched. Holds the lock meanwhile (:meth:`lock`).
         """
         identity = run_identity(plan)
-        if self.path.exists() and not self.path.is_dir():
-            raise ConfigError("the run directory is a file", file=str(self.path), hint="choose another --out")
-        if (self.path / "run.json").is_file():
-            if force:
-                self.clear()
-            elif not resume:
+        with self.lock():
+            if (self.path / "run.json").is_file() or self.manifest.holds_results():
+                self._reuse(identity, resume=resume, force=force)
+            try:
+                self.seeds_dir.mkdir(parents=True, exist_ok=True)
+                self._write_snapshot(plan, identity)
+            except OSError as err:
                 raise ConfigError(
-                    "the run directory already holds a run",
-                    file=str(self.path),
-                    hint="use --resume to continue it, --force to start over, or --out for another directory",
-                )
-            elif self._marker().get("identity") != identity:
-                raise ConfigError(
-                    "cannot resume: the run directory holds a run of a different experiment "
-                    "(its config, mappings or the simulator code changed)",
-                    file=str(self.path),
-                    hint="use --force to start over, or --out for another directory",
-                )
-        elif self.path.is_dir() and any(self.path.iterdir()):
+                    f"cannot write the run directory: {err.strerror or err}", file=str(self.path)
+                ) from None
+
+    def _reuse(self, identity: str, *, resume: bool, force: bool) -> None:
+        """The directory holds a run: delete it (``force``), check it is this experiment's (``resume``) or
+        refuse."""
+        if force:
+            self.clear()
+        elif not resume:
             raise ConfigError(
-                "the directory exists and is not a kcf run directory",
+                "the run directory already holds a run",
                 file=str(self.path),
-                hint="choose another --out",
+                hint="use --resume to continue it, --force to start over, or --out for another directory",
             )
-        try:
-            self.seeds_dir.mkdir(parents=True, exist_ok=True)
-            self._write_snapshot(plan, identity)
-        except OSError as err:
+        elif self._marker().get("identity") != identity:
             raise ConfigError(
-                f"cannot write the run directory: {err.strerror or err}", file=str(self.path)
-            ) from None
+                "cannot resume: the run directory holds a run of a different experiment "
+                "(its config, mappings or the simulator code changed)",
+                file=str(self.path),
+                hint="use --force to start over, or --out for another directory",
+            )
 
     def _marker(self) -> dict[str, Any]:
         """``run.json``; unreadable or not a kcf marker -> ConfigError (``--force`` starts over)."""
@@ -167,23 +195,28 @@ class RunDirectory:
         return marker
 
     def clear(self) -> None:
-        """Delete this run's results (only the files kcf writes)."""
-        shutil.rmtree(self.seeds_dir, ignore_errors=True)
-        shutil.rmtree(self.path / "figures", ignore_errors=True)
-        for name in OUTPUT_FILES:
-            (self.path / name).unlink(missing_ok=True)
+        """Delete this run's results: the files in its manifest, and nothing else."""
+        with self.lock():
+            self.manifest.delete_recorded()
 
     def _write_snapshot(self, plan: ExperimentPlan, identity: str) -> None:
         summary = plan_summary(plan)
         config = yaml.safe_dump(plan.config.resolved_data(), sort_keys=False)
-        write_text(
-            self.path / "config.yaml",
-            "# kcf run snapshot: every value resolved; `kcf run` reads it\n" + config,
+        self._write_text(
+            "config.yaml", "# kcf run snapshot: every value resolved; `kcf run` reads it\n" + config
         )
-        write_json(self.path / "plan.json", summary)
-        write_json(self.path / "mappings.json", [d["mapping"] for d in summary["directions"]])
-        write_json(self.path / "versions.json", package_versions())
-        write_json(self.path / "run.json", {"kcf": __version__, "identity": identity, "name": plan.name})
+        self._write_json("plan.json", summary)
+        self._write_json("mappings.json", [d["mapping"] for d in summary["directions"]])
+        self._write_json("versions.json", package_versions())
+        self._write_json("run.json", {"kcf": __version__, "identity": identity, "name": plan.name})
+
+    def _write_text(self, name: str, text: str) -> None:
+        """Record ``name`` in the manifest, then write it atomically."""
+        self.record(self.path / name)
+        atomic_write_text(self.path / name, text)
+
+    def _write_json(self, name: str, data: Any) -> None:
+        self._write_text(name, json.dumps(data, indent=2, allow_nan=False) + "\n")
 
     def write_seed(self, result: SeedResult) -> None:
         """Store one finished run atomically (``seeds/<arm>-<seed>.npz``)."""
@@ -198,6 +231,7 @@ class RunDirectory:
                 agent_steps=result.agent_steps,
             )
 
+        self.record(self.seed_path(result.arm, result.seed))
         try:
             atomic_write(self.seed_path(result.arm, result.seed), save, binary=True)
         except OSError as err:
@@ -240,10 +274,19 @@ class RunDirectory:
                 hint="run again with --resume",
             )
         results = {arm: [self.read_seed(arm, seed) for seed in plan.seeds] for arm in ARMS}
-        atomic_write(self.path / "curves.csv", lambda file: file.write(curves_csv(plan.name, results)))
+        self._write_text("curves.csv", curves_csv(plan.name, results))
         metrics = {plan.name: summarize(plan, results)}
-        write_json(self.path / "metrics.json", metrics)
+        self._write_json("metrics.json", metrics)
         return metrics
+
+
+@contextlib.contextmanager
+def locked(run_dirs: Sequence[RunDirectory]) -> Iterator[None]:
+    """Hold every run directory's lock (:meth:`RunDirectory.lock`) for the ``with`` block."""
+    with contextlib.ExitStack() as stack:
+        for run_dir in run_dirs:
+            stack.enter_context(run_dir.lock())
+        yield
 
 
 def curves_csv(condition: str, results: dict[Arm, list[SeedResult]]) -> str:

@@ -22,7 +22,7 @@ from kcf.config.rules import GameConfig, LearningConfig
 from kcf.errors import ConfigError
 from kcf.experiment.backends import Backend, BackendName, check_reachable, make_backend
 from kcf.experiment.plan import ARMS, Arm, ExperimentPlan, Team
-from kcf.experiment.rundir import RunDirectory, SeedResult
+from kcf.experiment.rundir import RunDirectory, SeedResult, locked
 from kcf.experiment.store import KnowledgeStore, content_key
 from kcf.sim.learner import HunterSetup, TransferSource, learn
 
@@ -267,7 +267,7 @@ def default_knowledge_root(run_dir: Path) -> Path:
 
 def run_experiments(
     plans: Sequence[ExperimentPlan],
-    run_paths: Sequence[Path],
+    run_paths: Sequence[Path | RunDirectory],
     *,
     knowledge_root: Path | None = None,
     backend: BackendName = "local",
@@ -281,11 +281,11 @@ def run_experiments(
     directories.
 
     The report is not written here: load the runs (:func:`kcf.experiment.load_runs`) and hand them to
-    :func:`kcf.results.write_report`, as ``kcf run`` does.
+    :func:`kcf.results.write_report`, as ``kcf run`` does (holding the run directories' locks throughout).
 
     Args:
         plans: resolved experiments (:func:`kcf.experiment.plan.load_plans`), distinct names.
-        run_paths: one run directory per plan.
+        run_paths: one run directory per plan (a path, or a :class:`RunDirectory` the caller may hold).
         knowledge_root: the knowledge store (default: ``knowledge/`` beside the first run directory).
         backend, jobs, address: where the jobs run (:func:`make_backend`).
         resume, force: what to do with existing run directories (:meth:`RunDirectory.prepare`).
@@ -295,11 +295,13 @@ def run_experiments(
         raise ConfigError(f"two experiments share a name: {names}", element="name")
     if backend == "ray" and address:
         check_reachable(address)  # before anything is written
-    run_dirs = [RunDirectory(path) for path in run_paths]
-    for plan, run_dir in zip(plans, run_dirs, strict=True):
-        run_dir.prepare(plan, resume=resume, force=force)
-    store = KnowledgeStore(knowledge_root or default_knowledge_root(run_dirs[0].path))
-    run_plans(plans, run_dirs, store=store, backend=make_backend(backend, jobs, address), progress=progress)
-    for plan, run_dir in zip(plans, run_dirs, strict=True):
-        run_dir.finalize(plan)
+    run_dirs = [path if isinstance(path, RunDirectory) else RunDirectory(path) for path in run_paths]
+    with locked(run_dirs):  # every directory, before any is prepared: a second writer changes nothing
+        for plan, run_dir in zip(plans, run_dirs, strict=True):
+            run_dir.prepare(plan, resume=resume, force=force)
+        store = KnowledgeStore(knowledge_root or default_knowledge_root(run_dirs[0].path))
+        chosen = make_backend(backend, jobs, address)
+        run_plans(plans, run_dirs, store=store, backend=chosen, progress=progress)
+        for plan, run_dir in zip(plans, run_dirs, strict=True):
+            run_dir.finalize(plan)
     return [run_dir.path for run_dir in run_dirs]

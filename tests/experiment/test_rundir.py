@@ -74,7 +74,7 @@ def test_an_out_path_that_is_a_file_or_cannot_be_created_is_a_clear_error(tmp_pa
 
 def test_a_corrupt_run_marker_is_an_error_on_resume_and_force_starts_over(tmp_path, plan) -> None:
     run = tmp_path / "run"
-    run.mkdir()
+    RunDirectory(run).prepare(plan)
     (run / "run.json").write_text("{broken")
     with pytest.raises(ConfigError, match="not a kcf run marker") as caught:
         RunDirectory(run).prepare(plan, resume=True)
