@@ -1,13 +1,113 @@
-"""Shared fixtures: one knowledge base (the shipped ontologies closed under owlrl) for the whole session."""
+"""Shared fixtures: the shipped knowledge bases, loaded once per session and reasoner, and a private cache.
+
+- ``kb``, ``none_kb``, ``hermit_kb``: the shipped ontologies closed under ``owlrl`` (the default), under no
+  reasoner, and under HermiT (starts a JVM). Read only and shared by every test: a test that edits the
+  ontologies edits a copy and loads it itself.
+- ``shared_kb_loader``: makes every ``load_knowledge_base`` that the commands and the experiment stage look
+  up hand out those session knowledge bases for the shipped folder (any other folder is loaded for real),
+  so a test that runs ``main(["query", ...])`` does not reason over the ontologies again. Autouse for the
+  command-line tests (``tests/commands/conftest.py``); ask for it by name elsewhere.
+- ``XDG_CACHE_HOME`` points into a folder of this session (set before anything imports kcf), so no test
+  writes into the user's cache: the Java tools of ``kcf validate`` are compiled there once per session.
+"""
 
 from __future__ import annotations
 
+import importlib
+import os
+import shutil
+import tempfile
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
 import pytest
+
+#: The modules that look ``load_knowledge_base`` up when they run (imported at their top or, for
+#: ``kcf.semantic.oitm``, inside the functions of plan, mapping check and ``kcf simulate``).
+LOADER_LOOKUPS = (
+    "kcf.semantic.oitm",
+    "kcf.semantic",
+    "kcf.commands.oitm",
+    "kcf.experiment.simulate",
+    "kcf.experiment.bench",
+)
+
+_private_cache: Path | None = None
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Point XDG_CACHE_HOME at a fresh folder before collection imports kcf (the Java tool cache reads it
+    at import); subprocesses started by the tests inherit it."""
+    global _private_cache
+    if _private_cache is None:
+        _private_cache = Path(tempfile.mkdtemp(prefix="kcf-tests-cache-"))
+        os.environ["XDG_CACHE_HOME"] = str(_private_cache)
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    if _private_cache is not None:
+        shutil.rmtree(_private_cache, ignore_errors=True)
 
 
 @pytest.fixture(scope="session")
-def kb():
-    """The shipped ontologies closed under the default reasoner; read only, shared by every test."""
-    from kcf.semantic import load_knowledge_base
+def user_cache() -> Path:
+    """The session's private XDG_CACHE_HOME."""
+    return Path(os.environ["XDG_CACHE_HOME"])
 
-    return load_knowledge_base()
+
+class ShippedKnowledge:
+    """The knowledge bases of the shipped ontologies, each reasoner's loaded at first use, once a session."""
+
+    def __init__(self) -> None:
+        from kcf.semantic.oitm import load_knowledge_base
+
+        self.load = load_knowledge_base  # the real loader, kept before any test patches the name
+        self._bases: dict[str, Any] = {}
+
+    def get(self, reasoner: str = "owlrl") -> Any:
+        if reasoner not in self._bases:
+            self._bases[reasoner] = self.load(None, reasoner)
+        return self._bases[reasoner]
+
+    def loader(self, ontology_dir: Path | str | None = None, reasoner: str = "owlrl", **options: Any) -> Any:
+        """Stands in for ``load_knowledge_base``: the session's base for the shipped folder."""
+        from kcf.paths import ONTOLOGY_DIR
+
+        shipped = ontology_dir is None or Path(ontology_dir).resolve() == ONTOLOGY_DIR.resolve()
+        if shipped and not options:
+            return self.get(reasoner)
+        return self.load(ontology_dir, reasoner, **options)
+
+
+@pytest.fixture(scope="session")
+def shipped_knowledge() -> ShippedKnowledge:
+    return ShippedKnowledge()
+
+
+@pytest.fixture(scope="session")
+def kb(shipped_knowledge: ShippedKnowledge) -> Any:
+    """The shipped ontologies closed under the default reasoner (owlrl)."""
+    return shipped_knowledge.get("owlrl")
+
+
+@pytest.fixture(scope="session")
+def none_kb(shipped_knowledge: ShippedKnowledge) -> Any:
+    """The shipped ontologies as asserted, without reasoning."""
+    return shipped_knowledge.get("none")
+
+
+@pytest.fixture(scope="session")
+def hermit_kb(shipped_knowledge: ShippedKnowledge) -> Any:
+    """The shipped ontologies closed under HermiT (owlready2, a JVM)."""
+    return shipped_knowledge.get("hermit")
+
+
+@pytest.fixture
+def shared_kb_loader(
+    shipped_knowledge: ShippedKnowledge, monkeypatch: pytest.MonkeyPatch
+) -> Iterator[Callable[..., Any]]:
+    """``load_knowledge_base`` answers from the session for the shipped folder, where the code looks it up."""
+    for name in LOADER_LOOKUPS:
+        monkeypatch.setattr(importlib.import_module(name), "load_knowledge_base", shipped_knowledge.loader)
+    yield shipped_knowledge.loader

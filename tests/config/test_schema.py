@@ -10,7 +10,6 @@ from kcf.config.schema import load_experiment, parse_experiment, with_overrides
 from kcf.errors import ConfigError
 from kcf.experiment.plan import build_plan
 from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR
-from kcf.semantic.oitm import load_knowledge_base
 
 # A valid experiment; the tests below break one line of it at a time. Line numbers matter: see the asserts.
 VALID = f"""\
@@ -31,11 +30,6 @@ game:
 reasoner: owlrl
 ontology: {ONTOLOGY_DIR}
 """
-
-
-@pytest.fixture(scope="module")
-def kb():
-    return load_knowledge_base(ONTOLOGY_DIR)
 
 
 def write(tmp_path: Path, text: str, name: str = "demo.yaml") -> Path:
@@ -153,16 +147,15 @@ def test_a_missing_source_file_is_an_error(tmp_path: Path) -> None:
     assert error.element == "source" and "not found" in error.message
 
 
-def test_a_mapping_with_gaps_is_refused_unless_allowed(tmp_path: Path) -> None:
+def test_a_mapping_with_gaps_is_refused_unless_allowed(tmp_path: Path, none_kb) -> None:
     # Without reasoning, hunter 2's diagonal classes (defined, not asserted) sit nowhere in the action
     # hierarchy: hunter2 <- hunter1 leaves its four diagonal moves without a source action.
     no_reasoning = VALID.replace("reasoner: owlrl", "reasoner: none")
-    kb_none = load_knowledge_base(ONTOLOGY_DIR, reasoner="none")
     with pytest.raises(ConfigError) as caught:
-        build_plan(load_experiment(write(tmp_path, no_reasoning)), kb_none)
+        build_plan(load_experiment(write(tmp_path, no_reasoning)), none_kb)
     assert (caught.value.element, caught.value.line) == ("transfer.1", 8)  # hunter2 <- hunter1
     assert "gaps" in caught.value.message and "hunter2_upper_right" in caught.value.message
-    allowed = build_plan(load_experiment(write(tmp_path, no_reasoning + "allow_gaps: true\n")), kb_none)
+    allowed = build_plan(load_experiment(write(tmp_path, no_reasoning + "allow_gaps: true\n")), none_kb)
     assert [m.sources for m in allowed.directions[1].mapping.action_matches][0] == ()
 
 

@@ -15,13 +15,7 @@ from kcf.errors import ConfigError, KnowledgeError
 from kcf.experiment.plan import build_plan
 from kcf.experiment.rundir import RunDirectory, SeedResult, run_identity
 from kcf.experiment.store import KnowledgeStore, content_key
-from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR
-from kcf.semantic.oitm import load_knowledge_base
-
-
-@pytest.fixture(scope="module")
-def kb():
-    return load_knowledge_base(ONTOLOGY_DIR)
+from kcf.paths import EXPERIMENT_DIR
 
 
 @pytest.fixture

@@ -16,15 +16,9 @@ from kcf.experiment.rundir import RunDirectory
 from kcf.experiment.runner import run_experiments
 from kcf.experiment.store import KnowledgeStore
 from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR
-from kcf.semantic.oitm import load_knowledge_base
 
 EXPERIMENT_FILES = sorted(EXPERIMENT_DIR.glob("*.yaml"))
 TINY = {"seeds": 2, "episodes": 20, "source_episodes": 20, "window": 10}
-
-
-@pytest.fixture(scope="module")
-def kb():
-    return load_knowledge_base(ONTOLOGY_DIR)
 
 
 def plan_of(kb, path: Path, **overrides):

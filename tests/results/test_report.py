@@ -14,19 +14,17 @@ from kcf.errors import ConfigError
 from kcf.experiment import load_runs
 from kcf.experiment.plan import build_plan
 from kcf.experiment.runner import run_experiments
-from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR
+from kcf.paths import EXPERIMENT_DIR
 from kcf.results.plots import smoothed_band
 from kcf.results.report import implied_levels, write_report
-from kcf.semantic.oitm import load_knowledge_base
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory) -> Path:
+def runs(tmp_path_factory, kb) -> Path:
     """Two tiny finished runs (different state space first, to check the report reorders them)."""
     root = tmp_path_factory.mktemp("runs")
-    kb = load_knowledge_base(ONTOLOGY_DIR)
     plans = [
         build_plan(
             with_overrides(

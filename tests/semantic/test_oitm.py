@@ -29,26 +29,19 @@ AGT = Namespace("https://w3id.org/kcf/agents#")
 
 
 @pytest.fixture(scope="module")
-def owlrl_kb() -> KnowledgeBase:
-    kb = load_knowledge_base(reasoner="owlrl")
-    kb.resolve_all()  # one query for all pairs: keeps this module fast
+def owlrl_kb(kb: KnowledgeBase) -> KnowledgeBase:
+    kb.resolve_all()  # one query for all pairs (keeps this module fast); the session's base keeps them
     return kb
 
 
 @pytest.fixture(scope="module")
-def hermit_kb() -> KnowledgeBase:
-    kb = load_knowledge_base(reasoner="hermit")
-    kb.resolve_all()
-    return kb
-
-
-@pytest.fixture(scope="module")
-def none_kb() -> KnowledgeBase:
-    return load_knowledge_base(reasoner="none")
+def hermit_kb(hermit_kb: KnowledgeBase) -> KnowledgeBase:  # the session's, with every mapping resolved
+    hermit_kb.resolve_all()
+    return hermit_kb
 
 
 @pytest.fixture(params=["owlrl", "hermit"])
-def kb(request: pytest.FixtureRequest) -> KnowledgeBase:
+def reasoned_kb(request: pytest.FixtureRequest) -> KnowledgeBase:
     return request.getfixturevalue(f"{request.param}_kb")
 
 
@@ -72,9 +65,9 @@ def test_golden_cases_cover_every_direction_of_table_one() -> None:
 
 
 @pytest.mark.parametrize("case_file", GOLDEN, ids=[path.stem for path in GOLDEN])
-def test_mapping_matches_the_hand_written_table(kb: KnowledgeBase, case_file: Path) -> None:
+def test_mapping_matches_the_hand_written_table(reasoned_kb: KnowledgeBase, case_file: Path) -> None:
     case = json.loads(case_file.read_text())
-    mapping = kb.resolve(case["source"], case["target"], case["source_task"], case["target_task"])
+    mapping = reasoned_kb.resolve(case["source"], case["target"], case["source_task"], case["target_task"])
     for matches, expected in (
         (mapping.action_matches, case["actions"]),
         (mapping.slot_matches, case["slots"]),

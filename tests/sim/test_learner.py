@@ -138,13 +138,6 @@ def test_a_resolved_3v1_mapping_acts_like_the_briefs_state_combos(kb):
     np.testing.assert_array_equal(resolved.q_tables[0], by_hand.q_tables[0])
 
 
-@pytest.fixture(scope="module")
-def kb():
-    from kcf.semantic.oitm import load_knowledge_base
-
-    return load_knowledge_base()
-
-
 def test_simulate_from_names(kb):
     result = simulate(task="2v1", hunters=("hunter1", "hunter2"), episodes=30, seed=3, game=CALIBRATED, kb=kb)
     again = learn(

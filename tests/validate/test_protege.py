@@ -115,9 +115,8 @@ def edited(tmp_path_factory: pytest.TempPathFactory, saved: tuple[Path, list[Pat
 
 
 @pytest.fixture(scope="module")
-def original_kb() -> KnowledgeBase:
-    kb = load_knowledge_base(ONTOLOGY_DIR)
-    kb.resolve_all()
+def original_kb(kb: KnowledgeBase) -> KnowledgeBase:
+    kb.resolve_all()  # one query for all pairs; the session's knowledge base keeps the mappings
     return kb
 
 
