@@ -71,11 +71,12 @@ class ShippedKnowledge:
         return self._bases[reasoner]
 
     def loader(self, ontology_dir: Path | str | None = None, reasoner: str = "owlrl", **options: Any) -> Any:
-        """Stands in for ``load_knowledge_base``: the session's base for the shipped folder."""
+        """Stands in for ``load_knowledge_base``: the session's base for the shipped folder (a ``cache_dir``
+        makes no difference to what is loaded, so it is ignored there), a real load for any other."""
         from kcf.paths import ONTOLOGY_DIR
 
         shipped = ontology_dir is None or Path(ontology_dir).resolve() == ONTOLOGY_DIR.resolve()
-        if shipped and not options:
+        if shipped and not {key: value for key, value in options.items() if key != "cache_dir"}:
             return self.get(reasoner)
         return self.load(ontology_dir, reasoner, **options)
 
@@ -111,3 +112,21 @@ def shared_kb_loader(
     for name in LOADER_LOOKUPS:
         monkeypatch.setattr(importlib.import_module(name), "load_knowledge_base", shipped_knowledge.loader)
     yield shipped_knowledge.loader
+
+
+@pytest.fixture(scope="session")
+def finished_runs(tmp_path_factory: pytest.TempPathFactory, kb: Any) -> Path:
+    """Two tiny finished runs, ``different_state_space`` and ``self_transfer`` (2 seeds of 30 episodes, the
+    source too, a 10-episode window), under one folder with their knowledge store; written in that order, so
+    a report must reorder them. Read only: a test that damages a run copies it first."""
+    from kcf.experiment.runner import run_experiments
+    from kcf.paths import EXPERIMENT_DIR
+    from tests.experiment.runs import plan_of
+
+    root = tmp_path_factory.mktemp("finished-runs")
+    plans = [
+        plan_of(kb, EXPERIMENT_DIR / f"{name}.yaml", episodes=30, source_episodes=30)
+        for name in ("different_state_space", "self_transfer")
+    ]
+    run_experiments(plans, [root / plan.name for plan in plans], jobs=1)
+    return root

@@ -1,21 +1,18 @@
-"""The run directory and the knowledge store: what a user finds on disk, and bad states on disk."""
+"""The run directory (kcf.experiment.rundir): what a user finds on disk, and bad states on disk."""
 
 from __future__ import annotations
 
 import json
-import os
-import stat
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from kcf.config.schema import load_experiment, with_overrides
-from kcf.errors import ConfigError, KnowledgeError
+from kcf.errors import ConfigError
 from kcf.experiment.plan import build_plan
 from kcf.experiment.rundir import RunDirectory, SeedResult, run_identity
-from kcf.experiment.store import KnowledgeStore, content_key
 from kcf.paths import EXPERIMENT_DIR
+from tests.experiment.runs import mode
 
 
 @pytest.fixture
@@ -24,17 +21,6 @@ def plan(kb):
         load_experiment(EXPERIMENT_DIR / "heterogeneous.yaml"), seeds=2, episodes=20, window=10
     )
     return build_plan(loaded, kb)
-
-
-@pytest.fixture
-def umask_022():
-    previous = os.umask(0o022)
-    yield
-    os.umask(previous)
-
-
-def mode(path: Path) -> int:
-    return stat.S_IMODE(path.stat().st_mode)
 
 
 def test_run_files_get_the_usual_permissions_not_private_temp_file_ones(tmp_path, plan, umask_022) -> None:
@@ -89,32 +75,3 @@ def test_a_truncated_seed_file_names_itself_and_how_to_recover(tmp_path, plan) -
     with pytest.raises(ConfigError, match="cannot read a seed result") as caught:
         run.read_seed("without_transfer", 1)
     assert caught.value.file == str(path) and "--resume" in (caught.value.hint or "")
-
-
-def store_entry(kb, root: Path) -> tuple[KnowledgeStore, str, dict]:
-    hunters, task = (kb.agent("hunter1"), kb.agent("hunter2")), kb.task("2v1")
-    tables = [np.full((task.n_states(7), 5), 0.25, dtype=np.float32) for _ in hunters]
-    store, key = KnowledgeStore(root), content_key({"test": 1})
-    common = {"hunters": hunters, "task": task, "grid_size": 7}
-    store.put(key, description={"test": 1}, q_tables=tables, steps=np.array([3, 2]), **common)
-    return store, key, common
-
-
-def test_a_knowledge_entry_is_readable_by_the_team_sharing_the_store(tmp_path, kb, umask_022) -> None:
-    store, key, _ = store_entry(kb, tmp_path / "store")
-    entry = store.entry_path(key)
-    assert mode(entry) == 0o755  # not mkdtemp's private 0o700
-    assert {mode(p) for p in entry.iterdir()} == {0o644}
-    expected = ["hunter-0.npz", "hunter-1.npz", "meta.json", "steps.npy"]
-    assert sorted(p.name for p in entry.iterdir()) == expected
-
-
-def test_a_corrupt_or_unwritable_store_is_a_knowledge_error_with_a_way_out(tmp_path, kb) -> None:
-    store, key, common = store_entry(kb, tmp_path / "store")
-    (store.entry_path(key) / "hunter-1.npz").write_bytes(b"not a table")
-    with pytest.raises(KnowledgeError) as caught:
-        store.get(key, **common)
-    assert "delete this entry" in (caught.value.hint or "")
-    (tmp_path / "file").write_text("")
-    with pytest.raises(KnowledgeError, match="cannot write the knowledge store"):
-        store_entry(kb, tmp_path / "file" / "store")

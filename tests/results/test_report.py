@@ -8,38 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from kcf.cli import main
-from kcf.config.schema import load_experiment, with_overrides
 from kcf.errors import ConfigError
 from kcf.experiment import load_runs
-from kcf.experiment.plan import build_plan
-from kcf.experiment.runner import run_experiments
-from kcf.paths import EXPERIMENT_DIR
 from kcf.results.plots import smoothed_band
 from kcf.results.report import implied_levels, write_report
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-
-
-@pytest.fixture(scope="module")
-def runs(tmp_path_factory, kb) -> Path:
-    """Two tiny finished runs (different state space first, to check the report reorders them)."""
-    root = tmp_path_factory.mktemp("runs")
-    plans = [
-        build_plan(
-            with_overrides(
-                load_experiment(EXPERIMENT_DIR / f"{name}.yaml"),
-                seeds=2,
-                episodes=30,
-                source_episodes=30,
-                window=10,
-            ),
-            kb,
-        )
-        for name in ("different_state_space", "self_transfer")
-    ]
-    run_experiments(plans, [root / plan.name for plan in plans], jobs=1)
-    return root
 
 
 def test_implied_levels_follow_from_the_papers_values() -> None:
@@ -54,8 +28,9 @@ def test_implied_levels_follow_from_the_papers_values() -> None:
     }
 
 
-def test_report_has_table_ii_with_the_papers_values_beside_ours(runs: Path, tmp_path: Path) -> None:
-    written = write_report(load_runs([runs / "different_state_space", runs / "self_transfer"]), tmp_path)
+def test_report_has_table_ii_with_the_papers_values_beside_ours(finished_runs: Path, tmp_path: Path) -> None:
+    both = [finished_runs / "different_state_space", finished_runs / "self_transfer"]
+    written = write_report(load_runs(both), tmp_path)
     text = (tmp_path / "report.md").read_text()
     assert written[0] == tmp_path / "report.md"
     header = "| Experiment | JS (ours) | JS (paper) | RJS (ours) | RJS (paper) | DCS (ours) | DCS (paper) |"
@@ -71,14 +46,14 @@ def test_report_has_table_ii_with_the_papers_values_beside_ours(runs: Path, tmp_
         "| 297.16 |" in table_ii_rows[0] and "| 0.20 |" in table_ii_rows[0] and "| 0.64 |" in table_ii_rows[0]
     )
     assert "| 4433.01 |" in table_ii_rows[1] and "| 1095.25 |" in table_ii_rows[1]
-    ours = json.loads((runs / "self_transfer" / "metrics.json").read_text())["self_transfer"]
+    ours = json.loads((finished_runs / "self_transfer" / "metrics.json").read_text())["self_transfer"]
     js = ours["JS"]
     assert f"| {js['mean']:.1f} [{js['ci_low']:.1f}, {js['ci_high']:.1f}] |" in table_ii_rows[0]
     assert "| 371 |" in text  # the paper's implied first-100 level without transfer (self-transfer)
 
 
-def test_report_writes_readable_figures_and_html(runs: Path, tmp_path: Path) -> None:
-    write_report(load_runs([runs]), tmp_path)
+def test_report_writes_readable_figures_and_html(finished_runs: Path, tmp_path: Path) -> None:
+    write_report(load_runs([finished_runs]), tmp_path)
     for name in ("self_transfer", "different_state_space", "overview"):
         data = (tmp_path / "figures" / f"{name}.png").read_bytes()
         assert data.startswith(PNG_SIGNATURE) and len(data) > 10_000
@@ -88,12 +63,7 @@ def test_report_writes_readable_figures_and_html(runs: Path, tmp_path: Path) -> 
     assert "![overview](figures/overview.png)" in (tmp_path / "report.md").read_text()
 
 
-def test_cli_report_defaults_to_the_common_parent(runs: Path, capsys) -> None:
-    assert main(["report", str(runs / "self_transfer"), str(runs / "different_state_space")]) == 0
-    assert (runs / "report.md").is_file() and "wrote" in capsys.readouterr().out
-
-
-def test_unfinished_and_foreign_directories_are_clear_errors(runs: Path, tmp_path: Path) -> None:
+def test_unfinished_and_foreign_directories_are_clear_errors(finished_runs: Path, tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="not a run directory"):
         write_report(load_runs([tmp_path]))
     unfinished = tmp_path / "half"
@@ -112,29 +82,14 @@ def test_band_is_a_geometric_mean_with_a_log_scale_interval() -> None:
     assert (centre / low) == pytest.approx(high / centre)  # symmetric on the log axis
 
 
-def test_reproduce_runs_the_four_conditions_with_the_preset_and_writes_the_comparison(tmp_path: Path) -> None:
-    budget = ["--seeds", "1", "--episodes", "12", "--source-episodes", "12", "--window", "4", "--jobs", "1"]
-    assert main(["reproduce", "--preset", "text", "--out", str(tmp_path), *budget, "--quiet"]) == 0
-    text = (tmp_path / "report.md").read_text()
-    for title in ("Self-transfer", "Different action space", "Different state space", "Heterogeneous"):
-        assert f"| {title} |" in text
-    for name in ("self_transfer", "different_action_space", "different_state_space", "heterogeneous"):
-        import yaml
-
-        config = yaml.safe_load((tmp_path / name / "config.yaml").read_text())
-        assert config["game"]["preset"] == "text" and config["game"]["prey_policy"] == "flee"
-        assert config["source"]["game"]["preset"] == "text"
-    # one source learning per seed, shared by the four conditions
-    assert len(list((tmp_path / "knowledge").glob("*/*/meta.json"))) == 1
-    assert (tmp_path / "figures" / "overview.png").is_file()
-
-
-def test_two_runs_of_one_condition_keep_their_own_rows_and_figures(runs: Path, tmp_path: Path) -> None:
+def test_two_runs_of_one_condition_keep_their_own_rows_and_figures(
+    finished_runs: Path, tmp_path: Path
+) -> None:
     import shutil
 
     # e.g. the same condition under two presets: runs/reproduce-text/self_transfer, .../calibrated/...
     for preset in ("text", "calibrated"):
-        shutil.copytree(runs / "self_transfer", tmp_path / f"reproduce-{preset}" / "self_transfer")
+        shutil.copytree(finished_runs / "self_transfer", tmp_path / f"reproduce-{preset}" / "self_transfer")
     pair = [
         tmp_path / "reproduce-text" / "self_transfer",
         tmp_path / "reproduce-calibrated" / "self_transfer",
@@ -150,8 +105,8 @@ def test_two_runs_of_one_condition_keep_their_own_rows_and_figures(runs: Path, t
     ]
 
 
-def test_a_run_named_twice_is_reported_once(runs: Path, tmp_path: Path) -> None:
-    write_report(load_runs([runs / "self_transfer", runs / "self_transfer"]), tmp_path)
+def test_a_run_named_twice_is_reported_once(finished_runs: Path, tmp_path: Path) -> None:
+    write_report(load_runs([finished_runs / "self_transfer", finished_runs / "self_transfer"]), tmp_path)
     text = (tmp_path / "report.md").read_text()
     assert text.count("| Self-transfer |") == 4  # once in each of the four tables
 
@@ -182,11 +137,13 @@ def test_the_steps_axis_spans_the_seeds_not_a_two_seed_band() -> None:
         ),
     ],
 )
-def test_a_damaged_run_directory_is_a_clear_error(runs: Path, tmp_path: Path, damage, expected) -> None:
+def test_a_damaged_run_directory_is_a_clear_error(
+    finished_runs: Path, tmp_path: Path, damage, expected
+) -> None:
     import shutil
 
     run = tmp_path / "self_transfer"
-    shutil.copytree(runs / "self_transfer", run)
+    shutil.copytree(finished_runs / "self_transfer", run)
     damage(run)
     with pytest.raises(ConfigError, match=expected) as caught:
         write_report(load_runs([run]), tmp_path / "out")

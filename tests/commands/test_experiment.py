@@ -1,0 +1,119 @@
+"""``kcf run``, ``kcf report`` and ``kcf reproduce``, in-process through kcf.cli.main: the dry run's tables,
+refusals and usage errors, Ctrl-C, and the report of finished runs."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+from kcf.cli import main
+from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR
+from tests.experiment.runs import curves
+
+
+def test_dry_run_prints_the_mapping_tables(capsys) -> None:
+    assert main(["run", "--dry-run", str(EXPERIMENT_DIR / "different_action_space.yaml")]) == 0
+    text = capsys.readouterr().out
+    # The brief's table for hunter2 <- hunter1 (source hunter1, target hunter2)
+    assert "hunter2_upper_right <- hunter1_front, hunter1_right" in text
+    assert "hunter2_stop        <- hunter1_stop" in text
+    # hunter3 <- hunter2: long_front -> {upper_right, upper_left}
+    assert "hunter3_long_front  <- hunter2_upper_right, hunter2_upper_left" in text
+
+
+def test_cli_run_and_refusal(tmp_path: Path, capsys) -> None:
+    args = [
+        "run",
+        str(EXPERIMENT_DIR / "self_transfer.yaml"),
+        "--seeds",
+        "1",
+        "--episodes",
+        "20",
+        "--source-episodes",
+        "20",
+        "--out",
+        str(tmp_path / "run"),
+        "--jobs",
+        "1",
+        "--quiet",
+    ]
+    assert main([*args, "--no-report"]) == 2  # window 100 > 20 episodes: a clear error, no traceback
+    assert "window" in capsys.readouterr().err
+    with_window = tmp_path / "w.yaml"
+    text = (EXPERIMENT_DIR / "self_transfer.yaml").read_text().replace("window: 100", "window: 10")
+    text = text.replace("source: source_2v1.yaml", f"source: {EXPERIMENT_DIR / 'source_2v1.yaml'}")
+    with_window.write_text(text.replace("ontology: ../ontologies", f"ontology: {ONTOLOGY_DIR}"))
+    args[1] = str(with_window)
+    assert main(args) == 0
+    assert (tmp_path / "run" / "report.md").is_file()
+    assert main(args) == 2
+    assert "already holds a run" in capsys.readouterr().err
+    assert main([*args, "--resume"]) == 0
+
+
+def test_ctrl_c_keeps_the_written_seeds_and_prints_the_command_that_continues(
+    tmp_path: Path, capsys, monkeypatch
+) -> None:
+    import shlex
+
+    from kcf.experiment import rundir
+
+    experiment = str(EXPERIMENT_DIR / "self_transfer.yaml")
+    budget = ["--seeds", "2", "--episodes", "30", "--source-episodes", "30", "--window", "5", "--jobs", "1"]
+    original, written = rundir.RunDirectory.write_seed, []
+
+    def interrupt_after_two(self, result):
+        if len(written) == 2:
+            raise KeyboardInterrupt  # what Ctrl-C raises in the main process
+        written.append(result)
+        original(self, result)
+
+    monkeypatch.setattr(rundir.RunDirectory, "write_seed", interrupt_after_two)
+    out = tmp_path / "run"
+    assert main(["run", experiment, *budget, "--out", str(out), "--quiet", "--no-report"]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted; 2 seed results are kept in" in err and "Traceback" not in err
+    assert len(list((out / "seeds").glob("*.npz"))) == 2 and not (out / "metrics.json").exists()
+    monkeypatch.setattr(rundir.RunDirectory, "write_seed", original)
+    command = shlex.split(err.split("continue with `")[1].split("`")[0])
+    assert command[:2] == ["kcf", "run"] and command[-1] == "--resume"
+    assert main([*command[1:], "--quiet", "--jobs", "1", "--no-report"]) == 0
+    whole = tmp_path / "whole"
+    assert main(["run", experiment, *budget, "--out", str(whole), "--quiet", "--no-report"]) == 0
+    assert curves(out) == curves(whole)
+
+
+def test_a_bad_count_on_the_command_line_says_what_is_expected(capsys) -> None:
+    assert main(["run", "x.yaml", "--seeds", "abc"]) == 2
+    err = capsys.readouterr().err
+    assert "--seeds: expected a whole number, got 'abc'" in err and "_positive" not in err
+
+
+def test_a_ray_address_without_the_ray_backend_is_refused(capsys) -> None:
+    experiment = str(EXPERIMENT_DIR / "self_transfer.yaml")
+    assert main(["run", experiment, "--address", "127.0.0.1:6379", "--dry-run"]) == 2
+    assert "--backend ray" in capsys.readouterr().err
+
+
+def test_cli_report_defaults_to_the_common_parent(finished_runs: Path, tmp_path: Path, capsys) -> None:
+    runs = Path(shutil.copytree(finished_runs, tmp_path / "runs"))  # the report is written beside them
+    assert main(["report", str(runs / "self_transfer"), str(runs / "different_state_space")]) == 0
+    assert (runs / "report.md").is_file() and "wrote" in capsys.readouterr().out
+
+
+
+def test_reproduce_runs_the_four_conditions_with_the_preset_and_writes_the_comparison(tmp_path: Path) -> None:
+    budget = ["--seeds", "1", "--episodes", "12", "--source-episodes", "12", "--window", "4", "--jobs", "1"]
+    assert main(["reproduce", "--preset", "text", "--out", str(tmp_path), *budget, "--quiet"]) == 0
+    text = (tmp_path / "report.md").read_text()
+    for title in ("Self-transfer", "Different action space", "Different state space", "Heterogeneous"):
+        assert f"| {title} |" in text
+    for name in ("self_transfer", "different_action_space", "different_state_space", "heterogeneous"):
+        import yaml
+
+        config = yaml.safe_load((tmp_path / name / "config.yaml").read_text())
+        assert config["game"]["preset"] == "text" and config["game"]["prey_policy"] == "flee"
+        assert config["source"]["game"]["preset"] == "text"
+    # one source learning per seed, shared by the four conditions
+    assert len(list((tmp_path / "knowledge").glob("*/*/meta.json"))) == 1
+    assert (tmp_path / "figures" / "overview.png").is_file()
