@@ -4,7 +4,17 @@
 holds the hand-written golden and broken fixtures, found by glob.
 """
 
+import shutil
 from pathlib import Path
+
+import pytest
 
 #: The fixture folder: ``oitm/*.json`` (hand-written mapping tables) and ``broken/*/`` (the validate corpus).
 TEST_DATA = Path(__file__).resolve().parent / "data"
+
+#: Skips a test without Java: the Protégé round trip (``kcf roundtrip``) runs the OWL API in a JVM.
+NEEDS_OWL_API = pytest.mark.skipif(
+    shutil.which("java") is None or shutil.which("javac") is None,
+    reason="no Java (java/javac): the Protégé round trip runs the OWL API "
+    "(apt-get install default-jdk-headless libowlapi-java)",
+)

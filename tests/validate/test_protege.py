@@ -7,13 +7,12 @@ statement comes back, that kcf reads the saved folder into the same agent types,
 hand-written tables of ``tests/data/oitm/``), and that an action added "in Protégé" (axioms added through the
 OWL API, then saved) is seen by kcf, with the mapping the ontology's meaning gives it.
 
-One OWL API run for the plain round trip, one for the edit (module-scoped fixtures), and one for
-``kcf roundtrip`` on a file the OWL API has to complete.
+One OWL API run for the plain round trip and one for the edit (module-scoped fixtures); ``kcf roundtrip`` on a
+file the OWL API has to complete is in tests/commands/test_protege.py.
 """
 
 from __future__ import annotations
 
-import argparse
 import difflib
 import json
 import re
@@ -25,19 +24,14 @@ from rdflib import Graph, Literal, URIRef
 from rdflib.compare import graph_diff, isomorphic, to_isomorphic
 from rdflib.namespace import OWL, RDF, RDFS
 
-from kcf.commands import protege as protege_command
-from kcf.errors import ExitStatus, KcfError, OntologyError
+from kcf.errors import KcfError, OntologyError
 from kcf.paths import ONTOLOGY_DIR
 from kcf.semantic.oitm import KnowledgeBase, load_knowledge_base, mapping_as_dict
 from kcf.semantic.ontology import load_ontologies
 from kcf.validate.protege import compare_round_trip, differences, round_trip, round_trip_tool
-from tests import TEST_DATA
+from tests import NEEDS_OWL_API, TEST_DATA
 
-pytestmark = pytest.mark.skipif(
-    shutil.which("java") is None or shutil.which("javac") is None,
-    reason="no Java (java/javac): the Protégé round trip runs the OWL API "
-    "(apt-get install default-jdk-headless libowlapi-java)",
-)
+pytestmark = [NEEDS_OWL_API, pytest.mark.slow]  # JVM runs of the OWL API
 
 KCF = "https://w3id.org/kcf/core#"
 ACT = "https://w3id.org/kcf/actions#"
@@ -280,30 +274,3 @@ def test_compare_round_trip_pairs_every_file_and_finds_no_change(saved: tuple[Pa
     assert sorted(pairs[:5]) == [(name, name) for name in SHIPPED]  # Turtle first
     assert sorted(pairs[5:]) == [(name, f"rdfxml/{name[:-4]}.owl") for name in SHIPPED]
     assert all(not item.lost and not item.added and item.statements > 0 for item in report)
-
-
-def test_roundtrip_command_lists_the_declaration_the_owl_api_adds(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    # kcf:dx loses its owl:DatatypeProperty type: the OWL API (and so Protégé) guesses it from the
-    # xsd:integer range and writes the declaration back: one statement added, in core.ttl only.
-    folder = tmp_path / "ontologies"
-    shutil.copytree(ONTOLOGY_DIR, folder)
-    core = folder / "core.ttl"
-    declared = "kcf:dx a owl:DatatypeProperty, owl:FunctionalProperty ;"
-    assert declared in core.read_text(encoding="utf-8")
-    core.write_text(core.read_text(encoding="utf-8").replace(declared, "kcf:dx a owl:FunctionalProperty ;"))
-    parser = argparse.ArgumentParser()
-    protege_command.register(parser.add_subparsers())
-    args = parser.parse_args(["roundtrip", "--ontologies", str(folder), "--out", str(tmp_path / "out")])
-    assert args.handler(args) == ExitStatus.VIOLATIONS
-    lines = capsys.readouterr().out.splitlines()
-    assert lines[-1].endswith("some statements changed")
-    kept = sorted(line.split(" ->")[0] for line in lines if line.endswith("all kept"))
-    assert kept == ["actions.ttl", "agents.ttl", "kcf.ttl", "states.ttl"]
-    at = lines.index(next(line for line in lines if line.startswith("core.ttl ->")))
-    assert lines[at].endswith(": 0 lost, 1 added")
-    assert lines[at + 1] == (
-        "  + <https://w3id.org/kcf/core#dx> <http://www.w3.org/1999/02/22-rdf-syntax-ns#type> "
-        "<http://www.w3.org/2002/07/owl#DatatypeProperty>"
-    )
