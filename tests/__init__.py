@@ -4,6 +4,7 @@
 holds the hand-written golden and broken fixtures, found by glob.
 """
 
+import os
 import shutil
 from pathlib import Path
 
@@ -18,3 +19,11 @@ NEEDS_OWL_API = pytest.mark.skipif(
     reason="no Java (java/javac): the Protégé round trip runs the OWL API "
     "(apt-get install default-jdk-headless libowlapi-java)",
 )
+
+
+def subprocess_environment(**variables: str) -> dict[str, str]:
+    """The environment of a Python subprocess started by a test: this checkout's ``kcf`` first on PYTHONPATH
+    (the in-process tests import it from here, whatever is installed), and ``variables`` on top."""
+    root = str(Path(__file__).resolve().parent.parent)
+    path = os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])])
+    return {**os.environ, "PYTHONPATH": path, **variables}

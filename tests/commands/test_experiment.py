@@ -6,6 +6,8 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
+import pytest
+
 from kcf.cli import main
 from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR
 from tests.experiment.runs import curves
@@ -102,6 +104,7 @@ def test_cli_report_defaults_to_the_common_parent(finished_runs: Path, tmp_path:
 
 
 
+@pytest.mark.slow  # four conditions and their figures
 def test_reproduce_runs_the_four_conditions_with_the_preset_and_writes_the_comparison(tmp_path: Path) -> None:
     budget = ["--seeds", "1", "--episodes", "12", "--source-episodes", "12", "--window", "4", "--jobs", "1"]
     assert main(["reproduce", "--preset", "text", "--out", str(tmp_path), *budget, "--quiet"]) == 0

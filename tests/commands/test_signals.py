@@ -5,9 +5,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 from kcf.cli import main
 from kcf.paths import EXPERIMENT_DIR
+from tests import subprocess_environment
 from tests.experiment.runs import curves
+
+pytestmark = pytest.mark.slow  # a real kcf run process, and the runs it is compared with
 
 
 def test_a_killed_run_resumes_to_the_uninterrupted_results(tmp_path: Path, kb, capsys) -> None:
@@ -20,7 +25,7 @@ def test_a_killed_run_resumes_to_the_uninterrupted_results(tmp_path: Path, kb, c
     killed = tmp_path / "killed" / "self"
     budget = ["--seeds", "2", "--episodes", "3000", "--source-episodes", "500", "--jobs", "1", "--quiet"]
     command = [sys.executable, "-c", "from kcf.cli import run; run()", "run", str(experiment), *budget]
-    process = subprocess.Popen([*command, "--out", str(killed), "--no-report"])
+    process = subprocess.Popen([*command, "--out", str(killed), "--no-report"], env=subprocess_environment())
     deadline = time.monotonic() + 120
     while (
         not list((killed / "seeds").glob("*.npz")) and process.poll() is None and time.monotonic() < deadline
@@ -53,7 +58,9 @@ def test_sigterm_stops_the_worker_pool_and_keeps_the_written_seeds(tmp_path: Pat
     budget = ["--seeds", "3", "--episodes", "3000", "--source-episodes", "500", "--jobs", "2", "--quiet"]
     experiment = str(EXPERIMENT_DIR / "different_state_space.yaml")
     command = [sys.executable, "-c", "from kcf.cli import run; run()", "run", experiment, *budget]
-    process = subprocess.Popen([*command, "--out", str(out)], stderr=subprocess.PIPE, text=True)
+    process = subprocess.Popen(
+        [*command, "--out", str(out)], stderr=subprocess.PIPE, text=True, env=subprocess_environment()
+    )
     deadline = time.monotonic() + 120
     while not list((out / "seeds").glob("*.npz")) and process.poll() is None and time.monotonic() < deadline:
         time.sleep(0.02)

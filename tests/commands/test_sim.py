@@ -33,6 +33,7 @@ def test_kcf_simulate_unknown_agent_exits_2(capsys):
 
 
 
+@pytest.mark.slow  # the benchmark's scenarios and the pure-Python reference
 def test_kcf_bench_json_reports_every_figure(monkeypatch, capsys):
     import json
 

@@ -13,20 +13,42 @@ from pathlib import Path
 import pytest
 
 from kcf.cli import main
+from kcf.commands import validate as validate_command
 from kcf.paths import ONTOLOGY_DIR
 from tests import TEST_DATA
 
 BROKEN = TEST_DATA / "broken"
 
 
+@pytest.fixture(scope="module")
+def reports() -> dict[tuple, object]:
+    return {}
+
+
 @pytest.fixture
-def action_without_class(monkeypatch: pytest.MonkeyPatch) -> Path:
+def validate_once(reports: dict[tuple, object], monkeypatch: pytest.MonkeyPatch) -> None:
+    """``kcf validate`` checks each folder once per module with the same options: the format and --fail-on
+    tests render the one report (the checks themselves are the corpus tests' subject)."""
+    real = validate_command.validate
+
+    def once(paths, reasoner, skip):
+        key = (tuple(Path(path).resolve() for path in paths), reasoner, tuple(skip))
+        if key not in reports:
+            reports[key] = real(paths, reasoner=reasoner, skip=skip)
+        return reports[key]
+
+    monkeypatch.setattr(validate_command, "validate", once)
+
+
+@pytest.fixture
+def action_without_class(monkeypatch: pytest.MonkeyPatch, validate_once: None) -> Path:
     """Work inside the corpus case where act:hunter1_front lost its action class (line 88 of actions.ttl)."""
     case = BROKEN / "action-without-class"
     monkeypatch.chdir(case)
     return case
 
 
+@pytest.mark.slow  # HermiT and the OWL API profile check: JVM runs
 def test_text_format_is_a_table_naming_check_element_and_place(
     action_without_class: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -38,6 +60,7 @@ def test_text_format_is_a_table_naming_check_element_and_place(
     assert "FAILED" in out
 
 
+@pytest.mark.slow  # HermiT and the OWL API profile check: JVM runs
 def test_github_format_annotates_the_file_and_line(
     action_without_class: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -52,6 +75,7 @@ def test_github_format_annotates_the_file_and_line(
     assert lines[-1].startswith("::notice title=kcf validate::1 error(s)")
 
 
+@pytest.mark.slow  # HermiT and the OWL API profile check: JVM runs
 def test_junit_report_written_to_a_file(
     action_without_class: Path, capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
@@ -71,6 +95,7 @@ def test_junit_report_written_to_a_file(
     assert not [p for p in output.parent.iterdir() if p.name != "kcf.xml"]  # no temporary file left behind
 
 
+@pytest.mark.slow  # HermiT and the OWL API profile check: JVM runs
 def test_json_format_lists_the_finding_and_the_checks(
     action_without_class: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -84,7 +109,7 @@ def test_json_format_lists_the_finding_and_the_checks(
 
 
 @pytest.fixture
-def warning_only(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+def warning_only(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, validate_once: None) -> Path:
     """The shipped ontologies without the rdfs:comment of act:hunter1_stop: only a KCF-COMMENT warning."""
     target = tmp_path / "ontologies"
     shutil.copytree(ONTOLOGY_DIR, target)
@@ -96,6 +121,7 @@ def warning_only(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     return target
 
 
+@pytest.mark.slow  # HermiT and the OWL API profile check: JVM runs
 def test_fail_on_warning_turns_a_warning_into_exit_1(
     warning_only: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -107,6 +133,7 @@ def test_fail_on_warning_turns_a_warning_into_exit_1(
     assert main(["validate", "ontologies", "--fail-on", "warning", "--format", "json"]) == 1
 
 
+@pytest.mark.slow  # HermiT and the OWL API profile check: JVM runs
 def test_skip_removes_a_check(action_without_class: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["validate", ".", "--skip", "KCF-ACTION-CLASS", "--format", "json"]) == 0
     report = json.loads(capsys.readouterr().out)
@@ -375,6 +402,7 @@ def test_no_paths_in_a_folder_without_ontologies_is_a_usage_error(
     assert "no ontologies/, queries/, experiments/ folder here" in err and "Traceback" not in err
 
 
+@pytest.mark.slow  # HermiT and the OWL API profile check: JVM runs
 def test_a_catalog_with_escaped_and_file_uris_resolves(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

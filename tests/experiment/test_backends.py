@@ -14,6 +14,7 @@ from kcf.paths import EXPERIMENT_DIR
 from tests.experiment.runs import curves, plan_of
 
 
+@pytest.mark.slow  # a pool of two worker processes
 def test_same_results_with_one_and_two_jobs(tmp_path: Path, kb) -> None:
     plan = plan_of(kb, EXPERIMENT_DIR / "different_action_space.yaml")
     (serial,) = run_experiments([plan], [tmp_path / "one" / plan.name], jobs=1)
@@ -26,6 +27,7 @@ def test_same_results_with_one_and_two_jobs(tmp_path: Path, kb) -> None:
     assert one == two
 
 
+@pytest.mark.slow  # Ray starts a local cluster
 def test_ray_backend_gives_the_local_results(tmp_path: Path, kb) -> None:
     pytest.importorskip("ray")
     plan = plan_of(kb, EXPERIMENT_DIR / "different_state_space.yaml", episodes=15, window=5)

@@ -29,6 +29,7 @@ def run_self_transfer(tmp_path: Path, kb, source_episodes: int) -> dict:
     return json.loads((run_dir / "metrics.json").read_text())["self_transfer"]
 
 
+@pytest.mark.slow  # 1500 source episodes for each of 3 seeds
 def test_self_transfer_from_a_trained_source_shortens_the_early_episodes(tmp_path: Path, kb) -> None:
     trained = run_self_transfer(tmp_path, kb, source_episodes=1500)
     assert trained["RJS"]["mean"] < 0.8 and trained["pooled"]["RJS"] < 0.8

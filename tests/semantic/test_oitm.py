@@ -28,19 +28,30 @@ ACT = Namespace("https://w3id.org/kcf/actions#")
 AGT = Namespace("https://w3id.org/kcf/agents#")
 
 
+def fresh(kb: KnowledgeBase) -> KnowledgeBase:
+    """A knowledge base over the same closed graph, with nothing resolved yet."""
+    parts = (kb.agent_types, kb.tasks, kb.action_hierarchy, kb.state_hierarchy)
+    return KnowledgeBase(kb.ontologies, kb.graph, kb.reasoner, *parts)
+
+
 @pytest.fixture(scope="module")
 def owlrl_kb(kb: KnowledgeBase) -> KnowledgeBase:
-    kb.resolve_all()  # one query for all pairs (keeps this module fast); the session's base keeps them
-    return kb
+    """The session's owlrl closure, every mapping resolved by the unbound all-pairs queries (one query
+    each: keeps this module fast)."""
+    resolved = fresh(kb)
+    resolved.resolve_all()
+    return resolved
 
 
 @pytest.fixture(scope="module")
-def hermit_kb(hermit_kb: KnowledgeBase) -> KnowledgeBase:  # the session's, with every mapping resolved
-    hermit_kb.resolve_all()
-    return hermit_kb
+def hermit_kb(hermit_kb: KnowledgeBase) -> KnowledgeBase:
+    """The session's HermiT closure, every mapping resolved as for owlrl_kb."""
+    resolved = fresh(hermit_kb)
+    resolved.resolve_all()
+    return resolved
 
 
-@pytest.fixture(params=["owlrl", "hermit"])
+@pytest.fixture(params=["owlrl", pytest.param("hermit", marks=pytest.mark.slow)])
 def reasoned_kb(request: pytest.FixtureRequest) -> KnowledgeBase:
     return request.getfixturevalue(f"{request.param}_kb")
 
@@ -96,6 +107,7 @@ def test_compiled_action_arrays_hunter1_to_hunter2(owlrl_kb: KnowledgeBase) -> N
     assert mapping.n_target_actions == 5 and mapping.n_source_slots == 3
 
 
+@pytest.mark.slow  # HermiT
 def test_both_reasoners_give_the_same_mapping_for_every_pair(
     owlrl_kb: KnowledgeBase, hermit_kb: KnowledgeBase
 ) -> None:
@@ -108,10 +120,10 @@ def test_both_reasoners_give_the_same_mapping_for_every_pair(
         assert mapping_as_dict(mapping) == mapping_as_dict(dl_all[key]), key
 
 
-def test_resolving_one_pair_equals_resolving_all(tmp_path: Path) -> None:
-    # a fresh knowledge base: one bound query per pair, compared with the unbound all-pairs query
-    one, every = load_knowledge_base(), load_knowledge_base()
-    everything = every.resolve_all()
+def test_resolving_one_pair_equals_resolving_all(kb: KnowledgeBase, owlrl_kb: KnowledgeBase) -> None:
+    # nothing resolved yet: one bound query per pair, compared with the unbound all-pairs query (owlrl_kb)
+    one = fresh(kb)
+    everything = owlrl_kb.resolve_all()
     for key in [("hunter2", "hunter3", "2v1", "2v1"), ("prey", "hunter2", "3v1", "2v1")]:
         assert mapping_as_dict(one.resolve(*key)) == mapping_as_dict(everything[key])
 
@@ -156,6 +168,7 @@ def test_agent_types_carry_what_the_simulator_needs(owlrl_kb: KnowledgeBase) -> 
     ]
 
 
+@pytest.mark.slow  # HermiT
 def test_levels_follow_the_longest_chain(owlrl_kb: KnowledgeBase, hermit_kb: KnowledgeBase) -> None:
     for kb in (owlrl_kb, hermit_kb):
         levels = kb.action_hierarchy
@@ -267,7 +280,7 @@ def add_knight(directory: Path) -> None:
     )
 
 
-@pytest.mark.parametrize("reasoner", ["owlrl", "hermit"])
+@pytest.mark.parametrize("reasoner", ["owlrl", pytest.param("hermit", marks=pytest.mark.slow)])
 def test_adding_a_robot_type_is_an_ontology_edit(tmp_path: Path, reasoner: str) -> None:
     directory = _copy_ontologies(tmp_path)
     add_knight(directory)
@@ -314,6 +327,7 @@ def test_no_common_class_is_a_warning_and_a_row_without_transfer(tmp_path: Path)
     assert "hunter5_teleport" in mapping.warnings[0] and "no knowledge is transferred" in mapping.warnings[0]
 
 
+@pytest.mark.slow  # HermiT
 def test_a_named_equivalent_class_counts_with_both_reasoners(tmp_path: Path) -> None:
     directory = _copy_ontologies(tmp_path)
     advance = ACT.Advance  # a synonym of act:MoveFront, declared equivalent

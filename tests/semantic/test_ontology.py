@@ -83,6 +83,7 @@ def test_diagonal_classes_are_defined_not_placed(merged: Graph) -> None:
         assert isinstance(definition, BNode) and merged.value(definition, OWL.intersectionOf) is not None
 
 
+@pytest.mark.slow  # HermiT
 def test_owlready2_loads_it_and_hermit_finds_it_consistent(merged: Graph) -> None:
     without_imports = Graph()
     for triple in merged:
@@ -248,7 +249,7 @@ def test_task_slots_must_match_its_counts(copy: Path) -> None:
     assert "expects 3 hunter slot(s)" in str(error)
 
 
-@pytest.mark.parametrize("reasoner", ["owlrl", "hermit"])
+@pytest.mark.parametrize("reasoner", ["owlrl", pytest.param("hermit", marks=pytest.mark.slow)])
 def test_inconsistent_ontology_is_reported(copy: Path, reasoner: str) -> None:
     # act:MoveFront and act:MoveBack are disjoint: an action cannot be both
     _edit(copy / "actions.ttl", add=[(ACT.hunter1_front, RDF.type, ACT.MoveBack)])

@@ -28,11 +28,16 @@ def run_validate(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, d
     return status, json.loads(captured.out)
 
 
-def case_runs() -> list[tuple[Path, str]]:
+def case_runs() -> list:
+    """(case, reasoner) for every reasoner the case names; the HermiT runs are slow (JVMs)."""
     runs = []
     for case in CASES:
         expected = json.loads((case / "expected.json").read_text(encoding="utf-8"))
-        runs += [(case, reasoner) for reasoner in expected.get("reasoners", ["hermit"])]
+        marks = {"hermit": pytest.mark.slow}
+        runs += [
+            pytest.param(case, reasoner, marks=marks.get(reasoner, ()))
+            for reasoner in expected.get("reasoners", ["hermit"])
+        ]
     return runs
 
 
@@ -68,6 +73,8 @@ def test_broken_case(
         assert any(matches(f, wanted) for f in findings), (wanted, findings)
 
 
+@pytest.mark.slow  # HermiT and the OWL API profile check: JVM runs
+@pytest.mark.usefixtures("shared_kb_loader")  # the experiments' mapping check loads the shipped ontologies
 def test_shipped_project_passes_clean(
     capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -101,6 +108,7 @@ def test_shipped_ontologies_pass_with_owlrl(capsys: pytest.CaptureFixture[str]) 
     assert report["counts"]["error"] == 0
 
 
+@pytest.mark.slow  # HermiT and the OWL API profile check: JVM runs
 def test_ontologies_saved_as_rdfxml_are_checked_and_located(
     capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:

@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 
 from kcf.validate import java
+from tests import subprocess_environment
 
 pytestmark = pytest.mark.skipif(
     not all(java.shutil.which(tool) for tool in ("java", "javac")), reason="needs a JDK"
@@ -45,11 +46,13 @@ def run_tool(tool: java.JavaTool) -> str:
     return subprocess.run(tool.command([]), capture_output=True, text=True, check=True).stdout.strip()
 
 
+@pytest.mark.slow  # javac
 def test_concurrent_first_use_compiles_one_complete_build(tmp_path: Path) -> None:
     source, cache, go = write_source(tmp_path / "src", "v1"), tmp_path / "cache", tmp_path / "go"
     processes = [
         subprocess.Popen(
             [sys.executable, "-c", COMPILE_WHEN_TOLD, str(source), str(cache), str(go)],
+            env=subprocess_environment(),
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
@@ -68,6 +71,7 @@ def test_concurrent_first_use_compiles_one_complete_build(tmp_path: Path) -> Non
     assert run_tool(java.compile_tool(source, (), cache)) == "hello v1"
 
 
+@pytest.mark.slow  # javac
 def test_a_build_of_another_version_survives_while_in_use(tmp_path: Path) -> None:
     cache = tmp_path / "cache"
     old = java.compile_tool(write_source(tmp_path / "old", "old"), (), cache)
@@ -81,6 +85,7 @@ def test_a_build_of_another_version_survives_while_in_use(tmp_path: Path) -> Non
     assert sorted(os.listdir(cache)) == [Path(new.classpath[0]).name]
 
 
+@pytest.mark.slow  # javac
 def test_a_compile_error_names_the_source_and_leaves_no_scratch(tmp_path: Path) -> None:
     source = tmp_path / "Hello.java"
     source.write_text("public class Hello { oops }\n", encoding="utf-8")
@@ -101,7 +106,7 @@ def test_an_unwritable_cache_is_a_clear_error(tmp_path: Path) -> None:
 
 def test_the_cache_follows_xdg_cache_home(tmp_path: Path) -> None:
     code = "from kcf.validate.java import DEFAULT_CACHE; print(DEFAULT_CACHE)"
-    environment = {**os.environ, "XDG_CACHE_HOME": str(tmp_path)}
+    environment = subprocess_environment(XDG_CACHE_HOME=str(tmp_path))
     out = subprocess.run(
         [sys.executable, "-c", code], env=environment, capture_output=True, text=True, check=True
     )
