@@ -13,6 +13,7 @@ True
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -102,7 +103,7 @@ def load_query(name_or_path: str | Path, query_dir: Path | None = None) -> Loade
     prefixes = prefix_block(query_dir)
     offset = prefixes.count("\n") + (0 if prefixes.endswith("\n") else 1)
     try:
-        prepared = prepareQuery(prefixes + ("\n" if not prefixes.endswith("\n") else "") + text)
+        prepared = _prepare(prefixes + ("\n" if not prefixes.endswith("\n") else "") + text)
     except ParseBaseException as err:
         line = max(1, err.lineno - offset)
         raise QueryError(
@@ -112,6 +113,13 @@ def load_query(name_or_path: str | Path, query_dir: Path | None = None) -> Loade
         raise QueryError(f"invalid SPARQL: {err}", file=str(path), line=_guess_line(text, str(err))) from err
     variables = tuple(f"?{variable}" for variable in getattr(prepared.algebra, "PV", []) or [])
     return LoadedQuery(path=path, text=text, prepared=prepared, variables=variables)
+
+
+@functools.lru_cache(maxsize=256)
+def _prepare(text: str) -> Query:
+    """rdflib's parse of a full query text, cached by the text: parsing (pyparsing) costs about as much as
+    running a mapping query, and every load and resolve reads the same files (as kcf.validate does)."""
+    return prepareQuery(text)
 
 
 def _guess_line(text: str, message: str) -> int | None:
