@@ -2,11 +2,13 @@
 
 - ``kb``, ``none_kb``, ``hermit_kb``: the shipped ontologies closed under ``owlrl`` (the default), under no
   reasoner, and under HermiT (starts a JVM). Read only and shared by every test: a test that edits the
-  ontologies edits a copy and loads it itself.
+  ontologies edits a copy and loads it itself. ``kb`` has every mapping resolved when it is made, by the
+  unbound all-pairs queries (``resolve_all``, a few seconds once instead of about a second per pair).
 - ``shared_kb_loader``: makes every ``load_knowledge_base`` that the commands and the experiment stage look
   up hand out those session knowledge bases for the shipped folder (any other folder is loaded for real),
   so a test that runs ``main(["query", ...])`` does not reason over the ontologies again. Autouse for the
-  command-line tests (``tests/commands/conftest.py``); ask for it by name elsewhere.
+  command-line tests (``tests/commands/conftest.py``); ask for it by name elsewhere. The doctests of
+  ``kcf/`` get the same loader under the name ``load_knowledge_base``.
 - ``XDG_CACHE_HOME`` points into a folder of this session (set before anything imports kcf), so no test
   writes into the user's cache: the Java tools of ``kcf validate`` are compiled there once per session.
 """
@@ -16,6 +18,7 @@ from __future__ import annotations
 import importlib
 import os
 import shutil
+import sys
 import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -33,27 +36,27 @@ LOADER_LOOKUPS = (
     "kcf.experiment.bench",
 )
 
-_private_cache: Path | None = None
+PRIVATE_CACHE = pytest.StashKey[Path]()
 
 
 def pytest_configure(config: pytest.Config) -> None:
     """Point XDG_CACHE_HOME at a fresh folder before collection imports kcf (the Java tool cache reads it
-    at import); subprocesses started by the tests inherit it."""
-    global _private_cache
-    if _private_cache is None:
-        _private_cache = Path(tempfile.mkdtemp(prefix="kcf-tests-cache-"))
-        os.environ["XDG_CACHE_HOME"] = str(_private_cache)
+    at import; subprocesses started by the tests inherit it), and register the session knowledge."""
+    if PRIVATE_CACHE not in config.stash:
+        config.stash[PRIVATE_CACHE] = Path(tempfile.mkdtemp(prefix="kcf-tests-cache-"))
+        os.environ["XDG_CACHE_HOME"] = str(config.stash[PRIVATE_CACHE])
+        config.pluginmanager.register(SessionKnowledge(), "kcf-session-knowledge")
 
 
 def pytest_unconfigure(config: pytest.Config) -> None:
-    if _private_cache is not None:
-        shutil.rmtree(_private_cache, ignore_errors=True)
+    if PRIVATE_CACHE in config.stash:
+        shutil.rmtree(config.stash[PRIVATE_CACHE], ignore_errors=True)
 
 
 @pytest.fixture(scope="session")
-def user_cache() -> Path:
+def user_cache(pytestconfig: pytest.Config) -> Path:
     """The session's private XDG_CACHE_HOME."""
-    return Path(os.environ["XDG_CACHE_HOME"])
+    return pytestconfig.stash[PRIVATE_CACHE]
 
 
 class ShippedKnowledge:
@@ -67,7 +70,10 @@ class ShippedKnowledge:
 
     def get(self, reasoner: str = "owlrl") -> Any:
         if reasoner not in self._bases:
-            self._bases[reasoner] = self.load(None, reasoner)
+            base = self.load(None, reasoner)
+            if reasoner == "owlrl":  # the default: every test resolving a shipped pair finds it resolved
+                base.resolve_all()
+            self._bases[reasoner] = base
         return self._bases[reasoner]
 
     def loader(self, ontology_dir: Path | str | None = None, reasoner: str = "owlrl", **options: Any) -> Any:
@@ -81,14 +87,26 @@ class ShippedKnowledge:
         return self.load(ontology_dir, reasoner, **options)
 
 
-@pytest.fixture(scope="session")
-def shipped_knowledge() -> ShippedKnowledge:
-    return ShippedKnowledge()
+class SessionKnowledge:
+    """A plugin rather than conftest fixtures, so the doctests in ``kcf/`` (outside ``tests/``) see it too."""
+
+    @pytest.fixture(scope="session")
+    @classmethod
+    def shipped_knowledge(cls) -> ShippedKnowledge:
+        return ShippedKnowledge()
+
+    @pytest.fixture(autouse=True)
+    @classmethod
+    def _doctests_share_the_session_knowledge(cls, request: pytest.FixtureRequest) -> None:
+        """A doctest's ``load_knowledge_base()`` of the shipped folder is the session's (the same result)."""
+        if isinstance(request.node, pytest.DoctestItem):
+            namespace = request.getfixturevalue("doctest_namespace")
+            namespace["load_knowledge_base"] = request.getfixturevalue("shipped_knowledge").loader
 
 
 @pytest.fixture(scope="session")
 def kb(shipped_knowledge: ShippedKnowledge) -> Any:
-    """The shipped ontologies closed under the default reasoner (owlrl)."""
+    """The shipped ontologies closed under the default reasoner (owlrl), every mapping resolved."""
     return shipped_knowledge.get("owlrl")
 
 
@@ -105,13 +123,23 @@ def hermit_kb(shipped_knowledge: ShippedKnowledge) -> Any:
 
 
 @pytest.fixture
-def shared_kb_loader(
-    shipped_knowledge: ShippedKnowledge, monkeypatch: pytest.MonkeyPatch
-) -> Iterator[Callable[..., Any]]:
-    """``load_knowledge_base`` answers from the session for the shipped folder, where the code looks it up."""
-    for name in LOADER_LOOKUPS:
-        monkeypatch.setattr(importlib.import_module(name), "load_knowledge_base", shipped_knowledge.loader)
-    yield shipped_knowledge.loader
+def shared_kb_loader(shipped_knowledge: ShippedKnowledge) -> Iterator[Callable[..., Any]]:
+    """``load_knowledge_base`` answers from the session for the shipped folder, where the code looks it up.
+
+    A module of LOADER_LOOKUPS not imported yet is not imported here (kcf.experiment.simulate brings numba):
+    if the test imports it, it binds the stand-in, which is put back to the real loader afterwards."""
+    loader = shipped_knowledge.loader
+    with pytest.MonkeyPatch.context() as patch:
+        for name in LOADER_LOOKUPS[:2]:  # where the others import it from
+            patch.setattr(importlib.import_module(name), "load_knowledge_base", loader)
+        for name in LOADER_LOOKUPS[2:]:
+            if name in sys.modules:
+                patch.setattr(sys.modules[name], "load_knowledge_base", loader)
+        yield loader
+    for name in LOADER_LOOKUPS[2:]:
+        module = sys.modules.get(name)
+        if module is not None and getattr(module, "load_knowledge_base", None) == loader:
+            module.load_knowledge_base = shipped_knowledge.load
 
 
 @pytest.fixture(scope="session")

@@ -36,16 +36,14 @@ def fresh(kb: KnowledgeBase) -> KnowledgeBase:
 
 @pytest.fixture(scope="module")
 def owlrl_kb(kb: KnowledgeBase) -> KnowledgeBase:
-    """The session's owlrl closure, every mapping resolved by the unbound all-pairs queries (one query
-    each: keeps this module fast)."""
-    resolved = fresh(kb)
-    resolved.resolve_all()
-    return resolved
+    """The session's owlrl closure: every mapping was resolved when it was made, by the unbound all-pairs
+    queries (one query each: keeps this module fast)."""
+    return kb
 
 
 @pytest.fixture(scope="module")
 def hermit_kb(hermit_kb: KnowledgeBase) -> KnowledgeBase:
-    """The session's HermiT closure, every mapping resolved as for owlrl_kb."""
+    """The session's HermiT closure, every mapping resolved by the all-pairs queries as in owlrl_kb."""
     resolved = fresh(hermit_kb)
     resolved.resolve_all()
     return resolved

@@ -109,12 +109,6 @@ def edited(tmp_path_factory: pytest.TempPathFactory, saved: tuple[Path, list[Pat
 
 
 @pytest.fixture(scope="module")
-def original_kb(kb: KnowledgeBase) -> KnowledgeBase:
-    kb.resolve_all()  # one query for all pairs; the session's knowledge base keeps the mappings
-    return kb
-
-
-@pytest.fixture(scope="module")
 def saved_kb(saved: tuple[Path, list[Path]]) -> KnowledgeBase:
     kb = load_knowledge_base(saved[0])
     kb.resolve_all()
@@ -166,14 +160,14 @@ def test_the_rdfxml_copy_loads_through_its_rewritten_catalog(saved: tuple[Path, 
 
 
 def test_kcf_reads_the_saved_folder_into_the_same_knowledge(
-    original_kb: KnowledgeBase, saved_kb: KnowledgeBase
+    kb: KnowledgeBase, saved_kb: KnowledgeBase
 ) -> None:
-    assert saved_kb.agent_types == original_kb.agent_types
-    assert saved_kb.tasks == original_kb.tasks
-    keys = list(original_kb.resolve_all())
+    assert saved_kb.agent_types == kb.agent_types
+    assert saved_kb.tasks == kb.tasks
+    keys = list(kb.resolve_all())
     assert len(keys) == 4 * 4 * 2 * 2
     for key in keys:
-        assert mapping_as_dict(saved_kb.resolve(*key)) == mapping_as_dict(original_kb.resolve(*key)), key
+        assert mapping_as_dict(saved_kb.resolve(*key)) == mapping_as_dict(kb.resolve(*key)), key
 
 
 @pytest.mark.parametrize("case_file", GOLDEN, ids=[path.stem for path in GOLDEN])
