@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from kcf.cli import build_parser, main
 from kcf.errors import ExitStatus
 
@@ -52,6 +54,7 @@ def test_interrupt_is_status_130(monkeypatch, capsys):
     assert "interrupted" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # a Python subprocess
 def test_python_dash_m_kcf_is_the_command():
     command = [sys.executable, "-m", "kcf", "--version"]
     done = subprocess.run(command, capture_output=True, text=True, check=False)

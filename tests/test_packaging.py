@@ -53,6 +53,7 @@ def test_git_holds_the_shipped_files_once_at_the_project_root():
         assert paths.shipped_folder(name) == (PACKAGE.parent / name).resolve()
 
 
+@pytest.mark.slow  # a Python subprocess
 def test_kcf_copied_away_from_the_project_root_finds_its_data(tmp_path):
     """What a wheel installs, without a build: the package with its links replaced by the folders, imported
     from elsewhere, resolves a mapping (shipped ontologies and queries; no reasoning, which is not the point

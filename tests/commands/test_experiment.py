@@ -23,6 +23,7 @@ def test_dry_run_prints_the_mapping_tables(capsys) -> None:
     assert "hunter3_long_front  <- hunter2_upper_right, hunter2_upper_left" in text
 
 
+@pytest.mark.slow  # three runs, one with its report and figures
 def test_cli_run_and_refusal(tmp_path: Path, capsys) -> None:
     args = [
         "run",
@@ -53,6 +54,7 @@ def test_cli_run_and_refusal(tmp_path: Path, capsys) -> None:
     assert main([*args, "--resume"]) == 0
 
 
+@pytest.mark.slow  # three runs
 def test_ctrl_c_keeps_the_written_seeds_and_prints_the_command_that_continues(
     tmp_path: Path, capsys, monkeypatch
 ) -> None:
@@ -97,6 +99,7 @@ def test_a_ray_address_without_the_ray_backend_is_refused(capsys) -> None:
     assert "--backend ray" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # the report's figures
 def test_cli_report_defaults_to_the_common_parent(finished_runs: Path, tmp_path: Path, capsys) -> None:
     runs = Path(shutil.copytree(finished_runs, tmp_path / "runs"))  # the report is written beside them
     assert main(["report", str(runs / "self_transfer"), str(runs / "different_state_space")]) == 0

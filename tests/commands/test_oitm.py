@@ -102,6 +102,7 @@ def test_resolve_unknown_task(capsys: pytest.CaptureFixture[str]) -> None:
     assert status == 2 and "unknown task '9v9'" in err and "2v1, 3v1" in err
 
 
+@pytest.mark.slow  # reasons over an edited copy of the ontologies
 def test_resolve_on_an_edited_copy(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     directory = tmp_path / "ontologies"
     shutil.copytree(ONTOLOGY_DIR, directory)

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import os
 import shutil
@@ -209,6 +211,7 @@ def test_an_unreadable_file_is_exit_2_naming_it(
     assert "states.ttl: cannot read the file: Permission denied" in err and "Traceback" not in err
 
 
+@pytest.mark.slow  # a validation of an edited copy
 def test_a_catalog_saved_as_latin1_is_read(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """An editor may save the catalog as ISO-8859-1 (declared in its XML header): still a valid catalog."""
     target = tmp_path / "ontologies"
@@ -221,39 +224,53 @@ def test_a_catalog_saved_as_latin1_is_read(tmp_path: Path, capsys: pytest.Captur
     assert json.loads(capsys.readouterr().out)["findings"] == []
 
 
-@pytest.mark.parametrize(
-    ("document", "message"),
-    [
-        ("target: {task: 2v1, hunters: [hunter1]}\ntransfer: 5\n", "source must be a mapping"),
-        (
-            "source: {task: 2v1, hunters: [hunter1]}\ntarget: {task: 2v1, hunters: [hunter2]}\ntransfer: 5\n",
-            "transfer must be a list",
-        ),
-        (
-            "source: {task: 2v1, hunters: [hunter1]}\ntarget: {task: 2v1, hunters: [hunter2]}\n"
-            "transfer:\n  - hunter2 <- hunter1\n",
-            "transfer entry 0 must be a mapping",
-        ),
-        (
-            "source: missing.yaml\ntarget: {task: 2v1, hunters: [hunter2]}\n"
-            "transfer: [{target: 0, source: 0}]\n",
-            "No such file",
-        ),
-    ],
-)
+MALFORMED = [  # an experiment file kcf validate must report, not crash on, and what the finding says
+    ("target: {task: 2v1, hunters: [hunter1]}\ntransfer: 5\n", "source must be a mapping"),
+    (
+        "source: {task: 2v1, hunters: [hunter1]}\ntarget: {task: 2v1, hunters: [hunter2]}\ntransfer: 5\n",
+        "transfer must be a list",
+    ),
+    (
+        "source: {task: 2v1, hunters: [hunter1]}\ntarget: {task: 2v1, hunters: [hunter2]}\n"
+        "transfer:\n  - hunter2 <- hunter1\n",
+        "transfer entry 0 must be a mapping",
+    ),
+    (
+        "source: missing.yaml\ntarget: {task: 2v1, hunters: [hunter2]}\n"
+        "transfer: [{target: 0, source: 0}]\n",
+        "No such file",
+    ),
+]
+
+
+@pytest.fixture(scope="module")
+def malformed_project(tmp_path_factory: pytest.TempPathFactory) -> tuple[int, dict, str]:
+    """A project with the shipped ontologies and each MALFORMED experiment as experiments/brokenN.yaml,
+    validated once: the exit status, the JSON report and what went to stderr."""
+    project = tmp_path_factory.mktemp("malformed")
+    shutil.copytree(ONTOLOGY_DIR, project / "ontologies")
+    (project / "experiments").mkdir()
+    for number, (document, _) in enumerate(MALFORMED):
+        (project / "experiments" / f"broken{number}.yaml").write_text(document, encoding="utf-8")
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        status = main(["validate", str(project), *FAST, "--format", "json"])
+    return status, json.loads(out.getvalue()), err.getvalue()
+
+
+@pytest.mark.slow  # a validation of an edited copy
+@pytest.mark.parametrize(("number", "message"), [(n, message) for n, (_, message) in enumerate(MALFORMED)])
 def test_a_malformed_experiment_is_a_finding_not_a_crash(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str], document: str, message: str
+    malformed_project: tuple[int, dict, str], number: int, message: str
 ) -> None:
-    shutil.copytree(ONTOLOGY_DIR, tmp_path / "ontologies")
-    (tmp_path / "experiments").mkdir()
-    (tmp_path / "experiments" / "broken.yaml").write_text(document, encoding="utf-8")
-    assert main(["validate", str(tmp_path), *FAST, "--format", "json"]) == 1
-    captured = capsys.readouterr()
-    (finding,) = json.loads(captured.out)["findings"]
-    assert finding["check"] == "KCF-MAPPING-GAP" and finding["file"].endswith("experiments/broken.yaml")
-    assert message in finding["message"] and "Traceback" not in captured.err
+    status, report, err = malformed_project
+    assert status == 1 and len(report["findings"]) == len(MALFORMED)  # one per file, nothing else
+    (finding,) = [f for f in report["findings"] if f["file"].endswith(f"experiments/broken{number}.yaml")]
+    assert finding["check"] == "KCF-MAPPING-GAP"
+    assert message in finding["message"] and "Traceback" not in err
 
 
+@pytest.mark.slow  # a validation of an edited copy
 def test_report_file_gets_the_permissions_of_a_new_file(
     action_without_class: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -275,6 +292,7 @@ def project_with_checks(tmp_path: Path, checks: dict[str, str]) -> Path:
     return tmp_path
 
 
+@pytest.mark.slow  # a validation of an edited copy
 def test_an_ask_check_is_a_finding_when_true(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     project = project_with_checks(
         tmp_path,
@@ -290,6 +308,7 @@ def test_an_ask_check_is_a_finding_when_true(tmp_path: Path, capsys: pytest.Capt
     ]
 
 
+@pytest.mark.slow  # a validation of an edited copy
 def test_a_check_that_cannot_run_is_a_finding_and_the_others_still_run(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -317,6 +336,7 @@ def test_a_check_that_cannot_run_is_a_finding_and_the_others_still_run(
     assert "KCF-SHACL" in report["checks_run"]
 
 
+@pytest.mark.slow  # a validation of an edited copy
 def test_text_format_keeps_brackets_in_messages(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """A user check's message ends with "[file.rq]"; rich must not take it for markup and drop it."""
     project = project_with_checks(tmp_path, {"tasks.rq": "SELECT ?element WHERE { ?element a kcf:Task }\n"})
@@ -324,6 +344,7 @@ def test_text_format_keeps_brackets_in_messages(tmp_path: Path, capsys: pytest.C
     assert capsys.readouterr().out.count("tasks [tasks.rq]") == 2  # st:task2v1 and st:task3v1
 
 
+@pytest.mark.slow  # a validation of an edited copy
 def test_experiments_alone_still_get_their_mapping_check(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -338,6 +359,7 @@ def test_experiments_alone_still_get_their_mapping_check(
     assert report["skipped"]["KCF-DL-PROFILE"] == "no ontology file given"
 
 
+@pytest.mark.slow  # a validation of an edited copy
 def test_junit_has_one_failure_per_testcase(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """JUnit readers (Jenkins, GitLab, GitHub reporters) show one failure per testcase: two findings of one
     check are two testcases; a warning below --fail-on stays in the passing check's system-out."""
@@ -368,6 +390,7 @@ def test_junit_has_one_failure_per_testcase(tmp_path: Path, capsys: pytest.Captu
     assert quiet.startswith("warning: ") and "ontologies/actions.ttl:197 act:hunter3_stop" in quiet
 
 
+@pytest.mark.slow  # a validation of an edited copy
 def test_rdfxml_in_latin1_is_read_in_its_declared_encoding(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -40,6 +40,7 @@ def test_self_transfer_from_a_trained_source_shortens_the_early_episodes(tmp_pat
     assert untrained["pooled"]["RJS"] > 0.8
 
 
+@pytest.mark.slow  # four tiny runs
 def test_resume_after_an_interruption_gives_the_uninterrupted_results(tmp_path: Path, kb) -> None:
     path = EXPERIMENT_DIR / "self_transfer.yaml"
     (whole,) = run_experiments(

@@ -31,7 +31,17 @@ def test_every_yaml_file_is_an_experiment_or_the_source_of_one() -> None:
     }
 
 
-@pytest.mark.parametrize("path", [p for p in EXPERIMENT_FILES if is_experiment(p)], ids=lambda p: p.stem)
+def smoke_params() -> list:
+    """The experiment files; the 3v1 targets (a 3v1 Q-table is filled by eq. 8 for every state) are slow."""
+    slow = {"heterogeneous", "different_state_space"}
+    return [
+        pytest.param(path, id=path.stem, marks=[pytest.mark.slow] if path.stem in slow else [])
+        for path in EXPERIMENT_FILES
+        if is_experiment(path)
+    ]
+
+
+@pytest.mark.parametrize("path", smoke_params())
 def test_smoke_run_of_every_experiment_file(path: Path, tmp_path: Path, kb) -> None:
     plan = plan_of(kb, path)
     (run_dir,) = run_experiments([plan], [tmp_path / plan.name], jobs=1)

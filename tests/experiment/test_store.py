@@ -16,6 +16,7 @@ from kcf.paths import EXPERIMENT_DIR
 from tests.experiment.runs import curves, mode, plan_of
 
 
+@pytest.mark.slow  # three tiny runs
 def test_the_source_is_learned_once_and_shared_between_conditions(tmp_path: Path, kb) -> None:
     plans = [plan_of(kb, EXPERIMENT_DIR / f"{name}.yaml") for name in ("self_transfer", "heterogeneous")]
     run_experiments(plans, [tmp_path / p.name for p in plans], jobs=1)

@@ -28,6 +28,7 @@ def test_implied_levels_follow_from_the_papers_values() -> None:
     }
 
 
+@pytest.mark.slow  # the report's figures
 def test_report_has_table_ii_with_the_papers_values_beside_ours(finished_runs: Path, tmp_path: Path) -> None:
     both = [finished_runs / "different_state_space", finished_runs / "self_transfer"]
     written = write_report(load_runs(both), tmp_path)
@@ -52,6 +53,7 @@ def test_report_has_table_ii_with_the_papers_values_beside_ours(finished_runs: P
     assert "| 371 |" in text  # the paper's implied first-100 level without transfer (self-transfer)
 
 
+@pytest.mark.slow  # the report's figures
 def test_report_writes_readable_figures_and_html(finished_runs: Path, tmp_path: Path) -> None:
     write_report(load_runs([finished_runs]), tmp_path)
     for name in ("self_transfer", "different_state_space", "overview"):
@@ -82,6 +84,7 @@ def test_band_is_a_geometric_mean_with_a_log_scale_interval() -> None:
     assert (centre / low) == pytest.approx(high / centre)  # symmetric on the log axis
 
 
+@pytest.mark.slow  # the report's figures
 def test_two_runs_of_one_condition_keep_their_own_rows_and_figures(
     finished_runs: Path, tmp_path: Path
 ) -> None:
@@ -105,6 +108,7 @@ def test_two_runs_of_one_condition_keep_their_own_rows_and_figures(
     ]
 
 
+@pytest.mark.slow  # the report's figures
 def test_a_run_named_twice_is_reported_once(finished_runs: Path, tmp_path: Path) -> None:
     write_report(load_runs([finished_runs / "self_transfer", finished_runs / "self_transfer"]), tmp_path)
     text = (tmp_path / "report.md").read_text()

@@ -118,6 +118,7 @@ def test_both_reasoners_give_the_same_mapping_for_every_pair(
         assert mapping_as_dict(mapping) == mapping_as_dict(dl_all[key]), key
 
 
+@pytest.mark.slow  # two pairs resolved by bound queries
 def test_resolving_one_pair_equals_resolving_all(kb: KnowledgeBase, owlrl_kb: KnowledgeBase) -> None:
     # nothing resolved yet: one bound query per pair, compared with the unbound all-pairs query (owlrl_kb)
     one = fresh(kb)
@@ -278,7 +279,8 @@ def add_knight(directory: Path) -> None:
     )
 
 
-@pytest.mark.parametrize("reasoner", ["owlrl", pytest.param("hermit", marks=pytest.mark.slow)])
+@pytest.mark.slow  # reasons over an edited copy of the ontologies
+@pytest.mark.parametrize("reasoner", ["owlrl", "hermit"])
 def test_adding_a_robot_type_is_an_ontology_edit(tmp_path: Path, reasoner: str) -> None:
     directory = _copy_ontologies(tmp_path)
     add_knight(directory)
@@ -303,6 +305,7 @@ def test_adding_a_robot_type_is_an_ontology_edit(tmp_path: Path, reasoner: str) 
     assert from_knight.warnings == ()
 
 
+@pytest.mark.slow  # reasons over an edited copy of the ontologies
 def test_no_common_class_is_a_warning_and_a_row_without_transfer(tmp_path: Path) -> None:
     directory = _copy_ontologies(tmp_path)
     teleport = ACT.Teleport  # a class the designer did not place under kcf:Action

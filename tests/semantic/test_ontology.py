@@ -101,6 +101,7 @@ def test_owlready2_loads_it_and_hermit_finds_it_consistent(merged: Graph) -> Non
     world.close()
 
 
+@pytest.mark.slow  # two closures of the shipped ontologies
 def test_owlrl_closure_places_the_diagonals_and_none_does_not(merged: Graph) -> None:
     assert (ACT.MoveFrontRight, RDFS.subClassOf, ACT.MoveRight) in close_graph(merged, "owlrl")
     assert (ACT.hunter2_upper_right, RDF.type, ACT.MoveFront) in close_graph(merged, "owlrl")
@@ -188,6 +189,7 @@ def test_action_without_class_names_it_and_its_file(copy: Path) -> None:
     assert "has no class" in str(error)
 
 
+@pytest.mark.slow  # reasons over an edited copy of the ontologies
 @pytest.mark.parametrize(
     ("edit", "element", "needle"),
     [
@@ -227,6 +229,7 @@ def test_actions_the_simulator_cannot_use(copy: Path, edit: dict, element: str, 
     assert error.file in (str(copy / "actions.ttl"), str(copy / "agents.ttl"))
 
 
+@pytest.mark.slow  # reasons over an edited copy of the ontologies
 def test_unknown_sight_metric(copy: Path) -> None:
     _edit(
         copy / "agents.ttl",
@@ -238,6 +241,7 @@ def test_unknown_sight_metric(copy: Path) -> None:
     assert "hexagonal" in str(error) and "chebyshev" in str(error)
 
 
+@pytest.mark.slow  # reasons over an edited copy of the ontologies
 def test_task_slots_must_match_its_counts(copy: Path) -> None:
     _edit(
         copy / "states.ttl",
@@ -277,6 +281,7 @@ def test_every_shipped_query_parses(name: str) -> None:
         assert load_query(name).variables
 
 
+@pytest.mark.slow  # reasons over an edited copy of the ontologies
 def test_two_values_for_a_functional_property(copy: Path) -> None:
     _edit(copy / "actions.ttl", add=[(ACT.hunter3_long_front, KCF.dy, Literal(3))])
     error = _error(copy)
@@ -284,6 +289,7 @@ def test_two_values_for_a_functional_property(copy: Path) -> None:
     assert error.file == str(copy / "actions.ttl")
 
 
+@pytest.mark.slow  # reasons over an edited copy of the ontologies
 def test_negative_sight_radius(copy: Path) -> None:
     _edit(
         copy / "agents.ttl",
@@ -294,6 +300,7 @@ def test_negative_sight_radius(copy: Path) -> None:
     assert error.element == "prey" and "kcf:sightRadius must be >= 0" in str(error)
 
 
+@pytest.mark.slow  # reasons over an edited copy of the ontologies
 def test_agent_type_that_is_neither_hunter_nor_prey(copy: Path) -> None:
     _edit(
         copy / "agents.ttl",
@@ -304,6 +311,7 @@ def test_agent_type_that_is_neither_hunter_nor_prey(copy: Path) -> None:
     assert error.element == "hunter1" and "kcf:HunterType or kcf:PreyType" in str(error)
 
 
+@pytest.mark.slow  # reasons over an edited copy of the ontologies
 def test_two_agent_types_may_share_an_action_individual(copy: Path) -> None:
     # a second hunter model reusing hunter 1's action individuals: both get them, with the same columns
     twin = AGT.hunter1b
@@ -335,18 +343,21 @@ def test_an_import_written_with_a_version_iri_resolves(copy: Path) -> None:
     assert "3v1" in load_knowledge_base(copy, "none").tasks
 
 
+@pytest.mark.slow  # reasons over an edited copy of the ontologies
 def test_agent_type_without_actions(copy: Path) -> None:
     _edit(copy / "agents.ttl", remove=[(AGT.hunter2, KCF.hasAction, None)])
     error = _error(copy)
     assert error.element == "hunter2" and "has no actions (kcf:hasAction)" in str(error)
 
 
+@pytest.mark.slow  # reasons over an edited copy of the ontologies
 def test_task_without_slots(copy: Path) -> None:
     _edit(copy / "states.ttl", remove=[(ST.task2v1, KCF.hasSlot, None)])
     error = _error(copy)
     assert error.element == "task2v1" and "has no slots (kcf:hasSlot)" in str(error)
 
 
+@pytest.mark.slow  # reasons over an edited copy of the ontologies
 def test_catalog_entries_with_escapes_and_file_uris(copy: Path) -> None:
     """Protégé writes a space in a file name as %20, and may write file: URIs."""
     (copy / "actions.ttl").rename(copy / "my actions.ttl")

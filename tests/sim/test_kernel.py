@@ -52,9 +52,13 @@ GAMES = {  # 5x5 grids keep the pure-Python side fast; one paper-size 7x7 run
     "capped": (GameConfig(grid_size=5, step_cap=40), 300),
     "flee_sometimes": (GameConfig(grid_size=5, prey_flee_probability=0.6), 300),
 }
+SLOW_GAMES = {"calibrated_7x7", "calibrated", "flee_sometimes"}  # more than a second of pure Python each
 
 
-@pytest.mark.parametrize("name", sorted(GAMES))
+@pytest.mark.parametrize(
+    "name",
+    [pytest.param(n, marks=pytest.mark.slow) if n in SLOW_GAMES else n for n in sorted(GAMES)],
+)
 def test_kernel_equals_reference_2v1(name):
     game, episodes = GAMES[name]
     hunters = [HunterSetup(agent("hunter1")), HunterSetup(agent("hunter3"))]
@@ -71,6 +75,7 @@ def source_2v1():
     return learn(task(2), hunters, agent("prey"), SMALL, LearningConfig(), 300, 1)
 
 
+@pytest.mark.slow  # the pure-Python reference, 300 episodes twice
 @pytest.mark.parametrize("aggregation", ["mean", "max"])
 def test_kernel_equals_reference_with_transfer(source_2v1, aggregation):
     h1, h2 = source_2v1.q_tables
@@ -89,7 +94,7 @@ def test_kernel_equals_reference_with_transfer(source_2v1, aggregation):
     assert_same(learn(*args), reference_learn(*args))
 
 
-@pytest.mark.parametrize("with_transfer", [False, True])
+@pytest.mark.parametrize("with_transfer", [False, pytest.param(True, marks=pytest.mark.slow)])
 def test_kernel_equals_reference_3v1_small_grid(with_transfer):
     game = GameConfig(grid_size=4, adjacency=8, prey_policy="random")
     source = None
@@ -246,6 +251,7 @@ def test_same_seed_same_result_alone_and_in_parallel():
     assert not np.array_equal(parallel[2][0], alone[0])
 
 
+@pytest.mark.slow  # the pure-Python reference
 def test_kernel_equals_reference_when_continuing_from_initial_tables(source_2v1):
     hunters = [
         HunterSetup(agent("hunter1"), initial_q=source_2v1.q_tables[0]),

@@ -29,15 +29,10 @@ def run_validate(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, d
 
 
 def case_runs() -> list:
-    """(case, reasoner) for every reasoner the case names; the HermiT runs are slow (JVMs)."""
     runs = []
     for case in CASES:
         expected = json.loads((case / "expected.json").read_text(encoding="utf-8"))
-        marks = {"hermit": pytest.mark.slow}
-        runs += [
-            pytest.param(case, reasoner, marks=marks.get(reasoner, ()))
-            for reasoner in expected.get("reasoners", ["hermit"])
-        ]
+        runs += [(case, reasoner) for reasoner in expected.get("reasoners", ["hermit"])]
     return runs
 
 
@@ -57,6 +52,7 @@ def matches(finding: dict, wanted: dict) -> bool:
     return all(text in explanation for text in wanted.get("explanation_mentions", []))
 
 
+@pytest.mark.slow  # a validation of a copy of the project each (HermiT and the OWL API in JVMs, mostly)
 @pytest.mark.parametrize(
     ("case", "reasoner"), case_runs(), ids=lambda v: v.name if isinstance(v, Path) else v
 )
@@ -102,6 +98,7 @@ def test_shipped_project_passes_clean(
     assert report["skipped"] == {}
 
 
+@pytest.mark.slow  # a validation of the shipped ontologies
 def test_shipped_ontologies_pass_with_owlrl(capsys: pytest.CaptureFixture[str]) -> None:
     status, report = run_validate(capsys, str(PROJECT_ROOT / "ontologies"), "--reasoner", "owlrl")
     assert status == 0

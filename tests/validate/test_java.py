@@ -104,6 +104,7 @@ def test_an_unwritable_cache_is_a_clear_error(tmp_path: Path) -> None:
     assert raised.value.hint == "set XDG_CACHE_HOME to a writable folder"
 
 
+@pytest.mark.slow  # a Python subprocess
 def test_the_cache_follows_xdg_cache_home(tmp_path: Path) -> None:
     code = "from kcf.validate.java import DEFAULT_CACHE; print(DEFAULT_CACHE)"
     environment = subprocess_environment(XDG_CACHE_HOME=str(tmp_path))

@@ -17,6 +17,7 @@ import difflib
 import json
 import re
 import shutil
+from itertools import product
 from pathlib import Path
 
 import pytest
@@ -164,7 +165,7 @@ def test_kcf_reads_the_saved_folder_into_the_same_knowledge(
 ) -> None:
     assert saved_kb.agent_types == kb.agent_types
     assert saved_kb.tasks == kb.tasks
-    keys = list(kb.resolve_all())
+    keys = list(product(kb.agent_types, kb.agent_types, kb.tasks, kb.tasks))
     assert len(keys) == 4 * 4 * 2 * 2
     for key in keys:
         assert mapping_as_dict(saved_kb.resolve(*key)) == mapping_as_dict(kb.resolve(*key)), key
