@@ -10,7 +10,7 @@ RDF/XML under the name with ``.owl``. The catalog goes along (rewritten to the `
 the output folder is a complete ontology folder that :func:`kcf.semantic.oitm.load_knowledge_base` and Protégé
 open. :func:`differences` compares a file with its saved copy, statement by statement.
 
-``tests/test_protege_roundtrip.py`` uses it to check that every shipped file comes back with the same triples
+``tests/validate/test_protege.py`` uses it to check that every shipped file comes back with the same triples
 (up to the order of the classes of an ``owl:disjointWith``, which the OWL API sorts) and the same mappings.
 """
 
