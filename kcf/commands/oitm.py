@@ -3,37 +3,37 @@
 - ``kcf agents [--json]``: the agent types read from the ontology, their sight and actions.
 - ``kcf resolve --source hunter1 --target hunter3 [--source-task 2v1 --target-task 3v1] [--json]``: the
   mapping table (target element -> source elements, the class where they met and its level) and its warnings.
-- ``kcf query FILE.rq --bind target=hunter3 [--json | --csv]``: any SPARQL query, run on the closed ontology.
+- ``kcf query FILE.rq --bind target=hunter3 [--json | --csv] [--allow-service]``: any SPARQL query, run on the
+  closed ontology; it reads no file and opens no connection (SERVICE only with ``--allow-service``).
 
-Each takes ``--ontologies DIR`` (default: the shipped ``ontologies/``) and ``--reasoner owlrl|hermit|none``.
+Each takes ``--ontologies DIR`` (default: the shipped ``ontologies/``), ``--reasoner owlrl|hermit|none`` and
+``--no-cache``. Without it the closed ontologies and what was read from them are cached in the user cache
+folder (``$XDG_CACHE_HOME/kcf`` on Linux; :mod:`kcf.semantic.cache`), keyed by the files' contents and the
+reasoner: a second run on unchanged files neither reasons nor runs the mapping queries.
 """
 
 from __future__ import annotations
 
 import argparse
-import csv
 import functools
 import json
 import os
 import re
-import shutil
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
-
-from rdflib import Graph, Literal
-from rdflib.term import Node
-from rich.console import Console
-from rich.table import Table
-from rich.text import Text
+from typing import TYPE_CHECKING, Any
 
 from kcf.errors import ExitStatus
-from kcf.semantic.bindings import parse_bindings, plan_bindings, show_term
-from kcf.semantic.oitm import KnowledgeBase, load_knowledge_base, mapping_as_dict
-from kcf.semantic.readers import local_name
-from kcf.semantic.sparql import LoadedQuery, load_query, prefix_map, run_query
 from kcf.vocabulary import CLOSURE_REASONERS, DEFAULT_REASONER
+
+if TYPE_CHECKING:  # the handlers import rdflib, rich and the semantic stage when they run
+    from rdflib import Graph
+    from rdflib.term import Node
+    from rich.console import Console
+
+    from kcf.semantic.oitm import KnowledgeBase
+    from kcf.semantic.sparql import LoadedQuery
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -68,10 +68,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="NAME=VALUE",
         help='bind a variable: VALUE is a CURIE (agt:hunter3), an <IRI>, an agent/task name, or a "literal"',
     )
+    add_allow_service(query, "the query")
     output = query.add_mutually_exclusive_group()
     output.add_argument("--json", action="store_true", help="print the solutions as JSON")
     output.add_argument("--csv", action="store_true", help="print the solutions as CSV")
     query.set_defaults(handler=survives_closed_pipe(query_command))
+
+
+def add_allow_service(parser: argparse.ArgumentParser, queries: str) -> None:
+    """``--allow-service`` (``kcf query``, ``kcf validate``): without it a SERVICE is refused."""
+    parser.add_argument(
+        "--allow-service",
+        action="store_true",
+        help=f"let a SERVICE <http(s)://...> in {queries} ask that endpoint (else kcf opens no connection)",
+    )
 
 
 def survives_closed_pipe(handler: Callable[[argparse.Namespace], ExitStatus]) -> Callable[..., ExitStatus]:
@@ -103,17 +113,41 @@ def _common(parser: argparse.ArgumentParser) -> None:
         default=DEFAULT_REASONER,
         help=f"reasoner (default {DEFAULT_REASONER})",
     )
+    parser.add_argument(
+        "--no-cache",
+        action="store_true",
+        help="load and reason afresh, without reading or writing the cache of the closed ontologies",
+    )
+
+
+def _load(args: argparse.Namespace) -> KnowledgeBase:
+    """The knowledge base of ``--ontologies`` under ``--reasoner``, through the user cache unless
+    ``--no-cache``."""
+    from kcf.semantic.oitm import load_knowledge_base
+
+    cache_dir = None
+    if not args.no_cache:
+        from platformdirs import user_cache_path
+
+        cache_dir = user_cache_path("kcf")
+    return load_knowledge_base(args.ontologies, args.reasoner, cache_dir=cache_dir)
 
 
 def _console() -> Console:
     """A console on stdout as wide as the terminal (160 columns when piped), without syntax colouring."""
+    import shutil
+
+    from rich.console import Console
+
     width = shutil.get_terminal_size((160, 40)).columns if sys.stdout.isatty() else 160
     return Console(file=sys.stdout, width=max(width, 100), highlight=False)
 
 
 def agents_command(args: argparse.Namespace) -> ExitStatus:
     """Print the agent types: role, sight, and each action's index, displacement and classes."""
-    kb = load_knowledge_base(args.ontologies, args.reasoner)
+    from kcf.semantic.hierarchy import local_name
+
+    kb = _load(args)
     if args.json:
         listing = [
             {
@@ -139,6 +173,8 @@ def agents_command(args: argparse.Namespace) -> ExitStatus:
         ]
         print(json.dumps(listing, indent=2))
         return ExitStatus.OK
+    from rich.table import Table
+
     console = _console()
     for agent in kb.agent_types.values():
         table = Table(
@@ -155,11 +191,15 @@ def agents_command(args: argparse.Namespace) -> ExitStatus:
 
 def resolve_command(args: argparse.Namespace) -> ExitStatus:
     """Print the χ_A and χ_S mapping tables, with meeting classes, levels and warnings."""
-    kb = load_knowledge_base(args.ontologies, args.reasoner)
+    from kcf.semantic.oitm import mapping_as_dict
+
+    kb = _load(args)
     mapping = kb.resolve(args.source, args.target, args.source_task, args.target_task)
     if args.json:
         print(json.dumps(mapping_as_dict(mapping) | {"reasoner": kb.reasoner}, indent=2))
         return ExitStatus.OK
+    from rich.table import Table
+
     console = _console()
     for title, matches in (
         (
@@ -184,7 +224,7 @@ def resolve_command(args: argparse.Namespace) -> ExitStatus:
             )
         console.print(table)
     console.print(f"state combos (target slot filling each source slot): {mapping.state_combos.tolist()}")
-    console.print(f"reasoner: {kb.reasoner}; ontologies: {kb.ontologies.directory}", markup=False)
+    console.print(f"reasoner: {kb.reasoner}; ontologies: {kb.directory}", markup=False)
     for warning in mapping.warnings:
         console.print(f"warning: {warning}", markup=False)
     return ExitStatus.OK
@@ -197,14 +237,20 @@ def query_command(args: argparse.Namespace) -> ExitStatus:
     ``false``; a CONSTRUCT or DESCRIBE query the graph it builds (Turtle, ``--json``: JSON-LD, ``--csv``: one
     subject,predicate,object row per triple).
 
+    The query reads the closed graph and nothing else (:mod:`kcf.semantic.sandbox`): an update, a ``FROM``
+    naming no loaded graph and (without ``--allow-service``) a ``SERVICE`` are refused before it runs.
+
     Raises:
-        QueryError: a bad ``--bind`` (no ``=``, unknown variable, a variable bound twice) or a failing
-            query.
+        QueryError: a bad ``--bind`` (no ``=``, unknown variable, a variable bound twice), a query file that
+            is not UTF-8, a refused or a failing query.
     """
+    from kcf.semantic.bindings import parse_bindings, plan_bindings
+    from kcf.semantic.sparql import load_query, run_query
+
     query = load_query(args.file)
-    kb = load_knowledge_base(args.ontologies, args.reasoner)
+    kb = _load(args)
     plan = plan_bindings(query, parse_bindings(args.bind, query, kb))
-    result = run_query(kb.graph, query, plan.initial)
+    result = run_query(kb.graph, query, plan.initial, allow_service=args.allow_service)
     if result.type == "ASK":
         _print_ask(bool(result.askAnswer), args)
     elif result.type in ("CONSTRUCT", "DESCRIBE"):
@@ -236,17 +282,24 @@ def _print_solutions(
     query: LoadedQuery, solutions: list[dict[str, Node | None]], args: argparse.Namespace
 ) -> None:
     """A SELECT query's solutions as a table, JSON or CSV."""
+    from kcf.semantic.bindings import show_term
+
     columns = [name.lstrip("?") for name in query.variables] or sorted(
         {key for row in solutions for key in row}
     )
     if args.json:
         print(json.dumps([{key: _plain(row.get(key)) for key in columns} for row in solutions], indent=2))
     elif args.csv:
+        import csv
+
         writer = csv.writer(sys.stdout, lineterminator="\n")
         writer.writerow(columns)
         for row in solutions:
             writer.writerow(["" if row.get(key) is None else show_term(row.get(key)) for key in columns])
     else:
+        from rich.table import Table
+        from rich.text import Text
+
         console = _console()
         console.print(f"{query.path.name}: {len(solutions)} solution(s)", markup=False)
         table = Table()
@@ -269,7 +322,12 @@ def _print_ask(answer: bool, args: argparse.Namespace) -> None:
 
 def _print_graph(graph: Graph, args: argparse.Namespace) -> None:
     """A CONSTRUCT/DESCRIBE query's graph: Turtle with the shared prefixes, JSON-LD, or CSV triples."""
+    from kcf.semantic.bindings import show_term
+    from kcf.semantic.sparql import prefix_map
+
     if args.csv:
+        import csv
+
         writer = csv.writer(sys.stdout, lineterminator="\n")
         writer.writerow(["subject", "predicate", "object"])
         for triple in sorted(graph):
@@ -282,6 +340,8 @@ def _print_graph(graph: Graph, args: argparse.Namespace) -> None:
 
 def _plain(term: Node | None) -> Any:
     """A term for JSON: IRIs as strings, literals as their Python value when JSON can hold it."""
+    from rdflib import Literal
+
     if term is None:
         return None
     if isinstance(term, Literal):

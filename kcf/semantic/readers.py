@@ -8,6 +8,7 @@ unknown sight metric or slot kind, a task whose slots do not match its hunter an
 
 >>> from kcf.semantic.ontology import load_ontologies
 >>> from kcf.semantic.reasoning import close_graph, read_hierarchy
+>>> from kcf.vocabulary import ACTION_TOP
 >>> ontologies = load_ontologies()
 >>> graph = close_graph(ontologies.merged, "owlrl")
 >>> agents = read_agent_types(ontologies, graph, read_hierarchy(graph, ACTION_TOP))
@@ -23,19 +24,10 @@ from rdflib import Graph, Literal, URIRef
 
 from kcf.errors import OntologyError
 from kcf.model import ActionSpec, AgentType, StateSlot, TaskSpec
+from kcf.semantic.hierarchy import ClassHierarchy, local_name
 from kcf.semantic.ontology import OntologySet
-from kcf.semantic.reasoning import ClassHierarchy
 from kcf.semantic.sparql import rows
 from kcf.vocabulary import SIGHT_METRICS, SLOT_KINDS
-
-
-def local_name(iri: str) -> str:
-    """The part of an IRI after its last ``#`` or ``/``.
-
-    >>> local_name("https://w3id.org/kcf/actions#hunter3_long_right")
-    'hunter3_long_right'
-    """
-    return iri.rsplit("#", 1)[-1] if "#" in iri else iri.rstrip("/").rsplit("/", 1)[-1]
 
 
 def _where(ontologies: OntologySet, iri: str) -> str | None:
