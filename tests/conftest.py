@@ -26,8 +26,8 @@ from typing import Any
 
 import pytest
 
-#: The modules that look ``load_knowledge_base`` up when they run (imported at their top or, for
-#: ``kcf.semantic.oitm``, inside the functions of plan, mapping check and ``kcf simulate``).
+#: Where code looks ``load_knowledge_base`` up: its module (the commands, the plan, the mapping check and
+#: ``kcf simulate`` import it from there when they run), the package, and modules that import it at their top.
 LOADER_LOOKUPS = (
     "kcf.semantic.oitm",
     "kcf.semantic",
@@ -133,7 +133,7 @@ def shared_kb_loader(shipped_knowledge: ShippedKnowledge) -> Iterator[Callable[.
         for name in LOADER_LOOKUPS[:2]:  # where the others import it from
             patch.setattr(importlib.import_module(name), "load_knowledge_base", loader)
         for name in LOADER_LOOKUPS[2:]:
-            if name in sys.modules:
+            if hasattr(sys.modules.get(name), "load_knowledge_base"):
                 patch.setattr(sys.modules[name], "load_knowledge_base", loader)
         yield loader
     for name in LOADER_LOOKUPS[2:]:

@@ -20,7 +20,7 @@ from kcf.cli import main
 HEAVY = ("rdflib", "owlrl", "owlready2", "pyshacl", "pyoxigraph", "numba", "numpy", "pydantic", "yaml",
          "matplotlib", "rich")
 STAGES = ("config", "semantic", "sim", "experiment", "results", "validate")
-PACKAGE = Path(__file__).resolve().parent.parent / "kcf"
+PACKAGE = Path(__file__).resolve().parents[2] / "kcf"
 
 
 def loaded_after(code: str) -> list[str]:

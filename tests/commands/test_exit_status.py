@@ -12,7 +12,7 @@ import pytest
 from kcf.cli import build_parser, main
 from kcf.errors import ExitStatus
 
-PACKAGE = Path(__file__).resolve().parent.parent / "kcf"
+PACKAGE = Path(__file__).resolve().parents[2] / "kcf"
 COMMANDS = {"agents", "resolve", "query", "simulate", "bench", "run", "report", "reproduce", "validate",
             "roundtrip"}
 

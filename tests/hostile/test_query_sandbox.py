@@ -343,6 +343,7 @@ def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
     return status, captured.out, captured.err
 
 
+@pytest.mark.slow  # kcf query loads and closes the ontologies (and fills the disk cache)
 def test_kcf_query_refuses_in_one_line_with_status_2(
     tmp_path: Path, canary: str, endpoint: Endpoint, loads: list[object], capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -376,6 +377,7 @@ def test_kcf_query_names_a_file_that_is_not_utf8(tmp_path: Path, capsys: pytest.
     assert err == f"kcf query: error: {path}:1: not UTF-8 text (byte 0xe9); save the query file as UTF-8\n"
 
 
+@pytest.mark.slow  # a validation of an edited copy
 def test_kcf_validate_turns_refused_check_queries_into_findings(
     tmp_path: Path, canary: str, endpoint: Endpoint, loads: list[object], capsys: pytest.CaptureFixture[str]
 ) -> None:

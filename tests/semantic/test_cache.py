@@ -42,6 +42,7 @@ def reasoners() -> list[str]:
     return ["owlrl", "none"] + (["hermit"] if shutil.which("java") else [])
 
 
+@pytest.mark.slow  # fresh loads and every pair resolved
 @pytest.mark.parametrize("reasoner", reasoners())
 def test_cached_bases_answer_as_rdflib_does_for_every_pair(reasoner: str, tmp_path: Path) -> None:
     cold = load_knowledge_base(reasoner=reasoner, cache_dir=tmp_path)  # built, mapping rows from Oxigraph
@@ -61,6 +62,7 @@ def test_cached_bases_answer_as_rdflib_does_for_every_pair(reasoner: str, tmp_pa
         assert by_rdflib == by_oxigraph, query
 
 
+@pytest.mark.slow  # fresh loads and every pair resolved
 def test_a_warm_base_is_the_fresh_one(kb: KnowledgeBase, tmp_path: Path) -> None:
     cold = load_knowledge_base(cache_dir=tmp_path)
     (entry,) = entries(tmp_path)
@@ -152,6 +154,7 @@ def test_a_corrupt_or_foreign_entry_is_a_miss_and_is_built_again(tmp_path: Path)
     assert cache.read_entry(tmp_path, key) is not None and path.read_bytes() != text
 
 
+@pytest.mark.slow  # Python subprocesses loading the ontologies
 def test_two_processes_building_at_once_leave_one_whole_entry(tmp_path: Path) -> None:
     code = (
         "import sys\nfrom pathlib import Path\nfrom kcf.semantic.oitm import load_knowledge_base\n"
@@ -201,6 +204,7 @@ def test_no_cache_reads_and_writes_nothing(tmp_path: Path, monkeypatch, capsys) 
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow  # Python subprocesses loading the ontologies
 def test_a_warm_command_line_needs_no_reasoning_and_no_sparql(tmp_path: Path) -> None:
     environment = {**os.environ, "XDG_CACHE_HOME": str(tmp_path)}
     agents = [sys.executable, "-m", "kcf", "agents", "--json"]
