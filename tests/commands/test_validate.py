@@ -15,7 +15,6 @@ from pathlib import Path
 import pytest
 
 from kcf.cli import main
-from kcf.commands import validate as validate_command
 from kcf.paths import ONTOLOGY_DIR
 from tests import TEST_DATA
 
@@ -31,15 +30,17 @@ def reports() -> dict[tuple, object]:
 def validate_once(reports: dict[tuple, object], monkeypatch: pytest.MonkeyPatch) -> None:
     """``kcf validate`` checks each folder once per module with the same options: the format and --fail-on
     tests render the one report (the checks themselves are the corpus tests' subject)."""
-    real = validate_command.validate
+    import kcf.validate  # where kcf validate looks the function up when it runs
 
-    def once(paths, reasoner, skip):
-        key = (tuple(Path(path).resolve() for path in paths), reasoner, tuple(skip))
+    real = kcf.validate.validate
+
+    def once(paths, **options):
+        key = (tuple(Path(path).resolve() for path in paths), repr(sorted(options.items())))
         if key not in reports:
-            reports[key] = real(paths, reasoner=reasoner, skip=skip)
+            reports[key] = real(paths, **options)
         return reports[key]
 
-    monkeypatch.setattr(validate_command, "validate", once)
+    monkeypatch.setattr(kcf.validate, "validate", once)
 
 
 @pytest.fixture
