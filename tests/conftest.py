@@ -1,13 +1,160 @@
-"""Shared fixtures: one knowledge base (the shipped ontologies closed under owlrl) for the whole session."""
+"""Shared fixtures: the shipped knowledge bases, loaded once per session and reasoner, and a private cache.
+
+- ``kb``, ``none_kb``, ``hermit_kb``: the shipped ontologies closed under ``owlrl`` (the default), under no
+  reasoner, and under HermiT (starts a JVM). Read only and shared by every test: a test that edits the
+  ontologies edits a copy and loads it itself. ``kb`` has every mapping resolved when it is made, by the
+  unbound all-pairs queries (``resolve_all``, a few seconds once instead of about a second per pair).
+- ``shared_kb_loader``: makes every ``load_knowledge_base`` that the commands and the experiment stage look
+  up hand out those session knowledge bases for the shipped folder (any other folder is loaded for real),
+  so a test that runs ``main(["query", ...])`` does not reason over the ontologies again. Autouse for the
+  command-line tests (``tests/commands/conftest.py``); ask for it by name elsewhere. The doctests of
+  ``kcf/`` get the same loader under the name ``load_knowledge_base``.
+- ``XDG_CACHE_HOME`` points into a folder of this session (set before anything imports kcf), so no test
+  writes into the user's cache: the Java tools of ``kcf validate`` are compiled there once per session.
+"""
 
 from __future__ import annotations
 
+import importlib
+import os
+import shutil
+import sys
+import tempfile
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
 import pytest
+
+#: Where code looks ``load_knowledge_base`` up: its module (the commands, the plan, the mapping check and
+#: ``kcf simulate`` import it from there when they run), the package, and modules that import it at their top.
+LOADER_LOOKUPS = (
+    "kcf.semantic.oitm",
+    "kcf.semantic",
+    "kcf.commands.oitm",
+    "kcf.experiment.simulate",
+    "kcf.experiment.bench",
+)
+
+PRIVATE_CACHE = pytest.StashKey[Path]()
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Point XDG_CACHE_HOME at a fresh folder before collection imports kcf (the Java tool cache reads it
+    at import; subprocesses started by the tests inherit it), and register the session knowledge."""
+    if PRIVATE_CACHE not in config.stash:
+        config.stash[PRIVATE_CACHE] = Path(tempfile.mkdtemp(prefix="kcf-tests-cache-"))
+        os.environ["XDG_CACHE_HOME"] = str(config.stash[PRIVATE_CACHE])
+        config.pluginmanager.register(SessionKnowledge(), "kcf-session-knowledge")
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    if PRIVATE_CACHE in config.stash:
+        shutil.rmtree(config.stash[PRIVATE_CACHE], ignore_errors=True)
 
 
 @pytest.fixture(scope="session")
-def kb():
-    """The shipped ontologies closed under the default reasoner; read only, shared by every test."""
-    from kcf.semantic import load_knowledge_base
+def user_cache(pytestconfig: pytest.Config) -> Path:
+    """The session's private XDG_CACHE_HOME."""
+    return pytestconfig.stash[PRIVATE_CACHE]
 
-    return load_knowledge_base()
+
+class ShippedKnowledge:
+    """The knowledge bases of the shipped ontologies, each reasoner's loaded at first use, once a session."""
+
+    def __init__(self) -> None:
+        from kcf.semantic.oitm import load_knowledge_base
+
+        self.load = load_knowledge_base  # the real loader, kept before any test patches the name
+        self._bases: dict[str, Any] = {}
+
+    def get(self, reasoner: str = "owlrl") -> Any:
+        if reasoner not in self._bases:
+            base = self.load(None, reasoner)
+            if reasoner == "owlrl":  # the default: every test resolving a shipped pair finds it resolved
+                base.resolve_all()
+            self._bases[reasoner] = base
+        return self._bases[reasoner]
+
+    def loader(self, ontology_dir: Path | str | None = None, reasoner: str = "owlrl", **options: Any) -> Any:
+        """Stands in for ``load_knowledge_base``: the session's base for the shipped folder (a ``cache_dir``
+        makes no difference to what is loaded, so it is ignored there), a real load for any other."""
+        from kcf.paths import ONTOLOGY_DIR
+
+        shipped = ontology_dir is None or Path(ontology_dir).resolve() == ONTOLOGY_DIR.resolve()
+        if shipped and not {key: value for key, value in options.items() if key != "cache_dir"}:
+            return self.get(reasoner)
+        return self.load(ontology_dir, reasoner, **options)
+
+
+class SessionKnowledge:
+    """A plugin rather than conftest fixtures, so the doctests in ``kcf/`` (outside ``tests/``) see it too."""
+
+    @pytest.fixture(scope="session")
+    @classmethod
+    def shipped_knowledge(cls) -> ShippedKnowledge:
+        return ShippedKnowledge()
+
+    @pytest.fixture(autouse=True)
+    @classmethod
+    def _doctests_share_the_session_knowledge(cls, request: pytest.FixtureRequest) -> None:
+        """A doctest's ``load_knowledge_base()`` of the shipped folder is the session's (the same result)."""
+        if isinstance(request.node, pytest.DoctestItem):
+            namespace = request.getfixturevalue("doctest_namespace")
+            namespace["load_knowledge_base"] = request.getfixturevalue("shipped_knowledge").loader
+
+
+@pytest.fixture(scope="session")
+def kb(shipped_knowledge: ShippedKnowledge) -> Any:
+    """The shipped ontologies closed under the default reasoner (owlrl), every mapping resolved."""
+    return shipped_knowledge.get("owlrl")
+
+
+@pytest.fixture(scope="session")
+def none_kb(shipped_knowledge: ShippedKnowledge) -> Any:
+    """The shipped ontologies as asserted, without reasoning."""
+    return shipped_knowledge.get("none")
+
+
+@pytest.fixture(scope="session")
+def hermit_kb(shipped_knowledge: ShippedKnowledge) -> Any:
+    """The shipped ontologies closed under HermiT (owlready2, a JVM)."""
+    return shipped_knowledge.get("hermit")
+
+
+@pytest.fixture
+def shared_kb_loader(shipped_knowledge: ShippedKnowledge) -> Iterator[Callable[..., Any]]:
+    """``load_knowledge_base`` answers from the session for the shipped folder, where the code looks it up.
+
+    A module of LOADER_LOOKUPS not imported yet is not imported here (kcf.experiment.simulate brings numba):
+    if the test imports it, it binds the stand-in, which is put back to the real loader afterwards."""
+    loader = shipped_knowledge.loader
+    with pytest.MonkeyPatch.context() as patch:
+        for name in LOADER_LOOKUPS[:2]:  # where the others import it from
+            patch.setattr(importlib.import_module(name), "load_knowledge_base", loader)
+        for name in LOADER_LOOKUPS[2:]:
+            if hasattr(sys.modules.get(name), "load_knowledge_base"):
+                patch.setattr(sys.modules[name], "load_knowledge_base", loader)
+        yield loader
+    for name in LOADER_LOOKUPS[2:]:
+        module = sys.modules.get(name)
+        if module is not None and getattr(module, "load_knowledge_base", None) == loader:
+            module.load_knowledge_base = shipped_knowledge.load
+
+
+@pytest.fixture(scope="session")
+def finished_runs(tmp_path_factory: pytest.TempPathFactory, kb: Any) -> Path:
+    """Two tiny finished runs, ``different_state_space`` and ``self_transfer`` (2 seeds of 30 episodes, the
+    source too, a 10-episode window), under one folder with their knowledge store; written in that order, so
+    a report must reorder them. Read only: a test that damages a run copies it first."""
+    from kcf.experiment.runner import run_experiments
+    from kcf.paths import EXPERIMENT_DIR
+    from tests.experiment.runs import plan_of
+
+    root = tmp_path_factory.mktemp("finished-runs")
+    plans = [
+        plan_of(kb, EXPERIMENT_DIR / f"{name}.yaml", episodes=30, source_episodes=30)
+        for name in ("different_state_space", "self_transfer")
+    ]
+    run_experiments(plans, [root / plan.name for plan in plans], jobs=1)
+    return root

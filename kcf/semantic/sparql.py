@@ -13,6 +13,7 @@ True
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -127,7 +128,7 @@ def parse_query_text(text: str, prefixes: str, file: str) -> Query:
 
     head = prefixes + ("\n" if prefixes and not prefixes.endswith("\n") else "")
     try:
-        return prepareQuery(head + text)
+        return _prepare(head + text)
     except ParseBaseException as err:
         forms = update_forms(head + text)
         if forms:
@@ -136,6 +137,13 @@ def parse_query_text(text: str, prefixes: str, file: str) -> Query:
         raise QueryError(f"SPARQL syntax error at column {err.col}: {err.msg}", file=file, line=line) from err
     except Exception as err:  # rdflib's algebra translation: unknown prefix, bad aggregate...
         raise QueryError(f"invalid SPARQL: {err}", file=file, line=_guess_line(text, str(err))) from err
+
+
+@functools.lru_cache(maxsize=256)
+def _prepare(text: str) -> Query:
+    """rdflib's parse of a full query text, cached by the text: parsing (pyparsing) costs about as much as
+    running a mapping query, and every load and resolve reads the same files (as kcf.validate does)."""
+    return prepareQuery(text)
 
 
 def _guess_line(text: str, message: str) -> int | None:

@@ -28,27 +28,29 @@ ACT = Namespace("https://w3id.org/kcf/actions#")
 AGT = Namespace("https://w3id.org/kcf/agents#")
 
 
+def fresh(kb: KnowledgeBase) -> KnowledgeBase:
+    """A knowledge base over the same closed graph, with nothing resolved yet."""
+    parts = (kb.agent_types, kb.tasks, kb.action_hierarchy, kb.state_hierarchy)
+    return KnowledgeBase(kb.ontologies, kb.graph, kb.reasoner, *parts)
+
+
 @pytest.fixture(scope="module")
-def owlrl_kb() -> KnowledgeBase:
-    kb = load_knowledge_base(reasoner="owlrl")
-    kb.resolve_all()  # one query for all pairs: keeps this module fast
+def owlrl_kb(kb: KnowledgeBase) -> KnowledgeBase:
+    """The session's owlrl closure: every mapping was resolved when it was made, by the unbound all-pairs
+    queries (one query each: keeps this module fast)."""
     return kb
 
 
 @pytest.fixture(scope="module")
-def hermit_kb() -> KnowledgeBase:
-    kb = load_knowledge_base(reasoner="hermit")
-    kb.resolve_all()
-    return kb
+def hermit_kb(hermit_kb: KnowledgeBase) -> KnowledgeBase:
+    """The session's HermiT closure, every mapping resolved by the all-pairs queries as in owlrl_kb."""
+    resolved = fresh(hermit_kb)
+    resolved.resolve_all()
+    return resolved
 
 
-@pytest.fixture(scope="module")
-def none_kb() -> KnowledgeBase:
-    return load_knowledge_base(reasoner="none")
-
-
-@pytest.fixture(params=["owlrl", "hermit"])
-def kb(request: pytest.FixtureRequest) -> KnowledgeBase:
+@pytest.fixture(params=["owlrl", pytest.param("hermit", marks=pytest.mark.slow)])
+def reasoned_kb(request: pytest.FixtureRequest) -> KnowledgeBase:
     return request.getfixturevalue(f"{request.param}_kb")
 
 
@@ -72,9 +74,9 @@ def test_golden_cases_cover_every_direction_of_table_one() -> None:
 
 
 @pytest.mark.parametrize("case_file", GOLDEN, ids=[path.stem for path in GOLDEN])
-def test_mapping_matches_the_hand_written_table(kb: KnowledgeBase, case_file: Path) -> None:
+def test_mapping_matches_the_hand_written_table(reasoned_kb: KnowledgeBase, case_file: Path) -> None:
     case = json.loads(case_file.read_text())
-    mapping = kb.resolve(case["source"], case["target"], case["source_task"], case["target_task"])
+    mapping = reasoned_kb.resolve(case["source"], case["target"], case["source_task"], case["target_task"])
     for matches, expected in (
         (mapping.action_matches, case["actions"]),
         (mapping.slot_matches, case["slots"]),
@@ -103,6 +105,7 @@ def test_compiled_action_arrays_hunter1_to_hunter2(owlrl_kb: KnowledgeBase) -> N
     assert mapping.n_target_actions == 5 and mapping.n_source_slots == 3
 
 
+@pytest.mark.slow  # HermiT
 def test_both_reasoners_give_the_same_mapping_for_every_pair(
     owlrl_kb: KnowledgeBase, hermit_kb: KnowledgeBase
 ) -> None:
@@ -115,10 +118,11 @@ def test_both_reasoners_give_the_same_mapping_for_every_pair(
         assert mapping_as_dict(mapping) == mapping_as_dict(dl_all[key]), key
 
 
-def test_resolving_one_pair_equals_resolving_all(tmp_path: Path) -> None:
-    # a fresh knowledge base: one bound query per pair, compared with the unbound all-pairs query
-    one, every = load_knowledge_base(), load_knowledge_base()
-    everything = every.resolve_all()
+@pytest.mark.slow  # two pairs resolved by bound queries
+def test_resolving_one_pair_equals_resolving_all(kb: KnowledgeBase, owlrl_kb: KnowledgeBase) -> None:
+    # nothing resolved yet: one bound query per pair, compared with the unbound all-pairs query (owlrl_kb)
+    one = fresh(kb)
+    everything = owlrl_kb.resolve_all()
     for key in [("hunter2", "hunter3", "2v1", "2v1"), ("prey", "hunter2", "3v1", "2v1")]:
         assert mapping_as_dict(one.resolve(*key)) == mapping_as_dict(everything[key])
 
@@ -163,6 +167,7 @@ def test_agent_types_carry_what_the_simulator_needs(owlrl_kb: KnowledgeBase) -> 
     ]
 
 
+@pytest.mark.slow  # HermiT
 def test_levels_follow_the_longest_chain(owlrl_kb: KnowledgeBase, hermit_kb: KnowledgeBase) -> None:
     for kb in (owlrl_kb, hermit_kb):
         levels = kb.action_hierarchy
@@ -274,6 +279,7 @@ def add_knight(directory: Path) -> None:
     )
 
 
+@pytest.mark.slow  # reasons over an edited copy of the ontologies
 @pytest.mark.parametrize("reasoner", ["owlrl", "hermit"])
 def test_adding_a_robot_type_is_an_ontology_edit(tmp_path: Path, reasoner: str) -> None:
     directory = _copy_ontologies(tmp_path)
@@ -299,6 +305,7 @@ def test_adding_a_robot_type_is_an_ontology_edit(tmp_path: Path, reasoner: str) 
     assert from_knight.warnings == ()
 
 
+@pytest.mark.slow  # reasons over an edited copy of the ontologies
 def test_no_common_class_is_a_warning_and_a_row_without_transfer(tmp_path: Path) -> None:
     directory = _copy_ontologies(tmp_path)
     teleport = ACT.Teleport  # a class the designer did not place under kcf:Action
@@ -321,6 +328,7 @@ def test_no_common_class_is_a_warning_and_a_row_without_transfer(tmp_path: Path)
     assert "hunter5_teleport" in mapping.warnings[0] and "no knowledge is transferred" in mapping.warnings[0]
 
 
+@pytest.mark.slow  # HermiT
 def test_a_named_equivalent_class_counts_with_both_reasoners(tmp_path: Path) -> None:
     directory = _copy_ontologies(tmp_path)
     advance = ACT.Advance  # a synonym of act:MoveFront, declared equivalent

@@ -28,7 +28,7 @@ def run_validate(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, d
     return status, json.loads(captured.out)
 
 
-def case_runs() -> list[tuple[Path, str]]:
+def case_runs() -> list:
     runs = []
     for case in CASES:
         expected = json.loads((case / "expected.json").read_text(encoding="utf-8"))
@@ -52,6 +52,7 @@ def matches(finding: dict, wanted: dict) -> bool:
     return all(text in explanation for text in wanted.get("explanation_mentions", []))
 
 
+@pytest.mark.slow  # a validation of a copy of the project each (HermiT and the OWL API in JVMs, mostly)
 @pytest.mark.parametrize(
     ("case", "reasoner"), case_runs(), ids=lambda v: v.name if isinstance(v, Path) else v
 )
@@ -68,6 +69,8 @@ def test_broken_case(
         assert any(matches(f, wanted) for f in findings), (wanted, findings)
 
 
+@pytest.mark.slow  # HermiT and the OWL API profile check: JVM runs
+@pytest.mark.usefixtures("shared_kb_loader")  # the experiments' mapping check loads the shipped ontologies
 def test_shipped_project_passes_clean(
     capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -95,12 +98,14 @@ def test_shipped_project_passes_clean(
     assert report["skipped"] == {}
 
 
+@pytest.mark.slow  # a validation of the shipped ontologies
 def test_shipped_ontologies_pass_with_owlrl(capsys: pytest.CaptureFixture[str]) -> None:
     status, report = run_validate(capsys, str(PROJECT_ROOT / "ontologies"), "--reasoner", "owlrl")
     assert status == 0
     assert report["counts"]["error"] == 0
 
 
+@pytest.mark.slow  # HermiT and the OWL API profile check: JVM runs
 def test_ontologies_saved_as_rdfxml_are_checked_and_located(
     capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:
