@@ -5,7 +5,7 @@ Each area registers its subcommands from its own module in :mod:`kcf.commands` (
 ``validate``: ``validate``; ``protege``: ``roundtrip``). The command modules are imported statically and
 are cheap to import: each handler imports the library it needs when it runs, so ``kcf --version`` and
 ``kcf --help`` load no ontology, numba or rdflib. A handler returns an :class:`~kcf.errors.ExitStatus`; a
-:class:`~kcf.errors.KcfError` is printed in one or two lines (no traceback) and exits 2.
+:class:`~kcf.errors.KcfError` (or a MemoryError) is printed in one or two lines (no traceback) and exits 2.
 
 >>> main(["--version"])
 kcf 0.1.0
@@ -54,6 +54,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"kcf {args.command}: error: {err}", file=sys.stderr)
         if err.hint:
             print(f"  hint: {err.hint}", file=sys.stderr)
+        return int(ExitStatus.ERROR)
+    except MemoryError as err:  # a limit kcf does not check beforehand: one line, not a traceback
+        detail = f" ({str(err)[:200]})" if str(err) else ""
+        print(f"kcf {args.command}: error: out of memory{detail}", file=sys.stderr)
+        print("  hint: fewer --jobs, a smaller grid, or fewer episodes or seeds", file=sys.stderr)
         return int(ExitStatus.ERROR)
     except KeyboardInterrupt:
         print(f"kcf {args.command}: interrupted", file=sys.stderr)

@@ -8,7 +8,6 @@ through the ontologies, is :func:`kcf.experiment.simulate`.
 
 from __future__ import annotations
 
-import os
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -19,10 +18,18 @@ from numpy.typing import NDArray
 from kcf.config import GameConfig, LearningConfig
 from kcf.errors import ConfigError
 from kcf.model import AgentType, TaskSpec
+from kcf.sim import memory
 from kcf.sim.game import build_rules
 from kcf.sim.packing import pack_rules, pack_transfer
 from kcf.sim.rng import new_state
-from kcf.sim.transfer import HunterSetup, TransferSource, check_run, check_sources, initial_tables
+from kcf.sim.transfer import (
+    CheckedSource,
+    HunterSetup,
+    TransferSource,
+    check_run,
+    check_sources,
+    initial_tables,
+)
 
 __all__ = ["HunterSetup", "LearningResult", "TransferSource", "learn"]
 
@@ -52,18 +59,23 @@ class LearningResult:
         return self.agent_steps / self.elapsed_s if self.elapsed_s > 0 else float("inf")
 
 
-def _check_memory(n_bytes: int, task: TaskSpec, game: GameConfig) -> None:
-    """A ConfigError (not a MemoryError traceback) when the Q-tables cannot fit in this machine's memory."""
-    try:
-        physical = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
-        return
-    if n_bytes > physical:
-        raise ConfigError(
-            f"the Q-tables of task {task.name} on a {game.grid_size}x{game.grid_size} grid need "
-            f"{n_bytes / 2**30:.1f} GiB; this machine has {physical / 2**30:.1f} GiB",
-            element="grid_size",
-        )
+def _check_memory(
+    sizes: Sequence[int],
+    sources: Sequence[Sequence[CheckedSource]],
+    episodes: int,
+    task: TaskSpec,
+    game: GameConfig,
+) -> None:
+    """A ConfigError (not a MemoryError traceback, nor the machine swapping) when the Q-tables (``sizes``
+    float32 entries per hunter, plus the packed copy of the transferred ``sources``) and the curve of
+    ``episodes`` do not fit in the memory available now (:func:`kcf.sim.memory.available_memory`)."""
+    table_bytes = 4 * (sum(sizes) + sum(source.q_table.size for hunter in sources for source in hunter))
+    what = f"the Q-tables of task {task.name} on a {game.grid_size}x{game.grid_size} grid"
+    if 8 * episodes * 100 >= table_bytes:  # the curve is not negligible: name it
+        what += f" and a curve of {episodes:,} episodes"
+    problem = memory.shortfall(table_bytes + 8 * episodes, what, memory.available_memory())
+    if problem:
+        raise ConfigError(problem, element="grid_size" if table_bytes >= 8 * episodes else "episodes")
 
 
 def learn(
@@ -91,7 +103,7 @@ def learn(
     n_states = task.n_states(game.grid_size)
     sizes = [n_states * setup.agent.n_actions for setup in hunters]
     offsets = np.cumsum([0, *sizes[:-1]]).astype(np.int64)
-    _check_memory(sum(sizes) * 4, task, game)
+    _check_memory(sizes, sources, episodes, task, game)
     q = np.full(sum(sizes), np.float32(learning.q0), dtype=np.float32)  # pre-touched: every page written
     for table, offset, size in zip(initial_tables(task, hunters, game), offsets, sizes, strict=True):
         if table is not None:
