@@ -21,7 +21,6 @@ import io
 import json
 import platform
 import shutil
-import zipfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import metadata
@@ -205,27 +204,35 @@ class RunDirectory:
             raise ConfigError(f"cannot write a seed result: {err.strerror or err}", file=path) from None
 
     def read_seed(self, arm: Arm, seed: int) -> SeedResult:
+        """One seed result, its members, dtypes and sizes checked before any data is read
+        (:func:`kcf.sim.qtable.read_npz`): a crafted header or a zip bomb is a ConfigError, no MemoryError."""
+        from kcf.sim.qtable import ArraySpec, read_npz
+
         path = self.seed_path(arm, seed)
         if not path.is_file():
             message = f"the {arm} result of seed {seed} is missing"
             raise ConfigError(message, file=str(self.path), hint="finish the run with --resume")
+        scalar = {"capped": ("i8",), "run_seed": ("u8", "i8"), "elapsed_s": ("f8",), "agent_steps": ("i8",)}
+        specs = {name: ArraySpec(dtypes, ()) for name, dtypes in scalar.items()}
+        specs["steps"] = ArraySpec(("i8",))  # one dimension, at most the file's size
         try:
-            with np.load(path, allow_pickle=False) as data:
-                return SeedResult(
-                    arm,
-                    seed,
-                    int(data["run_seed"]),
-                    data["steps"].astype(np.int64),
-                    int(data["capped"]),
-                    float(data["elapsed_s"]),
-                    int(data["agent_steps"]),
-                )
-        except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as err:
+            data = read_npz(path, specs, what="seed result", error=ConfigError)
+        except ConfigError as err:
             raise ConfigError(
-                f"cannot read a seed result: {err}",
+                f"cannot read a seed result: {err.message}",
                 file=str(path),
+                element=err.element,
                 hint="delete this file and run again with --resume: that seed is recomputed identically",
             ) from None
+        return SeedResult(
+            arm,
+            seed,
+            int(data["run_seed"]),
+            data["steps"].astype(np.int64),
+            int(data["capped"]),
+            float(data["elapsed_s"]),
+            int(data["agent_steps"]),
+        )
 
     def missing(self, seeds: Sequence[int]) -> list[tuple[Arm, int]]:
         return [(arm, seed) for seed in seeds for arm in ARMS if not self.has_seed(arm, seed)]

@@ -77,17 +77,19 @@ class KnowledgeStore:
         self, key: str, *, hunters: Sequence[AgentType], task: TaskSpec, grid_size: int
     ) -> StoredKnowledge | None:
         """The entry with this key, its Q-tables checked against the agents and the task; None if absent."""
-        from kcf.sim.qtable import load_q_table
+        from kcf.sim.qtable import ArraySpec, load_q_table, read_npy
 
         path = self.entry_path(key)
         if not (path / "meta.json").is_file():
             return None
         try:
             meta = json.loads((path / "meta.json").read_text(encoding="utf-8"))
-            steps = np.load(path / "steps.npy", allow_pickle=False)
-        except (OSError, ValueError) as err:
+        except (OSError, ValueError, RecursionError) as err:
             raise KnowledgeError(f"corrupt knowledge entry: {err}", file=str(path), hint=_CORRUPT) from None
-        try:
+        episodes = meta.get("episodes") if isinstance(meta, dict) else None
+        length = (episodes,) if isinstance(episodes, int) and not isinstance(episodes, bool) else None
+        try:  # the curve's header is checked against the entry's episodes before it is read
+            steps = read_npy(path / "steps.npy", ArraySpec(("i8",), length), what="source curve")
             tables = tuple(
                 load_q_table(path / f"hunter-{position}.npz", agent=agent, task=task, grid_size=grid_size)
                 for position, agent in enumerate(hunters)

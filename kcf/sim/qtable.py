@@ -8,6 +8,12 @@ Writes are atomic (:func:`kcf.fileio.atomic_write`: a temporary file in the same
 ``os.replace``); no pickle is involved. Only finite values are knowledge: a table holding NaN or infinity is
 refused on saving and on loading.
 
+Reading is bounded by what the reader expects, not by what the file claims (:func:`read_npz` and
+:func:`read_npy`, also used for seed results and stored curves): only the expected members, each member's size
+in the zip directory and its ``.npy`` header (dtype, shape) are checked before a byte of data is inflated or
+allocated, so a 1 KB file claiming a 7 TiB array, or a zip bomb, is a :class:`~kcf.errors.KnowledgeError`
+naming the file and the member.
+
 >>> import tempfile, pathlib
 >>> from kcf.model import ActionSpec, AgentType, StateSlot, TaskSpec
 >>> stop = (ActionSpec("urn:a#stop", "stop", "stop", 0, 0, 0),)
@@ -26,19 +32,52 @@ refused on saving and on loading.
 from __future__ import annotations
 
 import json
+import math
 import zipfile
+import zlib
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
+from numpy.lib import format as npy_format
 from numpy.typing import NDArray
 
-from kcf.errors import KnowledgeError
+from kcf.errors import KcfError, KnowledgeError
 from kcf.fileio import atomic_write
 from kcf.model import AgentType, TaskSpec
+from kcf.sim.memory import format_bytes
 
 FORMAT = "kcf-q-table"
 VERSION = 1
+HEADER_BYTES = 65_536
+"""Room for an ``.npy`` header beyond the data (numpy writes about 128 bytes and reads at most 10,000)."""
+READ_ERRORS = (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, zlib.error, NotImplementedError)
+
+
+@dataclass(frozen=True)
+class ArraySpec:
+    """What one stored array must be, checked from its header before its data is read.
+
+    Attributes:
+        dtypes: allowed dtypes as kind and item size (``"f4"``, ``"i8"``), or a kind alone (``"U"``: text).
+        shape: the exact shape; None: one dimension of any length.
+        max_bytes: most data bytes (default: those of ``shape``; without a shape, the file's size on disk:
+            kcf writes uncompressed archives, so a member never inflates beyond the file).
+    """
+
+    dtypes: tuple[str, ...]
+    shape: tuple[int, ...] | None = None
+    max_bytes: int | None = None
+
+    def describe(self) -> str:
+        """``float32(900, 5)``, ``int64(n,)``, ``str()``."""
+        names = [np.dtype(code).name if code[1:] else "str" for code in self.dtypes]
+        return f"{'|'.join(names)}{'(n,)' if self.shape is None else tuple(self.shape)}"
+
+
+METADATA = ArraySpec(("U",), (), max_bytes=4 * 2**20)  # a JSON text of up to a million characters
 
 
 def describe(agent: AgentType, task: TaskSpec, grid_size: int) -> dict[str, Any]:
@@ -104,25 +143,135 @@ def _check_finite(table: NDArray[np.float32], path: Path) -> None:
         raise KnowledgeError(f"the Q-table holds {bad} value(s) that are NaN or infinite", file=str(path))
 
 
-def _open(path: Path) -> tuple[NDArray[np.float32], dict[str, Any]]:
+def _open_metadata(path: Path) -> dict[str, Any]:
+    """The metadata of a Q-table file, its member names checked (the table itself is not read)."""
     if not path.is_file():
         raise KnowledgeError("no such Q-table file", file=str(path))
+    text = read_npz(path, {"metadata": METADATA}, what="kcf Q-table", allowed=("q_table",))["metadata"]
     try:
-        with np.load(path, allow_pickle=False) as archive:
-            if "q_table" not in archive or "metadata" not in archive:
-                raise KnowledgeError("not a kcf Q-table (needs entries q_table and metadata)", file=str(path))
-            metadata = json.loads(str(archive["metadata"]))
-            table = archive["q_table"]
-    except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile) as err:
-        raise KnowledgeError(f"cannot read the Q-table: {err}", file=str(path)) from None
+        metadata = json.loads(str(text))
+    except (ValueError, RecursionError) as err:
+        raise KnowledgeError(f"cannot read the Q-table's metadata: {err}", file=str(path)) from None
     if not isinstance(metadata, dict) or metadata.get("format") != FORMAT:
         raise KnowledgeError(f"metadata is not of format {FORMAT!r}", file=str(path))
-    return table, metadata
+    return metadata
+
+
+def read_npz(
+    path: Path,
+    specs: Mapping[str, ArraySpec],
+    *,
+    what: str,
+    allowed: Iterable[str] = (),
+    error: type[KcfError] = KnowledgeError,
+) -> dict[str, NDArray[Any]]:
+    """The arrays ``specs`` names from the ``.npz`` file ``path``, each checked against its spec first.
+
+    The archive must hold exactly the members ``specs`` and ``allowed`` name (``allowed``: present, not read).
+    A member's uncompressed size (from the zip directory) and its ``.npy`` header are checked before its data
+    is inflated; pickled objects are never loaded.
+
+    Raises:
+        KcfError: ``error``, naming the file and the member: unreadable, another member, a dtype, shape or
+            size other than the spec's.
+    """
+    try:
+        with zipfile.ZipFile(path) as archive:
+            infos = archive.infolist()
+            names = [info.filename for info in infos]
+            expected = sorted(f"{name}.npy" for name in [*specs, *allowed])
+            if sorted(names) != expected:
+                found = ", ".join(repr(name[:60]) for name in names[:8]) + (", ..." if len(names) > 8 else "")
+                message = f"not a {what} (needs entries {', '.join(n[:-4] for n in expected)}; found {found})"
+                raise error(message, file=str(path))
+            return {
+                info.filename[:-4]: _read_member(archive, info, specs[info.filename[:-4]], path, error)
+                for info in infos
+                if info.filename[:-4] in specs
+            }
+    except READ_ERRORS as err:
+        raise error(f"cannot read the {what}: {err}", file=str(path)) from None
+
+
+def _read_member(
+    archive: zipfile.ZipFile, info: zipfile.ZipInfo, spec: ArraySpec, path: Path, error: type[KcfError]
+) -> NDArray[Any]:
+    name = info.filename[:-4]
+    limit = spec.max_bytes if spec.max_bytes is not None else _spec_bytes(spec, path)
+    if info.file_size > limit + HEADER_BYTES:
+        raise error(
+            f"the member inflates to {format_bytes(info.file_size)}; a {spec.describe()} array holds at most "
+            f"{format_bytes(limit)} (a zip bomb, or not written by kcf)",
+            file=str(path),
+            element=name,
+        )
+    with archive.open(info) as stream:
+        data_bytes = _check_header(stream, spec, limit, path, name, error)
+        if stream.tell() + data_bytes != info.file_size:
+            message = "the member's size does not match its header (truncated?)"
+            raise error(message, file=str(path), element=name)
+    with archive.open(info) as stream:
+        return npy_format.read_array(stream, allow_pickle=False)
+
+
+def read_npy(
+    path: Path, spec: ArraySpec, *, what: str, error: type[KcfError] = KnowledgeError
+) -> NDArray[Any]:
+    """The array of the ``.npy`` file ``path``, its header checked against ``spec`` before the data is read.
+
+    Raises:
+        KcfError: ``error`` naming the file: unreadable, or a dtype, shape or size other than the spec's.
+    """
+    try:
+        with open(path, "rb") as stream:
+            limit = spec.max_bytes if spec.max_bytes is not None else _spec_bytes(spec, path)
+            data_bytes = _check_header(stream, spec, limit, path, path.stem, error)
+            if stream.tell() + data_bytes != path.stat().st_size:
+                raise error(f"the {what}'s size does not match its header (truncated?)", file=str(path))
+            stream.seek(0)
+            return npy_format.read_array(stream, allow_pickle=False)
+    except READ_ERRORS as err:
+        raise error(f"cannot read the {what}: {err}", file=str(path)) from None
+
+
+def _spec_bytes(spec: ArraySpec, path: Path) -> int:
+    """Data bytes a spec allows: its shape's (largest item size), or the file's size on disk without one."""
+    if spec.shape is None:
+        return path.stat().st_size
+    sizes = [int(code[1:]) for code in spec.dtypes if code[1:].isdigit()]
+    return math.prod(spec.shape) * max(sizes or [1])
+
+
+def _check_header(
+    stream: IO[bytes], spec: ArraySpec, limit: int, path: Path, name: str, error: type[KcfError]
+) -> int:
+    """Read an ``.npy`` header from ``stream`` and check it against ``spec``; returns the data's bytes."""
+    version = npy_format.read_magic(stream)
+    if version not in ((1, 0), (2, 0)):
+        raise error(f"unsupported .npy format version {version}", file=str(path), element=name)
+    if version == (1, 0):
+        shape, _, dtype = npy_format.read_array_header_1_0(stream)
+    else:
+        shape, _, dtype = npy_format.read_array_header_2_0(stream)
+    code = f"{dtype.kind}{dtype.itemsize}"
+    plain = not (dtype.hasobject or dtype.names or dtype.subdtype)
+    fits = len(shape) == 1 if spec.shape is None else tuple(shape) == tuple(spec.shape)
+    if not (plain and (code in spec.dtypes or dtype.kind in spec.dtypes) and fits):
+        shown = f"{str(dtype)[:40]}{str(tuple(shape))[:80]}"
+        raise error(f"stored array is {shown}, expected {spec.describe()}", file=str(path), element=name)
+    data_bytes = math.prod(shape) * dtype.itemsize
+    if data_bytes > limit:
+        raise error(
+            f"stored array claims {format_bytes(data_bytes)}; at most {format_bytes(limit)} expected",
+            file=str(path),
+            element=name,
+        )
+    return data_bytes
 
 
 def read_metadata(path: str | Path) -> dict[str, Any]:
     """The metadata of a Q-table file (to list a knowledge repository without loading the tables)."""
-    return _open(Path(path))[1]
+    return _open_metadata(Path(path))
 
 
 def load_q_table(
@@ -134,20 +283,16 @@ def load_q_table(
         KnowledgeError: missing or corrupt file, or a mismatch, naming the file and what differs.
     """
     path = Path(path)
-    table, metadata = _open(path)
+    metadata = _open_metadata(path)
     expected = describe(agent, task, grid_size)
     for key in ("agent", "actions", "task", "slots", "grid_size", "shape"):
         if metadata.get(key) != expected[key]:
             raise KnowledgeError(
-                f"{key} mismatch: the file has {metadata.get(key)!r}, expected {expected[key]!r}",
+                f"{key} mismatch: the file has {str(metadata.get(key))[:200]!r}, expected {expected[key]!r}",
                 file=str(path),
                 element=key,
             )
-    if list(table.shape) != expected["shape"] or table.dtype != np.float32:
-        raise KnowledgeError(
-            f"stored array is {table.dtype}{tuple(table.shape)}, expected float32{tuple(expected['shape'])}",
-            file=str(path),
-            element="q_table",
-        )
+    spec = ArraySpec(("f4",), tuple(expected["shape"]))
+    table = read_npz(path, {"q_table": spec}, what="kcf Q-table", allowed=("metadata",))["q_table"]
     _check_finite(table, path)
     return table
