@@ -135,8 +135,9 @@ class GameConfig(StrictModel):
     start_positions: dict[str, list[tuple[int, int]]] = Field(default_factory=dict)
     """Per task name, ``[(x, y), ...]``: hunters in order, then prey.
     Default: :func:`default_start_positions`."""
-    step_cap: int = Field(100_000, ge=1)
-    """An episode that reaches this many steps ends uncaptured; capped episodes are counted and reported."""
+    step_cap: int = Field(100_000, ge=1, le=10**9)
+    """An episode that reaches this many steps ends uncaptured; capped episodes are counted and reported.
+    At most 10**9, so that the kernel's int64 step counters cannot overflow."""
 
     @staticmethod
     def preset(name: str | None, **overrides: Any) -> GameConfig:

@@ -7,7 +7,9 @@ lists. Names are checked against the knowledge base later, by :func:`kcf.experim
 reports through :meth:`ExperimentFile.error` with the same file/key path/line precision.
 
 Every error is a :class:`~kcf.errors.ConfigError` naming the file, the key path and, when it can be found in
-the YAML node tree, the line.
+the YAML node tree, the line. Counts that size an allocation are bounded here (:data:`MAX_EPISODES`,
+:data:`MAX_SEEDS`), before anything is planned; whether a run fits in memory is checked when it starts
+(:mod:`kcf.experiment.budget`), before its run directory is created.
 
 >>> text = "name: demo\\nsource: {task: 2v1, hunters: [hunter1, hunter2]}\\n" \\
 ...        "target: {task: 2v1, hunters: [hunter1, hunter2]}\\nepisodes: 200\\nseeds: 2\\n" \\
@@ -31,9 +33,15 @@ from pydantic import Field, StrictInt, field_validator
 from pydantic_core import PydanticCustomError
 
 from kcf.config.rules import GameSection, LearningConfig, StrictModel, Tau, check_tau_sum, validate_model
-from kcf.config.yamlfile import Origin, YamlLocator, parse_yaml, read_yaml, with_line
+from kcf.config.yamlfile import Origin, YamlLocator, parse_yaml, read_yaml, shown, with_line
 from kcf.errors import ConfigError
 from kcf.vocabulary import DEFAULT_REASONER, PaperRow, Reasoner
+
+MAX_EPISODES = 10**9
+"""Most episodes of a run (source or target). Each episode is one int64 of the curve (8 GB at the bound), and
+with ``step_cap`` at most 10**9 the kernel's int64 step counters cannot overflow."""
+MAX_SEEDS = 10_000
+"""Most seeds of an experiment (the paper: 20); each seed is three learning runs and two curves."""
 
 
 def _whole(value: Any) -> bool:
@@ -45,11 +53,11 @@ def _positions(value: Any, *, what: str, example: str) -> Any:
     """Check an ``int | list[int]`` value of whole numbers >= 0 with a message a user can act on."""
     items = value if isinstance(value, list) else [value]
     if not isinstance(value, list | int) or isinstance(value, bool) or not items:
-        raise PydanticCustomError("kcf", f"expected {example}, got {value!r}")
+        raise PydanticCustomError("kcf", f"expected {example}, got {shown(value)}")
     for number, item in enumerate(items):
         if not _whole(item) or item < 0:
             where = f" (item {number})" if isinstance(value, list) else ""
-            raise PydanticCustomError("kcf", f"{what} must be a whole number >= 0, got {item!r}{where}")
+            raise PydanticCustomError("kcf", f"{what} must be a whole number >= 0, got {shown(item)}{where}")
     return value
 
 
@@ -69,7 +77,7 @@ class SourceConfig(TeamConfig):
 
     name: str | None = None
     """A label for the source (e.g. ``source_2v1``); defaults to the file name or ``source``."""
-    episodes: StrictInt | None = Field(None, ge=1)
+    episodes: StrictInt | None = Field(None, ge=1, le=MAX_EPISODES)
     """Episodes learned in the source task (default: the experiment's ``episodes``)."""
     learning: LearningConfig | None = None
     """Learning parameters of the source task (default: the experiment's ``learning``)."""
@@ -127,10 +135,10 @@ class ExperimentConfig(StrictModel):
     """Transfer directions; a target hunter without one learns from scratch in both arms."""
     learning: LearningConfig = Field(default_factory=LearningConfig)
     """Q-learning and transfer parameters (paper defaults)."""
-    episodes: StrictInt = Field(10_000, ge=1)
-    """Episodes learned in the target task, per arm and seed."""
+    episodes: StrictInt = Field(10_000, ge=1, le=MAX_EPISODES)
+    """Episodes learned in the target task, per arm and seed (at most :data:`MAX_EPISODES`)."""
     seeds: int | list[Annotated[int, Field(ge=0)]] = 20
-    """Number of seeds (0..n-1) or an explicit list of experiment seeds."""
+    """Number of seeds (0..n-1) or an explicit list of experiment seeds (at most :data:`MAX_SEEDS`)."""
     window: StrictInt = Field(100, ge=1)
     """Episodes at the start (JS, RJS) and at the end (DCS, RDCS) of a curve that the metrics use."""
     metrics: MetricsConfig = Field(default_factory=MetricsConfig)
@@ -148,6 +156,9 @@ class ExperimentConfig(StrictModel):
     @classmethod
     def _check_seeds(cls, value: Any) -> Any:
         example = "a number of seeds (20) or a list of seeds ([3, 7, 11])"
+        count = value if _whole(value) else len(value) if isinstance(value, list) else 0
+        if count > MAX_SEEDS:
+            raise PydanticCustomError("kcf", f"at most {MAX_SEEDS:,} seeds, got {count:,}")
         return _positions(value, what="a seed", example=example)
 
     @property
@@ -206,13 +217,15 @@ def _source_section(raw: Any, base_dir: Path | None, file: str | None) -> tuple[
     if raw is None or isinstance(raw, dict):
         return raw, None, ""
     if not isinstance(raw, str):
-        message = f"expected the path of a source-task file or a mapping with task and hunters, got {raw!r}"
+        expected = "expected the path of a source-task file or a mapping with task and hunters"
+        message = f"{expected}, got {shown(raw)}"
         raise ConfigError(message, file=file, element="source")
     path = Path(raw) if Path(raw).is_absolute() or base_dir is None else base_dir / raw
     if path.is_dir():
-        raise ConfigError(f"source {raw!r} is a directory, not a YAML file", file=file, element="source")
+        raise ConfigError(f"source {shown(raw)} is a directory, not a YAML file", file=file, element="source")
     if not path.is_file():
-        raise ConfigError(f"source file {raw!r} not found (looked for {path})", file=file, element="source")
+        message = f"source file {shown(raw)} not found (looked for {str(path)[:200]})"
+        raise ConfigError(message, file=file, element="source")
     text, data = read_yaml(path)
     if not isinstance(data, dict):
         raise ConfigError(

@@ -4,6 +4,11 @@ r"""Reading experiment YAML files with the line of every key path, for errors us
 :class:`Origin` turns a key path into a :class:`~kcf.errors.ConfigError` naming the file and that line
 (for a source given by reference, the source file).
 
+Reading is bounded (:func:`load_bounded`): a file of at most :data:`MAX_YAML_BYTES`, a document that expands
+to at most :data:`MAX_YAML_VALUES` values once its aliases are followed (a 1.3 KB "billion laughs" of nested
+``&anchor`` / ``*alias`` would otherwise expand to hundreds of millions), no recursive alias, no nesting
+deeper than Python's recursion allows. A value shown in a message goes through :func:`shown`, which bounds it.
+
 >>> YamlLocator("a:\n  b: [1, 2]\n").line(["a", "b", 1])
 2
 >>> str(Origin(Path("x.yaml"), YamlLocator("a:\n  b: 1\n")).error("a.b", "bad"))
@@ -12,7 +17,9 @@ r"""Reading experiment YAML files with the line of every key path, for errors us
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import re
+import reprlib
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -21,14 +28,131 @@ import yaml
 
 from kcf.errors import ConfigError
 
+MAX_YAML_BYTES = 2**20
+"""Largest experiment or source-task file read (1 MiB; a shipped experiment is about 1 KB, a list of 10,000
+seeds 70 KB)."""
+MAX_YAML_VALUES = 100_000
+"""Most values (scalars, lists, mappings) a document may expand to once its aliases are followed."""
+MAX_FLOW_DEPTH = 50
+"""Deepest nesting of ``[...]`` and ``{...}``: PyYAML's scanner is quadratic in it (1,000 levels cost 2 s)."""
+FLOW_BRACKET = re.compile(r"[\[\]{}]")
+
+
+class YamlLimitError(yaml.MarkedYAMLError):
+    """A document beyond a bound of :func:`load_bounded`; ``element`` is the top-level key concerned."""
+
+    def __init__(self, problem: str, mark: yaml.Mark | None = None, element: str | None = None) -> None:
+        super().__init__(problem=problem, problem_mark=mark)
+        self.element = element
+
+
+def load_bounded(text: str) -> Any:
+    """``yaml.safe_load(text)`` within the bounds of the module docstring.
+
+    Raises:
+        yaml.YAMLError: malformed YAML, or :class:`YamlLimitError` for a document beyond a bound.
+    """
+    _check_flow_depth(text, MAX_FLOW_DEPTH)
+    loader = yaml.SafeLoader(text)
+    try:
+        root = loader.get_single_node()
+        if root is None:
+            return None
+        _check_expansion(root, MAX_YAML_VALUES)
+        return loader.construct_document(root)
+    except RecursionError:
+        raise YamlLimitError("the document is nested too deeply") from None
+    except (ValueError, OverflowError) as err:  # an integer of over 4,300 digits, a date like 2001-02-30
+        raise YamlLimitError(f"a value cannot be read: {str(err)[:200]}") from None
+    finally:
+        loader.dispose()
+
+
+def _check_flow_depth(text: str, limit: int) -> None:
+    """Refuse brackets nested deeper than ``limit``, before the scanner sees them (a bracket inside a quoted
+    string counts too: no experiment holds 50 unclosed ones)."""
+    depth = 0
+    for match in FLOW_BRACKET.finditer(text):
+        depth = depth + 1 if match.group() in "[{" else max(0, depth - 1)
+        if depth > limit:
+            line = text.count("\n", 0, match.start())
+            mark = yaml.Mark("<text>", match.start(), line, 0, text, match.start())
+            raise YamlLimitError(f"lists or mappings are nested more than {limit} deep", mark)
+
+
+def _children(node: yaml.Node) -> Iterator[yaml.Node]:
+    if isinstance(node, yaml.SequenceNode):
+        yield from node.value
+    elif isinstance(node, yaml.MappingNode):
+        for key, value in node.value:
+            yield key
+            yield value
+
+
+def _check_expansion(root: yaml.Node, limit: int) -> None:
+    """Refuse a node tree that expands to more than ``limit`` nodes, or that holds itself (a recursive alias).
+
+    An alias is the same node object as its anchor, so the tree is a graph: each node's expanded size is
+    computed once (children first, without recursion), in time linear in the text.
+    """
+    sizes: dict[int, int] = {}
+    ancestors: set[int] = set()
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, children_done = stack.pop()
+        if children_done:
+            ancestors.discard(id(node))
+            sizes[id(node)] = 1 + sum(sizes[id(child)] for child in _children(node))
+            if sizes[id(node)] > limit:
+                where = _top_level_key(root, node)
+                raise YamlLimitError(
+                    f"this value expands to more than {limit:,} values through anchors (&) and aliases (*); "
+                    "write the values out",
+                    node.start_mark,
+                    where,
+                )
+            continue
+        if id(node) in sizes:
+            continue
+        if id(node) in ancestors:
+            raise YamlLimitError("an alias refers to a value that contains it", node.start_mark)
+        ancestors.add(id(node))
+        stack.append((node, True))
+        stack.extend((child, False) for child in _children(node) if id(child) not in sizes)
+
+
+def _top_level_key(root: yaml.Node, node: yaml.Node) -> str | None:
+    """The top-level key whose value holds ``node`` (by position in the text), if any."""
+    if not isinstance(root, yaml.MappingNode):
+        return None
+    for key, value in root.value:
+        if value.start_mark.index <= node.start_mark.index <= value.end_mark.index:
+            return str(key.value)[:60] if isinstance(key.value, str) else None
+    return None
+
+
+def shown(value: Any, limit: int = 80) -> str:
+    """A bounded ``repr`` of a user value for a message: at most a few items per level, three levels deep and
+    ``limit`` characters (a repr of a large or alias-expanded value costs time and memory).
+
+    >>> shown(list(range(1000)))
+    '[0, 1, 2, 3, 4, 5, ...]'
+    >>> shown("x" * 1000, 20)
+    "'xxxxxxxxxxxxxxxx..."
+    """
+    bounded = reprlib.Repr()
+    bounded.maxlevel, bounded.maxstring, bounded.maxother, bounded.maxlong = 3, limit, limit, limit
+    text = bounded.repr(value) if not isinstance(value, str) else repr(value[: limit + 1])
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
 
 class YamlLocator:
     """Finds the line of a key path (``transfer.1.source``) in a YAML document's node tree."""
 
     def __init__(self, text: str) -> None:
         try:
-            self._root = yaml.compose(text)
-        except yaml.YAMLError:
+            self._root = yaml.compose(text, Loader=yaml.SafeLoader)
+        except (yaml.YAMLError, RecursionError):
             self._root = None
 
     def line(self, path: Sequence[str | int]) -> int | None:
@@ -74,17 +198,24 @@ class Origin:
 
 
 def read_yaml(path: Path) -> tuple[str, Any]:
-    """Text and parsed data of a YAML file; unreadable or malformed -> ConfigError with the line."""
+    """Text and parsed data of a YAML file; unreadable, too large or malformed: a ConfigError (the line)."""
     try:
+        size = path.stat().st_size
+        if size > MAX_YAML_BYTES:
+            message = f"the file is {size:,} bytes; an experiment file is at most {MAX_YAML_BYTES:,}"
+            raise ConfigError(message, file=str(path))
         text = path.read_text(encoding="utf-8")
     except OSError as err:
         raise ConfigError(f"cannot read the experiment file: {err.strerror}", file=str(path)) from None
+    except UnicodeDecodeError as err:
+        raise ConfigError(f"not a UTF-8 text file: {err.reason}", file=str(path)) from None
     return text, parse_yaml(text, str(path))
 
 
 def parse_yaml(text: str, file: str | None) -> Any:
+    """The data of a YAML document (:func:`load_bounded`); malformed or beyond a bound -> ConfigError."""
     try:
-        return yaml.safe_load(text)
+        return load_bounded(text)
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         line = mark.line + 1 if mark is not None else None
@@ -92,7 +223,8 @@ def parse_yaml(text: str, file: str | None) -> Any:
         context, context_mark = getattr(err, "context", None), getattr(err, "context_mark", None)
         if context and context_mark is not None and context_mark.line + 1 != line:
             problem += f" ({context} at line {context_mark.line + 1})"
-        raise ConfigError(f"invalid YAML: {problem}", file=file, line=line) from None
+        element = getattr(err, "element", None)
+        raise ConfigError(f"invalid YAML: {problem}", file=file, line=line, element=element) from None
 
 
 def with_line(err: ConfigError, locator: YamlLocator) -> ConfigError:

@@ -20,6 +20,7 @@ from rdflib.plugins.parsers.notation3 import BadSyntax
 from rdflib.plugins.sparql import prepareQuery
 from rdflib.plugins.sparql.sparql import Query
 
+from kcf.config.yamlfile import load_bounded
 from kcf.errors import KcfError
 from kcf.validate.findings import Finding
 from kcf.vocabulary import ONTOLOGY_FORMATS, PREFIX_FILE
@@ -323,7 +324,7 @@ def parse_experiment(sources: Sources, path: Path) -> None:
     if text is None:
         return
     try:
-        sources.experiments[path] = yaml.safe_load(text)
+        sources.experiments[path] = load_bounded(text)  # an alias bomb is a finding, not minutes of CPU
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         syntax_finding(sources, path, error, mark.line + 1 if mark is not None else None)
