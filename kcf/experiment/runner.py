@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from kcf.config.rules import GameConfig, LearningConfig
 from kcf.errors import ConfigError
 from kcf.experiment.backends import Backend, BackendName, check_reachable, make_backend
+from kcf.experiment.budget import check_plans
 from kcf.experiment.plan import ARMS, Arm, ExperimentPlan, Team
 from kcf.experiment.rundir import RunDirectory, SeedResult
 from kcf.experiment.store import KnowledgeStore, content_key
@@ -295,6 +296,7 @@ def run_experiments(
         raise ConfigError(f"two experiments share a name: {names}", element="name")
     if backend == "ray" and address:
         check_reachable(address)  # before anything is written
+    check_plans(plans, backend=backend, jobs=jobs)  # the runs fit in memory: before anything is written
     run_dirs = [RunDirectory(path) for path in run_paths]
     for plan, run_dir in zip(plans, run_dirs, strict=True):
         run_dir.prepare(plan, resume=resume, force=force)

@@ -1,0 +1,113 @@
+"""Whether the runs of some plans fit in memory: checked before a run directory is created.
+
+The largest allocations of a run are sized by counts of the experiment file: the Q-tables (grid size, task,
+agents), the curves (episodes, seeds), the tables of every seed's source. :func:`check_plans` adds them up as
+the runner holds them and compares the sum with the memory available now (:mod:`kcf.sim.memory`, with its
+margin), so that ``episodes: 500000000`` or a 4 vs. 1 task on a 7x7 grid is a ConfigError naming the key and
+the figures, not a MemoryError from a worker in a half-written run directory. Each learning run checks again
+when it allocates (:func:`kcf.sim.learner.learn`), against what is available then.
+
+What is counted (an upper bound; the interpreter and the compiled kernel are the margin's):
+
+- learning: the source tables of every seed (the runner keeps them for the with-transfer runs), plus one
+  run per worker in the calling process or the local pool (a Ray cluster's workers count their own memory):
+  its Q-tables, a copy of its transferred source tables, its curve;
+- results, afterwards: every curve as an array, in ``curves.csv`` and in the metrics
+  (:data:`CURVE_ROW_BYTES` per episode of each arm and seed).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from kcf.errors import ConfigError
+from kcf.experiment.plan import ExperimentPlan, Team
+from kcf.sim import memory
+
+CURVE_ROW_BYTES = 160
+"""Memory per episode of one curve when the results are written: 8 bytes as int64, about 106 bytes of
+``curves.csv`` text at its peak (measured), the rest for the float64 copies of the metrics."""
+STEP_BYTES = 8
+"""One episode of a curve (int64) while it is learned."""
+
+
+def table_bytes(team: Team, grid_size: int) -> int:
+    """Bytes of the float32 Q-tables of every hunter of ``team`` on an N x N grid."""
+    return 4 * team.task.n_states(grid_size) * sum(agent.n_actions for agent in team.hunters)
+
+
+@dataclass(frozen=True)
+class PlanNeeds:
+    """The memory one plan's runs take (bytes)."""
+
+    job: int  # the largest single learning run
+    job_what: str
+    kept: int  # source tables of every seed, held by the calling process
+    results: int  # curves when the results are written
+
+    @staticmethod
+    def of(plan: ExperimentPlan) -> PlanNeeds:
+        source, config = plan.source, plan.config
+        source_grid, grid = source.game.grid_size, config.game.rules.grid_size
+        per_hunter = [4 * source.team.task.n_states(source_grid) * a.n_actions for a in source.team.hunters]
+        transferred = sum(per_hunter[d.source_position] for d in plan.directions)
+        target_job = table_bytes(plan.team, grid) + 2 * transferred + STEP_BYTES * config.episodes
+        source_job = table_bytes(source.team, source_grid) + STEP_BYTES * source.episodes
+        task, size = (plan.team.task, grid) if target_job >= source_job else (source.team.task, source_grid)
+        return PlanNeeds(
+            max(target_job, source_job),
+            f"task {task.name} on a {size}x{size} grid",
+            len(plan.seeds) * table_bytes(source.team, source_grid),
+            2 * len(plan.seeds) * config.episodes * CURVE_ROW_BYTES,
+        )
+
+
+def check_plans(
+    plans: Sequence[ExperimentPlan],
+    *,
+    backend: str = "local",
+    jobs: int = 1,
+    available: memory.Memory | None = None,
+) -> None:
+    """Refuse plans whose runs cannot fit in the memory available (see the module docstring).
+
+    Args:
+        plans: the plans run together (one ``kcf run`` or ``kcf reproduce``).
+        backend, jobs: where the learning runs execute (``ray``: not in this machine's memory).
+        available: the memory available (default: :func:`kcf.sim.memory.available_memory`, read now).
+
+    Raises:
+        ConfigError: at ``game.grid_size`` (learning) or ``episodes`` (results), with the figures.
+    """
+    if not plans:
+        return
+    available = available or memory.available_memory()
+    needs = [PlanNeeds.of(plan) for plan in plans]
+    largest = max(range(len(plans)), key=lambda number: needs[number].job)
+    runs = sum(3 * len(plan.seeds) for plan in plans)  # a source and two target runs per seed
+    workers = 0 if backend == "ray" else min(jobs, runs)
+    kept = sum(need.kept for need in needs)
+    learning = kept + workers * needs[largest].job
+    what = (
+        f"the learning runs of {plans[largest].name} ({workers} at a time, --jobs {jobs}, each up to "
+        f"{memory.format_bytes(needs[largest].job)} for {needs[largest].job_what}; "
+        f"{memory.format_bytes(kept)} of source Q-tables kept)"
+    )
+    problem = memory.shortfall(learning, what, available)
+    if problem:
+        raise ConfigError(
+            problem,
+            element="game.grid_size",
+            hint="lower --jobs, the grid size or the number of seeds",
+        )
+    results = sum(need.results for need in needs)
+    n_curves = sum(2 * len(plan.seeds) for plan in plans)
+    names = ", ".join(plan.name for plan in plans)[:200]
+    problem = memory.shortfall(results, f"the results of {names} ({n_curves:,} curves)", available)
+    if problem:
+        raise ConfigError(
+            problem,
+            element="episodes",
+            hint="lower the episodes or the number of seeds",
+        )
