@@ -174,6 +174,7 @@ def _execute(
 ) -> list[Path] | None:
     """Run the experiments, then ``report()``, holding the run directories' locks throughout; None when
     interrupted (Ctrl-C), after saying how to continue."""
+    from kcf.experiment.budget import check_plans
     from kcf.experiment.plan import load_plans
     from kcf.experiment.rundir import locked
     from kcf.experiment.runner import run_experiments
@@ -181,6 +182,7 @@ def _execute(
     for run_dir in run_dirs:
         run_dir.check()  # before the ontologies are loaded: a refusal comes at once
     plans = load_plans(loaded)
+    check_plans(plans, backend=args.backend, jobs=args.jobs)  # before the lock creates the run directory
     run_paths = [run_dir.path for run_dir in run_dirs]
     try:
         with (
