@@ -73,6 +73,9 @@ DEFAULT_REASONER: Reasoner = "owlrl"
 # --- what the commands write (the command line lists them without loading the stage that writes them) ---
 REPORT_FORMATS: tuple[str, ...] = ("text", "json", "junit", "github")
 """The formats ``kcf validate`` renders its report in (:mod:`kcf.validate.formats`)."""
+VALIDATE_MAX_FILE_SIZE = 16 * 2**20
+"""Largest file ``kcf validate`` reads by default (``--max-file-size``): rdflib parses about 0.3 MB/s, and the
+checks after it took 455 s and 2.8 GB for a 50 MB ontology."""
 ROUND_TRIP_FORMATS: tuple[str, ...] = ("turtle", "rdfxml", "both")
 """How ``kcf roundtrip`` saves the ontologies: Turtle under their names, RDF/XML (``.owl``), or both."""
 

@@ -8,11 +8,14 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import sys
 from pathlib import Path
 
 from kcf.errors import ExitStatus, KcfError
-from kcf.vocabulary import CONSISTENCY_REASONERS, REPORT_FORMATS
+from kcf.vocabulary import CONSISTENCY_REASONERS, REPORT_FORMATS, VALIDATE_MAX_FILE_SIZE
+
+SIZE_UNITS = {"": 1, "K": 2**10, "M": 2**20, "G": 2**30}
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -62,7 +65,31 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     parser.add_argument(
         "--list-checks", action="store_true", help="print the checks (id, severity, what) and exit"
     )
+    add_limits(parser)
     parser.set_defaults(handler=run)
+
+
+def add_limits(parser: argparse.ArgumentParser) -> None:
+    """``--max-file-size``: the largest file read (issue 13: a 50 MB ontology took 455 s and 2.8 GB)."""
+    parser.add_argument(
+        "--max-file-size",
+        type=file_size,
+        default=VALIDATE_MAX_FILE_SIZE,
+        metavar="SIZE",
+        help=f"largest file read, e.g. 500K, 64M, 1G (default: {VALIDATE_MAX_FILE_SIZE // 2**20}M)",
+    )
+
+
+def file_size(text: str) -> int:
+    """An argparse type: a size in bytes, with an optional K, M or G (binary units, ``64M``, ``1.5G``).
+
+    >>> file_size("64M"), file_size("512k"), file_size("1000")
+    (67108864, 524288, 1000)
+    """
+    found = re.fullmatch(r"\s*(\d+(?:\.\d+)?)\s*([kKmMgG]?)(?:i?B)?\s*", text)
+    if found is None or float(found.group(1)) <= 0:
+        raise argparse.ArgumentTypeError(f"expected a size such as 64M or 500K, got {text[:40]!r}")
+    return int(float(found.group(1)) * SIZE_UNITS[found.group(2).upper()])
 
 
 def default_paths(working_dir: Path) -> list[Path]:
@@ -88,12 +115,16 @@ def run(args: argparse.Namespace) -> ExitStatus:
     above ``--fail-on`` (2, a usage error or unreadable input, comes from the KcfError raised)."""
     from kcf.validate import validate
     from kcf.validate.formats import render, render_checks
+    from kcf.validate.loading import load_sources
+    from kcf.validate.runner import check_options
 
     if args.list_checks:
         print(render_checks())
         return ExitStatus.OK
     paths = args.paths or default_paths(Path.cwd())
-    report = validate(paths, reasoner=args.reasoner, skip=args.skip)
+    check_options(args.reasoner, args.skip)  # a usage error before minutes of parsing
+    sources = load_sources(paths, max_file_size=args.max_file_size, progress=say)
+    report = validate(sources, reasoner=args.reasoner, skip=args.skip)
     import shutil
 
     width = 140 if args.output or not sys.stdout.isatty() else max(80, shutil.get_terminal_size().columns)
@@ -108,6 +139,11 @@ def run(args: argparse.Namespace) -> ExitStatus:
         except BrokenPipeError:  # `kcf validate | head`: the reader left; the exit status still counts
             sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - replaces the closed stdout until exit
     return ExitStatus.VIOLATIONS if report.exit_code(args.fail_on) else ExitStatus.OK
+
+
+def say(message: str) -> None:
+    """Progress on large inputs, on stderr (stdout may be a JSON or JUnit report)."""
+    print(f"kcf validate: {message}", file=sys.stderr, flush=True)
 
 
 def write_atomically(path: Path, text: str) -> None:

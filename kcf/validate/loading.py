@@ -6,7 +6,7 @@ entry must point to a file, and no two files may declare one ontology IRI.
 from __future__ import annotations
 
 import xml.etree.ElementTree as ElementTree
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
 from rdflib import Graph, URIRef
@@ -17,13 +17,14 @@ from kcf.semantic.ontology import catalog_target
 from kcf.validate.findings import Finding
 from kcf.validate.sources import (
     Sources,
+    check_size,
     display_path,
     parse_experiment,
     parse_ontology,
     parse_query,
     syntax_finding,
 )
-from kcf.vocabulary import CATALOG_NAME, ONTOLOGY_FORMATS
+from kcf.vocabulary import CATALOG_NAME, ONTOLOGY_FORMATS, VALIDATE_MAX_FILE_SIZE
 
 
 def collect_files(paths: Sequence[Path]) -> list[Path]:
@@ -53,27 +54,32 @@ def is_experiment(path: Path, explicit: set[Path]) -> bool:
     return path.suffix in (".yaml", ".yml") and ("experiments" in path.parts or path in explicit)
 
 
-def load_sources(paths: Sequence[Path]) -> Sources:
+def load_sources(
+    paths: Sequence[Path],
+    *,
+    max_file_size: int = VALIDATE_MAX_FILE_SIZE,
+    progress: Callable[[str], None] | None = None,
+) -> Sources:
     """Read and parse every file under ``paths``; follow imports through the catalogs.
 
+    Args:
+        paths: files or folders.
+        max_file_size: the largest file read, in bytes; every file's size is checked before any is parsed.
+        progress: told before and after a large file is parsed (:attr:`Sources.progress`).
+
     Raises:
-        KcfError: a path does not exist or is unreadable, or ``paths`` hold no file kcf checks (a mistyped
-            folder in CI must not pass as "no problem found").
+        KcfError: a path does not exist or is unreadable, a file is larger than ``max_file_size``, or
+            ``paths`` hold no file kcf checks (a mistyped folder in CI must not pass as "no problem found").
     """
-    sources = Sources()
+    sources = Sources(max_file_size=max_file_size, progress=progress)
     files = collect_files(paths)
     explicit = {path for path in paths if path.is_file()}
-    checked = 0
-    for path in files:
-        if path.suffix in ONTOLOGY_FORMATS:
-            parse_ontology(sources, path)
-        elif path.suffix == ".rq":
-            parse_query(sources, path)
-        elif is_experiment(path, explicit):
-            parse_experiment(sources, path)
-        else:
-            continue
-        checked += 1
+    readers = [(path, reader_for(path, explicit)) for path in files]
+    checked = [(path, reader) for path, reader in readers if reader is not None]
+    for path, _ in checked:  # a file too large fails now, not after minutes spent on the others
+        check_size(sources, path)
+    for path, reader in checked:
+        reader(sources, path)
     if not checked:
         raise KcfError(
             f"nothing to check in {', '.join(str(path) for path in paths)}: no ontology "
@@ -82,6 +88,15 @@ def load_sources(paths: Sequence[Path]) -> Sources:
         )
     resolve_imports(sources, {p.parent for p in files if p.suffix in ONTOLOGY_FORMATS})
     return sources
+
+
+def reader_for(path: Path, explicit: set[Path]) -> Callable[[Sources, Path], object] | None:
+    """The parser of ``path``: ontology, query or experiment; None for a file kcf does not check."""
+    if path.suffix in ONTOLOGY_FORMATS:
+        return parse_ontology
+    if path.suffix == ".rq":
+        return parse_query
+    return parse_experiment if is_experiment(path, explicit) else None
 
 
 def read_catalog(sources: Sources, directory: Path) -> dict[str, Path]:

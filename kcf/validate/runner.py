@@ -26,7 +26,7 @@ SHIPPED_SHAPES = ONTOLOGY_DIR / "shapes.ttl"
 
 
 def validate(
-    paths: Sequence[Path] | None = None,
+    paths: Sequence[Path] | Sources | None = None,
     *,
     reasoner: str = "hermit",
     skip: Sequence[str] = (),
@@ -37,9 +37,9 @@ def validate(
     """Validate the ontologies, queries and experiments under ``paths``.
 
     Args:
-        paths: files or folders; default ``ontologies/``, ``queries/``, ``experiments/`` of the project.
-        reasoner: ``hermit`` (OWL 2 DL, with justifications), ``owlrl`` (OWL RL, no Java) or ``pellet``
-            (refused: owlready2's Pellet does not run on this Java).
+        paths: files or folders (default ``ontologies/``, ``queries/``, ``experiments/`` of the project), or
+            the files already read by :func:`load_sources` (which takes a size limit and a progress callback).
+        reasoner: ``hermit`` (OWL 2 DL, with justifications) or ``owlrl`` (OWL RL); ``pellet`` is refused.
         skip: check identifiers not to run (e.g. ``KCF-DL-PROFILE`` where no JDK is installed).
         cache_dir: where the Java tools are compiled at first use.
         shipped_checks: the shipped ``queries/checks`` folder, always run (a check file of the same name under
@@ -51,7 +51,7 @@ def validate(
     """
     start = time.perf_counter()
     check_options(reasoner, skip)
-    sources = load_sources(list(paths) if paths else list(DEFAULT_PATHS))
+    sources = paths if isinstance(paths, Sources) else load_sources(list(paths or DEFAULT_PATHS))
     findings: list[Finding] = [f for f in sources.findings if f.check not in skip]
     ran = ["KCF-SYNTAX", "KCF-IMPORT"]
     skipped: dict[str, str] = {}

@@ -3,6 +3,9 @@ the syntax check of each (KCF-SYNTAX: a parse error is a finding with file and l
 
 :class:`Locator` finds the file and line where an element is defined. Which files are read, and how imports
 are followed, is :mod:`kcf.validate.loading`.
+
+No file over ``Sources.max_file_size`` is read (:func:`check_size`, a KcfError naming the file), and a file of
+:data:`PROGRESS_BYTES` or more is announced to ``Sources.progress`` before and after it is parsed.
 """
 
 from __future__ import annotations
@@ -10,6 +13,8 @@ from __future__ import annotations
 import functools
 import io
 import re
+import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -23,7 +28,7 @@ from rdflib.plugins.sparql.sparql import Query
 from kcf.config.yamlfile import load_bounded
 from kcf.errors import KcfError
 from kcf.validate.findings import Finding
-from kcf.vocabulary import ONTOLOGY_FORMATS, PREFIX_FILE
+from kcf.vocabulary import ONTOLOGY_FORMATS, PREFIX_FILE, VALIDATE_MAX_FILE_SIZE
 
 SHACL = "http://www.w3.org/ns/shacl#"
 STANDARD_PREFIXES = {
@@ -36,6 +41,8 @@ STANDARD_PREFIXES = {
 PREFIX_LINE = re.compile(r"^\s*(?:@prefix|PREFIX)\s+([\w.-]*):\s*<([^>]*)>", re.IGNORECASE | re.MULTILINE)
 XMLNS = re.compile(r"xmlns:([\w.-]+)=\"([^\"]+)\"")
 LINE_NUMBER = re.compile(r"line[ :]*(\d+)", re.IGNORECASE)
+PROGRESS_BYTES = 2**20
+"""Files from this size on are announced to ``Sources.progress`` (parsing them takes seconds)."""
 
 
 @dataclass
@@ -52,6 +59,8 @@ class Sources:
         texts: file -> its text, for locating lines.
         findings: KCF-SYNTAX and KCF-IMPORT findings.
         syntax_failed: files that did not parse.
+        max_file_size: the largest file read (bytes); a larger one is a KcfError before it is read.
+        progress: told (one line) before and after a file of :data:`PROGRESS_BYTES` or more is parsed.
     """
 
     ontology_graphs: dict[Path, Graph] = field(default_factory=dict)
@@ -63,6 +72,8 @@ class Sources:
     texts: dict[Path, str] = field(default_factory=dict)
     findings: list[Finding] = field(default_factory=list)
     syntax_failed: list[Path] = field(default_factory=list)
+    max_file_size: int = VALIDATE_MAX_FILE_SIZE
+    progress: Callable[[str], None] | None = None
 
     def merged(self) -> Graph:
         """The union of the ontology graphs (shapes excluded), not closed under reasoning."""
@@ -161,12 +172,38 @@ class Locator:
         return None
 
 
+def mebibytes(n_bytes: int) -> str:
+    return f"{n_bytes / 2**20:.1f} MiB"
+
+
+def check_size(sources: Sources, path: Path) -> int:
+    """The size of ``path`` in bytes (0 if it cannot be read: :func:`read_text` says why).
+
+    Raises:
+        KcfError: the file is larger than ``sources.max_file_size`` (checked before it is read).
+    """
+    try:
+        size = path.stat().st_size
+    except OSError:
+        return 0
+    if size > sources.max_file_size:
+        limit, needed = mebibytes(sources.max_file_size), -(-size // 2**20)
+        raise KcfError(
+            f"the file is {mebibytes(size)}, more than kcf validate reads ({limit}, --max-file-size)",
+            file=display_path(path),
+            hint=f"check it anyway with --max-file-size {needed}M (parsing takes about 3 s per MB)",
+        )
+    return size
+
+
 def read_text(sources: Sources, path: Path) -> str | None:
     """The UTF-8 text of ``path``, kept in ``sources.texts``; a file not in UTF-8 is a KCF-SYNTAX finding.
 
     Raises:
-        KcfError: the file cannot be read at all (permissions, I/O error): unreadable input, exit status 2.
+        KcfError: the file cannot be read at all (permissions, I/O error): unreadable input, exit status 2;
+            or it is larger than ``sources.max_file_size``.
     """
+    check_size(sources, path)
     try:
         try:
             text = path.read_text(encoding="utf-8")
@@ -237,6 +274,18 @@ def parse_ontology(sources: Sources, path: Path) -> Graph | None:
     text = read_text(sources, path)
     if text is None:
         return None
+    size = check_size(sources, path)
+    say = sources.progress if size >= PROGRESS_BYTES else None
+    if say:
+        say(f"parsing {display_path(path)} ({mebibytes(size)})...")
+    started = time.perf_counter()
+    graph = _parse_graph(sources, path, text)
+    if say and graph is not None:
+        say(f"parsed {display_path(path)}: {len(graph):,} triples in {time.perf_counter() - started:.1f} s")
+    return graph
+
+
+def _parse_graph(sources: Sources, path: Path, text: str) -> Graph | None:
     graph = Graph()
     try:
         rdf_format = ONTOLOGY_FORMATS[path.suffix]
