@@ -35,7 +35,9 @@ def validate_once(reports: dict[tuple, object], monkeypatch: pytest.MonkeyPatch)
     real = kcf.validate.validate
 
     def once(paths, **options):
-        key = (tuple(Path(path).resolve() for path in paths), repr(sorted(options.items())))
+        read = getattr(paths, "texts", None)  # kcf validate hands over the files it has read (Sources)
+        files = sorted(str(Path(path).resolve()) for path in (read if read is not None else paths))
+        key = (tuple(files), repr(sorted(options.items())))
         if key not in reports:
             reports[key] = real(paths, **options)
         return reports[key]
