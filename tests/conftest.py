@@ -10,7 +10,13 @@
   command-line tests (``tests/commands/conftest.py``); ask for it by name elsewhere. The doctests of
   ``kcf/`` get the same loader under the name ``load_knowledge_base``.
 - ``XDG_CACHE_HOME`` points into a folder of this session (set before anything imports kcf), so no test
-  writes into the user's cache: the Java tools of ``kcf validate`` are compiled there once per session.
+  writes into the user's cache (the knowledge-base closures above all). One exception: its ``kcf/java`` is a
+  link to the user's Java tool cache, which ``kcf validate`` fills anyway and which is safe to share (a
+  build's folder is named by the hash of its sources and appears by one rename), so the tools are compiled
+  once per machine, not once per session (javac: about 7 s of CPU).
+- ``reused_jvms`` (autouse, the session): each Java tool keeps one JVM for all the validations of the session
+  (:func:`kcf.validate.jvm.reused_jvms`); a JVM's start-up and class loading cost more CPU than most of
+  the corpus cases' checks. Tests of the one-JVM-a-run path leave the block themselves (``one_jvm_per_run``).
 """
 
 from __future__ import annotations
@@ -43,9 +49,40 @@ def pytest_configure(config: pytest.Config) -> None:
     """Point XDG_CACHE_HOME at a fresh folder before collection imports kcf (the Java tool cache reads it
     at import; subprocesses started by the tests inherit it), and register the session knowledge."""
     if PRIVATE_CACHE not in config.stash:
+        java_cache = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "kcf" / "java"
         config.stash[PRIVATE_CACHE] = Path(tempfile.mkdtemp(prefix="kcf-tests-cache-"))
         os.environ["XDG_CACHE_HOME"] = str(config.stash[PRIVATE_CACHE])
+        share_java_cache(java_cache, config.stash[PRIVATE_CACHE] / "kcf" / "java")
         config.pluginmanager.register(SessionKnowledge(), "kcf-session-knowledge")
+
+
+def share_java_cache(user_java_cache: Path, private_java_cache: Path) -> None:
+    """Link the private cache's ``kcf/java`` to the user's (see the module docstring); if the user's cannot
+    be made, the tools are compiled into the private cache."""
+    try:
+        user_java_cache.mkdir(parents=True, exist_ok=True)
+        private_java_cache.parent.mkdir(parents=True, exist_ok=True)
+        private_java_cache.symlink_to(user_java_cache, target_is_directory=True)
+    except OSError:
+        pass
+
+
+@pytest.fixture(scope="session", autouse=True)
+def reused_jvms() -> Iterator[Any]:
+    """Every Java tool keeps one JVM for the whole session (see the module docstring)."""
+    from kcf.validate.jvm import reused_jvms
+
+    with reused_jvms() as pool:
+        yield pool
+
+
+@pytest.fixture
+def one_jvm_per_run(reused_jvms: Any) -> Iterator[None]:
+    """Within the test, every Java tool run starts a JVM of its own, as outside a ``reused_jvms`` block."""
+    from kcf.validate.jvm import one_jvm_per_run
+
+    with one_jvm_per_run():
+        yield
 
 
 def pytest_unconfigure(config: pytest.Config) -> None:

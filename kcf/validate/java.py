@@ -1,4 +1,5 @@
-"""The Java tools of ``kcf validate``: compiled at first use into a cache folder, run as subprocesses.
+"""The Java tools of ``kcf validate`` and ``kcf roundtrip``: compiled at first use into a cache folder (they
+run as subprocesses: :mod:`kcf.validate.jvm`).
 
 - ``tools/owlapi/ProfileCheck.java``: the OWL 2 DL profile check of the OWL API 5 (Debian ``libowlapi-java``).
 - ``tools/hermit/HermitCheck.java``: consistency, unsatisfiable classes and justifications with HermiT (the
@@ -7,14 +8,14 @@
 The sources are package data (:data:`kcf.paths.TOOLS_DIR`), read where kcf is installed; nothing is written
 there. Each is compiled once per source version into ``$XDG_CACHE_HOME/kcf/java/<name>-<hash>/`` (default
 ``~/.cache/kcf/java``; the hash covers the source and the classpath), atomically, so concurrent runs never see
-half a compile (:func:`compile_tool`).
+half a compile (:func:`compile_tool`). Every tool is compiled with ``tools/common/JobLoop.java``: one run per
+JVM, or many in one (``--serve``).
 """
 
 from __future__ import annotations
 
 import hashlib
 import importlib.util
-import json
 import os
 import shutil
 import subprocess
@@ -27,6 +28,8 @@ from kcf.errors import KcfError
 from kcf.paths import TOOLS_DIR
 
 DEBIAN_JAVA_DIR = Path("/usr/share/java")
+#: The one-run and serve modes and the JSON helpers every kcf tool is compiled with.
+JOB_LOOP = TOOLS_DIR / "common" / "JobLoop.java"
 OWLAPI_JARS = (
     "owlapi-distribution.jar",
     "guava.jar",
@@ -95,8 +98,14 @@ def hermit_jar() -> Path:
     return jar
 
 
-def compile_tool(source: Path, classpath: tuple[str, ...], cache_dir: Path = DEFAULT_CACHE) -> JavaTool:
-    """Compile ``source`` (once per version) and return the tool; KcfError if javac fails.
+def compile_tool(
+    source: Path,
+    classpath: tuple[str, ...],
+    cache_dir: Path = DEFAULT_CACHE,
+    companions: tuple[Path, ...] = (),
+) -> JavaTool:
+    """Compile ``source`` with its ``companions`` (once per version) and return the tool; KcfError if javac
+    fails.
 
     Safe for concurrent first use (two pytest processes, two CI jobs on one cache): each run compiles into its
     own hidden scratch folder and renames it into place with one ``os.replace``, so a build folder is either
@@ -105,20 +114,12 @@ def compile_tool(source: Path, classpath: tuple[str, ...], cache_dir: Path = DEF
     one) are removed only when unused for :data:`STALE_AFTER_S`.
     """
     require_java()
-    try:
-        text = source.read_bytes()
-    except OSError as error:
-        shipped = source.is_relative_to(TOOLS_DIR)
-        raise KcfError(
-            f"cannot read the Java tool source: {error.strerror or error}",
-            file=str(source),
-            hint="reinstall kcf: its tool sources are package data" if shipped else None,
-        ) from error
-    digest = hashlib.sha256(text + "\0".join(classpath).encode()).hexdigest()[:16]
-    target = cache_dir / f"{source.stem}-{digest}"
+    sources = (source, *companions)
+    digest = hashlib.sha256(b"".join(map(_read_source, sources)) + "\0".join(classpath).encode()).hexdigest()
+    target = cache_dir / f"{source.stem}-{digest[:16]}"
     tool = JavaTool(source.stem, (str(target), *classpath))
     if not (target / f"{source.stem}.class").is_file():
-        _compile_into(source, classpath, cache_dir, target)
+        _compile_into(sources, classpath, cache_dir, target)
     try:
         os.utime(target)  # "used now": keeps another version's clean-up away from it
     except OSError:
@@ -127,8 +128,24 @@ def compile_tool(source: Path, classpath: tuple[str, ...], cache_dir: Path = DEF
     return tool
 
 
-def _compile_into(source: Path, classpath: tuple[str, ...], cache_dir: Path, target: Path) -> None:
+def _read_source(source: Path) -> bytes:
+    """A tool source's bytes; KcfError naming it if unreadable."""
+    try:
+        return source.read_bytes()
+    except OSError as error:
+        shipped = source.is_relative_to(TOOLS_DIR)
+        raise KcfError(
+            f"cannot read the Java tool source: {error.strerror or error}",
+            file=str(source),
+            hint="reinstall kcf: its tool sources are package data" if shipped else None,
+        ) from error
+
+
+def _compile_into(
+    sources: tuple[Path, ...], classpath: tuple[str, ...], cache_dir: Path, target: Path
+) -> None:
     """javac into a scratch folder of ``cache_dir``, then rename it to ``target`` (atomic)."""
+    source = sources[0]
     try:
         cache_dir.mkdir(parents=True, exist_ok=True)
         scratch = Path(tempfile.mkdtemp(prefix=f".{source.stem}-", dir=cache_dir))
@@ -139,7 +156,7 @@ def _compile_into(source: Path, classpath: tuple[str, ...], cache_dir: Path, tar
             hint="set XDG_CACHE_HOME to a writable folder",
         ) from error
     javac = ["javac", "-nowarn", "-encoding", "UTF-8", "-d", str(scratch), "-cp", os.pathsep.join(classpath)]
-    result = subprocess.run([*javac, str(source)], capture_output=True, text=True, check=False)
+    result = subprocess.run([*javac, *map(str, sources)], capture_output=True, text=True, check=False)
     if result.returncode != 0:
         shutil.rmtree(scratch, ignore_errors=True)
         raise KcfError(
@@ -169,45 +186,13 @@ def _remove_stale_builds(stem: str, cache_dir: Path, keep: Path) -> None:
 
 def profile_tool(cache_dir: Path = DEFAULT_CACHE) -> JavaTool:
     """``tools/owlapi/ProfileCheck.java``, compiled against Debian's OWL API 5."""
-    return compile_tool(TOOLS_DIR / "owlapi" / "ProfileCheck.java", owlapi_classpath(), cache_dir)
+    return compile_tool(
+        TOOLS_DIR / "owlapi" / "ProfileCheck.java", owlapi_classpath(), cache_dir, (JOB_LOOP,)
+    )
 
 
 def hermit_tool(cache_dir: Path = DEFAULT_CACHE) -> JavaTool:
     """``tools/hermit/HermitCheck.java``, compiled against owlready2's HermiT.jar."""
-    return compile_tool(TOOLS_DIR / "hermit" / "HermitCheck.java", (str(hermit_jar()),), cache_dir)
-
-
-def start(tool: JavaTool, arguments: list[str]) -> subprocess.Popen[str]:
-    """Start the tool; collect its JSON lines with :func:`collect`."""
-    return subprocess.Popen(
-        tool.command(arguments), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    return compile_tool(
+        TOOLS_DIR / "hermit" / "HermitCheck.java", (str(hermit_jar()),), cache_dir, (JOB_LOOP,)
     )
-
-
-def collect(process: subprocess.Popen[str], name: str, timeout_s: float = 300.0) -> list[dict[str, object]]:
-    """Wait for a started tool and parse its JSON lines; KcfError if it crashed or timed out."""
-    try:
-        stdout, stderr = process.communicate(timeout=timeout_s)
-    except subprocess.TimeoutExpired as error:
-        process.kill()
-        process.communicate()
-        raise KcfError(f"{name} did not finish in {timeout_s:.0f} s") from error
-    if process.returncode != 0:
-        raise KcfError(f"{name} failed (exit {process.returncode}): {stderr.strip()[-500:]}")
-    records = []
-    for line in stdout.splitlines():
-        line = line.strip()
-        if line.startswith("{"):
-            try:
-                records.append(json.loads(line))
-            except json.JSONDecodeError as error:
-                raise KcfError(f"{name} printed a line that is not JSON ({error}): {line[:200]}") from error
-    return records
-
-
-def map_arguments(import_map: dict[str, Path]) -> list[str]:
-    """``--map IRI=PATH`` arguments for both tools."""
-    arguments: list[str] = []
-    for iri, path in sorted(import_map.items()):
-        arguments += ["--map", f"{iri}={path.resolve()}"]
-    return arguments

@@ -8,7 +8,6 @@ their JVM start-up overlaps with the Python checks.
 from __future__ import annotations
 
 import re
-import subprocess
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -16,7 +15,7 @@ from rdflib import Graph, URIRef
 from rdflib.namespace import OWL, RDF, RDFS
 
 from kcf.errors import KcfError
-from kcf.validate import java
+from kcf.validate import java, jvm
 from kcf.validate.findings import Finding
 from kcf.validate.sources import Locator, Sources, display_path
 
@@ -30,8 +29,8 @@ EXPLAIN_SECONDS = 30  # wall-time budget of all justifications together
 class JavaRuns:
     """The started Java processes (None when a check is skipped)."""
 
-    profile: subprocess.Popen[str] | None = None
-    hermit: subprocess.Popen[str] | None = None
+    profile: jvm.Started | None = None
+    hermit: jvm.Started | None = None
     files: list[Path] = field(default_factory=list)
 
 
@@ -62,12 +61,12 @@ def start_java_checks(sources: Sources, profile: bool, reasoner: str, cache_dir:
     runs = JavaRuns(files=sorted(sources.ontology_graphs))
     if not runs.files:
         return runs
-    arguments = java.map_arguments(sources.import_map) + [str(path) for path in runs.files]
+    arguments = jvm.map_arguments(sources.import_map) + [str(path.resolve()) for path in runs.files]
     if profile:
-        runs.profile = java.start(java.profile_tool(cache_dir), arguments)
+        runs.profile = jvm.start(java.profile_tool(cache_dir), arguments)
     if reasoner == "hermit":
         budget = ["--max-explanations", str(MAX_EXPLANATIONS), "--explain-seconds", str(EXPLAIN_SECONDS)]
-        runs.hermit = java.start(java.hermit_tool(cache_dir), budget + arguments)
+        runs.hermit = jvm.start(java.hermit_tool(cache_dir), budget + arguments)
     return runs
 
 
@@ -77,9 +76,9 @@ def finish_java_checks(runs: JavaRuns, sources: Sources) -> tuple[list[Finding],
     locator = sources.locator()
     findings: list[Finding] = []
     if runs.profile is not None:
-        findings += profile_findings(java.collect(runs.profile, "OWL API profile check"), locator)
+        findings += profile_findings(jvm.collect(runs.profile, "OWL API profile check"), locator)
     if runs.hermit is not None:
-        records = java.collect(runs.hermit, "HermiT")
+        records = jvm.collect(runs.hermit, "HermiT")
         if any(f.check == "KCF-DL-PROFILE" for f in findings):
             return findings, "outside OWL 2 DL (see KCF-DL-PROFILE): a DL reasoner's answer is undefined"
         findings += hermit_findings(records, sources, locator)

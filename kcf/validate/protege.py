@@ -33,7 +33,7 @@ from kcf.errors import KcfError, OntologyError
 from kcf.fileio import atomic_write_text
 from kcf.paths import TOOLS_DIR
 from kcf.semantic.ontology import OntologySet, catalog_target, load_ontologies, read_catalog
-from kcf.validate import java
+from kcf.validate import java, jvm
 from kcf.vocabulary import CATALOG_NAME, ROOT_FILE, ROUND_TRIP_FORMATS
 
 RoundTripFormat = Literal["turtle", "rdfxml", "both"]
@@ -96,13 +96,13 @@ def round_trip(
     tool = round_trip_tool(cache_dir)
     targets = {"turtle": out_dir, "rdfxml": out_dir / RDFXML_SUBDIR if fmt == "both" else out_dir}
     formats = ("turtle", "rdfxml") if fmt == "both" else (fmt,)
-    arguments = java.map_arguments(read_catalog(expected.catalog))
+    arguments = jvm.map_arguments(read_catalog(expected.catalog))
     arguments += _addition_arguments(additions or {}, expected)
     for name in formats:
         targets[name].mkdir(parents=True, exist_ok=True)
         arguments += ["--save", f"{name}={targets[name].resolve()}"]
-    arguments += ["--base", str(ontology_dir.resolve()), str(expected.root)]
-    records = java.collect(java.start(tool, arguments), "the OWL API round trip (RoundTrip.java)", timeout_s)
+    arguments += ["--base", str(ontology_dir.resolve()), str(expected.root.resolve())]
+    records = jvm.collect(jvm.start(tool, arguments), "the OWL API round trip (RoundTrip.java)", timeout_s)
     saved = [record for record in records if record.get("kind") == "saved"]
     written: list[Path] = [Path(str(record["file"])) for record in saved]
     for name in formats:
@@ -157,7 +157,7 @@ def round_trip_tool(
             f"{' and '.join(missing)} not found; the Protégé round trip runs the OWL API, which needs a JDK",
             hint=f"apt-get install {java.DEBIAN_PACKAGES}",
         )
-    return java.compile_tool(ROUND_TRIP_SOURCE, java.owlapi_classpath(java_dir), cache_dir)
+    return java.compile_tool(ROUND_TRIP_SOURCE, java.owlapi_classpath(java_dir), cache_dir, (java.JOB_LOOP,))
 
 
 def write_catalog(source: Path, target: Path, renamed: Mapping[Path, Path]) -> Path:

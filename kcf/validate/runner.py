@@ -138,10 +138,9 @@ def run_semantic_checks(
         java_findings, dropped = logic.finish_java_checks(runs, sources)
         findings += java_findings
     finally:
-        for process in (runs.profile, runs.hermit):
-            if process is not None and process.poll() is None:
-                process.kill()
-                process.communicate()
+        for started in (runs.profile, runs.hermit):
+            if started is not None:
+                started.abandon()
     if "KCF-DL-PROFILE" not in skip:
         ran.append("KCF-DL-PROFILE")
     if dropped:

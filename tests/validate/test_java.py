@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from kcf.validate import java
+from kcf.validate import java, jvm
 from tests import subprocess_environment
 
 pytestmark = pytest.mark.skipif(
@@ -122,4 +122,4 @@ def test_a_tool_printing_broken_json_is_a_clear_error() -> None:
         text=True,
     )
     with pytest.raises(java.KcfError, match="OWL API profile check printed a line that is not JSON"):
-        java.collect(process, "OWL API profile check")
+        jvm.collect(jvm.OneShot(process), "OWL API profile check")

@@ -15,6 +15,7 @@
  * A justification is a minimal set of the ontology's axioms that still has the problem, found with
  * QuickXplain (Junker 2004) by re-running HermiT on subsets (at most 400 runs per problem, and no new
  * explanation after --explain-seconds: the problem is still reported, with an empty explanation).
+ * With --serve, many runs in one JVM (JobLoop).
  */
 
 import java.io.File;
@@ -50,6 +51,13 @@ public final class HermitCheck {
     }
 
     public static void main(String[] args) {
+        JobLoop.main("HermitCheck", "HermitCheck [--map IRI=PATH]... [--max-explanations N] [--explain-seconds S]"
+                + " FILE...", args, HermitCheck::job);
+    }
+
+    private static void job(String[] args) {
+        checks = 0;
+        explainDeadline = Long.MAX_VALUE;
         List<File> files = new ArrayList<>();
         List<OWLOntologyIRIMapper> mappers = new ArrayList<>();
         int maxExplanations = 10;
@@ -70,7 +78,7 @@ public final class HermitCheck {
         try {
             run(files, mappers, maxExplanations);
         } catch (Exception error) {
-            System.out.println("{\"kind\":\"error\",\"message\":" + json(String.valueOf(error)) + "}");
+            System.out.println("{\"kind\":\"error\",\"message\":" + JobLoop.json(String.valueOf(error)) + "}");
         }
         System.out.flush();
     }
@@ -118,7 +126,7 @@ public final class HermitCheck {
                 }
             }
             System.out.println("{\"kind\":\"inconsistent\",\"explanation\":" + axiomList(why) + ",\"individuals\":"
-                    + stringList(individuals) + "}");
+                    + JobLoop.jsonList(individuals) + "}");
         } else {
             OWLOntology ontology = scratch.createOntology(new HashSet<>(logical));
             Reasoner reasoner = new Reasoner(configuration(), ontology);
@@ -132,7 +140,7 @@ public final class HermitCheck {
                 if (explained++ < maxExplanations) {
                     why = explain(logical, subset -> !isSatisfiable(scratch, subset, unsat));
                 }
-                System.out.println("{\"kind\":\"unsatisfiable\",\"class\":" + json(unsat.getIRI().toString())
+                System.out.println("{\"kind\":\"unsatisfiable\",\"class\":" + JobLoop.json(unsat.getIRI().toString())
                         + ",\"explanation\":" + axiomList(why) + "}");
             }
         }
@@ -219,30 +227,6 @@ public final class HermitCheck {
             texts.add(axiom.toString());
         }
         Collections.sort(texts);
-        return stringList(texts);
-    }
-
-    private static String stringList(Iterable<String> items) {
-        StringBuilder out = new StringBuilder("[");
-        for (String item : items) {
-            out.append(out.length() > 1 ? "," : "").append(json(item));
-        }
-        return out.append(']').toString();
-    }
-
-    static String json(String text) {
-        StringBuilder out = new StringBuilder("\"");
-        for (char c : text.toCharArray()) {
-            if (c == '"' || c == '\\') {
-                out.append('\\').append(c);
-            } else if (c == '\n') {
-                out.append("\\n");
-            } else if (c < 0x20) {
-                out.append(String.format("\\u%04x", (int) c));
-            } else {
-                out.append(c);
-            }
-        }
-        return out.append('"').toString();
+        return JobLoop.jsonList(texts);
     }
 }

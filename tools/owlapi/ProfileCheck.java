@@ -9,7 +9,8 @@
  *     {"kind":"violation","file":...,"ontology":...,"type":...,"axiom":...,"entities":[...],"message":...}
  *     {"kind":"parse-error","file":...,"line":N,"message":...}
  *     {"kind":"ok","file":...,"ontology":...,"axioms":N}
- * Exit status: 0 (the violations are data, not a failure), 3 on a usage error.
+ * Exit status: 0 (the violations are data, not a failure), 3 on a usage error. With --serve, many runs in one
+ * JVM (JobLoop).
  *
  * Debian's libowlapi-java (OWL API 5.1.20) registers its parsers through rdf4j/Guice injection; without the
  * full injection set OWLManager's parser list holds null entries, so the native parsers are registered here.
@@ -53,6 +54,11 @@ public final class ProfileCheck {
     }
 
     public static void main(String[] args) {
+        JobLoop.main("ProfileCheck", "ProfileCheck [--map IRI=PATH]... FILE...", args, ProfileCheck::run);
+    }
+
+    private static void run(String[] args) {
+        SEEN.clear();
         List<File> files = new ArrayList<>();
         OWLOntologyManager manager = OWLManager.createOWLOntologyManager();
         manager.getOntologyParsers().clear();
@@ -68,7 +74,7 @@ public final class ProfileCheck {
                 String pair = args[++i];
                 int eq = pair.indexOf('=');
                 if (eq < 0) {
-                    usage("--map wants IRI=PATH, got " + pair);
+                    throw new JobLoop.UsageError("--map wants IRI=PATH, got " + pair);
                 }
                 IRI iri = IRI.create(pair.substring(0, eq));
                 mappers.add(new SimpleIRIMapper(iri, IRI.create(new File(pair.substring(eq + 1)).getAbsoluteFile())));
@@ -77,7 +83,7 @@ public final class ProfileCheck {
             }
         }
         if (files.isEmpty()) {
-            usage("no ontology file given");
+            throw new JobLoop.UsageError("no ontology file given");
         }
         // Offline: any IRI that is not mapped goes to a file that does not exist (a silent missing import).
         manager.getIRIMappers().add(iri -> IRI.create(new File("/nonexistent-kcf-offline/" + Math.abs(iri.hashCode()))));
@@ -114,8 +120,8 @@ public final class ProfileCheck {
             String message = String.valueOf(error.getMessage());
             Matcher line = LINE.matcher(message);
             String firstLine = message.strip().split("\n")[0];
-            System.out.println("{\"kind\":\"parse-error\",\"file\":" + json(file.getPath()) + ",\"line\":"
-                    + (line.find() ? line.group(1) : "null") + ",\"message\":" + json(firstLine) + "}");
+            System.out.println("{\"kind\":\"parse-error\",\"file\":" + JobLoop.json(file.getPath()) + ",\"line\":"
+                    + (line.find() ? line.group(1) : "null") + ",\"message\":" + JobLoop.json(firstLine) + "}");
             return;
         }
         String ontologyIri = ontology.getOntologyID().getOntologyIRI().map(IRI::toString).orElse("");
@@ -141,45 +147,11 @@ public final class ProfileCheck {
             } else if (expression instanceof IRI) {
                 entities.add(expression.toString());
             }
-            System.out.println("{\"kind\":\"violation\",\"file\":" + json(file.getPath()) + ",\"ontology\":"
-                    + json(ontologyIri) + ",\"type\":" + json(violation.getClass().getSimpleName()) + ",\"axiom\":"
-                    + json(axiomText) + ",\"entities\":" + jsonList(entities) + ",\"message\":" + json(message) + "}");
+            System.out.println("{\"kind\":\"violation\",\"file\":" + JobLoop.json(file.getPath()) + ",\"ontology\":"
+                    + JobLoop.json(ontologyIri) + ",\"type\":" + JobLoop.json(violation.getClass().getSimpleName()) + ",\"axiom\":"
+                    + JobLoop.json(axiomText) + ",\"entities\":" + JobLoop.jsonList(entities) + ",\"message\":" + JobLoop.json(message) + "}");
         }
-        System.out.println("{\"kind\":\"ok\",\"file\":" + json(file.getPath()) + ",\"ontology\":" + json(ontologyIri)
+        System.out.println("{\"kind\":\"ok\",\"file\":" + JobLoop.json(file.getPath()) + ",\"ontology\":" + JobLoop.json(ontologyIri)
                 + ",\"axioms\":" + ontology.getAxiomCount() + "}");
-    }
-
-    private static void usage(String message) {
-        System.err.println("ProfileCheck: " + message);
-        System.err.println("usage: ProfileCheck [--map IRI=PATH]... FILE...");
-        System.exit(3);
-    }
-
-    static String jsonList(Set<String> items) {
-        StringBuilder out = new StringBuilder("[");
-        for (String item : items) {
-            out.append(out.length() > 1 ? "," : "").append(json(item));
-        }
-        return out.append(']').toString();
-    }
-
-    static String json(String text) {
-        StringBuilder out = new StringBuilder("\"");
-        for (char c : text.toCharArray()) {
-            switch (c) {
-                case '"': out.append("\\\""); break;
-                case '\\': out.append("\\\\"); break;
-                case '\n': out.append("\\n"); break;
-                case '\r': out.append("\\r"); break;
-                case '\t': out.append("\\t"); break;
-                default:
-                    if (c < 0x20) {
-                        out.append(String.format("\\u%04x", (int) c));
-                    } else {
-                        out.append(c);
-                    }
-            }
-        }
-        return out.append('"').toString();
     }
 }

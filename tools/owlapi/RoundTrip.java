@@ -59,6 +59,11 @@ public final class RoundTrip {
     }
 
     public static void main(String[] args) {
+        JobLoop.main("RoundTrip", "RoundTrip [--map IRI=PATH]... --save turtle|rdfxml=DIR... [--base DIR]"
+                + " [--add IRI=FILE.ofn]... ROOT", args, RoundTrip::job);
+    }
+
+    private static void job(String[] args) throws Exception {
         List<OWLOntologyIRIMapper> mappers = new ArrayList<>();
         Map<String, File> additions = new LinkedHashMap<>();
         Map<String, File> saves = new LinkedHashMap<>();
@@ -93,14 +98,7 @@ public final class RoundTrip {
             usage("ROOT and at least one --save FORMAT=DIR are required");
         }
         base = base == null ? root.getParentFile() : base;
-        try {
-            run(manager(mappers), root, base, saves, additions);
-        } catch (Exception error) {
-            System.err.println("RoundTrip: " + error.getClass().getSimpleName() + ": "
-                    + String.valueOf(error.getMessage()).strip());
-            System.exit(1);
-        }
-        System.out.flush();
+        run(manager(mappers), root, base, saves, additions);
     }
 
     /** A manager with the native parsers and storers, resolving imports through the mappers only. */
@@ -192,8 +190,8 @@ public final class RoundTrip {
         Files.move(temporary.toPath(), target.toPath(), StandardCopyOption.REPLACE_EXISTING,
                 StandardCopyOption.ATOMIC_MOVE);
         String iri = ontology.getOntologyID().getOntologyIRI().map(IRI::toString).orElse("");
-        System.out.println("{\"kind\":\"saved\",\"ontology\":" + json(iri) + ",\"source\":" + json(source.getPath())
-                + ",\"file\":" + json(target.getPath()) + ",\"format\":" + json(format) + ",\"axioms\":"
+        System.out.println("{\"kind\":\"saved\",\"ontology\":" + JobLoop.json(iri) + ",\"source\":" + JobLoop.json(source.getPath())
+                + ",\"file\":" + JobLoop.json(target.getPath()) + ",\"format\":" + JobLoop.json(format) + ",\"axioms\":"
                 + ontology.getAxiomCount() + "}");
     }
 
@@ -206,29 +204,6 @@ public final class RoundTrip {
     }
 
     private static void usage(String message) {
-        System.err.println("RoundTrip: " + message);
-        System.err.println("usage: RoundTrip [--map IRI=PATH]... --save turtle|rdfxml=DIR... [--base DIR]"
-                + " [--add IRI=FILE.ofn]... ROOT");
-        System.exit(3);
-    }
-
-    static String json(String text) {
-        StringBuilder out = new StringBuilder("\"");
-        for (char c : text.toCharArray()) {
-            switch (c) {
-                case '"': out.append("\\\""); break;
-                case '\\': out.append("\\\\"); break;
-                case '\n': out.append("\\n"); break;
-                case '\r': out.append("\\r"); break;
-                case '\t': out.append("\\t"); break;
-                default:
-                    if (c < 0x20) {
-                        out.append(String.format("\\u%04x", (int) c));
-                    } else {
-                        out.append(c);
-                    }
-            }
-        }
-        return out.append('"').toString();
+        throw new JobLoop.UsageError(message);
     }
 }
