@@ -45,7 +45,8 @@ def test_a_kept_jvm_gives_the_findings_of_a_jvm_per_run(
     with jvm.one_jvm_per_run():
         alone = validate(case, capsys, monkeypatch)
     kept = [validate(case, capsys, monkeypatch) for _ in range(2)]  # in the session's kept JVMs
-    assert reused_jvms.running == 2  # the profile check and HermiT
+    kept_tools = {tool.main_class for tool, worker in reused_jvms.workers.items() if worker.alive}
+    assert {"ProfileCheck", "HermitCheck"} <= kept_tools
     assert alone[1]["findings"]  # the case has findings of the Java tools to compare
     assert kept == [alone, alone]
 
