@@ -55,8 +55,8 @@ def test_sigterm_stops_the_worker_pool_and_keeps_the_written_seeds(tmp_path: Pat
     import time
 
     out = tmp_path / "run"
-    budget = ["--seeds", "3", "--episodes", "3000", "--source-episodes", "500", "--jobs", "2", "--quiet"]
-    experiment = str(EXPERIMENT_DIR / "different_state_space.yaml")
+    budget = ["--seeds", "4", "--episodes", "3000", "--source-episodes", "500", "--jobs", "2", "--quiet"]
+    experiment = str(EXPERIMENT_DIR / "self_transfer.yaml")  # 2v1: small tables, 8 runs of about a second
     command = [sys.executable, "-c", "from kcf.cli import run; run()", "run", experiment, *budget]
     process = subprocess.Popen(
         [*command, "--out", str(out)], stderr=subprocess.PIPE, text=True, env=subprocess_environment()
