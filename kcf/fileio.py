@@ -40,7 +40,7 @@ def atomic_write(path: Path, write: Callable[[IO[Any]], object], *, binary: bool
             write(stream)
             stream.flush()
             os.fsync(stream.fileno())
-        os.chmod(temporary, 0o666 & ~_umask())
+        os.chmod(temporary, new_file_mode())
         os.replace(temporary, path)
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
@@ -50,6 +50,11 @@ def atomic_write(path: Path, write: Callable[[IO[Any]], object], *, binary: bool
 def atomic_write_text(path: Path, text: str) -> None:
     """Write ``text`` (UTF-8) to ``path`` atomically; see :func:`atomic_write`."""
     atomic_write(path, lambda stream: stream.write(text))
+
+
+def new_file_mode() -> int:
+    """The permissions of a new file under the process umask (``mkstemp`` makes files private)."""
+    return 0o666 & ~_umask()
 
 
 def _umask() -> int:

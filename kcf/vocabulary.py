@@ -29,6 +29,41 @@ ACTION_TOP = KCF + "Action"
 STATE_TOP = KCF + "StateVariable"
 """Level 1 of the state hierarchy."""
 
+# --- the knowledge repository's descriptions (kcf.knowledge): standard vocabularies, then kcf's own terms ---
+RDF = "http://www.w3.org/1999/02/22-rdf-syntax-ns#"
+XSD = "http://www.w3.org/2001/XMLSchema#"
+PROV = "http://www.w3.org/ns/prov#"
+"""PROV-O: who and what generated an item, and what it was derived from (W3C Recommendation)."""
+DCAT = "http://www.w3.org/ns/dcat#"
+"""DCAT: the blob as a distribution (byte size, media type)."""
+SPDX = "http://spdx.org/rdf/terms#"
+"""SPDX: the blob's checksum, as DCAT 2 recommends (``spdx:checksum``)."""
+MLS = "http://www.w3.org/ns/mls#"
+"""ML-Schema: the learning run, its hyper-parameter settings and its measured evaluation."""
+REPOSITORY_NAMESPACES: dict[str, str] = {
+    "rdf": RDF, "xsd": XSD, "prov": PROV, "dcat": DCAT, "spdx": SPDX, "mls": MLS, **NAMESPACES
+}
+"""The prefixes a repository query may use without declaring them (``kcf knowledge query``, ``/sparql``)."""
+ITEM_PREFIX = "urn:kcf:item:"
+"""An item's IRI (and the name of the graph describing it) is this prefix + the SHA-256 of its blob."""
+PLAN_PREFIX = "urn:kcf:mapping:"
+"""A resolved mapping, as a ``prov:Plan``, is this prefix + the SHA-256 of its index tables."""
+ONTOLOGY_GRAPH = "urn:kcf:ontologies"
+"""The repository graph holding the ontologies (closed under reasoning) its items' spaces come from."""
+KNOWLEDGE_TERMS: tuple[str, ...] = (
+    "KnowledgeItem", "agentType", "task", "gridSize", "actionSpace", "stateSpace", "seed", "episodes",
+    "gameRules", "learningParameters", "codeFingerprint", "ontologyFingerprint", "meanStepsLast100",
+    "episodesLearned", "mappingHash", "sourceAgent", "targetAgent", "sourceTask", "targetTask",
+    "QLearning", "itemLabel",
+)
+"""kcf's own repository terms (local names in the ``kcf:`` namespace)."""
+Q_TABLE_MEDIA_TYPE = "application/zip"
+"""A Q-table blob's media type: a NumPy ``.npz`` is a zip archive (IANA registers no ``.npz`` type)."""
+KNOWLEDGE_UPLOAD_LIMIT = 256 * 2**20
+"""Largest blob a repository accepts by default (hunter 3's float32 table in 3-vs-1 on 7x7 is 147 MB)."""
+LAST_EPISODES = 100
+"""The evaluation window of an item: mean steps of the last 100 episodes (the paper's window)."""
+
 # --- what the ontologies describe ---
 SightMetric = Literal["chebyshev", "manhattan", "euclidean"]
 """Shape of a sight range (Fig. 6): chebyshev = square, manhattan = diamond, euclidean = disc."""

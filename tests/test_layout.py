@@ -3,8 +3,8 @@
 Read from the source with ``ast`` (nothing is imported), so a wrong import fails here even when it is never
 executed. The stage order is the data flow of README "How it works"::
 
-    base (errors, model, vocabulary, fileio, paths) -> config -> semantic -> sim -> results -> experiment
-    -> validate -> commands -> cli
+    base (errors, model, vocabulary, fileio, paths) -> config -> semantic -> sim -> knowledge -> results
+    -> experiment -> validate -> commands -> cli
 
 A module may import its own stage and the stages allowed below; the exceptions to plain order are the
 point of the layout: the simulator never reads an ontology, and the results never reach back into the
@@ -28,14 +28,16 @@ ALLOWED: dict[str, set[str]] = {
     "config": {"base", "config"},
     "semantic": {"base", "config", "semantic"},
     "sim": {"base", "config", "sim"},  # never semantic
+    "knowledge": {"base", "config", "semantic", "sim", "knowledge"},  # the repository: Q-tables + mappings
     "results": {"base", "config", "results"},  # never experiment, sim or semantic
-    "experiment": {"base", "config", "semantic", "sim", "results", "experiment"},
+    "experiment": {"base", "config", "semantic", "sim", "knowledge", "results", "experiment"},
     "validate": {"base", "config", "semantic", "validate"},
-    "commands": {"base", "config", "semantic", "sim", "results", "experiment", "validate", "commands"},
+    "commands": {"base", "config", "semantic", "sim", "knowledge", "results", "experiment", "validate",
+                 "commands"},
     "cli": {"base", "commands", "cli"},
     "main": {"base", "cli"},
 }
-STAGE_PACKAGES = ("config", "semantic", "sim", "experiment", "results", "validate", "commands")
+STAGE_PACKAGES = ("config", "semantic", "sim", "knowledge", "experiment", "results", "validate", "commands")
 
 
 def module_name(path: Path) -> str:

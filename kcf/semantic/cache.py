@@ -224,17 +224,12 @@ def mapping_rows(graph: Graph) -> dict[str, list[Row]]:
     Oxigraph cannot hold (owlrl's literal subjects) are left out: no mapping query reads them.
     """
     import pyoxigraph
-    from rdflib import Graph, Literal
 
     from kcf.semantic.sandbox import enforce, reach_of_text
     from kcf.semantic.sparql import prefix_block, resolve_query_path
 
-    plain = Graph()
-    for triple in graph:
-        if not isinstance(triple[0], Literal):
-            plain.add(triple)
     store = pyoxigraph.Store()
-    store.load(plain.serialize(format="nt", encoding="utf-8"), format=pyoxigraph.RdfFormat.N_TRIPLES)
+    store.load(closed_graph_ntriples(graph), format=pyoxigraph.RdfFormat.N_TRIPLES)
     answers: dict[str, list[Row]] = {}
     for name in MAPPING_QUERIES:
         path = resolve_query_path(name)
@@ -244,6 +239,17 @@ def mapping_rows(graph: Graph) -> dict[str, list[Row]]:
         variables = [variable.value for variable in solutions.variables]
         answers[name] = [{var: _plain(solution[var]) for var in variables} for solution in solutions]
     return answers
+
+
+def closed_graph_ntriples(graph: Graph) -> bytes:
+    """``graph`` as N-Triples for Oxigraph, without the triples it cannot hold (owlrl's literal subjects)."""
+    from rdflib import Graph, Literal
+
+    plain = Graph()
+    for triple in graph:
+        if not isinstance(triple[0], Literal):
+            plain.add(triple)
+    return plain.serialize(format="nt", encoding="utf-8")
 
 
 def _plain(term: Any) -> str | None:

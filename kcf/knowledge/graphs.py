@@ -1,0 +1,318 @@
+"""Where a repository keeps its descriptions: an on-disk Oxigraph store, or an Oxigraph server.
+
+:class:`EmbeddedGraphs` is a pyoxigraph ``Store`` in ``ROOT/descriptions``. RocksDB lets one process open a
+store for writing and says a read-only open beside a writer is undefined, so every access holds an ``flock``
+on ``ROOT/lock``: shared to read (a read-only handle, reopened when a writer has changed the store since),
+exclusive to write (the store opened for writing, then closed, so the next process can write). Several
+processes on one machine may push at once; they take turns. A ``resident`` store (``kcf serve``) opens it once
+for writing and holds the exclusive lock for its lifetime; its requests take turns on a thread lock.
+
+:class:`ServerGraphs` keeps them in an ``oxigraph serve`` process, over the SPARQL 1.1 Protocol and the Graph
+Store Protocol: one graph is added with one request (one transaction on the server). Several machines
+(several ``kcf serve``) may then share one store.
+
+Both add a graph only if it is absent (nothing is overwritten), and answer SELECT queries with bound
+parameters (pyoxigraph ``substitutions``; for the server, a ``VALUES`` block of terms written by pyoxigraph,
+never text the user gave), with a result-size limit and a deadline checked between solutions.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import os
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pyoxigraph
+
+from kcf.errors import KnowledgeError, QueryError
+from kcf.knowledge import web
+from kcf.vocabulary import REPOSITORY_NAMESPACES
+
+LOCK_WAIT = 120.0
+"""Seconds a process waits for the repository lock before it gives up (another writer, or a ``kcf serve``)."""
+ANSWER_LIMIT = 512 * 2**20
+
+
+def prefix_block() -> str:
+    return "".join(f"PREFIX {name}: <{iri}>\n" for name, iri in REPOSITORY_NAMESPACES.items())
+
+
+@contextlib.contextmanager
+def file_lock(path: Path, exclusive: bool, wait: float = LOCK_WAIT) -> Iterator[None]:
+    """Hold an ``flock`` on ``path`` (created if absent), shared or exclusive, waiting up to ``wait`` s."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    try:
+        deadline = time.monotonic() + wait
+        mode = (fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH) | fcntl.LOCK_NB
+        while True:
+            try:
+                fcntl.flock(handle, mode)
+                break
+            except BlockingIOError:
+                if time.monotonic() > deadline:
+                    raise KnowledgeError(
+                        f"the repository stayed locked for {wait:.0f} s",
+                        file=str(path),
+                        hint="another process holds it: a push, or a `kcf serve` (push through its URL)",
+                    ) from None
+                time.sleep(0.01)
+        yield
+    finally:
+        os.close(handle)  # releases the lock
+
+
+def solutions(results: Any, limit: int, deadline: float) -> list[dict[str, Any]]:
+    """The rows of pyoxigraph's solutions (variable -> term), at most ``limit``, before ``deadline``."""
+    names = [variable.value for variable in results.variables]
+    rows: list[dict[str, Any]] = []
+    for solution in results:
+        if len(rows) >= limit:
+            raise QueryError(f"the query has more than {limit} solutions (the result limit)")
+        if time.monotonic() > deadline:
+            raise QueryError("the query ran over its time limit")
+        rows.append({name: solution[name] for name in names if solution[name] is not None})
+    return rows
+
+
+class Handle:
+    """The store a write uses, dropped when the write ends (so that a writer never outlives its lock)."""
+
+    def __init__(self, store: Any) -> None:
+        self.store = store
+
+
+class EmbeddedGraphs:
+    """Descriptions in a pyoxigraph store on disk, every access under an ``flock``.
+
+    Args:
+        root: the repository folder.
+        resident: open the store once for writing and hold the lock until :meth:`close` (``kcf serve``).
+    """
+
+    def __init__(self, root: Path, *, resident: bool = False) -> None:
+        self.path = root / "descriptions"
+        self.lock_path = root / "lock"
+        self.generation_path = root / "generation"
+        self._thread_lock = threading.RLock()
+        self._reader: tuple[str, Any] | None = None
+        self._resident: Any = None
+        self._resident_lock: contextlib.ExitStack | None = None
+        if resident:
+            self._resident_lock = contextlib.ExitStack()
+            self._resident_lock.enter_context(file_lock(self.lock_path, exclusive=True))
+            self._resident = self._open_writer()
+
+    def close(self) -> None:
+        self._resident = self._reader = None
+        if self._resident_lock is not None:
+            self._resident_lock.close()
+
+    def _open_writer(self) -> Any:
+        try:
+            return pyoxigraph.Store(str(self.path))
+        except OSError as error:
+            raise KnowledgeError(f"cannot open the description store: {error}", file=str(self.path)) from None
+
+    @contextlib.contextmanager
+    def reading(self) -> Iterator[Any]:
+        """A store to read, consistent for the duration of the block."""
+        if self._resident is not None:
+            yield self._resident
+            return
+        with self._thread_lock, file_lock(self.lock_path, exclusive=False):
+            if not self.path.is_dir():
+                yield pyoxigraph.Store()
+                return
+            generation = self._generation()
+            if self._reader is None or self._reader[0] != generation:
+                try:
+                    self._reader = (generation, pyoxigraph.Store.read_only(str(self.path)))
+                except OSError as error:
+                    raise KnowledgeError(
+                        f"cannot read the description store: {error}", file=str(self.path)
+                    ) from None
+            yield self._reader[1]
+
+    @contextlib.contextmanager
+    def writing(self) -> Iterator[Handle]:
+        """The store opened for writing, under the exclusive lock (the caller's blob write happens inside)."""
+        if self._resident is not None:
+            with self._thread_lock:
+                yield Handle(self._resident)
+                self._resident.flush()
+            return
+        with self._thread_lock, file_lock(self.lock_path, exclusive=True):
+            self._reader = None
+            handle = Handle(self._open_writer())
+            try:
+                yield handle
+                handle.store.flush()
+            finally:
+                handle.store = None  # the only reference: the store closes here, before the lock is released
+                self.generation_path.write_text(str(time.time_ns()))
+
+    def _generation(self) -> str:
+        try:
+            return self.generation_path.read_text()
+        except OSError:
+            return ""
+
+    def add_graph(self, handle: Handle, name: str, quads: list[Any]) -> bool:
+        """Add the graph ``name`` (inside :meth:`writing`) in one transaction; False if it already exists."""
+        graph = pyoxigraph.NamedNode(name)
+        if handle.store.contains_named_graph(graph):
+            return False
+        handle.store.extend(quads)
+        return True
+
+    def has_quad(self, handle: Handle, quad: Any) -> bool:
+        """True when ``quad`` is in the store (inside :meth:`writing`)."""
+        found = handle.store.quads_for_pattern(quad.subject, quad.predicate, quad.object, quad.graph_name)
+        return bool(list(found))
+
+    def replace_graph(self, handle: Handle, name: str, quads: list[Any]) -> None:
+        graph = pyoxigraph.NamedNode(name)
+        if handle.store.contains_named_graph(graph):
+            handle.store.remove_graph(graph)
+        handle.store.extend(quads)
+
+    def triples(self, name: str) -> list[Any]:
+        with self.reading() as store:
+            return list(store.quads_for_pattern(None, None, None, pyoxigraph.NamedNode(name)))
+
+    def has_graph(self, name: str) -> bool:
+        with self.reading() as store:
+            return bool(store.contains_named_graph(pyoxigraph.NamedNode(name)))
+
+    def select(
+        self, text: str, bindings: dict[str, Any] | None = None, *, limit: int = 10**7, timeout: float = 30.0
+    ) -> list[dict[str, Any]]:
+        """The rows of a SELECT query (variable -> pyoxigraph term) over every graph (union default graph)."""
+        substitutions = {pyoxigraph.Variable(k): v for k, v in (bindings or {}).items()}
+        deadline = time.monotonic() + timeout
+        with self.reading() as store:
+            try:
+                results = store.query(
+                    prefix_block() + text, use_default_graph_as_union=True, substitutions=substitutions
+                )
+                return solutions(results, limit, deadline)
+            except (SyntaxError, OSError, ValueError) as error:
+                raise QueryError(f"query failed: {' '.join(str(error).split())[:300]}") from None
+
+
+class ServerGraphs:
+    """Descriptions in an ``oxigraph serve`` process (started by the user, or by a test fixture).
+
+    Args:
+        url: the server's base URL (``http://127.0.0.1:7878``).
+    """
+
+    def __init__(self, url: str) -> None:
+        self.url = url.rstrip("/")
+        self._thread_lock = threading.RLock()
+
+    def close(self) -> None:
+        return None
+
+    @contextlib.contextmanager
+    def writing(self) -> Iterator[Handle]:
+        with self._thread_lock:
+            yield Handle(None)
+
+    def _call(self, path: str, body: bytes, content_type: str, accept: str, **query: str) -> web.Answer:
+        headers = {"Content-Type": content_type, "Accept": accept}
+        answer = web.request(
+            web.join(self.url, path, **query), method="POST", body=body, headers=headers, limit=ANSWER_LIMIT
+        )
+        if answer.status >= 300:
+            detail = answer.body[:300].decode("utf-8", "replace")
+            raise KnowledgeError(
+                f"the description server answered HTTP {answer.status}: {detail}", file=self.url
+            )
+        return answer
+
+    def add_graph(self, handle: Handle, name: str, quads: list[Any]) -> bool:
+        if self.has_graph(name):
+            return False
+        body = pyoxigraph.serialize([quad.triple for quad in quads], format=pyoxigraph.RdfFormat.N_TRIPLES)
+        self._call("/store", body, "application/n-triples", "*/*", graph=name)
+        return True
+
+    def replace_graph(self, handle: Handle, name: str, quads: list[Any]) -> None:
+        body = pyoxigraph.serialize([quad.triple for quad in quads], format=pyoxigraph.RdfFormat.N_TRIPLES)
+        headers = {"Content-Type": "application/n-triples"}
+        answer = web.request(
+            web.join(self.url, "/store", graph=name),
+            method="PUT",
+            body=body,
+            headers=headers,
+            limit=ANSWER_LIMIT,
+        )
+        if answer.status >= 300:
+            raise KnowledgeError(f"the description server answered HTTP {answer.status}", file=self.url)
+
+    def triples(self, name: str) -> list[Any]:
+        answer = web.request(
+            web.join(self.url, "/store", graph=name),
+            headers={"Accept": "application/n-triples"},
+            limit=ANSWER_LIMIT,
+        )
+        if answer.status == 404:
+            return []
+        if answer.status >= 300:
+            raise KnowledgeError(f"the description server answered HTTP {answer.status}", file=self.url)
+        return list(pyoxigraph.parse(answer.body, format=pyoxigraph.RdfFormat.N_TRIPLES))
+
+    def has_quad(self, handle: Handle, quad: Any) -> bool:
+        text = "ASK { GRAPH ?graph { ?subject ?predicate ?object } }"
+        bindings = {
+            "graph": quad.graph_name,
+            "subject": quad.subject,
+            "predicate": quad.predicate,
+            "object": quad.object,
+        }
+        answer = self._call(
+            "/query",
+            self._bound(text, bindings).encode(),
+            "application/sparql-query",
+            "application/sparql-results+json",
+        )
+        return bool(answer.json().get("boolean"))
+
+    def has_graph(self, name: str) -> bool:
+        text = "ASK { GRAPH ?graph { ?s ?p ?o } }"
+        answer = self._call(
+            "/query",
+            self._bound(text, {"graph": pyoxigraph.NamedNode(name)}).encode(),
+            "application/sparql-query",
+            "application/sparql-results+json",
+        )
+        return bool(answer.json().get("boolean"))
+
+    def _bound(self, text: str, bindings: dict[str, Any]) -> str:
+        """``text`` with ``bindings`` as a trailing ``VALUES`` block of terms serialised by pyoxigraph."""
+        if not bindings:
+            return prefix_block() + text
+        names = " ".join(f"?{name}" for name in bindings)
+        values = " ".join(str(term) for term in bindings.values())
+        return f"{prefix_block()}{text}\nVALUES ({names}) {{ ({values}) }}"
+
+    def select(
+        self, text: str, bindings: dict[str, Any] | None = None, *, limit: int = 10**7, timeout: float = 30.0
+    ) -> list[dict[str, Any]]:
+        body = self._bound(text, bindings or {}).encode()
+        answer = self._call(
+            "/query",
+            body,
+            "application/sparql-query",
+            "application/sparql-results+json",
+            **{"union-default-graph": ""},
+        )
+        results = pyoxigraph.parse_query_results(answer.body, format=pyoxigraph.QueryResultsFormat.JSON)
+        return solutions(results, limit, time.monotonic() + timeout)

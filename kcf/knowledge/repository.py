@@ -1,0 +1,364 @@
+"""The knowledge repository: learned Q-tables with their descriptions, shared between robot types.
+
+``Repository.open(PATH_OR_URL)`` gives the same API whatever runs it: a folder (the embedded default, nothing
+to start), a folder whose descriptions live in an ``oxigraph serve`` (``description_server=``), or the URL
+of a ``kcf serve`` (:class:`kcf.knowledge.client.RemoteRepository`). A folder holds ``blobs/``
+(content-addressed ``.npz`` files, :mod:`kcf.knowledge.blobs`), ``descriptions/`` (a pyoxigraph store, one
+named graph per item, :mod:`kcf.knowledge.description`) and the ``lock`` that lets several processes push
+at once.
+
+A push (:meth:`Repository.put`) checks the description, resolves the agent type and the task on the
+repository's ontologies, checks the blob against their spaces in a staged file, then, under the lock, renames
+the blob into place and adds the description's graph in one transaction: a push killed at any point leaves no
+item half there (a blob without description is no item; a description is only ever added after its blob).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyoxigraph
+from numpy.typing import NDArray
+
+from kcf.errors import KnowledgeError, QueryError
+from kcf.knowledge.blobs import BlobStore
+from kcf.knowledge.decode import item_from_triples
+from kcf.knowledge.description import item_quads
+from kcf.knowledge.graphs import EmbeddedGraphs, ServerGraphs, solutions
+from kcf.knowledge.item import HEX_64, Item, ItemDescription, description_from_json
+from kcf.knowledge.select import Choice, Summary, rank
+from kcf.sim.qtable import describe
+from kcf.vocabulary import ITEM_PREFIX, KCF, KNOWLEDGE_UPLOAD_LIMIT, ONTOLOGY_GRAPH
+
+QUERY_DIR = Path(__file__).resolve().parent / "queries"
+RESULT_LIMIT = 10_000
+"""Most solutions a user query returns (``kcf knowledge query``, ``/sparql``)."""
+QUERY_TIMEOUT = 10.0
+"""Seconds a user query may run (checked between solutions)."""
+
+
+def repository_query(name: str) -> str:
+    """The text of ``kcf/knowledge/queries/NAME.rq``."""
+    return (QUERY_DIR / f"{name}.rq").read_text(encoding="utf-8")
+
+
+@dataclass(frozen=True)
+class Lineage:
+    """An item and the items it was derived from, each with the mapping (plan) used."""
+
+    item: Summary
+    sources: tuple[tuple[str, Lineage], ...] = field(default=())
+
+    def as_json(self) -> dict[str, Any]:
+        return {
+            "item": self.item.as_json(),
+            "sources": [{"mapping": plan, **source.as_json()} for plan, source in self.sources],
+        }
+
+
+def check_id(item_id: str) -> str:
+    if not isinstance(item_id, str) or not HEX_64.fullmatch(item_id):
+        raise KnowledgeError(
+            "an item id is a SHA-256 in hex (64 characters 0-9a-f)", element=str(item_id)[:80]
+        )
+    return item_id
+
+
+class Repository:
+    """A knowledge repository in a folder (see the module docstring).
+
+    Args:
+        root: the folder (created on the first push).
+        kb: the knowledge base whose ontologies give the agents' and tasks' spaces (default: the shipped one).
+        max_upload_bytes: the largest blob accepted.
+        description_server: the URL of an ``oxigraph serve`` holding the descriptions (default: embedded).
+        resident: hold the store open and locked for this object's lifetime (``kcf serve``).
+    """
+
+    def __init__(
+        self,
+        root: str | Path,
+        *,
+        kb: Any = None,
+        max_upload_bytes: int = KNOWLEDGE_UPLOAD_LIMIT,
+        description_server: str | None = None,
+        resident: bool = False,
+    ) -> None:
+        if kb is None:
+            from kcf.semantic.oitm import load_knowledge_base
+
+            kb = load_knowledge_base()
+        self.root = Path(root)
+        self.kb = kb
+        self.blobs = BlobStore(self.root, max_upload_bytes)
+        self.graphs: EmbeddedGraphs | ServerGraphs = (
+            ServerGraphs(description_server)
+            if description_server
+            else EmbeddedGraphs(self.root, resident=resident)
+        )
+        self._agent_names = {agent.iri: name for name, agent in kb.agent_types.items()}
+        self._task_names = {task.iri: name for name, task in kb.tasks.items()}
+
+    @classmethod
+    def open(cls, location: str | Path, **options: Any) -> Any:
+        """The repository at ``location``: a folder, or the ``http(s)://`` URL of a ``kcf serve``."""
+        from kcf.knowledge.web import is_url
+
+        if isinstance(location, str) and is_url(location):
+            from kcf.knowledge.client import RemoteRepository
+
+            return RemoteRepository(location, **{k: v for k, v in options.items() if k in ("token", "kb")})
+        return cls(location, **options)
+
+    def close(self) -> None:
+        self.graphs.close()
+
+    def __enter__(self) -> Repository:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    @property
+    def ontology_fingerprint(self) -> str:
+        from kcf.semantic.cache import cache_key
+
+        return cache_key(Path(self.kb.directory), self.kb.reasoner) or ""
+
+    def put(self, blob: bytes | Path, description: ItemDescription | dict[str, Any]) -> Item:
+        """Store a learned Q-table with its description; returns the item (the stored one if already there).
+
+        Raises:
+            KnowledgeError: a bad description (unknown agent or task, a source not in the repository), a blob
+                over the limit or not a finite float32 table of the agent's and task's spaces. Nothing stored.
+        """
+        if isinstance(description, dict):
+            description = description_from_json(description)
+        data = blob.read_bytes() if isinstance(blob, Path) else blob
+        agent, task = self.kb.agent(description.agent), self.kb.task(description.task)
+        for source in description.derived_from:
+            if not self.graphs.has_graph(ITEM_PREFIX + source.item):
+                raise KnowledgeError("the source item is not in the repository", element=source.item)
+        item_id, staged = self.blobs.stage(data, agent=agent, task=task, grid_size=description.grid_size)
+        layout = describe(agent, task, description.grid_size)
+        ordered = ItemDescription(
+            **{
+                **description.__dict__,
+                "derived_from": tuple(sorted(description.derived_from, key=lambda d: (d.item, d.mapping))),
+                "ontology_fingerprint": description.ontology_fingerprint or self.ontology_fingerprint,
+            }
+        )
+        item = Item(item_id, ordered, len(data), tuple(layout["actions"]), tuple(layout["slots"]))
+        quads = item_quads(item, agent.iri, task.iri, {})
+        try:
+            with self.graphs.writing() as handle:
+                self._ensure_ontologies(handle)
+                self.blobs.commit(item_id, staged)
+                added = self.graphs.add_graph(handle, ITEM_PREFIX + item_id, quads)
+        finally:
+            staged.unlink(missing_ok=True)
+        return item if added else self.get(item_id)
+
+    def _ensure_ontologies(self, handle: Any) -> None:
+        """Load the ontologies (closed) into :data:`ONTOLOGY_GRAPH` unless the same ones are there."""
+        fingerprint = self.ontology_fingerprint
+        marker = pyoxigraph.Quad(
+            pyoxigraph.NamedNode(ONTOLOGY_GRAPH),
+            pyoxigraph.NamedNode(KCF + "ontologyFingerprint"),
+            pyoxigraph.Literal(fingerprint),
+            pyoxigraph.NamedNode(ONTOLOGY_GRAPH),
+        )
+        if fingerprint and self.graphs.has_quad(handle, marker):
+            return
+        from kcf.semantic.cache import closed_graph_ntriples
+
+        triples = pyoxigraph.parse(
+            closed_graph_ntriples(self.kb.graph), format=pyoxigraph.RdfFormat.N_TRIPLES
+        )
+        quads = [pyoxigraph.Quad(t.subject, t.predicate, t.object, marker.graph_name) for t in triples]
+        self.graphs.replace_graph(handle, ONTOLOGY_GRAPH, [*quads, marker])
+
+    def get(self, item_id: str) -> Item:
+        """The item ``item_id`` (its description).
+
+        Raises:
+            KnowledgeError: not an id, no such item, or a malformed description.
+        """
+        triples = self.graphs.triples(ITEM_PREFIX + check_id(item_id))
+        if not triples:
+            raise KnowledgeError("no such item in the repository", element=item_id)
+        return item_from_triples(item_id, triples, self._agent_names, self._task_names)
+
+    def blob(self, item_id: str) -> bytes:
+        """The item's blob, its SHA-256 checked."""
+        self.get(item_id)
+        return self.blobs.read(item_id)
+
+    def load(self, item_id: str) -> NDArray[np.float32]:
+        """The item's Q-table (pull): hash, layout and values checked against the ontologies' spaces."""
+        item = self.get(item_id)
+        description = item.description
+        agent, task = self.kb.agent(description.agent), self.kb.task(description.task)
+        return self.blobs.load(item_id, agent=agent, task=task, grid_size=description.grid_size)
+
+    def list(self, agent: str | None = None, task: str | None = None) -> list[Summary]:
+        """Every item (of ``agent`` in ``task`` when given), best mean steps first."""
+        bindings = {}
+        if agent is not None:
+            bindings["agent"] = pyoxigraph.NamedNode(self.kb.agent(agent).iri)
+        if task is not None:
+            bindings["task"] = pyoxigraph.NamedNode(self.kb.task(task).iri)
+        rows = self.graphs.select(repository_query("items"), bindings)
+        return [self._summary(row) for row in rows]
+
+    def _summary(self, row: dict[str, Any]) -> Summary:
+        value = {name: term.value for name, term in row.items()}
+        sources = tuple(sorted(s.rpartition(":")[2] for s in value.get("sources", "").split()))
+        return Summary(
+            value["item"].rpartition(":")[2],
+            self._agent_names.get(value["agent"], value["agent"]),
+            self._task_names.get(value["task"], value["task"]),
+            int(value["grid"]),
+            int(value["seed"]),
+            int(value["episodes"]),
+            float(value["mean"]),
+            int(float(value["learned"])),
+            int(value["size"]),
+            value["label"],
+            sources,
+        )
+
+    def select(self, agent: str, task: str, grid_size: int = 7) -> list[Choice]:
+        """Knowledge for ``agent`` observing ``task``: its own if known, else others' via OITM, best first."""
+        self.kb.agent(agent), self.kb.task(task)
+        deepest = (
+            max(self.kb.action_hierarchy.levels.values(), default=0) + 1,
+            max(self.kb.state_hierarchy.levels.values(), default=0) + 1,
+        )
+        return rank(self.list(), agent, task, grid_size, self.kb.resolve, deepest)
+
+    def lineage(self, item_id: str, depth: int = 64) -> Lineage:
+        """The derivation tree of ``item_id`` (sources, their sources...), ``depth`` levels at most."""
+        by_id = {summary.id: summary for summary in self.list()}
+        if check_id(item_id) not in by_id:
+            raise KnowledgeError("no such item in the repository", element=item_id)
+        return self._lineage(item_id, by_id, depth)
+
+    def _lineage(self, item_id: str, by_id: dict[str, Summary], depth: int) -> Lineage:
+        summary = by_id[item_id]
+        if depth <= 0 or not summary.derived_from:
+            return Lineage(summary)
+        plans = {d.item: d.mapping for d in self.get(item_id).description.derived_from}
+        return Lineage(
+            summary,
+            tuple(
+                (plans[source], self._lineage(source, by_id, depth - 1))
+                for source in summary.derived_from
+                if source in by_id
+            ),
+        )
+
+    def query(
+        self, text: str, *, limit: int = RESULT_LIMIT, timeout: float = QUERY_TIMEOUT
+    ) -> dict[str, Any]:
+        """A read-only SPARQL query over the descriptions and the ontologies, as SPARQL 1.1 JSON results.
+
+        Raises:
+            QueryError: an update, a SERVICE, a FROM naming no graph of the repository, a syntax error, more
+                than ``limit`` solutions or longer than ``timeout`` seconds.
+        """
+        from kcf.semantic.sandbox import enforce, reach_of_text
+
+        reach = reach_of_text(text)
+        named = [*reach.from_graphs, *reach.from_named]
+        loaded = {name for name in named if self.graphs.has_graph(name)}
+        enforce(reach, loaded=loaded, text=text)
+        if isinstance(self.graphs, ServerGraphs):
+            return self._server_query(text, limit, timeout)
+        deadline = time.monotonic() + timeout
+        with self.graphs.reading() as store:
+            try:
+                from kcf.knowledge.graphs import prefix_block
+
+                results = store.query(prefix_block() + text, use_default_graph_as_union=not named)
+            except (SyntaxError, OSError, ValueError) as error:
+                raise QueryError(f"query failed: {' '.join(str(error).split())[:300]}") from None
+            return results_json(results, limit, deadline)
+
+    def _server_query(self, text: str, limit: int, timeout: float) -> dict[str, Any]:
+        assert isinstance(self.graphs, ServerGraphs)
+        rows = self.graphs.select(text, limit=limit, timeout=timeout)
+        return {
+            "head": {"vars": sorted({name for row in rows for name in row})},
+            "results": {"bindings": [{k: term_json(v) for k, v in row.items()} for row in rows]},
+        }
+
+    def verify(self) -> list[str]:
+        """Recheck every item: its description reads, its blob is there, hashes to its id and fits its spaces.
+
+        Returns:
+            one line per problem (empty: all is well).
+        """
+        problems = []
+        summaries = self.list()
+        for summary in summaries:
+            try:
+                self.load(summary.id)
+                for source in summary.derived_from:
+                    self.get(source)
+            except KnowledgeError as error:
+                problems.append(f"item {summary.id}: {error}")
+        described = {summary.id for summary in summaries}
+        problems += [
+            f"blob {blob_id}: no description names it (a push stopped before it was described)"
+            for blob_id in self.blobs.ids()
+            if blob_id not in described
+        ]
+        return problems
+
+
+def term_json(term: Any) -> dict[str, str]:
+    """A pyoxigraph term as a SPARQL 1.1 JSON results binding."""
+    if isinstance(term, pyoxigraph.NamedNode):
+        return {"type": "uri", "value": term.value}
+    if isinstance(term, pyoxigraph.BlankNode):
+        return {"type": "bnode", "value": term.value}
+    binding = {"type": "literal", "value": term.value}
+    if term.language:
+        binding["xml:lang"] = term.language
+    elif term.datatype.value != "http://www.w3.org/2001/XMLSchema#string":
+        binding["datatype"] = term.datatype.value
+    return binding
+
+
+def results_json(results: Any, limit: int, deadline: float) -> dict[str, Any]:
+    """pyoxigraph query results as SPARQL 1.1 JSON results (a CONSTRUCT: its triples as s/p/o rows)."""
+    if isinstance(results, pyoxigraph.QueryBoolean):
+        return {"head": {}, "boolean": bool(results)}
+    if isinstance(results, pyoxigraph.QuerySolutions):
+        names = [variable.value for variable in results.variables]
+        rows = solutions(results, limit, deadline)
+        return {
+            "head": {"vars": names},
+            "results": {"bindings": [{k: term_json(v) for k, v in row.items()} for row in rows]},
+        }
+    triples: Iterable[Any] = results
+    rows = []
+    for triple in triples:
+        if len(rows) >= limit:
+            raise QueryError(f"the query has more than {limit} triples (the result limit)")
+        if time.monotonic() > deadline:
+            raise QueryError("the query ran over its time limit")
+        rows.append(
+            {
+                "subject": term_json(triple.subject),
+                "predicate": term_json(triple.predicate),
+                "object": term_json(triple.object),
+            }
+        )
+    return {"head": {"vars": ["subject", "predicate", "object"]}, "results": {"bindings": rows}}

@@ -1,0 +1,129 @@
+"""Choosing knowledge for an environment a robot observes (the paper's Sec. I and Fig. 1).
+
+- **Known environment** (the repository holds items of this agent type in this task on this grid): the
+  agent's own items, best first (fewest mean steps over the last 100 episodes).
+- **Unknown environment**: every other item whose action and state spaces map onto the agent through OITM,
+  resolved on the repository's ontologies. Ranked by **coverage** (the share of the agent's actions and of the
+  task's slots that have a source; their product), then **specificity** (how deep the meeting classes lie:
+  the mean level of the matched rows over the deepest level of each hierarchy), then measured performance.
+
+Each :class:`Choice` says why it was chosen. Only plain data goes in and out: the summaries of
+:mod:`kcf.knowledge.repository` and the :class:`~kcf.model.Mapping` s the knowledge base resolves.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from kcf.errors import KcfError
+from kcf.model import Mapping, Match
+
+
+@dataclass(frozen=True)
+class Summary:
+    """One row of a repository listing (what ``list`` shows and ``select`` ranks)."""
+
+    id: str
+    agent: str
+    task: str
+    grid_size: int
+    seed: int
+    episodes: int
+    mean_steps_last_100: float
+    episodes_learned: int
+    byte_size: int
+    label: str
+    derived_from: tuple[str, ...]
+
+    def as_json(self) -> dict[str, Any]:
+        return {**self.__dict__, "derived_from": list(self.derived_from)}
+
+
+@dataclass(frozen=True)
+class Choice:
+    """A selected item, with the mapping onto the agent (None for its own knowledge) and the reason."""
+
+    item: Summary
+    known: bool
+    coverage: float
+    specificity: float
+    reason: str
+    mapping: Mapping | None = None
+
+    def as_json(self) -> dict[str, Any]:
+        return {
+            "item": self.item.as_json(),
+            "known": self.known,
+            "coverage": self.coverage,
+            "specificity": self.specificity,
+            "reason": self.reason,
+        }
+
+
+def _share_matched(matches: Sequence[Match]) -> float:
+    return sum(bool(match.sources) for match in matches) / len(matches) if matches else 0.0
+
+
+def _specificity(matches: Sequence[Match], deepest: int) -> float:
+    levels = [match.level for match in matches if match.sources and match.level is not None]
+    return sum(levels) / (len(levels) * deepest) if levels and deepest else 0.0
+
+
+def rank(
+    items: Sequence[Summary],
+    agent: str,
+    task: str,
+    grid_size: int,
+    resolve: Callable[[str, str, str, str], Mapping],
+    deepest: tuple[int, int],
+) -> list[Choice]:
+    """The choices for ``agent`` observing ``task`` on a ``grid_size`` grid, best first.
+
+    Args:
+        items: every item of the repository (summaries).
+        agent, task, grid_size: the robot and the environment it observes.
+        resolve: ``(source agent, target agent, source task, target task) -> Mapping`` (OITM).
+        deepest: the deepest level of the action and of the state hierarchy (specificity's scale).
+    """
+    fitting = [item for item in items if item.grid_size == grid_size]
+    own = sorted(
+        (i for i in fitting if (i.agent, i.task) == (agent, task)), key=lambda i: i.mean_steps_last_100
+    )
+    if own:
+        return [
+            Choice(
+                item,
+                True,
+                1.0,
+                1.0,
+                f"own knowledge: {agent} has learned {task} on this grid "
+                f"(mean {item.mean_steps_last_100:.1f} steps over its last 100 episodes)",
+            )
+            for item in own
+        ]
+    choices = [choice for item in fitting if (choice := _through_oitm(item, agent, task, resolve, deepest))]
+    return sorted(choices, key=lambda c: (-c.coverage, -c.specificity, c.item.mean_steps_last_100, c.item.id))
+
+
+def _through_oitm(
+    item: Summary, agent: str, task: str, resolve: Callable[..., Mapping], deepest: tuple[int, int]
+) -> Choice | None:
+    """``item`` as knowledge for ``agent`` in ``task`` through its OITM mapping; None if nothing maps."""
+    try:
+        mapping = resolve(item.agent, agent, item.task, task)
+    except KcfError:
+        return None  # no mapping between these spaces
+    actions, slots = _share_matched(mapping.action_matches), _share_matched(mapping.slot_matches)
+    if actions * slots == 0:
+        return None
+    specificity = (
+        _specificity(mapping.action_matches, deepest[0]) + _specificity(mapping.slot_matches, deepest[1])
+    ) / 2
+    reason = (
+        f"unknown environment: {item.agent}'s knowledge of {item.task} maps onto {agent} in {task} "
+        f"through OITM (covers {actions:.0%} of the actions and {slots:.0%} of the state slots, "
+        f"specificity {specificity:.2f}; mean {item.mean_steps_last_100:.1f} steps)"
+    )
+    return Choice(item, False, actions * slots, specificity, reason, mapping)
