@@ -19,10 +19,10 @@ import sys
 from collections.abc import Sequence
 
 from kcf import __version__
-from kcf.commands import experiment, oitm, protege, sim, validate
+from kcf.commands import experiment, knowledge, oitm, protege, serve, sim, validate
 from kcf.errors import ExitStatus, KcfError
 
-COMMAND_MODULES = (oitm, sim, experiment, validate, protege)
+COMMAND_MODULES = (oitm, sim, experiment, validate, protege, knowledge, serve)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -15,12 +15,13 @@ from kcf import lazy_export
 
 if TYPE_CHECKING:
     from kcf.knowledge.item import Derivation, Item, ItemDescription, mapping_hash
-    from kcf.knowledge.repository import Lineage, Repository
+    from kcf.knowledge.lineage import Lineage
+    from kcf.knowledge.repository import Repository
     from kcf.knowledge.select import Choice, Summary
 
 EXPORTS: dict[str, str] = {
     "Repository": "kcf.knowledge.repository",
-    "Lineage": "kcf.knowledge.repository",
+    "Lineage": "kcf.knowledge.lineage",
     "Item": "kcf.knowledge.item",
     "ItemDescription": "kcf.knowledge.item",
     "Derivation": "kcf.knowledge.item",

@@ -15,7 +15,7 @@ from pyoxigraph import Literal, NamedNode
 
 from kcf.errors import KnowledgeError
 from kcf.knowledge.description import TERMS, TYPE, item_iri
-from kcf.knowledge.item import Derivation, Item, ItemDescription
+from kcf.knowledge.item import Derivation, Item, ItemDescription, ItemNotFound
 from kcf.vocabulary import DCAT, MLS, PROV, RDF, SPDX
 
 
@@ -92,7 +92,7 @@ def item_from_triples(
     graph = _Graph(item_id, triples)
     subject = item_iri(item_id)
     if TERMS["KnowledgeItem"] not in graph.values(subject, TYPE.value):
-        raise KnowledgeError("no such item in the repository", element=item_id)
+        raise ItemNotFound("no such item in the repository", element=item_id)
     description = _description(graph, subject, agent_names, task_names)
     distribution = graph.one(subject, DCAT + "distribution")
     checksum = graph.literal(graph.one(distribution, SPDX + "checksum"), SPDX + "checksumValue")

@@ -34,6 +34,10 @@ MAX_DESCRIPTION_BYTES = 1 * 2**20
 """Largest description (JSON) accepted: game rules and learning parameters take a few kilobytes."""
 
 
+class ItemNotFound(KnowledgeError):
+    """The repository holds no item with this id (HTTP 404 over the service)."""
+
+
 @dataclass(frozen=True)
 class Derivation:
     """One source of a transferred item: the source item and the resolved mapping (a ``prov:Plan``).
@@ -218,3 +222,11 @@ def mapping_hash_of(tables: dict[str, Any]) -> str:
             digest.update(json.dumps(value, sort_keys=True).encode())
         digest.update(b"\0")
     return digest.hexdigest()
+
+
+def check_id(item_id: str) -> str:
+    if not isinstance(item_id, str) or not HEX_64.fullmatch(item_id):
+        raise KnowledgeError(
+            "an item id is a SHA-256 in hex (64 characters 0-9a-f)", element=str(item_id)[:80]
+        )
+    return item_id

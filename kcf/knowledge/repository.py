@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterable
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +29,8 @@ from kcf.knowledge.blobs import BlobStore
 from kcf.knowledge.decode import item_from_triples
 from kcf.knowledge.description import item_quads
 from kcf.knowledge.graphs import EmbeddedGraphs, ServerGraphs, solutions
-from kcf.knowledge.item import HEX_64, Item, ItemDescription, description_from_json
+from kcf.knowledge.item import Item, ItemDescription, ItemNotFound, check_id, description_from_json
+from kcf.knowledge.lineage import Lineage
 from kcf.knowledge.select import Choice, Summary, rank
 from kcf.sim.qtable import describe
 from kcf.vocabulary import ITEM_PREFIX, KCF, KNOWLEDGE_UPLOAD_LIMIT, ONTOLOGY_GRAPH
@@ -45,28 +45,6 @@ QUERY_TIMEOUT = 10.0
 def repository_query(name: str) -> str:
     """The text of ``kcf/knowledge/queries/NAME.rq``."""
     return (QUERY_DIR / f"{name}.rq").read_text(encoding="utf-8")
-
-
-@dataclass(frozen=True)
-class Lineage:
-    """An item and the items it was derived from, each with the mapping (plan) used."""
-
-    item: Summary
-    sources: tuple[tuple[str, Lineage], ...] = field(default=())
-
-    def as_json(self) -> dict[str, Any]:
-        return {
-            "item": self.item.as_json(),
-            "sources": [{"mapping": plan, **source.as_json()} for plan, source in self.sources],
-        }
-
-
-def check_id(item_id: str) -> str:
-    if not isinstance(item_id, str) or not HEX_64.fullmatch(item_id):
-        raise KnowledgeError(
-            "an item id is a SHA-256 in hex (64 characters 0-9a-f)", element=str(item_id)[:80]
-        )
-    return item_id
 
 
 class Repository:
@@ -191,7 +169,7 @@ class Repository:
         """
         triples = self.graphs.triples(ITEM_PREFIX + check_id(item_id))
         if not triples:
-            raise KnowledgeError("no such item in the repository", element=item_id)
+            raise ItemNotFound("no such item in the repository", element=item_id)
         return item_from_triples(item_id, triples, self._agent_names, self._task_names)
 
     def blob(self, item_id: str) -> bytes:
@@ -246,14 +224,14 @@ class Repository:
         """The derivation tree of ``item_id`` (sources, their sources...), ``depth`` levels at most."""
         by_id = {summary.id: summary for summary in self.list()}
         if check_id(item_id) not in by_id:
-            raise KnowledgeError("no such item in the repository", element=item_id)
+            raise ItemNotFound("no such item in the repository", element=item_id)
         return self._lineage(item_id, by_id, depth)
 
     def _lineage(self, item_id: str, by_id: dict[str, Summary], depth: int) -> Lineage:
         summary = by_id[item_id]
         if depth <= 0 or not summary.derived_from:
             return Lineage(summary)
-        plans = {d.item: d.mapping for d in self.get(item_id).description.derived_from}
+        plans = {d.item: d for d in self.get(item_id).description.derived_from}
         return Lineage(
             summary,
             tuple(

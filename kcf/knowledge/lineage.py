@@ -1,0 +1,161 @@
+"""The lineage of co-created knowledge, shown: as an indented tree, as Graphviz DOT text, or as a PNG.
+
+The PNG is drawn with matplotlib (already kcf's plotting library), so no system package is needed; the DOT
+text is written by kcf itself and renders with Graphviz where it is installed (``dot -Tsvg lineage.dot``).
+Every node is an item (agent type, task, seed, mean steps); every edge a derivation, labelled with the
+mapping (the ``prov:Plan``) that carried the knowledge from the source to the item.
+
+>>> from kcf.knowledge.select import Summary
+>>> leaf = Summary("a" * 64, "hunter1", "2v1", 7, 1, 100, 40.0, 100, 1, "", ())
+>>> print(format_tree(Lineage(leaf)))
+aaaaaaaaaaaa hunter1 in 2v1 (seed 1, mean 40.0 steps over the last 100 episodes)
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from kcf.fileio import atomic_write, atomic_write_text
+from kcf.knowledge.item import Derivation
+from kcf.knowledge.select import Summary
+
+SHORT = 12
+"""Characters of an id or a hash shown in a tree or a drawing."""
+
+
+@dataclass(frozen=True)
+class Lineage:
+    """An item and the items it was derived from, each with the mapping (plan) used."""
+
+    item: Summary
+    sources: tuple[tuple[Derivation, Lineage], ...] = field(default=())
+
+    def as_json(self) -> dict[str, Any]:
+        return {
+            "item": self.item.as_json(),
+            "sources": [{"mapping": asdict(step), **source.as_json()} for step, source in self.sources],
+        }
+
+
+def _node_text(item: Summary) -> str:
+    return (
+        f"{item.id[:SHORT]} {item.agent} in {item.task} (seed {item.seed}, "
+        f"mean {item.mean_steps_last_100:.1f} steps over the last 100 episodes)"
+    )
+
+
+def _edge_text(step: Derivation) -> str:
+    return (
+        f"mapping {step.mapping[:SHORT]}: {step.source_agent} -> {step.target_agent}, "
+        f"{step.source_task} -> {step.target_task}"
+    )
+
+
+def format_tree(lineage: Lineage) -> str:
+    """The derivation tree as indented text: each item, then (one level in) the items it was derived from,
+    each under the line naming the mapping that carried its knowledge."""
+    lines: list[str] = []
+    todo: list[tuple[Lineage | Derivation, int]] = [(lineage, 0)]
+    while todo:
+        node, depth = todo.pop()
+        if isinstance(node, Derivation):
+            lines.append("    " * depth + "  <- " + _edge_text(node))
+            continue
+        lines.append("    " * depth + _node_text(node.item))
+        for step, source in reversed(node.sources):
+            todo += [(source, depth + 1), (step, depth)]
+    return "\n".join(lines)
+
+
+def edges(lineage: Lineage) -> list[tuple[Summary, Summary, Derivation]]:
+    """Every (item, source, derivation) of the tree, each once."""
+    found: list[tuple[Summary, Summary, Derivation]] = []
+    todo = [lineage]
+    while todo:
+        node = todo.pop()
+        for step, source in node.sources:
+            if (node.item, source.item, step) not in found:
+                found.append((node.item, source.item, step))
+            todo.append(source)
+    return found
+
+
+def nodes(lineage: Lineage) -> list[Summary]:
+    """Every item of the tree, each once, the root first."""
+    found = [lineage.item]
+    for _, source, _ in edges(lineage):
+        if source not in found:
+            found.append(source)
+    return found
+
+
+def to_dot(lineage: Lineage) -> str:
+    """Graphviz DOT text: items as boxes, derivations as edges from source to item (JSON-quoted labels: a
+    newline becomes DOT's ``\\n``)."""
+    lines = ["digraph lineage {", "  rankdir=LR;", "  node [shape=box, fontname=Helvetica];"]
+    for item in nodes(lineage):
+        label = f"{item.agent} in {item.task}\nseed {item.seed}, {item.mean_steps_last_100:.1f} steps"
+        lines.append(f"  {json.dumps(item.id[:SHORT])} [label={json.dumps(label)}];")
+    for item, source, step in edges(lineage):
+        label = f"{step.mapping[:SHORT]}\n{step.source_agent}->{step.target_agent}"
+        lines.append(
+            f"  {json.dumps(source.id[:SHORT])} -> {json.dumps(item.id[:SHORT])} [label={json.dumps(label)}];"
+        )
+    return "\n".join([*lines, "}"]) + "\n"
+
+
+def write_png(lineage: Lineage, path: Path) -> None:
+    """Draw the tree with matplotlib: sources on the left, the item on the right, mappings on the edges."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    depth: dict[str, int] = {lineage.item.id: 0}
+    for item, source, _ in edges(lineage):
+        depth[source.id] = max(depth.get(source.id, 0), depth[item.id] + 1)
+    columns: dict[int, list[Summary]] = {}
+    for item in nodes(lineage):
+        columns.setdefault(depth[item.id], []).append(item)
+    deepest = max(columns)
+    place = {
+        item.id: (deepest - level, -row) for level, items in columns.items() for row, item in enumerate(items)
+    }
+    figure, axes = plt.subplots(
+        figsize=(3.2 * (deepest + 1), 1.4 * max(len(c) for c in columns.values()) + 1)
+    )
+    for item, source, step in edges(lineage):
+        (x0, y0), (x1, y1) = place[source.id], place[item.id]
+        axes.annotate("", xy=(x1 - 0.28, y1), xytext=(x0 + 0.28, y0), arrowprops={"arrowstyle": "->"})
+        axes.text(
+            (x0 + x1) / 2,
+            (y0 + y1) / 2 + 0.12,
+            f"{step.source_agent}->{step.target_agent}\n{step.mapping[:SHORT]}",
+            ha="center",
+            fontsize=7,
+            color="dimgray",
+        )
+    for item in nodes(lineage):
+        x, y = place[item.id]
+        axes.text(
+            x,
+            y,
+            f"{item.agent} in {item.task}\n{item.id[:SHORT]}\n{item.mean_steps_last_100:.1f} steps",
+            ha="center",
+            va="center",
+            fontsize=8,
+            bbox={"boxstyle": "round", "facecolor": "white"},
+        )
+    axes.set_xlim(-0.6, deepest + 0.6)
+    axes.set_ylim(-max(len(c) for c in columns.values()) + 0.4, 0.6)
+    axes.axis("off")
+    figure.tight_layout()
+    atomic_write(path, lambda stream: figure.savefig(stream, format="png", dpi=120), binary=True)
+    plt.close(figure)
+
+
+def write_dot(lineage: Lineage, path: Path) -> None:
+    atomic_write_text(path, to_dot(lineage))

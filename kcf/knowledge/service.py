@@ -1,0 +1,191 @@
+"""``kcf serve``: the repository over HTTP (FastAPI), with its OpenAPI document at ``/openapi.json``.
+
+- ``POST /items`` (multipart: ``blob``, the ``.npz``; ``description``, its JSON) pushes; ``GET /items``,
+  ``/items/{id}``, ``/items/{id}/blob``, ``/items/{id}/lineage`` and ``/select?agent=…&task=…`` read.
+- ``/sparql`` is a read-only SPARQL 1.1 Protocol endpoint (``GET ?query=``, or ``POST`` as
+  ``application/sparql-query`` or a form), over the descriptions and the ontologies: the repository's
+  sandbox (:meth:`kcf.knowledge.repository.Repository.query`) refuses updates, ``SERVICE`` and any ``FROM`` of
+  a graph it does not hold, and limits the time and the number of solutions.
+- Reads are open. A write needs ``Authorization: Bearer TOKEN``, compared with :func:`hmac.compare_digest`:
+  none is 401, a wrong one 403, and a server started without a token accepts no write (403). The body of a
+  push is read up to the upload limit (plus room for the description) before anything is parsed: more is 413.
+- Bad content is a 4xx with a JSON body ``{"error": ...}``; nothing is stored or overwritten.
+"""
+
+from __future__ import annotations
+
+import hmac
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.responses import JSONResponse, Response
+
+from kcf.errors import KcfError, QueryError, UnknownNameError
+from kcf.knowledge.item import MAX_DESCRIPTION_BYTES, ItemNotFound
+from kcf.knowledge.repository import Repository
+
+MAX_QUERY_BYTES = 64 * 1024
+"""The longest SPARQL query the endpoint reads."""
+SPARQL_JSON = "application/sparql-results+json"
+PUSH_BODY = {
+    "required": True,
+    "content": {
+        "multipart/form-data": {
+            "schema": {
+                "type": "object",
+                "required": ["blob", "description"],
+                "properties": {
+                    "blob": {"type": "string", "format": "binary", "description": "the Q-table (.npz)"},
+                    "description": {"type": "string", "description": "the item's description (JSON)"},
+                },
+            }
+        }
+    },
+}
+
+
+class Refused(Exception):
+    """A request refused with an HTTP status and a message (sent as ``{"error": message}``)."""
+
+    def __init__(self, status: int, message: str) -> None:
+        super().__init__(message)
+        self.status = status
+        self.message = message
+
+
+def status_of(error: KcfError) -> int:
+    return 404 if isinstance(error, ItemNotFound | UnknownNameError) else 400
+
+
+async def _kcf_error(request: Request, error: KcfError) -> JSONResponse:
+    return JSONResponse({"error": str(error)}, status_code=status_of(error))
+
+
+async def _refused(request: Request, error: Refused) -> JSONResponse:
+    return JSONResponse({"error": error.message}, status_code=error.status)
+
+
+def create_app(repo: Repository, token: str | None) -> FastAPI:
+    """The service for ``repo``; writes need ``token`` (None: no write is accepted)."""
+    app = FastAPI(title="kcf knowledge repository", version="1", description=__doc__.split("\n\n")[0])
+    app.add_exception_handler(KcfError, _kcf_error)  # type: ignore[arg-type]
+    app.add_exception_handler(Refused, _refused)  # type: ignore[arg-type]
+
+    def authorize(request: Request) -> None:
+        header = request.headers.get("authorization", "")
+        if not header:
+            raise Refused(401, "a push needs Authorization: Bearer TOKEN")
+        given = header[7:] if header[:7].lower() == "bearer " else ""
+        if token is None or not hmac.compare_digest(given.encode(), token.encode()):
+            raise Refused(403, "the token is not this repository's (or it accepts no pushes)")
+
+    @app.post("/items", status_code=201, openapi_extra={"requestBody": PUSH_BODY})
+    async def push(request: Request) -> dict[str, Any]:
+        """Push a Q-table with its description (needs the bearer token)."""
+        authorize(request)
+        blob, description = await _read_push(request, repo.blobs.max_bytes)
+        return repo.put(blob, description).as_json()
+
+    @app.get("/items")
+    def list_items(agent: str | None = None, task: str | None = None) -> list[dict[str, Any]]:
+        """Every item (of one agent type or task), best mean steps first."""
+        return [item.as_json() for item in repo.list(agent=agent, task=task)]
+
+    @app.get("/items/{item_id}")
+    def show(item_id: str) -> dict[str, Any]:
+        """One item's description."""
+        return repo.get(item_id).as_json()
+
+    @app.get("/items/{item_id}/blob", response_class=Response)
+    def blob(item_id: str) -> Response:
+        """The item's Q-table (.npz), its SHA-256 checked."""
+        return Response(repo.blob(item_id), media_type="application/zip")
+
+    @app.get("/items/{item_id}/lineage")
+    def lineage(item_id: str) -> dict[str, Any]:
+        """The derivation tree of the item."""
+        return repo.lineage(item_id).as_json()
+
+    @app.get("/select")
+    def select(agent: str, task: str, grid_size: int = 7) -> list[dict[str, Any]]:
+        """Knowledge for ``agent`` observing ``task``: its own if known, else others' through OITM."""
+        if not 2 <= grid_size <= 64:
+            raise Refused(422, "grid_size must be between 2 and 64")
+        return [choice.as_json() for choice in repo.select(agent, task, grid_size)]
+
+    _sparql_routes(app, repo)
+    return app
+
+
+def _sparql_routes(app: FastAPI, repo: Repository) -> None:
+    @app.get("/sparql")
+    def sparql_get(query: str | None = None, update: str | None = None) -> Response:
+        """SPARQL 1.1 Protocol query by GET (read only)."""
+        return _answer(repo, query, update)
+
+    @app.post("/sparql")
+    async def sparql_post(request: Request) -> Response:
+        """SPARQL 1.1 Protocol query by POST: ``application/sparql-query``, or a form with ``query``."""
+        kind = request.headers.get("content-type", "").split(";")[0].strip().lower()
+        body = await _bounded(request, MAX_QUERY_BYTES)
+        if kind == "application/sparql-update":
+            raise Refused(403, "this endpoint is read only: updates are refused")
+        if kind == "application/sparql-query":
+            return _answer(repo, body.decode("utf-8", "replace"), None)
+        if kind == "application/x-www-form-urlencoded":
+            from urllib.parse import parse_qs
+
+            form = parse_qs(body.decode("utf-8", "replace"))
+            return _answer(repo, (form.get("query") or [None])[0], (form.get("update") or [None])[0])
+        raise Refused(415, "send application/sparql-query or an application/x-www-form-urlencoded form")
+
+
+def _answer(repo: Repository, query: str | None, update: str | None) -> Response:
+    import json
+
+    if update is not None:
+        raise Refused(403, "this endpoint is read only: updates are refused")
+    if not query:
+        raise Refused(400, "no query given")
+    if len(query.encode()) > MAX_QUERY_BYTES:
+        raise Refused(413, f"the query is over {MAX_QUERY_BYTES} bytes")
+    try:
+        results = repo.query(query)
+    except QueryError as error:
+        raise Refused(400, str(error)) from None
+    return Response(json.dumps(results), media_type=SPARQL_JSON)
+
+
+async def _bounded(request: Request, limit: int) -> bytes:
+    """The request body, refused with 413 as soon as it is over ``limit`` bytes."""
+    declared = request.headers.get("content-length", "")
+    if declared.isdigit() and int(declared) > limit:
+        raise Refused(413, f"the request is over {limit} bytes")
+    chunks, size = [], 0
+    async for chunk in request.stream():
+        size += len(chunk)
+        if size > limit:
+            raise Refused(413, f"the request is over {limit} bytes")
+        chunks.append(chunk)
+    return b"".join(chunks)
+
+
+async def _read_push(request: Request, max_blob: int) -> tuple[bytes, Any]:
+    """The blob and the description (JSON) of a push, the body bounded before it is parsed."""
+    import json
+
+    request._body = await _bounded(request, max_blob + MAX_DESCRIPTION_BYTES + 64 * 1024)
+    if not request.headers.get("content-type", "").lower().startswith("multipart/form-data"):
+        raise Refused(415, "a push is multipart/form-data with the parts blob and description")
+    try:
+        form = await request.form(max_files=1, max_fields=1, max_part_size=MAX_DESCRIPTION_BYTES)
+    except Exception as error:  # starlette's MultiPartException, and the parser's errors
+        raise Refused(400, f"cannot read the form: {error}") from None
+    blob, description = form.get("blob"), form.get("description")
+    if blob is None or isinstance(blob, str) or not isinstance(description, str):
+        raise Refused(400, "a push needs a file part 'blob' and a text part 'description'")
+    try:
+        data = json.loads(description)
+    except (ValueError, RecursionError) as error:
+        raise Refused(400, f"the description is not JSON: {error}") from None
+    return await blob.read(), data
