@@ -54,7 +54,7 @@ KNOWLEDGE_TERMS: tuple[str, ...] = (
     "KnowledgeItem", "agentType", "task", "gridSize", "actionSpace", "stateSpace", "seed", "episodes",
     "gameRules", "learningParameters", "codeFingerprint", "ontologyFingerprint", "meanStepsLast100",
     "episodesLearned", "mappingHash", "sourceAgent", "targetAgent", "sourceTask", "targetTask",
-    "QLearning", "itemLabel",
+    "QLearning", "itemLabel", "runKey", "teamPosition",
 )
 """kcf's own repository terms (local names in the ``kcf:`` namespace)."""
 Q_TABLE_MEDIA_TYPE = "application/zip"

@@ -128,6 +128,9 @@ def _add_execution(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--knowledge", type=Path, help="knowledge store (default: knowledge/ beside the runs)"
     )
+    parser.add_argument(
+        "--repo", metavar="PATH_OR_URL", help="knowledge repository: pull sources, publish every table"
+    )
     parser.add_argument("--resume", action="store_true", help="continue an interrupted run in --out")
     parser.add_argument("--force", action="store_true", help="delete a previous run in --out and start over")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -184,6 +187,7 @@ def _execute(
     plans = load_plans(loaded)
     check_plans(plans, backend=args.backend, jobs=args.jobs)  # before the lock creates the run directory
     run_paths = [run_dir.path for run_dir in run_dirs]
+    repository = _open_repository(args.repo, plans) if getattr(args, "repo", None) else None
     try:
         with (
             RichProgress(enabled=not args.quiet and sys.stderr.isatty()) as progress,
@@ -200,6 +204,7 @@ def _execute(
                 resume=args.resume,
                 force=args.force,
                 progress=progress,
+                repository=repository,
             )
             report()
             return done
@@ -209,6 +214,24 @@ def _execute(
         print(f"kcf {args.command}: interrupted; {kept} seed results are kept in {where}", file=sys.stderr)
         print(f"  hint: continue with `{resume_command(args, where)}`", file=sys.stderr)
         return None
+    finally:
+        if repository is not None:
+            repository.close()
+
+
+def _open_repository(location: str, plans: list[Any]) -> Any:
+    """The knowledge repository of ``kcf run --repo``, on the ontologies of the first experiment."""
+    from platformdirs import user_cache_path
+
+    from kcf.knowledge import Repository
+    from kcf.knowledge.web import is_url
+    from kcf.semantic.oitm import load_knowledge_base
+
+    config = plans[0].config
+    kb = load_knowledge_base(config.ontology, config.reasoner, cache_dir=user_cache_path("kcf"))
+    if is_url(location):
+        return Repository.open(location, kb=kb, token=os.environ.get("KCF_TOKEN") or None)
+    return Repository.open(Path(location), kb=kb)
 
 
 @contextlib.contextmanager
@@ -245,7 +268,7 @@ def resume_command(args: argparse.Namespace, out: Path) -> str:
     else:
         words = ["kcf", "reproduce", *(["--quick"] if args.quick else []), "--preset", args.preset]
         words += ["--out", str(out)]
-    for option in ("seeds", "episodes", "source_episodes", "window", "knowledge"):
+    for option in ("seeds", "episodes", "source_episodes", "window", "knowledge", "repo"):
         if getattr(args, option, None) is not None:
             words += [f"--{option.replace('_', '-')}", str(getattr(args, option))]
     return shlex.join([*words, "--resume"])

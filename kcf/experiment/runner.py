@@ -23,6 +23,7 @@ from kcf.errors import ConfigError
 from kcf.experiment.backends import Backend, BackendName, check_reachable, make_backend
 from kcf.experiment.budget import check_plans
 from kcf.experiment.plan import ARMS, Arm, ExperimentPlan, Team
+from kcf.experiment.publish import RepositoryStore
 from kcf.experiment.rundir import RunDirectory, SeedResult, locked
 from kcf.experiment.store import KnowledgeStore, content_key
 from kcf.sim.learner import HunterSetup, TransferSource, learn
@@ -55,6 +56,7 @@ class TargetJob:
     game: GameConfig
     learning: LearningConfig
     episodes: int
+    keep_tables: bool = False  # send the Q-tables back (kcf run --repo publishes them)
 
     @property
     def label(self) -> str:
@@ -82,7 +84,7 @@ def execute(job: Job) -> Outcome:
     else:
         setups = list(job.setups)
     result = learn(job.team.task, setups, job.team.prey, job.game, job.learning, job.episodes, job.run_seed)
-    tables = tuple(result.q_tables) if isinstance(job, SourceJob) else ()
+    tables = tuple(result.q_tables) if isinstance(job, SourceJob) or job.keep_tables else ()
     return Outcome(result.steps, result.capped, result.elapsed_s, result.agent_steps, tables)
 
 
@@ -110,7 +112,7 @@ def _seeds_done(plans: Sequence[ExperimentPlan], run_dirs: Sequence[RunDirectory
 class _Schedule:
     """Book-keeping of one :func:`run_plans` call."""
 
-    store: KnowledgeStore
+    store: KnowledgeStore | RepositoryStore
     sources: dict[str, tuple[NDArray[np.float32], ...]] = field(default_factory=dict)
     waiting: dict[str, list[tuple[int, int]]] = field(default_factory=dict)
     jobs: list[Job] = field(default_factory=list)
@@ -129,7 +131,9 @@ def _with_setups(plan: ExperimentPlan, tables: Sequence[NDArray[np.float32]]) ->
     return tuple(setups)
 
 
-def _target_job(plan: ExperimentPlan, seed: int, arm: Arm, tables: Sequence[Any] = ()) -> TargetJob:
+def _target_job(
+    plan: ExperimentPlan, seed: int, arm: Arm, tables: Sequence[Any] = (), keep: bool = False
+) -> TargetJob:
     setups = (
         _with_setups(plan, tables)
         if arm == "with_transfer"
@@ -146,6 +150,7 @@ def _target_job(plan: ExperimentPlan, seed: int, arm: Arm, tables: Sequence[Any]
         config.game.rules,
         config.learning,
         config.episodes,
+        keep,
     )
 
 
@@ -165,15 +170,16 @@ def _source_job(plan: ExperimentPlan, seed: int) -> SourceJob:
 
 
 def _plan_jobs(
-    plans: Sequence[ExperimentPlan], run_dirs: Sequence[RunDirectory], store: KnowledgeStore
+    plans: Sequence[ExperimentPlan], run_dirs: Sequence[RunDirectory], store: KnowledgeStore | RepositoryStore
 ) -> _Schedule:
     """The jobs to run: sources first, then without-transfer arms; with-transfer arms wait for sources."""
     schedule = _Schedule(store)
+    keep = isinstance(store, RepositoryStore)
     targets: list[Job] = []
     for number, (plan, run_dir) in enumerate(zip(plans, run_dirs, strict=True)):
         for seed in plan.seeds:
             if not run_dir.has_seed("without_transfer", seed):
-                targets.append(_target_job(plan, seed, "without_transfer"))
+                targets.append(_target_job(plan, seed, "without_transfer", keep=keep))
             if run_dir.has_seed("with_transfer", seed):
                 continue
             job = _source_job(plan, seed)
@@ -187,7 +193,7 @@ def _plan_jobs(
                     schedule.waiting[job.key] = []
                     schedule.jobs.append(job)
             if job.key in schedule.sources:
-                targets.append(_target_job(plan, seed, "with_transfer", schedule.sources[job.key]))
+                targets.append(_target_job(plan, seed, "with_transfer", schedule.sources[job.key], keep))
             else:
                 schedule.waiting[job.key].append((number, seed))
     schedule.jobs.extend(targets)
@@ -198,7 +204,7 @@ def run_plans(
     plans: Sequence[ExperimentPlan],
     run_dirs: Sequence[RunDirectory],
     *,
-    store: KnowledgeStore,
+    store: KnowledgeStore | RepositoryStore,
     backend: Backend,
     progress: Progress | None = None,
     on_source: Callable[[SourceJob, Outcome], None] | None = None,
@@ -225,16 +231,26 @@ def run_plans(
                 if isinstance(job, SourceJob):
                     _source_done(job, outcome, schedule, on_source)
                     for number, seed in schedule.waiting.pop(job.key, []):
-                        follow = _target_job(plans[number], seed, "with_transfer", outcome.q_tables)
+                        keep = isinstance(store, RepositoryStore)
+                        follow = _target_job(plans[number], seed, "with_transfer", outcome.q_tables, keep)
                         running[backend.submit(execute, follow)] = follow
                 else:
                     by_name[job.condition].write_seed(_seed_result(job, outcome))
+                    _publish_target(job, outcome, plans, store)
                 if progress:
                     progress.advance(job.label, job.episodes, _seeds_done(plans, run_dirs))
     except BaseException:  # Ctrl-C, SIGTERM or a failed job: stop the workers, keep what is written
         backend.close(abort=True)
         raise
     backend.close()
+
+
+def _publish_target(job: TargetJob, outcome: Outcome, plans: Sequence[ExperimentPlan], store: Any) -> None:
+    """With ``kcf run --repo``: push the target run's tables, with the lineage of the reused knowledge."""
+    if isinstance(store, RepositoryStore) and outcome.q_tables:
+        plan = next(plan for plan in plans if plan.name == job.condition)
+        source_key = _source_job(plan, job.seed).key
+        store.publish_target(job, outcome.q_tables, plan.directions, source_key, outcome.steps)
 
 
 def _seed_result(job: TargetJob, outcome: Outcome) -> SeedResult:
@@ -277,6 +293,7 @@ def run_experiments(
     resume: bool = False,
     force: bool = False,
     progress: Progress | None = None,
+    repository: Any = None,
 ) -> list[Path]:
     """Prepare the run directories, run what is missing, write curves and metrics; returns the run
     directories.
@@ -290,6 +307,8 @@ def run_experiments(
         knowledge_root: the knowledge store (default: ``knowledge/`` beside the first run directory).
         backend, jobs, address: where the jobs run (:func:`make_backend`).
         resume, force: what to do with existing run directories (:meth:`RunDirectory.prepare`).
+        repository: a knowledge repository (``kcf.knowledge.Repository.open``) to pull source knowledge
+            from and publish every learned table to, with its lineage, instead of the knowledge store.
     """
     names = [plan.name for plan in plans]
     if len(set(names)) != len(names):
@@ -301,7 +320,11 @@ def run_experiments(
     with locked(run_dirs):  # every directory, before any is prepared: a second writer changes nothing
         for plan, run_dir in zip(plans, run_dirs, strict=True):
             run_dir.prepare(plan, resume=resume, force=force)
-        store = KnowledgeStore(knowledge_root or default_knowledge_root(run_dirs[0].path))
+        store = (
+            RepositoryStore(repository)
+            if repository is not None
+            else KnowledgeStore(knowledge_root or default_knowledge_root(run_dirs[0].path))
+        )
         chosen = make_backend(backend, jobs, address)
         run_plans(plans, run_dirs, store=store, backend=chosen, progress=progress)
         for plan, run_dir in zip(plans, run_dirs, strict=True):

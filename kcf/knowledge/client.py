@@ -140,8 +140,11 @@ class RemoteRepository:
             path.write_bytes(self.blob(item_id))
             return load_q_table(path, agent=agent, task=task, grid_size=description.grid_size)
 
-    def list(self, agent: str | None = None, task: str | None = None) -> list[Summary]:
-        query = {key: value for key, value in (("agent", agent), ("task", task)) if value is not None}
+    def list(
+        self, agent: str | None = None, task: str | None = None, run_key: str | None = None
+    ) -> list[Summary]:
+        pairs = (("agent", agent), ("task", task), ("run_key", run_key))
+        query = {key: value for key, value in pairs if value is not None}
         return [summary_from_json(row) for row in self._get("/items", **query)]
 
     def select(self, agent: str, task: str, grid_size: int = 7) -> list[Choice]:

@@ -140,6 +140,8 @@ def _description(
             )
         ),
         label=graph.literal(subject, TERMS["itemLabel"].value),
+        run_key=graph.literal(run, TERMS["runKey"].value),
+        position=graph.integer(subject, TERMS["teamPosition"].value),
     )
 
 

@@ -74,6 +74,9 @@ class ItemDescription:
         episodes_learned: the episodes actually learned.
         derived_from: the sources of knowledge learned with transfer (empty: learned from scratch).
         label: a free-text label for people.
+        run_key: the identity of the learning run (the runner's content key of everything it depends on),
+            shared by the tables of every hunter the run learned.
+        position: the hunter's position in the run's team.
     """
 
     agent: str
@@ -89,6 +92,8 @@ class ItemDescription:
     episodes_learned: int = 0
     derived_from: tuple[Derivation, ...] = ()
     label: str = ""
+    run_key: str = ""
+    position: int = 0
 
     def as_json(self) -> dict[str, Any]:
         """The description as JSON data (what :func:`description_from_json` reads)."""
@@ -137,6 +142,8 @@ _FIELDS: dict[str, tuple[type | tuple[type, ...], bool]] = {
     "episodes_learned": (int, False),
     "derived_from": (list, False),
     "label": (str, False),
+    "run_key": (str, False),
+    "position": (int, False),
 }
 
 
@@ -163,7 +170,7 @@ def description_from_json(data: Any, *, where: str = "description") -> ItemDescr
                 f"expected {_kind_name(kind)}, got {type(value).__name__}", file=where, element=name
             )
         values[name] = value
-    for name in ("grid_size", "seed", "episodes", "episodes_learned"):
+    for name in ("grid_size", "seed", "episodes", "episodes_learned", "position"):
         if name in values and not 0 <= values[name] < 2**63:
             raise KnowledgeError("must be a non-negative 64-bit integer", file=where, element=name)
     if "mean_steps_last_100" in values:

@@ -184,9 +184,11 @@ class Repository:
         agent, task = self.kb.agent(description.agent), self.kb.task(description.task)
         return self.blobs.load(item_id, agent=agent, task=task, grid_size=description.grid_size)
 
-    def list(self, agent: str | None = None, task: str | None = None) -> list[Summary]:
-        """Every item (of ``agent`` in ``task`` when given), best mean steps first."""
-        bindings = {}
+    def list(
+        self, agent: str | None = None, task: str | None = None, run_key: str | None = None
+    ) -> list[Summary]:
+        """Every item (of ``agent``, in ``task``, learned by the run ``run_key``, when given), best first."""
+        bindings = {} if run_key is None else {"runKey": pyoxigraph.Literal(run_key)}
         if agent is not None:
             bindings["agent"] = pyoxigraph.NamedNode(self.kb.agent(agent).iri)
         if task is not None:
@@ -209,6 +211,8 @@ class Repository:
             int(value["size"]),
             value["label"],
             sources,
+            value["runKey"],
+            int(value["position"]),
         )
 
     def select(self, agent: str, task: str, grid_size: int = 7) -> list[Choice]:

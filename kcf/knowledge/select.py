@@ -36,6 +36,8 @@ class Summary:
     byte_size: int
     label: str
     derived_from: tuple[str, ...]
+    run_key: str = ""
+    position: int = 0
 
     def as_json(self) -> dict[str, Any]:
         return {**self.__dict__, "derived_from": list(self.derived_from)}

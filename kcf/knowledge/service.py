@@ -65,31 +65,35 @@ async def _refused(request: Request, error: Refused) -> JSONResponse:
     return JSONResponse({"error": error.message}, status_code=error.status)
 
 
+def authorize(request: Request, token: str | None) -> None:
+    """Refuse a write without the bearer token (401) or with another one (403), in constant time."""
+    header = request.headers.get("authorization", "")
+    if not header:
+        raise Refused(401, "a push needs Authorization: Bearer TOKEN")
+    given = header[7:] if header[:7].lower() == "bearer " else ""
+    if token is None or not hmac.compare_digest(given.encode(), token.encode()):
+        raise Refused(403, "the token is not this repository's (or it accepts no pushes)")
+
+
 def create_app(repo: Repository, token: str | None) -> FastAPI:
     """The service for ``repo``; writes need ``token`` (None: no write is accepted)."""
     app = FastAPI(title="kcf knowledge repository", version="1", description=__doc__.split("\n\n")[0])
     app.add_exception_handler(KcfError, _kcf_error)  # type: ignore[arg-type]
     app.add_exception_handler(Refused, _refused)  # type: ignore[arg-type]
 
-    def authorize(request: Request) -> None:
-        header = request.headers.get("authorization", "")
-        if not header:
-            raise Refused(401, "a push needs Authorization: Bearer TOKEN")
-        given = header[7:] if header[:7].lower() == "bearer " else ""
-        if token is None or not hmac.compare_digest(given.encode(), token.encode()):
-            raise Refused(403, "the token is not this repository's (or it accepts no pushes)")
-
     @app.post("/items", status_code=201, openapi_extra={"requestBody": PUSH_BODY})
     async def push(request: Request) -> dict[str, Any]:
         """Push a Q-table with its description (needs the bearer token)."""
-        authorize(request)
+        authorize(request, token)
         blob, description = await _read_push(request, repo.blobs.max_bytes)
         return repo.put(blob, description).as_json()
 
     @app.get("/items")
-    def list_items(agent: str | None = None, task: str | None = None) -> list[dict[str, Any]]:
-        """Every item (of one agent type or task), best mean steps first."""
-        return [item.as_json() for item in repo.list(agent=agent, task=task)]
+    def list_items(
+        agent: str | None = None, task: str | None = None, run_key: str | None = None
+    ) -> list[dict[str, Any]]:
+        """Every item (of one agent type, task or learning run), best mean steps first."""
+        return [item.as_json() for item in repo.list(agent=agent, task=task, run_key=run_key)]
 
     @app.get("/items/{item_id}")
     def show(item_id: str) -> dict[str, Any]:
