@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from kcf.errors import KnowledgeError
 from kcf.fileio import new_file_mode
+from kcf.knowledge.item import UploadTooLarge
 from kcf.model import AgentType, TaskSpec
 from kcf.sim.qtable import load_q_table
 
@@ -53,10 +54,10 @@ class BlobStore:
             KnowledgeError: over the size limit, or not such a Q-table (naming what is wrong); nothing kept.
         """
         if len(data) > self.max_bytes:
-            raise KnowledgeError(f"the blob is {len(data)} bytes, over the upload limit of {self.max_bytes}")
+            raise UploadTooLarge(f"the blob is {len(data)} bytes, over the upload limit of {self.max_bytes}")
         expected = task.n_states(grid_size) * agent.n_actions * 4
         if expected > self.max_bytes:
-            raise KnowledgeError(
+            raise UploadTooLarge(
                 f"a {agent.name} table in {task.name} on a {grid_size}x{grid_size} grid holds "
                 f"{expected} bytes, over the upload limit of {self.max_bytes}"
             )

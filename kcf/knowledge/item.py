@@ -38,6 +38,10 @@ class ItemNotFound(KnowledgeError):
     """The repository holds no item with this id (HTTP 404 over the service)."""
 
 
+class UploadTooLarge(KnowledgeError):
+    """A blob over the repository's upload limit (HTTP 413 over the service)."""
+
+
 @dataclass(frozen=True)
 class Derivation:
     """One source of a transferred item: the source item and the resolved mapping (a ``prov:Plan``).

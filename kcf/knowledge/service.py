@@ -21,7 +21,7 @@ from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse, Response
 
 from kcf.errors import KcfError, QueryError, UnknownNameError
-from kcf.knowledge.item import MAX_DESCRIPTION_BYTES, ItemNotFound
+from kcf.knowledge.item import MAX_DESCRIPTION_BYTES, ItemNotFound, UploadTooLarge
 from kcf.knowledge.repository import Repository
 
 MAX_QUERY_BYTES = 64 * 1024
@@ -54,6 +54,8 @@ class Refused(Exception):
 
 
 def status_of(error: KcfError) -> int:
+    if isinstance(error, UploadTooLarge):
+        return 413
     return 404 if isinstance(error, ItemNotFound | UnknownNameError) else 400
 
 

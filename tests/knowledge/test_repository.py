@@ -94,7 +94,8 @@ def test_lineage_of_an_item_learned_with_transfer(make_repo, tables, kb):
     target = repo.put(tables("hunter3", "3v1"), description("hunter3", "3v1", derived_from=[derived]))
     lineage = repo.lineage(target.id)
     assert lineage.item.id == target.id
-    assert [(step.mapping, node.item.id) for step, node in lineage.sources] == [(mapping_hash(mapping), source.id)]
+    found = [(step.mapping, node.item.id) for step, node in lineage.sources]
+    assert found == [(mapping_hash(mapping), source.id)]
     assert repo.get(target.id).description.derived_from[0].target_task == "3v1"
     query = "ASK { ?target prov:qualifiedDerivation [ prov:entity ?source ; prov:hadPlan [ a prov:Plan ] ] }"
     assert repo.query(query)["boolean"] is True
