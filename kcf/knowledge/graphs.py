@@ -238,10 +238,17 @@ class ServerGraphs:
         return answer
 
     def add_graph(self, handle: Handle, name: str, quads: list[Any]) -> bool:
+        """Add the graph unless it exists, in one update (one transaction on the server: two machines
+        pushing the same item at once add it once)."""
         if self.has_graph(name):
             return False
-        body = pyoxigraph.serialize([quad.triple for quad in quads], format=pyoxigraph.RdfFormat.N_TRIPLES)
-        self._call("/store", body, "application/n-triples", "*/*", graph=name)
+        graph = str(pyoxigraph.NamedNode(name))
+        triples = pyoxigraph.serialize([quad.triple for quad in quads], format=pyoxigraph.RdfFormat.N_TRIPLES)
+        text = (
+            f"INSERT {{ GRAPH {graph} {{\n{triples.decode()}}} }}\n"
+            f"WHERE {{ FILTER NOT EXISTS {{ GRAPH {graph} {{ ?s ?p ?o }} }} }}"
+        )
+        self._call("/update", text.encode(), "application/sparql-update", "*/*")
         return True
 
     def replace_graph(self, handle: Handle, name: str, quads: list[Any]) -> None:
@@ -306,13 +313,14 @@ class ServerGraphs:
     def select(
         self, text: str, bindings: dict[str, Any] | None = None, *, limit: int = 10**7, timeout: float = 30.0
     ) -> list[dict[str, Any]]:
+        return solutions(self.raw_query(text, bindings), limit, time.monotonic() + timeout)
+
+    def raw_query(self, text: str, bindings: dict[str, Any] | None = None, union: bool = True) -> Any:
+        """The server's answer to a query, as pyoxigraph results (solutions, a boolean, or triples)."""
         body = self._bound(text, bindings or {}).encode()
-        answer = self._call(
-            "/query",
-            body,
-            "application/sparql-query",
-            "application/sparql-results+json",
-            **{"union-default-graph": ""},
-        )
-        results = pyoxigraph.parse_query_results(answer.body, format=pyoxigraph.QueryResultsFormat.JSON)
-        return solutions(results, limit, time.monotonic() + timeout)
+        accept = "application/sparql-results+json, application/n-triples;q=0.9"
+        options = {"union-default-graph": ""} if union else {}
+        answer = self._call("/query", body, "application/sparql-query", accept, **options)
+        if answer.content_type.startswith("application/n-triples"):
+            return pyoxigraph.parse(answer.body, format=pyoxigraph.RdfFormat.N_TRIPLES)
+        return pyoxigraph.parse_query_results(answer.body, format=pyoxigraph.QueryResultsFormat.JSON)

@@ -28,7 +28,7 @@ from kcf.errors import KnowledgeError, QueryError
 from kcf.knowledge.blobs import BlobStore
 from kcf.knowledge.decode import item_from_triples
 from kcf.knowledge.description import item_quads
-from kcf.knowledge.graphs import EmbeddedGraphs, ServerGraphs, solutions
+from kcf.knowledge.graphs import EmbeddedGraphs, ServerGraphs, prefix_block, solutions
 from kcf.knowledge.item import Item, ItemDescription, ItemNotFound, check_id, description_from_json
 from kcf.knowledge.lineage import Lineage
 from kcf.knowledge.select import Choice, Summary, rank
@@ -260,25 +260,15 @@ class Repository:
         named = [*reach.from_graphs, *reach.from_named]
         loaded = {name for name in named if self.graphs.has_graph(name)}
         enforce(reach, loaded=loaded, text=text)
-        if isinstance(self.graphs, ServerGraphs):
-            return self._server_query(text, limit, timeout)
         deadline = time.monotonic() + timeout
+        if isinstance(self.graphs, ServerGraphs):
+            return results_json(self.graphs.raw_query(text, union=not named), limit, deadline)
         with self.graphs.reading() as store:
             try:
-                from kcf.knowledge.graphs import prefix_block
-
                 results = store.query(prefix_block() + text, use_default_graph_as_union=not named)
             except (SyntaxError, OSError, ValueError) as error:
                 raise QueryError(f"query failed: {' '.join(str(error).split())[:300]}") from None
             return results_json(results, limit, deadline)
-
-    def _server_query(self, text: str, limit: int, timeout: float) -> dict[str, Any]:
-        assert isinstance(self.graphs, ServerGraphs)
-        rows = self.graphs.select(text, limit=limit, timeout=timeout)
-        return {
-            "head": {"vars": sorted({name for row in rows for name in row})},
-            "results": {"bindings": [{k: term_json(v) for k, v in row.items()} for row in rows]},
-        }
 
     def verify(self) -> list[str]:
         """Recheck every item: its description reads, its blob is there, hashes to its id and fits its spaces.
