@@ -3,9 +3,10 @@
 ``ROOT/blobs/<id[:2]>/<id>.npz``. A new blob is staged in a temporary file in that folder, checked there
 (:func:`kcf.sim.qtable.load_q_table`: member names, each member's size in the zip directory before anything is
 inflated, dtype float32, the shape of the agent's action space and the task's state space, finite values) and
-only then renamed into place, so a blob in place is always a checked one and a killed push leaves at most a
-hidden ``.staged-*`` file that nothing names (``kcf knowledge verify`` lists it). Every read checks the
-SHA-256 again.
+only then renamed into place, so a blob in place is always a checked one. A blob is staged in
+``ROOT/staging/<pid>-*.npz`` and, while its description is being added, marked in ``ROOT/pending/<id>``:
+what a killed push leaves is removed by the next push or ``verify`` (:meth:`BlobStore.recover`), so the
+repository is as it was. Every read checks the SHA-256 again.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import hashlib
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -39,6 +41,8 @@ class BlobStore:
 
     def __init__(self, root: Path, max_bytes: int) -> None:
         self.folder = root / "blobs"
+        self.staging = root / "staging"
+        self.pending = root / "pending"
         self.max_bytes = max_bytes
 
     def path(self, item_id: str) -> Path:
@@ -62,10 +66,10 @@ class BlobStore:
                 f"{expected} bytes, over the upload limit of {self.max_bytes}"
             )
         item_id = digest(data)
-        folder = self.path(item_id).parent
+        folder = self.staging
         try:
             folder.mkdir(parents=True, exist_ok=True)
-            handle, name = tempfile.mkstemp(prefix=".staged-", suffix=".npz", dir=folder)
+            handle, name = tempfile.mkstemp(prefix=f"{os.getpid()}-", suffix=".npz", dir=folder)
             with os.fdopen(handle, "wb") as stream:
                 stream.write(data)
         except OSError as error:
@@ -87,7 +91,38 @@ class BlobStore:
             staged.unlink(missing_ok=True)
             return
         os.chmod(staged, new_file_mode())
+        final.parent.mkdir(parents=True, exist_ok=True)
+        self.pending.mkdir(parents=True, exist_ok=True)
+        (
+            self.pending / item_id
+        ).touch()  # cleared once the item is described; else recover() removes the blob
         os.replace(staged, final)
+
+    def described(self, item_id: str) -> None:
+        """The push of ``item_id`` is complete: its description is stored."""
+        (self.pending / item_id).unlink(missing_ok=True)
+
+    def recover(self, is_described: Callable[[str], bool]) -> list[str]:
+        """Undo what interrupted pushes left (call under the repository's write lock): a blob put in place
+        whose description was never added, and staged files of processes that no longer run.
+
+        Returns:
+            one line per thing removed.
+        """
+        removed = []
+        for marker in sorted(self.pending.glob("*")) if self.pending.is_dir() else []:
+            if not is_described(marker.name):
+                self.path(marker.name).unlink(missing_ok=True)
+                removed.append(
+                    f"blob {marker.name}: its push was interrupted before the description; removed"
+                )
+            marker.unlink(missing_ok=True)
+        for staged in sorted(self.staging.glob("*.npz")) if self.staging.is_dir() else []:
+            owner = staged.name.partition("-")[0]
+            if not (owner.isdigit() and _alive(int(owner))):
+                staged.unlink(missing_ok=True)
+                removed.append(f"staged file {staged.name}: left by a stopped push; removed")
+        return removed
 
     def read(self, item_id: str) -> bytes:
         """The blob's bytes, their SHA-256 checked.
@@ -117,3 +152,14 @@ class BlobStore:
     def ids(self) -> list[str]:
         """The ids of every blob in place."""
         return sorted(path.stem for path in self.folder.glob("??/*.npz") if not path.name.startswith("."))
+
+
+def _alive(pid: int) -> bool:
+    """True when a process ``pid`` runs on this machine."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True

@@ -171,6 +171,10 @@ class EmbeddedGraphs:
         handle.store.extend(quads)
         return True
 
+    def contains(self, handle: Handle, name: str) -> bool:
+        """True when the graph ``name`` is in the store (inside :meth:`writing`)."""
+        return bool(handle.store.contains_named_graph(pyoxigraph.NamedNode(name)))
+
     def has_quad(self, handle: Handle, quad: Any) -> bool:
         """True when ``quad`` is in the store (inside :meth:`writing`)."""
         found = handle.store.quads_for_pattern(quad.subject, quad.predicate, quad.object, quad.graph_name)
@@ -291,6 +295,9 @@ class ServerGraphs:
             "application/sparql-results+json",
         )
         return bool(answer.json().get("boolean"))
+
+    def contains(self, handle: Handle, name: str) -> bool:
+        return self.has_graph(name)
 
     def has_graph(self, name: str) -> bool:
         text = "ASK { GRAPH ?graph { ?s ?p ?o } }"

@@ -135,12 +135,22 @@ class Repository:
         quads = item_quads(item, agent.iri, task.iri, {})
         try:
             with self.graphs.writing() as handle:
+                self._recover(handle)
                 self._ensure_ontologies(handle)
                 self.blobs.commit(item_id, staged)
                 added = self.graphs.add_graph(handle, ITEM_PREFIX + item_id, quads)
+                self.blobs.described(item_id)
         finally:
             staged.unlink(missing_ok=True)
         return item if added else self.get(item_id)
+
+    def recover(self) -> list[str]:
+        """Undo what interrupted pushes left (a blob without description, staged files); one line each."""
+        with self.graphs.writing() as handle:
+            return self._recover(handle)
+
+    def _recover(self, handle: Any) -> list[str]:
+        return self.blobs.recover(lambda item_id: self.graphs.contains(handle, ITEM_PREFIX + item_id))
 
     def _ensure_ontologies(self, handle: Any) -> None:
         """Load the ontologies (closed) into :data:`ONTOLOGY_GRAPH` unless the same ones are there."""
@@ -276,6 +286,7 @@ class Repository:
         Returns:
             one line per problem (empty: all is well).
         """
+        self.recover()
         problems = []
         summaries = self.list()
         for summary in summaries:

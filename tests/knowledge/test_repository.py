@@ -171,3 +171,22 @@ def test_an_unknown_id_and_a_malformed_id(make_repo):
         repo.get("a" * 64)
     with pytest.raises(KnowledgeError, match="SHA-256 in hex"):
         repo.get("../../etc/passwd")
+
+
+def test_a_push_stopped_between_its_blob_and_its_description_is_undone(make_repo, tables, monkeypatch):
+    repo = make_repo()
+    kept = repo.put(tables("hunter1", "2v1", 1.0), description("hunter1", "2v1"))
+
+    def stop(*args):
+        raise KeyboardInterrupt  # as a kill would, after the blob is in place and before the description
+
+    with monkeypatch.context() as patch:
+        patch.setattr(repo.graphs, "add_graph", stop)
+        with pytest.raises(KeyboardInterrupt):
+            repo.put(tables("hunter1", "2v1", 2.0), description("hunter1", "2v1"))
+    assert len(repo.blobs.ids()) == 2  # the blob of the stopped push is there, but no item names it
+    dead = repo.blobs.staging / "999999999-x.npz"  # a staged file of a process that no longer runs
+    dead.write_bytes(b"partial")
+    removed = repo.recover()
+    assert len(removed) == 2 and repo.blobs.ids() == [kept.id] and not dead.exists()
+    assert [item.id for item in repo.list()] == [kept.id] and repo.verify() == []
