@@ -3,7 +3,8 @@
 ``--repo`` is a folder (the embedded repository, created by the first push) or the URL of a ``kcf serve``.
 Every subcommand takes ``--json``. ``push`` reads a Q-table file (``.npz``) and a description (JSON: agent,
 task, grid_size, seed, episodes...; see docs/knowledge.md); ``pull`` writes an item's verified blob;
-``verify`` rechecks every hash and description and exits 1 when it finds a problem.
+``verify`` rechecks every hash and description and exits 1 when it finds a problem. Pushes to a served
+repository send the token of ``--token-file`` or ``KCF_TOKEN``.
 
 >>> parser = __import__("argparse").ArgumentParser()
 >>> register(parser.add_subparsers())
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 from pathlib import Path
 from typing import Any
 
@@ -77,7 +79,7 @@ def open_repository(args: argparse.Namespace) -> Any:
     from kcf.knowledge import Repository
     from kcf.knowledge.web import is_url
 
-    token = read_token(args.token_file) if getattr(args, "token_file", None) else None
+    token = read_token(args.token_file) if args.token_file else os.environ.get("KCF_TOKEN") or None
     if is_url(args.repo):
         return Repository.open(args.repo, token=token)
     return Repository.open(Path(args.repo), kb=_load(args))
