@@ -71,18 +71,37 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--format", choices=LINEAGE_FORMATS, default="text", help="text, dot or png"
     )
     parsers["lineage"].add_argument("--out", type=Path, help="the file to write (png: required)")
+    _register_cocreate(subparsers)
 
 
-def open_repository(args: argparse.Namespace) -> Any:
-    """The repository ``--repo`` names (a folder: on the ontologies of ``--ontologies``)."""
+def _register_cocreate(subparsers: argparse._SubParsersAction) -> None:
+    cycle = subparsers.add_parser(
+        "cocreate", help="the paper's co-creation cycle: robots select, learn, push"
+    )
+    cycle.add_argument("--repo", required=True, metavar="PATH_OR_URL", help="repository folder or URL")
+    cycle.add_argument("--out", type=Path, required=True, help="folder for cocreate.md/.json and lineage.png")
+    cycle.add_argument("--episodes", type=int, default=300, help="episodes per robot and arm (default 300)")
+    cycle.add_argument("--seed", type=int, default=0, help="the cycle's seed")
+    cycle.add_argument("--grid-size", type=int, default=5, help="the grid's side (default 5)")
+    cycle.add_argument(
+        "--preset", default="closest-levels", help="game rules preset (default closest-levels)"
+    )
+    cycle.add_argument("--json", action="store_true", help="print JSON")
+    cycle.add_argument("--token-file", type=Path, help="bearer token for pushes to a served repository")
+    _common(cycle)
+    cycle.set_defaults(handler=cocreate_command)
+
+
+def open_repository(args: argparse.Namespace, kb: Any = None) -> Any:
+    """The repository ``--repo`` names (a folder: on ``kb``, default the ontologies of ``--ontologies``)."""
     from kcf.commands.serve import read_token
     from kcf.knowledge import Repository
     from kcf.knowledge.web import is_url
 
     token = read_token(args.token_file) if args.token_file else os.environ.get("KCF_TOKEN") or None
     if is_url(args.repo):
-        return Repository.open(args.repo, token=token)
-    return Repository.open(Path(args.repo), kb=_load(args))
+        return Repository.open(args.repo, token=token, kb=kb)
+    return Repository.open(Path(args.repo), kb=kb if kb is not None else _load(args))
 
 
 def _print(args: argparse.Namespace, data: Any, text: str) -> None:
@@ -191,6 +210,34 @@ def verify_command(args: argparse.Namespace) -> ExitStatus:
         args, {"items": count, "problems": problems}, "\n".join(problems) or f"{count} item(s): all verified"
     )
     return ExitStatus.VIOLATIONS if problems else ExitStatus.OK
+
+
+def cocreate_command(args: argparse.Namespace) -> ExitStatus:
+    """Run the cycle, write its table, its JSON and the lineage of the last robot's knowledge as a PNG."""
+    from kcf.experiment.cocreate import cocreate, format_joined, game_rules
+    from kcf.fileio import atomic_write_text
+    from kcf.knowledge.lineage import write_png
+
+    if not (args.episodes >= 1 and 2 <= args.grid_size <= 16):
+        raise KnowledgeError("--episodes must be at least 1 and --grid-size between 2 and 16")
+    kb = _load(args)
+    with open_repository(args, kb) as repo:
+        joined = cocreate(
+            repo, kb, episodes=args.episodes, seed=args.seed, game=game_rules(args.preset, args.grid_size)
+        )
+        lineage = repo.lineage(joined[-1].pushed)
+    window = min(50, args.episodes)
+    text = f"# kcf cocreate\n\n{format_joined(joined, window)}\n\n![lineage](lineage.png)\n"
+    try:
+        atomic_write_text(args.out / "cocreate.md", text)
+        atomic_write_text(
+            args.out / "cocreate.json", json.dumps([step.as_json() for step in joined], indent=2)
+        )
+        write_png(lineage, args.out / "lineage.png")
+    except OSError as error:
+        raise KnowledgeError(f"cannot write: {error.strerror or error}", file=str(args.out)) from None
+    _print(args, [step.as_json() for step in joined], f"{format_joined(joined, window)}\n\nwrote {args.out}")
+    return ExitStatus.OK
 
 
 def _read_bytes(path: Path, limit: int | None) -> bytes:

@@ -160,3 +160,43 @@ def test_a_bad_push_is_one_line_and_exit_2(tmp_path, capsys, kb):
     assert "Traceback" not in err
     status, _, err = run(capsys, "knowledge", "show", "f" * 64, "--repo", str(tmp_path / "repo"))
     assert status == 2 and "no such item" in err
+
+
+@pytest.mark.slow  # five robots learn, each twice
+def test_cocreate_runs_the_cycle_and_draws_the_lineage(tmp_path, capsys, kb):
+    from kcf.knowledge import Repository
+
+    argv = [
+        "cocreate",
+        "--repo",
+        str(tmp_path / "repo"),
+        "--out",
+        str(tmp_path / "out"),
+        "--episodes",
+        "30",
+        "--grid-size",
+        "3",
+        "--json",
+    ]
+    status, out, _ = run(capsys, *argv)
+    joined = json.loads(out)
+    assert status == 0 and [(step["agent"], step["task"]) for step in joined] == [
+        ("hunter1", "2v1"),
+        ("hunter2", "2v1"),
+        ("hunter3", "2v1"),
+        ("hunter3", "3v1"),
+        ("hunter3", "3v1"),
+    ]
+    assert joined[0]["reused"] is None and joined[0]["jumpstart"] == 0.0
+    for before, step in zip(joined[:-1], joined[1:], strict=True):
+        assert step["reused"] == before["pushed"]  # each robot reuses the knowledge pushed just before
+    assert all("through OITM" in step["reason"] for step in joined[1:4])
+    assert joined[4]["reason"].startswith("own knowledge")  # hunter 3 now knows 3v1
+    with Repository(tmp_path / "repo", kb=kb) as repo:
+        assert len(repo.list()) == 5
+        depth, node = 0, repo.lineage(joined[-1]["pushed"])
+        while node.sources:
+            depth, node = depth + 1, node.sources[0][1]
+        assert depth == 4 and node.item.id == joined[0]["pushed"]
+    assert (tmp_path / "out" / "lineage.png").read_bytes()[:4] == b"\x89PNG"
+    assert "| hunter2 | 2v1 |" in (tmp_path / "out" / "cocreate.md").read_text()
