@@ -74,13 +74,12 @@ def _json(value: Any) -> Literal:
     return Literal(json.dumps(value, sort_keys=True, separators=(",", ":")), datatype=JSON_TYPE)
 
 
-def item_quads(item: Item, agent_iri: str, task_iri: str, plans: dict[str, Derivation]) -> list[Quad]:
+def item_quads(item: Item, agent_iri: str, task_iri: str) -> list[Quad]:
     """The quads describing ``item`` in its own graph.
 
     Args:
         item: the item.
         agent_iri, task_iri: the IRIs of its agent type and task, read from the repository's ontologies.
-        plans: mapping hash -> a derivation using it, to describe each plan's ends once.
     """
     description = item.description
     subject, run = item_iri(item.id), BlankNode()

@@ -101,6 +101,7 @@ class EmbeddedGraphs:
         self.generation_path = root / "generation"
         self._thread_lock = threading.RLock()
         self._reader: tuple[str, Any] | None = None
+        self._writes = 0
         self._resident: Any = None
         self._resident_lock: contextlib.ExitStack | None = None
         if resident:
@@ -144,18 +145,29 @@ class EmbeddedGraphs:
         """The store opened for writing, under the exclusive lock (the caller's blob write happens inside)."""
         if self._resident is not None:
             with self._thread_lock:
-                yield Handle(self._resident)
-                self._resident.flush()
+                try:
+                    yield Handle(self._resident)
+                    self._resident.flush()
+                finally:
+                    self._writes += 1
             return
         with self._thread_lock, file_lock(self.lock_path, exclusive=True):
             self._reader = None
+            self._bump()  # before the store changes: a writer killed midway still tells readers to reopen
             handle = Handle(self._open_writer())
             try:
                 yield handle
                 handle.store.flush()
             finally:
                 handle.store = None  # the only reference: the store closes here, before the lock is released
-                self.generation_path.write_text(str(time.time_ns()))
+                self._bump()
+
+    def _bump(self) -> None:
+        self.generation_path.write_text(f"{os.getpid()} {time.time_ns()}")
+
+    def generation(self) -> str | None:
+        """What changes with every write to the store (a resident store: its own count of writes)."""
+        return f"resident {self._writes}" if self._resident is not None else self._generation()
 
     def _generation(self) -> str:
         try:
@@ -222,6 +234,10 @@ class ServerGraphs:
         self._thread_lock = threading.RLock()
 
     def close(self) -> None:
+        return None
+
+    def generation(self) -> str | None:
+        """None: other machines write to the server too, so nothing read is kept."""
         return None
 
     @contextlib.contextmanager

@@ -15,6 +15,7 @@ item half there (a blob without description is no item; a description is only ev
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Iterable
 from pathlib import Path
@@ -79,6 +80,7 @@ class Repository:
             if description_server
             else EmbeddedGraphs(self.root, resident=resident)
         )
+        self._listing: tuple[str | None, list[Summary]] | None = None
         self._agent_names = {agent.iri: name for name, agent in kb.agent_types.items()}
         self._task_names = {task.iri: name for name, task in kb.tasks.items()}
 
@@ -102,7 +104,7 @@ class Repository:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    @property
+    @functools.cached_property
     def ontology_fingerprint(self) -> str:
         from kcf.semantic.cache import cache_key
 
@@ -115,12 +117,41 @@ class Repository:
             KnowledgeError: a bad description (unknown agent or task, a source not in the repository), a blob
                 over the limit or not a finite float32 table of the agent's and task's spaces. Nothing stored.
         """
+        return self.put_many([(blob, description)])[0]
+
+    def put_many(self, pushes: Iterable[tuple[bytes | Path, ItemDescription | dict[str, Any]]]) -> list[Item]:
+        """Store several items under one hold of the write lock (a source may be an earlier item).
+
+        Every blob and description is checked before anything is stored: one bad item stores none.
+        """
+        prepared: list[tuple[Item, Path, list[Any]]] = []
+        try:
+            for blob, description in pushes:
+                batch = {item.id for item, _, _ in prepared}
+                prepared.append(self._prepare(blob, description, batch))
+            with self.graphs.writing() as handle:
+                self._recover(handle)
+                self._ensure_ontologies(handle)
+                added = []
+                for item, staged, quads in prepared:
+                    self.blobs.commit(item.id, staged)
+                    added.append(self.graphs.add_graph(handle, ITEM_PREFIX + item.id, quads))
+                    self.blobs.described(item.id)
+        finally:
+            for _, staged, _ in prepared:
+                staged.unlink(missing_ok=True)
+        return [item if new else self.get(item.id) for (item, _, _), new in zip(prepared, added, strict=True)]
+
+    def _prepare(
+        self, blob: bytes | Path, description: ItemDescription | dict[str, Any], batch: set[str]
+    ) -> tuple[Item, Path, list[Any]]:
+        """The item, its checked blob staged, and its description's quads."""
         if isinstance(description, dict):
             description = description_from_json(description)
         data = blob.read_bytes() if isinstance(blob, Path) else blob
         agent, task = self.kb.agent(description.agent), self.kb.task(description.task)
         for source in description.derived_from:
-            if not self.graphs.has_graph(ITEM_PREFIX + source.item):
+            if source.item not in batch and not self.graphs.has_graph(ITEM_PREFIX + source.item):
                 raise KnowledgeError("the source item is not in the repository", element=source.item)
         item_id, staged = self.blobs.stage(data, agent=agent, task=task, grid_size=description.grid_size)
         layout = describe(agent, task, description.grid_size)
@@ -132,17 +163,7 @@ class Repository:
             }
         )
         item = Item(item_id, ordered, len(data), tuple(layout["actions"]), tuple(layout["slots"]))
-        quads = item_quads(item, agent.iri, task.iri, {})
-        try:
-            with self.graphs.writing() as handle:
-                self._recover(handle)
-                self._ensure_ontologies(handle)
-                self.blobs.commit(item_id, staged)
-                added = self.graphs.add_graph(handle, ITEM_PREFIX + item_id, quads)
-                self.blobs.described(item_id)
-        finally:
-            staged.unlink(missing_ok=True)
-        return item if added else self.get(item_id)
+        return item, staged, item_quads(item, agent.iri, task.iri)
 
     def recover(self) -> list[str]:
         """Undo what interrupted pushes left (a blob without description, staged files); one line each."""
@@ -197,14 +218,23 @@ class Repository:
     def list(
         self, agent: str | None = None, task: str | None = None, run_key: str | None = None
     ) -> list[Summary]:
-        """Every item (of ``agent``, in ``task``, learned by the run ``run_key``, when given), best first."""
-        bindings = {} if run_key is None else {"runKey": pyoxigraph.Literal(run_key)}
-        if agent is not None:
-            bindings["agent"] = pyoxigraph.NamedNode(self.kb.agent(agent).iri)
-        if task is not None:
-            bindings["task"] = pyoxigraph.NamedNode(self.kb.task(task).iri)
-        rows = self.graphs.select(repository_query("items"), bindings)
-        return [self._summary(row) for row in rows]
+        """Every item (of ``agent``, in ``task``, learned by the run ``run_key``, when given), best first.
+
+        The embedded store keeps the listing in memory until the next write (any process's) changes it.
+        """
+        generation = self.graphs.generation()
+        if generation is None or self._listing is None or self._listing[0] != generation:
+            rows = self.graphs.select(repository_query("items"))
+            self._listing = (generation, [self._summary(row) for row in rows])
+        agent_name = self.kb.agent(agent).name if agent is not None else None
+        task_name = self.kb.task(task).name if task is not None else None
+        return [
+            summary
+            for summary in self._listing[1]
+            if agent_name in (None, summary.agent)
+            and task_name in (None, summary.task)
+            and run_key in (None, summary.run_key)
+        ]
 
     def _summary(self, row: dict[str, Any]) -> Summary:
         value = {name: term.value for name, term in row.items()}

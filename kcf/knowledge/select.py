@@ -105,16 +105,30 @@ def rank(
             )
             for item in own
         ]
-    choices = [choice for item in fitting if (choice := _through_oitm(item, agent, task, resolve, deepest))]
+    fits = {pair: _fit(*pair, agent, task, resolve, deepest) for pair in {(i.agent, i.task) for i in fitting}}
+    choices = [
+        Choice(item, False, fit[0], fit[1], _reason(item, agent, task, fit), fit[2])
+        for item in fitting
+        if (fit := fits[item.agent, item.task]) is not None
+    ]
     return sorted(choices, key=lambda c: (-c.coverage, -c.specificity, c.item.mean_steps_last_100, c.item.id))
 
 
-def _through_oitm(
-    item: Summary, agent: str, task: str, resolve: Callable[..., Mapping], deepest: tuple[int, int]
-) -> Choice | None:
-    """``item`` as knowledge for ``agent`` in ``task`` through its OITM mapping; None if nothing maps."""
+Fit = tuple[float, float, Mapping, float, float]
+"""Coverage, specificity, the mapping, and the shares of actions and of slots matched."""
+
+
+def _fit(
+    source_agent: str,
+    source_task: str,
+    agent: str,
+    task: str,
+    resolve: Callable[..., Mapping],
+    deepest: tuple[int, int],
+) -> Fit | None:
+    """How knowledge of ``source_agent`` in ``source_task`` maps onto ``agent`` in ``task`` (None: not)."""
     try:
-        mapping = resolve(item.agent, agent, item.task, task)
+        mapping = resolve(source_agent, agent, source_task, task)
     except KcfError:
         return None  # no mapping between these spaces
     actions, slots = _share_matched(mapping.action_matches), _share_matched(mapping.slot_matches)
@@ -123,9 +137,12 @@ def _through_oitm(
     specificity = (
         _specificity(mapping.action_matches, deepest[0]) + _specificity(mapping.slot_matches, deepest[1])
     ) / 2
-    reason = (
+    return actions * slots, specificity, mapping, actions, slots
+
+
+def _reason(item: Summary, agent: str, task: str, fit: Fit) -> str:
+    return (
         f"unknown environment: {item.agent}'s knowledge of {item.task} maps onto {agent} in {task} "
-        f"through OITM (covers {actions:.0%} of the actions and {slots:.0%} of the state slots, "
-        f"specificity {specificity:.2f}; mean {item.mean_steps_last_100:.1f} steps)"
+        f"through OITM (covers {fit[3]:.0%} of the actions and {fit[4]:.0%} of the state slots, "
+        f"specificity {fit[1]:.2f}; mean {item.mean_steps_last_100:.1f} steps)"
     )
-    return Choice(item, False, actions * slots, specificity, reason, mapping)
