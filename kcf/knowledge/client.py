@@ -147,8 +147,9 @@ class RemoteRepository:
         query = {key: value for key, value in pairs if value is not None}
         return [summary_from_json(row) for row in self._get("/items", **query)]
 
-    def select(self, agent: str, task: str, grid_size: int = 7) -> list[Choice]:
-        rows = self._get("/select", agent=agent, task=task, grid_size=str(grid_size))
+    def select(self, agent: str, task: str, grid_size: int = 7, limit: int | None = None) -> list[Choice]:
+        options = {} if limit is None else {"limit": str(limit)}
+        rows = self._get("/select", agent=agent, task=task, grid_size=str(grid_size), **options)
         return [
             Choice(
                 summary_from_json(row["item"]),

@@ -12,8 +12,8 @@ Store Protocol: one graph is added with one request (one transaction on the serv
 (several ``kcf serve``) may then share one store.
 
 Both add a graph only if it is absent (nothing is overwritten), and answer SELECT queries with bound
-parameters (pyoxigraph ``substitutions``; for the server, a ``VALUES`` block of terms written by pyoxigraph,
-never text the user gave), with a result-size limit and a deadline checked between solutions.
+parameters (a ``VALUES`` block of terms written by pyoxigraph, never text the user gave), with a result-size
+limit and a deadline checked between solutions.
 """
 
 from __future__ import annotations
@@ -40,6 +40,21 @@ ANSWER_LIMIT = 512 * 2**20
 
 def prefix_block() -> str:
     return "".join(f"PREFIX {name}: <{iri}>\n" for name, iri in REPOSITORY_NAMESPACES.items())
+
+
+def bound_query(text: str, bindings: dict[str, Any]) -> str:
+    """``text`` with the prefixes and ``bindings`` as a trailing ``VALUES`` block of pyoxigraph terms, each
+    written by pyoxigraph (its N-Triples form escapes every character that could end the term): the bound
+    parameters of kcf's own queries. (pyoxigraph's ``substitutions`` evaluate the unbound query first, 200x
+    slower here.)"""
+    if not bindings:
+        return prefix_block() + text
+    for term in bindings.values():
+        if not isinstance(term, pyoxigraph.NamedNode | pyoxigraph.Literal):
+            raise TypeError(f"a bound value is an IRI or a literal, not {type(term).__name__}")
+    names = " ".join(f"?{name}" for name in bindings)
+    values = " ".join(str(term) for term in bindings.values())
+    return f"{prefix_block()}{text}\nVALUES ({names}) {{ ({values}) }}"
 
 
 @contextlib.contextmanager
@@ -210,13 +225,10 @@ class EmbeddedGraphs:
         self, text: str, bindings: dict[str, Any] | None = None, *, limit: int = 10**7, timeout: float = 30.0
     ) -> list[dict[str, Any]]:
         """The rows of a SELECT query (variable -> pyoxigraph term) over every graph (union default graph)."""
-        substitutions = {pyoxigraph.Variable(k): v for k, v in (bindings or {}).items()}
         deadline = time.monotonic() + timeout
         with self.reading() as store:
             try:
-                results = store.query(
-                    prefix_block() + text, use_default_graph_as_union=True, substitutions=substitutions
-                )
+                results = store.query(bound_query(text, bindings or {}), use_default_graph_as_union=True)
                 return solutions(results, limit, deadline)
             except (SyntaxError, OSError, ValueError) as error:
                 raise QueryError(f"query failed: {' '.join(str(error).split())[:300]}") from None
@@ -306,7 +318,7 @@ class ServerGraphs:
         }
         answer = self._call(
             "/query",
-            self._bound(text, bindings).encode(),
+            bound_query(text, bindings).encode(),
             "application/sparql-query",
             "application/sparql-results+json",
         )
@@ -319,19 +331,11 @@ class ServerGraphs:
         text = "ASK { GRAPH ?graph { ?s ?p ?o } }"
         answer = self._call(
             "/query",
-            self._bound(text, {"graph": pyoxigraph.NamedNode(name)}).encode(),
+            bound_query(text, {"graph": pyoxigraph.NamedNode(name)}).encode(),
             "application/sparql-query",
             "application/sparql-results+json",
         )
         return bool(answer.json().get("boolean"))
-
-    def _bound(self, text: str, bindings: dict[str, Any]) -> str:
-        """``text`` with ``bindings`` as a trailing ``VALUES`` block of terms serialised by pyoxigraph."""
-        if not bindings:
-            return prefix_block() + text
-        names = " ".join(f"?{name}" for name in bindings)
-        values = " ".join(str(term) for term in bindings.values())
-        return f"{prefix_block()}{text}\nVALUES ({names}) {{ ({values}) }}"
 
     def select(
         self, text: str, bindings: dict[str, Any] | None = None, *, limit: int = 10**7, timeout: float = 30.0
@@ -340,7 +344,7 @@ class ServerGraphs:
 
     def raw_query(self, text: str, bindings: dict[str, Any] | None = None, union: bool = True) -> Any:
         """The server's answer to a query, as pyoxigraph results (solutions, a boolean, or triples)."""
-        body = self._bound(text, bindings or {}).encode()
+        body = bound_query(text, bindings or {}).encode()
         accept = "application/sparql-results+json, application/n-triples;q=0.9"
         options = {"union-default-graph": ""} if union else {}
         answer = self._call("/query", body, "application/sparql-query", accept, **options)

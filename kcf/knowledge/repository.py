@@ -255,14 +255,14 @@ class Repository:
             int(value["position"]),
         )
 
-    def select(self, agent: str, task: str, grid_size: int = 7) -> list[Choice]:
+    def select(self, agent: str, task: str, grid_size: int = 7, limit: int | None = None) -> list[Choice]:
         """Knowledge for ``agent`` observing ``task``: its own if known, else others' via OITM, best first."""
         self.kb.agent(agent), self.kb.task(task)
         deepest = (
             max(self.kb.action_hierarchy.levels.values(), default=0) + 1,
             max(self.kb.state_hierarchy.levels.values(), default=0) + 1,
         )
-        return rank(self.list(), agent, task, grid_size, self.kb.resolve, deepest)
+        return rank(self.list(), agent, task, grid_size, self.kb.resolve, deepest, limit)
 
     def lineage(self, item_id: str, depth: int = 64) -> Lineage:
         """The derivation tree of ``item_id`` (sources, their sources...), ``depth`` levels at most."""

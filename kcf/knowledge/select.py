@@ -80,38 +80,32 @@ def rank(
     grid_size: int,
     resolve: Callable[[str, str, str, str], Mapping],
     deepest: tuple[int, int],
+    limit: int | None = None,
 ) -> list[Choice]:
-    """The choices for ``agent`` observing ``task`` on a ``grid_size`` grid, best first.
+    """The choices for ``agent`` observing ``task`` on a ``grid_size`` grid, best first (the ``limit`` best).
 
     Args:
         items: every item of the repository (summaries).
         agent, task, grid_size: the robot and the environment it observes.
         resolve: ``(source agent, target agent, source task, target task) -> Mapping`` (OITM).
         deepest: the deepest level of the action and of the state hierarchy (specificity's scale).
+        limit: how many choices to return (None: all).
     """
     fitting = [item for item in items if item.grid_size == grid_size]
     own = sorted(
         (i for i in fitting if (i.agent, i.task) == (agent, task)), key=lambda i: i.mean_steps_last_100
     )
     if own:
-        return [
-            Choice(
-                item,
-                True,
-                1.0,
-                1.0,
-                f"own knowledge: {agent} has learned {task} on this grid "
-                f"(mean {item.mean_steps_last_100:.1f} steps over its last 100 episodes)",
-            )
-            for item in own
-        ]
+        reason = f"own knowledge: {agent} has learned {task} on this grid (mean {{:.1f}} steps over its last 100 "
+        reason += "episodes)"
+        return [Choice(item, True, 1.0, 1.0, reason.format(item.mean_steps_last_100)) for item in own[:limit]]
     fits = {pair: _fit(*pair, agent, task, resolve, deepest) for pair in {(i.agent, i.task) for i in fitting}}
-    choices = [
+    scored = [(fit, item) for item in fitting if (fit := fits[item.agent, item.task]) is not None]
+    scored.sort(key=lambda pair: (-pair[0][0], -pair[0][1], pair[1].mean_steps_last_100, pair[1].id))
+    return [
         Choice(item, False, fit[0], fit[1], _reason(item, agent, task, fit), fit[2])
-        for item in fitting
-        if (fit := fits[item.agent, item.task]) is not None
+        for fit, item in scored[:limit]
     ]
-    return sorted(choices, key=lambda c: (-c.coverage, -c.specificity, c.item.mean_steps_last_100, c.item.id))
 
 
 Fit = tuple[float, float, Mapping, float, float]

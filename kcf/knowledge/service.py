@@ -113,11 +113,11 @@ def create_app(repo: Repository, token: str | None) -> FastAPI:
         return repo.lineage(item_id).as_json()
 
     @app.get("/select")
-    def select(agent: str, task: str, grid_size: int = 7) -> list[dict[str, Any]]:
-        """Knowledge for ``agent`` observing ``task``: its own if known, else others' through OITM."""
-        if not 2 <= grid_size <= 64:
-            raise Refused(422, "grid_size must be between 2 and 64")
-        return [choice.as_json() for choice in repo.select(agent, task, grid_size)]
+    def select(agent: str, task: str, grid_size: int = 7, limit: int = 20) -> list[dict[str, Any]]:
+        """The best ``limit`` choices for ``agent`` in ``task``: its own if known, else through OITM."""
+        if not (2 <= grid_size <= 64 and 1 <= limit <= 1000):
+            raise Refused(422, "grid_size must be between 2 and 64, limit between 1 and 1000")
+        return [choice.as_json() for choice in repo.select(agent, task, grid_size, limit)]
 
     _sparql_routes(app, repo)
     return app

@@ -1,0 +1,155 @@
+"""Speed of the knowledge repository with N items (default 10 000), embedded and served.
+
+The repository is filled with ``put_many`` (batches of 500 under one hold of the lock): tables of hunters 1,
+2 and 3 in 2-vs-1 on a 2x2 grid (small blobs, so the figures are the repository's, not the disk's), in
+derivation chains of five (each item derived from the one before, with a mapping hash). Then, at N items:
+
+- push: single ``put`` calls, each a whole push (blob checked, lock, description in its own transaction);
+- select: ``select("hunter3", "3v1")`` for an environment nobody knows (every item ranked through OITM);
+- lineage: the SPARQL lineage query (``kcf/knowledge/queries/lineage.rq``, item bound) of a chain's last item.
+
+Served: the same folder under ``kcf serve`` on a free port of 127.0.0.1, through ``Repository.open(URL)``
+(pushes over HTTP with the token; lineage through ``/sparql``). Targets (issue 8): select p50 <= 50 ms,
+lineage p50 <= 20 ms. Run: .venv/bin/python benchmarks/bench_repository.py [--items N] [--pushes N] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+AGENTS = ("hunter1", "hunter2", "hunter3")
+CHAIN = 5
+
+
+def percentile(values: list[float], share: float) -> float:
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, int(share * len(ordered)))]
+
+
+def timings(call: Any, repeats: int) -> list[float]:
+    found = []
+    for number in range(repeats):
+        start = time.perf_counter()
+        call(number)
+        found.append(time.perf_counter() - start)
+    return found
+
+
+def push_args(kb: Any, number: int) -> tuple[bytes, dict[str, Any]]:
+    """The ``number``-th item: a table of one hunter type, derived from the one before (but chain heads)."""
+    from tests.knowledge.conftest import description, table_bytes
+
+    agent = AGENTS[number % len(AGENTS)]
+    extra: dict[str, Any] = {}
+    if number % CHAIN:
+        previous = AGENTS[(number - 1) % len(AGENTS)]
+        source = hashlib.sha256(table_bytes(kb, previous, "2v1", float(number - 1), grid=2)).hexdigest()
+        extra["derived_from"] = [
+            {
+                "item": source,
+                "mapping": "0" * 64,
+                "source_agent": previous,
+                "target_agent": agent,
+                "source_task": "2v1",
+                "target_task": "2v1",
+            }
+        ]
+    blob = table_bytes(kb, agent, "2v1", float(number), grid=2)
+    return blob, description(
+        agent, "2v1", grid_size=2, seed=number, mean_steps_last_100=float(number % 97), **extra
+    )
+
+
+def fill(repo: Any, kb: Any, count: int) -> float:
+    start = time.perf_counter()
+    for first in range(0, count, 500):
+        repo.put_many([push_args(kb, number) for number in range(first, min(count, first + 500))])
+    return time.perf_counter() - start
+
+
+def lineage_text(item_id: str) -> str:
+    from kcf.knowledge.repository import repository_query
+
+    return repository_query("lineage").replace(
+        "?item prov:wasDerivedFrom*", f"<urn:kcf:item:{item_id}> prov:wasDerivedFrom*"
+    )
+
+
+def measure(repo: Any, kb: Any, count: int, pushes: int, lineage: Any) -> dict[str, float]:
+    push = timings(lambda n: repo.put(*push_args(kb, count + CHAIN * n)), pushes)  # chain heads: no source
+    select = timings(lambda n: repo.select("hunter3", "3v1", 2, limit=20), 20)
+    lineages = timings(lineage, 50)
+    return {
+        "push_p50_ms": 1000 * statistics.median(push),
+        "push_p99_ms": 1000 * percentile(push, 0.99),
+        "pushes_per_s": len(push) / sum(push),
+        "select_p50_ms": 1000 * statistics.median(select),
+        "lineage_p50_ms": 1000 * statistics.median(lineages),
+    }
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--items", type=int, default=10_000)
+    parser.add_argument("--pushes", type=int, default=100)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args()
+    import pyoxigraph
+
+    from kcf.knowledge import Repository
+    from kcf.knowledge.repository import repository_query
+    from kcf.semantic.oitm import load_knowledge_base
+    from tests.knowledge.servers import kcf_serve
+
+    kb = load_knowledge_base()
+    folder = Path(tempfile.mkdtemp(prefix="kcf-bench-repository-"))
+    report: dict[str, Any] = {"items": args.items}
+    with Repository(folder / "repo", kb=kb) as repo:
+        report["fill_s"] = fill(repo, kb, args.items)
+        last = next(s.id for s in repo.list() if s.seed == CHAIN - 1)  # the end of the first chain
+        query = repository_query("lineage")
+        bound = {"item": pyoxigraph.NamedNode(f"urn:kcf:item:{last}")}
+        report["embedded"] = measure(
+            repo, kb, args.items, args.pushes, lambda n: repo.graphs.select(query, bound)
+        )
+        assert len(repo.graphs.select(query, bound)) == CHAIN - 1
+    (folder / "token").write_text("bench-token")
+    with kcf_serve(folder / "repo", folder / "serve.log", "--token-file", str(folder / "token")) as url:
+        remote = Repository.open(url, token="bench-token", kb=kb)
+        text = lineage_text(last)
+        report["served"] = measure(
+            remote, kb, args.items + 100_000, args.pushes, lambda n: remote.query(text)
+        )
+    print(json.dumps(report, indent=2) if args.json else _table(report))
+    return 0
+
+
+def _table(report: dict[str, Any]) -> str:
+    lines = [
+        f"{report['items']} items (filled in {report['fill_s']:.0f} s)",
+        "",
+        "| | push p50 | push p99 | pushes/s | select p50 (unknown env.) | lineage query p50 |",
+        "|---|---|---|---|---|---|",
+    ]
+    for mode in ("embedded", "served"):
+        row = report[mode]
+        lines.append(
+            f"| {mode} | {row['push_p50_ms']:.0f} ms | {row['push_p99_ms']:.0f} ms | "
+            f"{row['pushes_per_s']:.1f} | {row['select_p50_ms']:.1f} ms | {row['lineage_p50_ms']:.1f} ms |"
+        )
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
