@@ -96,8 +96,8 @@ def rank(
         (i for i in fitting if (i.agent, i.task) == (agent, task)), key=lambda i: i.mean_steps_last_100
     )
     if own:
-        reason = f"own knowledge: {agent} has learned {task} on this grid (mean {{:.1f}} steps over its last 100 "
-        reason += "episodes)"
+        reason = f"own knowledge: {agent} has learned {task} on this grid (mean {{:.1f}} steps over its last "
+        reason += "100 episodes)"
         return [Choice(item, True, 1.0, 1.0, reason.format(item.mean_steps_last_100)) for item in own[:limit]]
     fits = {pair: _fit(*pair, agent, task, resolve, deepest) for pair in {(i.agent, i.task) for i in fitting}}
     scored = [(fit, item) for item in fitting if (fit := fits[item.agent, item.task]) is not None]
