@@ -3,7 +3,9 @@
 :class:`EmbeddedGraphs` is a pyoxigraph ``Store`` in ``ROOT/descriptions``. RocksDB lets one process open a
 store for writing and says a read-only open beside a writer is undefined, so every access holds an ``flock``
 on ``ROOT/lock``: shared to read (a read-only handle, reopened when a writer has changed the store since),
-exclusive to write (the store opened for writing, then closed, so the next process can write). Several
+exclusive to write (the store opened for writing, then closed, so the next process can write). A write is a
+transaction in RocksDB's write-ahead log, which survives a killed process; memtables are not flushed per write
+(a flush costs ~0.1 s), RocksDB does it in the background and on close. Several
 processes on one machine may push at once; they take turns. A ``resident`` store (``kcf serve``) opens it once
 for writing and holds the exclusive lock for its lifetime; its requests take turns on a thread lock.
 
@@ -125,6 +127,8 @@ class EmbeddedGraphs:
             self._resident = self._open_writer()
 
     def close(self) -> None:
+        if self._resident is not None:
+            self._resident.flush()
         self._resident = self._reader = None
         if self._resident_lock is not None:
             self._resident_lock.close()
@@ -162,7 +166,6 @@ class EmbeddedGraphs:
             with self._thread_lock:
                 try:
                     yield Handle(self._resident)
-                    self._resident.flush()
                 finally:
                     self._writes += 1
             return
@@ -172,7 +175,6 @@ class EmbeddedGraphs:
             handle = Handle(self._open_writer())
             try:
                 yield handle
-                handle.store.flush()
             finally:
                 handle.store = None  # the only reference: the store closes here, before the lock is released
                 self._bump()

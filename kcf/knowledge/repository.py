@@ -226,6 +226,8 @@ class Repository:
         if generation is None or self._listing is None or self._listing[0] != generation:
             rows = self.graphs.select(repository_query("items"))
             self._listing = (generation, [self._summary(row) for row in rows])
+        if agent is None and task is None and run_key is None:
+            return list(self._listing[1])
         agent_name = self.kb.agent(agent).name if agent is not None else None
         task_name = self.kb.task(task).name if task is not None else None
         return [

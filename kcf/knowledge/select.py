@@ -13,6 +13,8 @@ Each :class:`Choice` says why it was chosen. Only plain data goes in and out: th
 
 from __future__ import annotations
 
+import heapq
+import itertools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -91,20 +93,31 @@ def rank(
         deepest: the deepest level of the action and of the state hierarchy (specificity's scale).
         limit: how many choices to return (None: all).
     """
-    fitting = [item for item in items if item.grid_size == grid_size]
-    own = sorted(
-        (i for i in fitting if (i.agent, i.task) == (agent, task)), key=lambda i: i.mean_steps_last_100
-    )
+    groups: dict[tuple[str, str], list[Summary]] = {}
+    for item in items:  # in the listing's order: fewest mean steps first
+        if item.grid_size == grid_size:
+            groups.setdefault((item.agent, item.task), []).append(item)
+    own = groups.get((agent, task), [])
     if own:
         reason = f"own knowledge: {agent} has learned {task} on this grid (mean {{:.1f}} steps over its last "
         reason += "100 episodes)"
-        return [Choice(item, True, 1.0, 1.0, reason.format(item.mean_steps_last_100)) for item in own[:limit]]
-    fits = {pair: _fit(*pair, agent, task, resolve, deepest) for pair in {(i.agent, i.task) for i in fitting}}
-    scored = [(fit, item) for item in fitting if (fit := fits[item.agent, item.task]) is not None]
-    scored.sort(key=lambda pair: (-pair[0][0], -pair[0][1], pair[1].mean_steps_last_100, pair[1].id))
+        ordered = sorted(own, key=lambda i: (i.mean_steps_last_100, i.id))
+        return [
+            Choice(item, True, 1.0, 1.0, reason.format(item.mean_steps_last_100)) for item in ordered[:limit]
+        ]
+    fits = {pair: fit for pair in groups if (fit := _fit(*pair, agent, task, resolve, deepest)) is not None}
+    runs = [  # one run per pair, its items best first; runs of equal fit merge by mean steps
+        [((-fits[pair][0], -fits[pair][1], i.mean_steps_last_100, i.id), pair, i) for i in groups[pair]]
+        for pair in fits
+    ]
+    for run in runs:
+        run.sort(key=lambda entry: entry[0])
+    best = itertools.islice(heapq.merge(*runs, key=lambda entry: entry[0]), limit)
     return [
-        Choice(item, False, fit[0], fit[1], _reason(item, agent, task, fit), fit[2])
-        for fit, item in scored[:limit]
+        Choice(
+            item, False, fits[pair][0], fits[pair][1], _reason(item, agent, task, fits[pair]), fits[pair][2]
+        )
+        for _, pair, item in best
     ]
 
 
