@@ -1,0 +1,44 @@
+"""schemathesis against a real ``kcf serve``, from the service's own OpenAPI document: no request it makes up
+gets a 5xx. Bounded: a few examples per operation, no deadline (the machine is shared)."""
+
+from __future__ import annotations
+
+import pytest
+
+schemathesis = pytest.importorskip("schemathesis")
+from hypothesis import HealthCheck, settings  # noqa: E402 - after the skip
+
+from tests.knowledge.servers import kcf_serve  # noqa: E402
+
+pytestmark = pytest.mark.slow  # a server process and a hundred requests
+TOKEN = "fuzz-token"
+
+
+@pytest.fixture(scope="module")
+def api_schema(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("fuzz")
+    (folder / "token").write_text(TOKEN)
+    with kcf_serve(
+        folder / "repo", folder / "serve.log", "--token-file", str(folder / "token"), "--max-upload", "100000"
+    ) as url:
+        yield schemathesis.openapi.from_url(f"{url}/openapi.json")
+
+
+def test_no_request_gets_a_server_error(api_schema):
+    # Operation by operation (schemathesis' pytest loader fails on this pytest): examples drawn from the
+    # operation's schema, sent with the token so that pushes reach the repository's checks.
+    from hypothesis import given
+
+    operations = [result.ok() for result in api_schema.get_all_operations()]
+    assert len(operations) >= 8
+
+    for operation in operations:
+
+        @given(case=operation.as_strategy())
+        @settings(max_examples=15, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+        def no_server_error(case):
+            case.call_and_validate(
+                headers={"Authorization": f"Bearer {TOKEN}"}, checks=[schemathesis.checks.not_a_server_error]
+            )
+
+        no_server_error()
