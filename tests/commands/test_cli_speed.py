@@ -19,7 +19,7 @@ from kcf.cli import main
 
 HEAVY = ("rdflib", "owlrl", "owlready2", "pyshacl", "pyoxigraph", "numba", "numpy", "pydantic", "yaml",
          "matplotlib", "rich")
-STAGES = ("config", "semantic", "sim", "experiment", "results", "validate")
+STAGES = ("config", "semantic", "sim", "knowledge", "experiment", "results", "validate")
 PACKAGE = Path(__file__).resolve().parents[2] / "kcf"
 
 
@@ -37,7 +37,9 @@ def test_importing_the_cli_and_printing_help_and_version_loads_no_heavy_library(
 
 
 @pytest.mark.parametrize(
-    "module", ["kcf.config.presets", "kcf.validate.findings", "kcf.semantic", "kcf.sim", "kcf.experiment"]
+    "module",
+    ["kcf.config.presets", "kcf.validate.findings", "kcf.semantic", "kcf.sim", "kcf.knowledge",
+     "kcf.experiment"],
 )
 def test_a_light_module_or_a_package_alone_loads_nothing_heavy(module):
     assert loaded_after(f"import {module}") == []
@@ -47,7 +49,7 @@ def test_help_lists_every_command(capsys):
     assert main(["--help"]) == 0
     out = capsys.readouterr().out
     commands = ("agents", "resolve", "query", "simulate", "bench", "run", "report", "reproduce", "validate")
-    for command in (*commands, "roundtrip"):
+    for command in (*commands, "roundtrip", "knowledge", "serve", "cocreate"):
         assert command in out
 
 
