@@ -266,14 +266,22 @@ class Repository:
         )
         return rank(self.list(), agent, task, grid_size, self.kb.resolve, deepest, limit)
 
-    def lineage(self, item_id: str, depth: int = 64) -> Lineage:
-        """The derivation tree of ``item_id`` (sources, their sources...), ``depth`` levels at most."""
+    def lineage(self, item_id: str, depth: int = 64, max_nodes: int = 10_000) -> Lineage:
+        """The derivation tree of ``item_id`` (sources, their sources...), ``depth`` levels at most.
+
+        Raises:
+            KnowledgeError: the tree has more than ``max_nodes`` nodes (items derived from many items, each
+                from many more: the tree of a DAG can grow exponentially).
+        """
         by_id = {summary.id: summary for summary in self.list()}
         if check_id(item_id) not in by_id:
             raise ItemNotFound("no such item in the repository", element=item_id)
-        return self._lineage(item_id, by_id, depth)
+        return self._lineage(item_id, by_id, depth, [max_nodes])
 
-    def _lineage(self, item_id: str, by_id: dict[str, Summary], depth: int) -> Lineage:
+    def _lineage(self, item_id: str, by_id: dict[str, Summary], depth: int, budget: list[int]) -> Lineage:
+        budget[0] -= 1
+        if budget[0] < 0:
+            raise KnowledgeError("the derivation tree is too large to show", element=item_id)
         summary = by_id[item_id]
         if depth <= 0 or not summary.derived_from:
             return Lineage(summary)
@@ -281,7 +289,7 @@ class Repository:
         return Lineage(
             summary,
             tuple(
-                (plans[source], self._lineage(source, by_id, depth - 1))
+                (plans[source], self._lineage(source, by_id, depth - 1, budget))
                 for source in summary.derived_from
                 if source in by_id
             ),

@@ -190,3 +190,20 @@ def test_a_push_stopped_between_its_blob_and_its_description_is_undone(make_repo
     removed = repo.recover()
     assert len(removed) == 2 and repo.blobs.ids() == [kept.id] and not dead.exists()
     assert [item.id for item in repo.list()] == [kept.id] and repo.verify() == []
+
+
+def test_a_lineage_too_large_to_show_is_an_error(make_repo, tables, kb):
+    repo = make_repo()
+    source = repo.put(tables("hunter1", "2v1", 1.0), description("hunter1", "2v1"))
+    step = {
+        "item": source.id,
+        "mapping": "0" * 64,
+        "source_agent": "hunter1",
+        "target_agent": "hunter2",
+        "source_task": "2v1",
+        "target_task": "2v1",
+    }
+    target = repo.put(tables("hunter2", "2v1"), description("hunter2", "2v1", derived_from=[step]))
+    assert len(repo.lineage(target.id, max_nodes=2).sources) == 1
+    with pytest.raises(KnowledgeError, match="too large"):
+        repo.lineage(target.id, max_nodes=1)
