@@ -27,6 +27,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     serve.add_argument("--token-file", type=Path, help="file holding the bearer token for pushes")
     serve.add_argument("--max-upload", type=int, default=None, metavar="BYTES", help="largest blob accepted")
     serve.add_argument(
+        "--query-timeout", type=float, default=10.0, metavar="S", help="seconds a /sparql query may run"
+    )
+    serve.add_argument(
         "--description-server", metavar="URL", help="an oxigraph serve holding the descriptions"
     )
     _common(serve)
@@ -60,7 +63,8 @@ def serve_command(args: argparse.Namespace) -> ExitStatus:
         **options,
     )
     try:
-        uvicorn.run(create_app(repo, token), host=args.host, port=args.port, log_level="warning")
+        app = create_app(repo, token, query_timeout=args.query_timeout)
+        uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
     finally:
         repo.close()
     return ExitStatus.OK

@@ -14,15 +14,19 @@
 
 from __future__ import annotations
 
+import asyncio
 import hmac
+import json
+import threading
 from typing import Any
+from urllib.parse import parse_qs
 
 from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse, Response
 
 from kcf.errors import KcfError, QueryError, UnknownNameError
 from kcf.knowledge.item import MAX_DESCRIPTION_BYTES, ItemNotFound, UploadTooLarge
-from kcf.knowledge.repository import Repository
+from kcf.knowledge.repository import QUERY_TIMEOUT, Repository
 
 MAX_QUERY_BYTES = 64 * 1024
 """The longest SPARQL query the endpoint reads."""
@@ -77,7 +81,7 @@ def authorize(request: Request, token: str | None) -> None:
         raise Refused(403, "the token is not this repository's (or it accepts no pushes)")
 
 
-def create_app(repo: Repository, token: str | None) -> FastAPI:
+def create_app(repo: Repository, token: str | None, query_timeout: float = QUERY_TIMEOUT) -> FastAPI:
     """The service for ``repo``; writes need ``token`` (None: no write is accepted)."""
     app = FastAPI(title="kcf knowledge repository", version="1", description=__doc__.split("\n\n")[0])
     app.add_exception_handler(KcfError, _kcf_error)  # type: ignore[arg-type]
@@ -119,15 +123,57 @@ def create_app(repo: Repository, token: str | None) -> FastAPI:
             raise Refused(422, "grid_size must be between 2 and 64, limit between 1 and 1000")
         return [choice.as_json() for choice in repo.select(agent, task, grid_size, limit)]
 
-    _sparql_routes(app, repo)
+    _sparql_routes(app, QueryRunner(repo, query_timeout))
     return app
 
 
-def _sparql_routes(app: FastAPI, repo: Repository) -> None:
+class QueryRunner:
+    """Runs the endpoint's queries, each in its own thread, at most ``slots`` at once, answering within
+    ``timeout`` seconds.
+
+    pyoxigraph cannot cancel a query, and a query that computes for long before its first solution (a COUNT
+    over a large product) does not reach the repository's between-solutions deadline: such a query is answered
+    503 at the deadline while its thread runs on, holding one slot, and when every slot is held new queries
+    are answered 503 at once. The other endpoints are not affected.
+    """
+
+    def __init__(self, repo: Repository, timeout: float, slots: int = 2) -> None:
+        self.repo, self.timeout = repo, timeout
+        self.slots = threading.BoundedSemaphore(slots)
+
+    def answer(self, query: str | None, update: str | None) -> Response:
+        if update is not None:
+            raise Refused(403, "this endpoint is read only: updates are refused")
+        if not query:
+            raise Refused(400, "no query given")
+        if len(query.encode()) > MAX_QUERY_BYTES:
+            raise Refused(413, f"the query is over {MAX_QUERY_BYTES} bytes")
+        if not self.slots.acquire(timeout=1.0):
+            raise Refused(503, "too many queries are running; try again later")
+        outcome: dict[str, Any] = {}
+        worker = threading.Thread(target=self._run, args=(query, outcome), daemon=True)
+        worker.start()
+        worker.join(self.timeout + 1.0)
+        if worker.is_alive():
+            raise Refused(503, f"the query ran over its time limit ({self.timeout:g} s)")
+        if "error" in outcome:
+            raise Refused(400, str(outcome["error"]))
+        return Response(json.dumps(outcome["results"]), media_type=SPARQL_JSON)
+
+    def _run(self, query: str, outcome: dict[str, Any]) -> None:
+        try:
+            outcome["results"] = self.repo.query(query, timeout=self.timeout)
+        except QueryError as error:
+            outcome["error"] = error
+        finally:
+            self.slots.release()
+
+
+def _sparql_routes(app: FastAPI, runner: QueryRunner) -> None:
     @app.get("/sparql")
     def sparql_get(query: str | None = None, update: str | None = None) -> Response:
         """SPARQL 1.1 Protocol query by GET (read only)."""
-        return _answer(repo, query, update)
+        return runner.answer(query, update)
 
     @app.post("/sparql")
     async def sparql_post(request: Request) -> Response:
@@ -137,29 +183,12 @@ def _sparql_routes(app: FastAPI, repo: Repository) -> None:
         if kind == "application/sparql-update":
             raise Refused(403, "this endpoint is read only: updates are refused")
         if kind == "application/sparql-query":
-            return _answer(repo, body.decode("utf-8", "replace"), None)
+            return await asyncio.to_thread(runner.answer, body.decode("utf-8", "replace"), None)
         if kind == "application/x-www-form-urlencoded":
-            from urllib.parse import parse_qs
-
             form = parse_qs(body.decode("utf-8", "replace"))
-            return _answer(repo, (form.get("query") or [None])[0], (form.get("update") or [None])[0])
+            query, update = (form.get("query") or [None])[0], (form.get("update") or [None])[0]
+            return await asyncio.to_thread(runner.answer, query, update)
         raise Refused(415, "send application/sparql-query or an application/x-www-form-urlencoded form")
-
-
-def _answer(repo: Repository, query: str | None, update: str | None) -> Response:
-    import json
-
-    if update is not None:
-        raise Refused(403, "this endpoint is read only: updates are refused")
-    if not query:
-        raise Refused(400, "no query given")
-    if len(query.encode()) > MAX_QUERY_BYTES:
-        raise Refused(413, f"the query is over {MAX_QUERY_BYTES} bytes")
-    try:
-        results = repo.query(query)
-    except QueryError as error:
-        raise Refused(400, str(error)) from None
-    return Response(json.dumps(results), media_type=SPARQL_JSON)
 
 
 async def _bounded(request: Request, limit: int) -> bytes:
@@ -178,8 +207,6 @@ async def _bounded(request: Request, limit: int) -> bytes:
 
 async def _read_push(request: Request, max_blob: int) -> tuple[bytes, Any]:
     """The blob and the description (JSON) of a push, the body bounded before it is parsed."""
-    import json
-
     request._body = await _bounded(request, max_blob + MAX_DESCRIPTION_BYTES + 64 * 1024)
     if not request.headers.get("content-type", "").lower().startswith("multipart/form-data"):
         raise Refused(415, "a push is multipart/form-data with the parts blob and description")

@@ -173,3 +173,19 @@ def test_the_sparql_endpoint_refuses_an_update_by_post(served):
     assert answer.status == 403
     with pytest.raises(QueryError, match="update"):
         Repository.open(served).query("DROP ALL")
+
+
+def test_a_runaway_query_is_answered_503_at_its_deadline_and_the_rest_keeps_working(tmp_path, tables):
+    # A COUNT over a cube of the ontology graph computes for minutes before its one solution.
+    runaway = "SELECT (COUNT(*) AS ?n) { ?a ?b ?c . ?d ?e ?f . ?g ?h ?i }"
+    (tmp_path / "token").write_text(TOKEN)
+    with kcf_serve(
+        tmp_path / "repo", tmp_path / "log", "--token-file", str(tmp_path / "token"), "--query-timeout", "1"
+    ) as url:
+        Repository.open(url, token=TOKEN).put(tables("hunter1", "2v1"), description("hunter1", "2v1"))
+        for _ in range(2):  # both query slots end up held by a runaway query
+            answer = sparql_get(url, query=runaway)
+            assert answer.status == 503 and "time limit" in answer.json()["error"]
+        answer = sparql_get(url, query="ASK {}")
+        assert answer.status == 503 and "too many queries" in answer.json()["error"]
+        assert len(Repository.open(url).list()) == 1  # the REST endpoints still answer
