@@ -38,6 +38,8 @@ from kcf.vocabulary import REPOSITORY_NAMESPACES
 LOCK_WAIT = 120.0
 """Seconds a process waits for the repository lock before it gives up (another writer, or a ``kcf serve``)."""
 ANSWER_LIMIT = 512 * 2**20
+SERVED_FILE = "served"
+"""Holds the process id of the ``kcf serve`` that keeps the repository open, so that others fail at once."""
 
 
 def prefix_block() -> str:
@@ -72,6 +74,13 @@ def file_lock(path: Path, exclusive: bool, wait: float = LOCK_WAIT) -> Iterator[
                 fcntl.flock(handle, mode)
                 break
             except BlockingIOError:
+                server = _serving_process(path.parent / SERVED_FILE)
+                if server is not None:
+                    raise KnowledgeError(
+                        f"the repository is served by kcf serve (process {server})",
+                        file=str(path.parent),
+                        hint="use the server's URL as --repo, or stop the server",
+                    ) from None
                 if time.monotonic() > deadline:
                     raise KnowledgeError(
                         f"the repository stayed locked for {wait:.0f} s",
@@ -82,6 +91,23 @@ def file_lock(path: Path, exclusive: bool, wait: float = LOCK_WAIT) -> Iterator[
         yield
     finally:
         os.close(handle)  # releases the lock
+
+
+def _serving_process(path: Path) -> int | None:
+    """The id of the live ``kcf serve`` process that holds the repository (its ``served`` file), if any."""
+    try:
+        text = path.read_text(encoding="utf-8")[:32].strip()
+    except OSError:
+        return None
+    if not text.isdigit():
+        return None
+    try:
+        os.kill(int(text), 0)
+    except ProcessLookupError:
+        return None
+    except PermissionError:
+        pass
+    return int(text)
 
 
 def solutions(results: Any, limit: int, deadline: float) -> list[dict[str, Any]]:
@@ -125,13 +151,16 @@ class EmbeddedGraphs:
             self._resident_lock = contextlib.ExitStack()
             self._resident_lock.enter_context(file_lock(self.lock_path, exclusive=True))
             self._resident = self._open_writer()
+            (root / SERVED_FILE).write_text(str(os.getpid()), encoding="utf-8")
 
     def close(self) -> None:
         if self._resident is not None:
             self._resident.flush()
         self._resident = self._reader = None
         if self._resident_lock is not None:
+            (self.lock_path.parent / SERVED_FILE).unlink(missing_ok=True)
             self._resident_lock.close()
+            self._resident_lock = None
 
     def _open_writer(self) -> Any:
         try:

@@ -207,3 +207,13 @@ def test_a_lineage_too_large_to_show_is_an_error(make_repo, tables, kb):
     assert len(repo.lineage(target.id, max_nodes=2).sources) == 1
     with pytest.raises(KnowledgeError, match="too large"):
         repo.lineage(target.id, max_nodes=1)
+
+
+def test_a_folder_held_by_a_server_is_refused_at_once(make_repo, tables):
+    served = make_repo(resident=True)  # as kcf serve opens it
+    served.put(tables("hunter1", "2v1"), description("hunter1", "2v1"))
+    other = make_repo()  # another process would wait for the lock; it is told at once
+    with pytest.raises(KnowledgeError, match="served by kcf serve"):
+        other.list()
+    served.close()
+    assert len(other.list()) == 1
