@@ -29,6 +29,8 @@ from kcf.knowledge.item import MAX_DESCRIPTION_BYTES, ItemNotFound, UploadTooLar
 from kcf.knowledge.repository import QUERY_TIMEOUT, Repository
 
 MAX_QUERY_BYTES = 64 * 1024
+#: How much of a body over the limit is read (and dropped) before the 413, so that the client reads it.
+DRAIN_BYTES = 8 * 2**20
 """The longest SPARQL query the endpoint reads."""
 SPARQL_JSON = "application/sparql-results+json"
 PUSH_BODY = {
@@ -192,16 +194,24 @@ def _sparql_routes(app: FastAPI, runner: QueryRunner) -> None:
 
 
 async def _bounded(request: Request, limit: int) -> bytes:
-    """The request body, refused with 413 as soon as it is over ``limit`` bytes."""
+    """The request body, refused with 413 once it is over ``limit`` bytes.
+
+    Before the 413 goes out, up to :data:`DRAIN_BYTES` more of the body are read and dropped (nothing is
+    kept): a server that answers and closes while the client still sends makes the client's TCP stack reset
+    the connection, and the client sees a broken pipe instead of the 413. A larger body is cut off at once.
+    """
     declared = request.headers.get("content-length", "")
-    if declared.isdigit() and int(declared) > limit:
+    if declared.isdigit() and int(declared) > limit + DRAIN_BYTES:
         raise Refused(413, f"the request is over {limit} bytes")
     chunks, size = [], 0
     async for chunk in request.stream():
         size += len(chunk)
-        if size > limit:
-            raise Refused(413, f"the request is over {limit} bytes")
-        chunks.append(chunk)
+        if size > limit + DRAIN_BYTES:
+            break
+        if size <= limit:
+            chunks.append(chunk)
+    if size > limit:
+        raise Refused(413, f"the request is over {limit} bytes")
     return b"".join(chunks)
 
 

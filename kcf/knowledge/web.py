@@ -84,6 +84,12 @@ def request(
         return Answer(error.code, error.headers.get("Content-Type", ""), _read(error, limit, url))
     except (urllib.error.URLError, OSError) as error:
         reason = getattr(error, "reason", error)
+        if body is not None and isinstance(reason, (BrokenPipeError, ConnectionResetError)):
+            raise KnowledgeError(
+                f"the server closed the connection while the request ({len(body)} bytes) was sent",
+                file=url,
+                hint="a body far over the server's upload limit is cut off without an answer",
+            ) from None
         raise KnowledgeError(f"cannot reach the server: {reason}", file=url) from None
 
 
