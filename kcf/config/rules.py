@@ -276,23 +276,49 @@ def validate_model(model: type[Model], data: Any, *, file: str | None = None, pr
     ...
     kcf.errors.ConfigError: x.yaml: alfa: unknown key; did you mean 'alpha'?
     """
+    built, errors = model_errors(model, data, file=file, prefix=prefix)
+    if errors:
+        raise errors[0]
+    assert built is not None
+    return built
+
+
+def model_errors(
+    model: type[Model], data: Any, *, file: str | None = None, prefix: str = ""
+) -> tuple[Model | None, list[ConfigError]]:
+    """``model`` built from plain data, or None and every validation error (one per key path, unknown keys
+    first: "tsk: did you mean task?" explains a "task: Field required" too), as :func:`validate_model` words
+    them. ``kcf validate`` reports them all; ``kcf run`` stops at the first.
+
+    >>> _, errors = model_errors(LearningConfig, {"alfa": 0.2, "gamma": 2})
+    >>> [str(error) for error in errors]
+    ["alfa: unknown key; did you mean 'alpha'?", 'gamma: Input should be less than or equal to 1']
+    """
     if data is None:
         data = {}
     if not isinstance(data, AnyMapping):
-        raise ConfigError(f"expected a mapping, got {type(data).__name__}", file=file, element=prefix or None)
+        message = f"expected a mapping, got {type(data).__name__}"
+        return None, [ConfigError(message, file=file, element=prefix or None)]
     try:
-        return model.model_validate(dict(data))
+        return model.model_validate(dict(data)), []
     except ValidationError as err:
-        # an unknown key first: "tsk: did you mean task?" explains a "task: Field required" too
-        first = sorted(err.errors(), key=lambda e: e["type"] != "extra_forbidden")[0]
-        loc = [str(p) for p in first["loc"]]
-        path = ".".join([p for p in [prefix, *loc] if p])
-        if first["type"] == "extra_forbidden":
-            known = _known_keys(model, loc[:-1])
-            near = difflib.get_close_matches(loc[-1], known, n=1)
-            msg = "unknown key" + (f"; did you mean {near[0]!r}?" if near else f"; known: {', '.join(known)}")
-            raise ConfigError(msg, file=file, element=path) from None
-        raise ConfigError(first["msg"], file=file, element=path) from None
+        found: dict[str, ConfigError] = {}
+        meant: set[str] = set()  # keys a misspelt key stands for: their "Field required" says nothing more
+        for entry in sorted(err.errors(), key=lambda e: e["type"] != "extra_forbidden"):
+            loc = [str(p) for p in entry["loc"]]
+            path = ".".join([p for p in [prefix, *loc] if p])
+            if path in found or (entry["type"] == "missing" and path in meant):
+                continue
+            message = entry["msg"]
+            if entry["type"] == "extra_forbidden":
+                known = _known_keys(model, loc[:-1])
+                near = difflib.get_close_matches(loc[-1], known, n=1)
+                message = "unknown key" + (
+                    f"; did you mean {near[0]!r}?" if near else f"; known: {', '.join(known)}"
+                )
+                meant.update(".".join([p for p in [prefix, *loc[:-1], name] if p]) for name in near)
+            found[path] = ConfigError(message, file=file, element=path)
+        return None, list(found.values())
 
 
 def _known_keys(model: type[BaseModel], loc: list[str]) -> list[str]:

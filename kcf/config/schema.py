@@ -255,15 +255,22 @@ def _source_section(raw: Any, base_dir: Path | None, file: str | None) -> tuple[
     return data, path, text
 
 
-def parse_experiment(text: str, *, file: str | None = None, base_dir: Path | None = None) -> ExperimentFile:
-    """Load an experiment from YAML text (``base_dir`` resolves the source file and the ontology dir)."""
+def is_source_task(data: Any) -> bool:
+    """A source-task file (``task``, ``hunters``...), not an experiment: no ``source`` or ``target`` key."""
+    keys = set(data) if isinstance(data, dict) else set()
+    return not {"source", "target"} & keys and bool({"task", "hunters"} & keys)
+
+
+def prepared_data(text: str, file: str | None, base_dir: Path | None) -> tuple[dict[str, Any], Origin]:
+    """The experiment's data (its source read from its file, its ontology folder resolved) and its origin;
+    a ConfigError for malformed YAML, a source-task file, an unreadable source, no such ontology folder."""
     data = parse_yaml(text, file)
     locator = YamlLocator(text)
     if not isinstance(data, dict):
         empty = " (the file is empty)" if data is None else ""
         raise ConfigError(f"an experiment file must be a YAML mapping of keys{empty}", file=file, line=1)
     data = dict(data)
-    if "target" not in data and "source" not in data and {"task", "hunters"} <= set(data):
+    if is_source_task(data):
         raise ConfigError(
             "this is a source-task file, not an experiment",
             file=file,
@@ -279,7 +286,12 @@ def parse_experiment(text: str, *, file: str | None = None, base_dir: Path | Non
     if isinstance(data.get("ontology"), str) and not Path(data["ontology"]).is_dir():
         error = ConfigError(f"no ontology folder {data['ontology']}", file=file, element="ontology")
         raise with_line(error, locator)
-    origin = Origin(Path(file) if file else None, locator, source_path, source_locator)
+    return data, Origin(Path(file) if file else None, locator, source_path, source_locator)
+
+
+def parse_experiment(text: str, *, file: str | None = None, base_dir: Path | None = None) -> ExperimentFile:
+    """Load an experiment from YAML text (``base_dir`` resolves the source file and the ontology dir)."""
+    data, origin = prepared_data(text, file, base_dir)
     try:
         config = validate_model(ExperimentConfig, data, file=file)
     except ConfigError as err:

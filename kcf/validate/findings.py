@@ -114,6 +114,13 @@ CHECKS: dict[str, CheckInfo] = {
             'add rdfs:comment "..."@en',
         ),
         CheckInfo(
+            "KCF-EXPERIMENT",
+            "error",
+            "every experiment (and source-task) YAML file passes the strict schema kcf run applies "
+            "(known keys, types, ranges, directions within the hunter lists)",
+            "fix the key at the line given (an unknown key names the near match)",
+        ),
+        CheckInfo(
             "KCF-MAPPING-GAP",
             "error",
             "every transfer direction in experiments/*.yaml maps every target "

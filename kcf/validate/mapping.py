@@ -13,32 +13,15 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from kcf.config.yamlfile import YamlLocator, read_yaml
 from kcf.errors import KcfError
 from kcf.validate.findings import Finding
 from kcf.validate.sources import Locator, display_path
 
 
 def yaml_line(text: str, keys: list[str | int]) -> int | None:
-    """1-based line of a key path in a YAML text (None if absent)."""
-    try:
-        node = yaml.compose(text)
-    except yaml.YAMLError:
-        return None
-    line = None
-    for key in keys:
-        if isinstance(node, yaml.MappingNode):
-            match = [(k, v) for k, v in node.value if str(k.value) == str(key)]
-            if not match:
-                break
-            line, node = match[0][0].start_mark.line + 1, match[0][1]
-        elif isinstance(node, yaml.SequenceNode) and isinstance(key, int) and key < len(node.value):
-            node = node.value[key]
-            line = node.start_mark.line + 1
-        else:
-            break
-    return line
+    """1-based line of a key path in a YAML text (None if absent or unreadable)."""
+    return YamlLocator(text).line(keys)
 
 
 def pick(hunters: list[str], which: Any) -> str:
@@ -59,7 +42,7 @@ def directions(document: dict[str, Any], path: Path) -> list[tuple[int, str, str
     """
     source = document.get("source")
     if isinstance(source, str):
-        source = yaml.safe_load((path.parent / source).read_text(encoding="utf-8"))
+        _, source = read_yaml(path.parent / source)  # bounded, as every YAML file kcf reads
     source_hunters, source_task = task_and_hunters(source, "source")
     target_hunters, target_task = task_and_hunters(document.get("target"), "target")
     transfers = document.get("transfer") or []
@@ -111,7 +94,7 @@ def mapping_gap_findings(
                 mapping = base.resolve(source_agent, target_agent, source_task, target_task)
                 line = yaml_line(text, ["transfer", number])
                 findings += gaps(mapping, base, locator, display_path(path), line, allow)
-        except (KcfError, OSError, yaml.YAMLError) as error:
+        except (KcfError, OSError) as error:
             findings.append(
                 Finding(
                     "KCF-MAPPING-GAP",

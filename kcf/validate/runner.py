@@ -8,13 +8,14 @@ mapping gaps), then collect the Java results.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from kcf.errors import KcfError, QueryError
 from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR, QUERY_DIR
-from kcf.validate import domain, java, logic, mapping, queries
+from kcf.validate import domain, experiments, java, logic, mapping, queries
 from kcf.validate.findings import CHECKS, Finding, ValidationReport, sort_findings
 from kcf.validate.loading import load_sources
 from kcf.validate.sources import Sources, display_path, parse_ontology
@@ -59,6 +60,7 @@ def validate(
     ran = ["KCF-SYNTAX", "KCF-IMPORT"]
     skipped: dict[str, str] = {}
     blocking = any(f.severity == "error" for f in findings)
+    sources = run_schema(sources, skip, ran, skipped, findings)  # does not block the ontology checks
     if blocking or not sources.ontology_graphs:
         findings += run_blocked(sources, blocking, skip, ran, skipped)
     else:
@@ -75,13 +77,30 @@ def validate(
     )
 
 
+def run_schema(
+    sources: Sources, skip: Sequence[str], ran: list[str], skipped: dict[str, str], findings: list[Finding]
+) -> Sources:
+    """KCF-EXPERIMENT over the experiment files (appended to ``findings``); the sources with the files that
+    failed it left out of the later experiment checks (KCF-MAPPING-GAP would report their consequences)."""
+    if not sources.experiments:
+        skipped["KCF-EXPERIMENT"] = "no experiment file given"
+        return sources
+    if "KCF-EXPERIMENT" in skip:
+        return sources
+    ran.append("KCF-EXPERIMENT")
+    schema_findings, failed = experiments.experiment_findings(sources)
+    findings += schema_findings
+    passed = {path: doc for path, doc in sources.experiments.items() if path not in failed}
+    return dataclasses.replace(sources, experiments=passed)
+
+
 def run_blocked(
     sources: Sources, blocking: bool, skip: Sequence[str], ran: list[str], skipped: dict[str, str]
 ) -> list[Finding]:
     """After syntax or import errors (``blocking``), or without an ontology file: every later check is
     skipped with the reason, but experiments given alone still get their mapping check."""
     reason = "syntax or import errors: fix them first" if blocking else "no ontology file given"
-    skipped.update({check: reason for check in CHECKS if check not in ran})
+    skipped.update({check: reason for check in CHECKS if check not in ran and check not in skipped})
     if blocking or not sources.experiments or "KCF-MAPPING-GAP" in skip:
         return []
     # experiments alone: their mappings resolve on the ontology folder each names (or kcf's default)

@@ -228,20 +228,20 @@ def test_a_catalog_saved_as_latin1_is_read(tmp_path: Path, capsys: pytest.Captur
 
 
 MALFORMED = [  # an experiment file kcf validate must report, not crash on, and what the finding says
-    ("target: {task: 2v1, hunters: [hunter1]}\ntransfer: 5\n", "source must be a mapping"),
+    ("target: {task: 2v1, hunters: [hunter1]}\ntransfer: 5\n", "source: Field required"),
     (
         "source: {task: 2v1, hunters: [hunter1]}\ntarget: {task: 2v1, hunters: [hunter2]}\ntransfer: 5\n",
-        "transfer must be a list",
+        "transfer: Input should be a valid list",
     ),
     (
         "source: {task: 2v1, hunters: [hunter1]}\ntarget: {task: 2v1, hunters: [hunter2]}\n"
         "transfer:\n  - hunter2 <- hunter1\n",
-        "transfer entry 0 must be a mapping",
+        "transfer.0: Input should be a valid dictionary",
     ),
     (
         "source: missing.yaml\ntarget: {task: 2v1, hunters: [hunter2]}\n"
         "transfer: [{target: 0, source: 0}]\n",
-        "No such file",
+        "source: source file 'missing.yaml' not found",
     ),
 ]
 
@@ -266,11 +266,13 @@ def malformed_project(tmp_path_factory: pytest.TempPathFactory) -> tuple[int, di
 def test_a_malformed_experiment_is_a_finding_not_a_crash(
     malformed_project: tuple[int, dict, str], number: int, message: str
 ) -> None:
+    """The strict schema of `kcf run` reports them (KCF-EXPERIMENT, every error of the file), and the mapping
+    check, which would only report their consequences, leaves them out."""
     status, report, err = malformed_project
-    assert status == 1 and len(report["findings"]) == len(MALFORMED)  # one per file, nothing else
-    (finding,) = [f for f in report["findings"] if f["file"].endswith(f"experiments/broken{number}.yaml")]
-    assert finding["check"] == "KCF-MAPPING-GAP"
-    assert message in finding["message"] and "Traceback" not in err
+    assert status == 1 and "Traceback" not in err
+    assert {f["check"] for f in report["findings"]} == {"KCF-EXPERIMENT"}
+    mine = [f for f in report["findings"] if f["file"].endswith(f"experiments/broken{number}.yaml")]
+    assert any(message in f"{f['element']}: {f['message']}" for f in mine), mine
 
 
 @pytest.mark.slow  # a validation of an edited copy

@@ -8,6 +8,7 @@ target:
 transfer:
   - {target: 0, source: 1}   # hunter1 <- hunter2
 episodes: 10
+window: 5
 seeds: 1
 ontology: ../ontologies
 allow_gaps: false
