@@ -5,7 +5,15 @@ Each area registers its subcommands from its own module in :mod:`kcf.commands` (
 ``validate``: ``validate``; ``protege``: ``roundtrip``). The command modules are imported statically and
 are cheap to import: each handler imports the library it needs when it runs, so ``kcf --version`` and
 ``kcf --help`` load no ontology, numba or rdflib. A handler returns an :class:`~kcf.errors.ExitStatus`; a
-:class:`~kcf.errors.KcfError` (or a MemoryError) is printed in one or two lines (no traceback) and exits 2.
+:class:`~kcf.errors.KcfError` is printed in one or two lines (no traceback) and exits 2, and so are the
+failures no check can foresee: a MemoryError, an OSError (a full disk, ENOSPC), a RecursionError (input
+nested too deeply), a UnicodeDecodeError (input that is not UTF-8).
+
+A reader that leaves early (``kcf run exp.yaml | head -1``, ``kcf query ... | head``) changes nothing but
+the output: the rest of stdout (and stderr) is dropped, the command finishes its work and exits with the
+status it would have had (0 for a finished run). Not 141 (128 + SIGPIPE, a process killed by the closed
+pipe): the run did finish and its results are on disk, and ``set -o pipefail`` must not fail a pipeline
+because ``head`` stopped reading (:class:`ClosedPipeGuard`).
 
 >>> main(["--version"])
 kcf 0.1.0
@@ -15,8 +23,11 @@ kcf 0.1.0
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from typing import Any, TextIO
 
 from kcf import __version__
 from kcf.commands import experiment, oitm, protege, sim, validate
@@ -35,8 +46,69 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class ClosedPipeGuard:
+    """A standard stream whose reader may leave: once a write or flush meets a closed pipe
+    (BrokenPipeError), everything after is dropped, and the stream's file descriptor is pointed at
+    ``os.devnull`` so that the interpreter's last flush does not fail again (the recipe of Python's
+    ``signal`` documentation). Every other attribute is the stream's own.
+
+    >>> class Closed:
+    ...     def write(self, text): raise BrokenPipeError(32, "Broken pipe")
+    >>> guard = ClosedPipeGuard(Closed())
+    >>> guard.write("lost"), guard.closed_pipe
+    (4, True)
+    """
+
+    def __init__(self, stream: TextIO) -> None:
+        self.stream = stream
+        self.closed_pipe = False
+
+    def write(self, text: str) -> int:
+        if not self.closed_pipe:
+            try:
+                return self.stream.write(text)
+            except BrokenPipeError:
+                self._drop()
+        return len(text)
+
+    def flush(self) -> None:
+        if not self.closed_pipe:
+            try:
+                self.stream.flush()
+            except BrokenPipeError:
+                self._drop()
+
+    def _drop(self) -> None:
+        self.closed_pipe = True
+        with contextlib.suppress(OSError, ValueError, AttributeError):  # a stream without a descriptor
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, self.stream.fileno())
+            os.close(devnull)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.stream, name)
+
+
+@contextlib.contextmanager
+def guarded_streams() -> Iterator[None]:
+    """stdout and stderr in a :class:`ClosedPipeGuard` while the command runs, flushed at its end."""
+    streams = sys.stdout, sys.stderr
+    sys.stdout, sys.stderr = ClosedPipeGuard(sys.stdout), ClosedPipeGuard(sys.stderr)  # type: ignore[assignment]
+    try:
+        yield
+        sys.stdout.flush()
+        sys.stderr.flush()
+    finally:
+        sys.stdout, sys.stderr = streams
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status (the console script exits with it)."""
+    with guarded_streams():
+        return _main(argv)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -51,18 +123,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(ExitStatus(args.handler(args)))
     except KcfError as err:
-        print(f"kcf {args.command}: error: {err}", file=sys.stderr)
-        if err.hint:
-            print(f"  hint: {err.hint}", file=sys.stderr)
-        return int(ExitStatus.ERROR)
+        return _error(args.command, str(err), err.hint)
     except MemoryError as err:  # a limit kcf does not check beforehand: one line, not a traceback
         detail = f" ({str(err)[:200]})" if str(err) else ""
-        print(f"kcf {args.command}: error: out of memory{detail}", file=sys.stderr)
-        print("  hint: fewer --jobs, a smaller grid, or fewer episodes or seeds", file=sys.stderr)
-        return int(ExitStatus.ERROR)
+        hint = "fewer --jobs, a smaller grid, or fewer episodes or seeds"
+        return _error(args.command, f"out of memory{detail}", hint)
+    except OSError as err:  # a full disk (ENOSPC) or an I/O error where kcf wrote or read without a check
+        where = f": {err.filename}" if err.filename else ""
+        return _error(args.command, f"{err.strerror or err}{where}", "what was written before is kept")
+    except RecursionError:
+        return _error(args.command, "the input is nested too deeply to be read", None)
+    except UnicodeDecodeError as err:
+        return _error(args.command, f"an input file is not UTF-8 text ({err.reason})", "save it as UTF-8")
     except KeyboardInterrupt:
         print(f"kcf {args.command}: interrupted", file=sys.stderr)
         return int(ExitStatus.INTERRUPTED)
+
+
+def _error(command: str, message: str, hint: str | None) -> int:
+    """Print ``kcf COMMAND: error: MESSAGE`` (and a hint) on stderr; the exit status of an error (2)."""
+    print(f"kcf {command}: error: {message}", file=sys.stderr)
+    if hint:
+        print(f"  hint: {hint}", file=sys.stderr)
+    return int(ExitStatus.ERROR)
 
 
 def run() -> None:  # pragma: no cover - console-script shim

@@ -7,7 +7,6 @@ format (to stdout, or atomically to ``--output``) and maps it to an :class:`~kcf
 from __future__ import annotations
 
 import argparse
-import os
 import re
 import sys
 from pathlib import Path
@@ -134,10 +133,7 @@ def run(args: argparse.Namespace) -> ExitStatus:
         if args.output_format != "text":
             print(f"kcf validate: {len(report.findings)} finding(s); report written to {args.output}")
     else:
-        try:
-            print(text)
-        except BrokenPipeError:  # `kcf validate | head`: the reader left; the exit status still counts
-            sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - replaces the closed stdout until exit
+        print(text)  # `kcf validate | head`: the rest is dropped, the exit status still counts (kcf.cli)
     return ExitStatus.VIOLATIONS if report.exit_code(args.fail_on) else ExitStatus.OK
 
 

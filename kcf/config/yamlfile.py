@@ -7,7 +7,10 @@ r"""Reading experiment YAML files with the line of every key path, for errors us
 Reading is bounded (:func:`load_bounded`): a file of at most :data:`MAX_YAML_BYTES`, a document that expands
 to at most :data:`MAX_YAML_VALUES` values once its aliases are followed (a 1.3 KB "billion laughs" of nested
 ``&anchor`` / ``*alias`` would otherwise expand to hundreds of millions), no recursive alias, no nesting
-deeper than Python's recursion allows. A value shown in a message goes through :func:`shown`, which bounds it.
+deeper than Python's recursion allows, and no key given twice in one mapping (PyYAML keeps the later value
+silently; :class:`DuplicateKeyError` names both lines). A value shown in a message goes through :func:`shown`,
+which bounds it. Every YAML file kcf reads goes through :func:`load_bounded` (or :func:`read_yaml`, which
+adds the size check), with one loader class, :class:`Loader`.
 
 >>> YamlLocator("a:\n  b: [1, 2]\n").line(["a", "b", 1])
 2
@@ -38,12 +41,36 @@ MAX_FLOW_DEPTH = 50
 FLOW_BRACKET = re.compile(r"[\[\]{}]")
 
 
+class Loader(yaml.SafeLoader):
+    """The one YAML loader of kcf: PyYAML's safe loader (no Python objects are ever built); the bounds and
+    the duplicate-key check of :func:`load_bounded` run on its node tree before anything is constructed."""
+
+
 class YamlLimitError(yaml.MarkedYAMLError):
     """A document beyond a bound of :func:`load_bounded`; ``element`` is the top-level key concerned."""
 
     def __init__(self, problem: str, mark: yaml.Mark | None = None, element: str | None = None) -> None:
         super().__init__(problem=problem, problem_mark=mark)
         self.element = element
+
+    def __str__(self) -> str:
+        line = f" (line {self.problem_mark.line + 1})" if self.problem_mark is not None else ""
+        return f"{self.problem}{line}"
+
+
+class DuplicateKeyError(YamlLimitError):
+    """A mapping that gives one key twice; ``element`` is the key's path (``learning.alpha``).
+
+    >>> try:
+    ...     load_bounded("seeds: 2\\nepisodes: 10\\nepisodes: 20\\n")
+    ... except DuplicateKeyError as error:
+    ...     print(error.element, "|", error)
+    episodes | key 'episodes' is given twice, at lines 2 and 3 (YAML would keep the later value silently): \
+remove one
+    """
+
+    def __str__(self) -> str:
+        return str(self.problem)  # the message names both lines already
 
 
 def load_bounded(text: str) -> Any:
@@ -53,12 +80,13 @@ def load_bounded(text: str) -> Any:
         yaml.YAMLError: malformed YAML, or :class:`YamlLimitError` for a document beyond a bound.
     """
     _check_flow_depth(text, MAX_FLOW_DEPTH)
-    loader = yaml.SafeLoader(text)
+    loader = Loader(text)
     try:
         root = loader.get_single_node()
         if root is None:
             return None
         _check_expansion(root, MAX_YAML_VALUES)
+        _check_duplicate_keys(root)
         return loader.construct_document(root)
     except RecursionError:
         raise YamlLimitError("the document is nested too deeply") from None
@@ -121,6 +149,57 @@ def _check_expansion(root: yaml.Node, limit: int) -> None:
         stack.extend((child, False) for child in _children(node) if id(child) not in sizes)
 
 
+MERGE_TAG = "tag:yaml.org,2002:merge"
+
+
+def _key_identity(node: yaml.Node, scalars: yaml.SafeLoader) -> tuple[str, Any] | None:
+    """What makes two scalar keys the same key: their resolved tag and value (``1`` and ``0x1`` are one key,
+    ``1`` and ``"1"`` two), or None for a key that is not a scalar, or a merge key (``<<``: the mapping may
+    override the keys it merges)."""
+    if not isinstance(node, yaml.ScalarNode) or node.tag == MERGE_TAG:
+        return None
+    try:
+        value = scalars.construct_object(node)
+        hash(value)
+    except (yaml.YAMLError, ValueError, OverflowError, TypeError):
+        value = node.value
+    return node.tag, value
+
+
+def _check_duplicate_keys(root: yaml.Node) -> None:
+    """Refuse a mapping that gives one key twice, naming both lines (walks each node once, aliases included).
+
+    Run before construction: PyYAML's merge keys (``<<: *base``) rewrite a mapping's entries while it is
+    constructed, and a key that overrides a merged one is allowed.
+    """
+    seen: set[int] = set()
+    scalars = Loader("")
+    stack: list[tuple[yaml.Node, tuple[str, ...]]] = [(root, ())]
+    while stack:
+        node, path = stack.pop()
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
+        if isinstance(node, yaml.SequenceNode):
+            stack.extend((child, (*path, str(number))) for number, child in enumerate(node.value))
+        elif isinstance(node, yaml.MappingNode):
+            first: dict[tuple[str, Any], yaml.Node] = {}
+            for key, value in node.value:
+                identity = _key_identity(key, scalars)
+                name = str(key.value)[:60] if isinstance(key, yaml.ScalarNode) else "?"
+                if identity is not None and identity in first:
+                    lines = (first[identity].start_mark.line + 1, key.start_mark.line + 1)
+                    raise DuplicateKeyError(
+                        f"key {shown(key.value, 60)} is given twice, at lines {lines[0]} and {lines[1]} "
+                        "(YAML would keep the later value silently): remove one",
+                        key.start_mark,
+                        ".".join((*path, name)),
+                    )
+                if identity is not None:
+                    first[identity] = key
+                stack.append((value, (*path, name)))
+
+
 def _top_level_key(root: yaml.Node, node: yaml.Node) -> str | None:
     """The top-level key whose value holds ``node`` (by position in the text), if any."""
     if not isinstance(root, yaml.MappingNode):
@@ -151,7 +230,7 @@ class YamlLocator:
 
     def __init__(self, text: str) -> None:
         try:
-            self._root = yaml.compose(text, Loader=yaml.SafeLoader)
+            self._root = yaml.compose(text, Loader=Loader)
         except (yaml.YAMLError, RecursionError):
             self._root = None
 
@@ -225,6 +304,11 @@ def parse_yaml(text: str, file: str | None) -> Any:
             problem += f" ({context} at line {context_mark.line + 1})"
         element = getattr(err, "element", None)
         raise ConfigError(f"invalid YAML: {problem}", file=file, line=line, element=element) from None
+
+
+def dump_yaml(data: Any) -> str:
+    """``data`` as a YAML document (block style, keys in their order), as :func:`load_bounded` reads it."""
+    return yaml.safe_dump(data, sort_keys=False)
 
 
 def with_line(err: ConfigError, locator: YamlLocator) -> ConfigError:

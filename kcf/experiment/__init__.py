@@ -17,8 +17,9 @@ from kcf import lazy_export
 
 if TYPE_CHECKING:
     from kcf.experiment.plan import ExperimentPlan, build_plan, load_plans
-    from kcf.experiment.rundir import RunDirectory, load_runs
+    from kcf.experiment.rundir import RunDirectory
     from kcf.experiment.runner import run_experiments
+    from kcf.experiment.runs import load_runs
     from kcf.experiment.simulate import make_env, simulate
     from kcf.experiment.store import KnowledgeStore, content_key
 
@@ -27,7 +28,7 @@ EXPORTS: dict[str, str] = {
     "build_plan": "kcf.experiment.plan",
     "load_plans": "kcf.experiment.plan",
     "RunDirectory": "kcf.experiment.rundir",
-    "load_runs": "kcf.experiment.rundir",
+    "load_runs": "kcf.experiment.runs",
     "run_experiments": "kcf.experiment.runner",
     "make_env": "kcf.experiment.simulate",
     "simulate": "kcf.experiment.simulate",

@@ -32,10 +32,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from numpy.typing import NDArray
 
 from kcf import __version__
+from kcf.config.yamlfile import dump_yaml
 from kcf.errors import ConfigError
 from kcf.experiment.fingerprint import code_fingerprint
 from kcf.experiment.ownership import Manifest, RunLock, check_owned, holding
@@ -43,7 +43,6 @@ from kcf.experiment.plan import ARMS, Arm, ExperimentPlan, plan_summary
 from kcf.experiment.store import content_key
 from kcf.fileio import atomic_write, atomic_write_text
 from kcf.results.metrics import MetricOptions, condition_metrics, pooled_ratios, threshold_for
-from kcf.results.report import REPORTED_KEYS, RunData
 
 PACKAGES = (
     "numpy",
@@ -200,7 +199,7 @@ class RunDirectory:
 
     def _write_snapshot(self, plan: ExperimentPlan, identity: str) -> None:
         summary = plan_summary(plan)
-        config = yaml.safe_dump(plan.config.resolved_data(), sort_keys=False)
+        config = dump_yaml(plan.config.resolved_data())
         self._write_text(
             "config.yaml", "# kcf run snapshot: every value resolved; `kcf run` reads it\n" + config
         )
@@ -237,9 +236,13 @@ class RunDirectory:
             path = str(self.seed_path(result.arm, result.seed))
             raise ConfigError(f"cannot write a seed result: {err.strerror or err}", file=path) from None
 
-    def read_seed(self, arm: Arm, seed: int) -> SeedResult:
+    def read_seed(self, arm: Arm, seed: int, episodes: int | None = None) -> SeedResult:
         """One seed result, its members, dtypes and sizes checked before any data is read
-        (:func:`kcf.sim.qtable.read_npz`): a crafted header or a zip bomb is a ConfigError, no MemoryError."""
+        (:func:`kcf.sim.qtable.read_npz`): a crafted header or a zip bomb is a ConfigError, no MemoryError.
+
+        ``episodes`` (the run's, from its config) is the curve's exact length: a curve of another length is
+        refused from its header. Without it the curve is bounded by the file's size only.
+        """
         from kcf.sim.qtable import ArraySpec, read_npz
 
         path = self.seed_path(arm, seed)
@@ -248,7 +251,7 @@ class RunDirectory:
             raise ConfigError(message, file=str(self.path), hint="finish the run with --resume")
         scalar = {"capped": ("i8",), "run_seed": ("u8", "i8"), "elapsed_s": ("f8",), "agent_steps": ("i8",)}
         specs = {name: ArraySpec(dtypes, ()) for name, dtypes in scalar.items()}
-        specs["steps"] = ArraySpec(("i8",))  # one dimension, at most the file's size
+        specs["steps"] = ArraySpec(("i8",), None if episodes is None else (episodes,))
         try:
             data = read_npz(path, specs, what="seed result", error=ConfigError)
         except ConfigError as err:
@@ -280,10 +283,19 @@ class RunDirectory:
                 file=str(self.path),
                 hint="run again with --resume",
             )
-        results = {arm: [self.read_seed(arm, seed) for seed in plan.seeds] for arm in ARMS}
-        self._write_text("curves.csv", curves_csv(plan.name, results))
+        episodes = plan.config.episodes
+        results = {arm: [self.read_seed(arm, seed, episodes) for seed in plan.seeds] for arm in ARMS}
         metrics = {plan.name: summarize(plan, results)}
-        self._write_json("metrics.json", metrics)
+        try:  # each file is whole or absent (atomic); without metrics.json the run is unfinished
+            self._write_text("curves.csv", curves_csv(plan.name, results))
+            self._write_json("metrics.json", metrics)
+        except (OSError, ConfigError) as err:
+            reason = err.strerror if isinstance(err, OSError) else err.message
+            raise ConfigError(
+                f"cannot finish the run: {reason or err}",
+                file=str(self.path),
+                hint="every seed result is kept; free some space, then run the same command with --resume",
+            ) from None
         return metrics
 
 
@@ -334,55 +346,3 @@ def summarize(plan: ExperimentPlan, results: dict[Arm, list[SeedResult]]) -> dic
         "game_preset": config.game_preset,
         "elapsed_s": {arm: sum(r.elapsed_s for r in results[arm]) for arm in ARMS},
     }
-
-
-def load_curves(run_dir: Path, seeds: Sequence[int]) -> dict[Arm, NDArray[np.int64]]:
-    """Per arm, a ``(n_seeds, episodes)`` array of the seed results in ``run_dir``."""
-    directory = RunDirectory(run_dir)
-    return {arm: np.stack([directory.read_seed(arm, seed).steps for seed in seeds]) for arm in ARMS}
-
-
-def expand_run_dirs(paths: Sequence[str | Path]) -> list[Path]:
-    """Run directories from the arguments: a run directory itself, or a directory holding several."""
-    found: list[Path] = []
-    for raw in paths:
-        path = Path(raw)
-        if (path / "run.json").is_file():
-            found.append(path)
-            continue
-        children = sorted(p for p in path.glob("*/run.json"))
-        if not children:
-            raise ConfigError(
-                "not a run directory (no run.json here or in its subdirectories)", file=str(path)
-            )
-        found += [child.parent for child in children]
-    return found
-
-
-def load_run(path: Path) -> RunData:
-    """Read a finished run directory; a run without ``metrics.json`` is reported as unfinished."""
-    metrics_path = path / "metrics.json"
-    if not metrics_path.is_file():
-        raise ConfigError(
-            "the run has no metrics.json (not finished?)",
-            file=str(path),
-            hint="finish it with `kcf run FILE --resume --out RUN_DIR`",
-        )
-    rewrite = "rewrite them with `kcf run EXPERIMENT.yaml --resume --out RUN_DIR` (or RUN_DIR/config.yaml)"
-    try:
-        metrics = json.loads(metrics_path.read_text(encoding="utf-8"))
-        config = yaml.safe_load((path / "config.yaml").read_text(encoding="utf-8"))
-    except (OSError, ValueError, yaml.YAMLError) as err:
-        raise ConfigError(f"cannot read the run's results: {err}", file=str(path), hint=rewrite) from None
-    entry = next(iter(metrics.values()), None) if isinstance(metrics, dict) else None
-    if not isinstance(config, dict) or not isinstance(entry, dict) or not REPORTED_KEYS <= set(entry):
-        message = "metrics.json or config.yaml is not what kcf run writes"
-        raise ConfigError(message, file=str(path), hint=rewrite)
-    curves = load_curves(path, entry["seeds"])
-    return RunData(path, next(iter(metrics)), entry, config, curves)
-
-
-def load_runs(paths: Sequence[str | Path]) -> list[RunData]:
-    """Every run directory named (or held by a named directory), each once, loaded for the report."""
-    unique = list(dict.fromkeys(path.resolve() for path in expand_run_dirs(paths)))
-    return [load_run(path) for path in unique]

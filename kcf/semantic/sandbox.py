@@ -3,7 +3,9 @@
 - ``FROM`` and ``FROM NAMED`` select among the loaded graphs (the non-empty named graphs of a dataset; a
   single graph has none): any other IRI is refused, so rdflib never parses ``FROM <file:///...>``.
 - ``SERVICE`` is refused unless ``allow_service`` (``--allow-service``); even then only an ``http://`` or
-  ``https://`` IRI written in the query, never a variable or a ``file:`` IRI.
+  ``https://`` IRI written in the query, never a variable or a ``file:`` IRI, and the endpoints must answer
+  within :data:`SERVICE_TIMEOUT_S` seconds in all, with at most :data:`SERVICE_MAX_BYTES` (one that does not
+  answer is a QueryError, not a command that hangs: :func:`bounded_service`).
 - An update (``LOAD``, ``INSERT``, ``DELETE``, ``CLEAR``, ``CREATE``, ``DROP``, ``ADD``, ``MOVE``, ``COPY``)
   is refused by name: kcf runs queries only.
 
@@ -26,8 +28,10 @@ kcf.errors.QueryError: q.rq:3: FROM <file:///canary.ttl> is refused: it names no
 
 from __future__ import annotations
 
+import contextlib
 import re
-from collections.abc import Collection, Mapping
+import time
+from collections.abc import Collection, Iterator, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -41,6 +45,12 @@ if TYPE_CHECKING:
 
 SERVICE_SCHEMES = ("http://", "https://")
 """The only endpoints a SERVICE may name when it is allowed (never ``file:``, ``ftp:``...)."""
+SERVICE_TIMEOUT_S = 30.0
+"""How long the allowed SERVICE calls of one query may take in all: connecting, waiting, reading (urllib has
+no timeout of its own: an endpoint that accepts the connection and never answers would hang kcf forever)."""
+SERVICE_MAX_BYTES = 64 * 2**20
+"""The largest answer read from one SERVICE call (64 MiB); a larger one is refused, not held in memory."""
+SERVICE_CHUNK = 2**16
 UPDATE_WORDS = ("LOAD", "CLEAR", "CREATE", "DROP", "ADD", "MOVE", "COPY", "INSERT", "DELETE", "WITH")
 """The words that start a SPARQL 1.1 update operation and occur in no query."""
 UPDATE_FORMS = {
@@ -286,10 +296,83 @@ def run_sandboxed(
         file=file,
         text=text,
     )
+    guard = bounded_service() if allow_service else contextlib.nullcontext()
     try:
-        result = graph.query(prepared, initBindings=dict(bindings or {}))
-        if result.type == "SELECT":
-            result.bindings  # noqa: B018 - evaluates rdflib's lazy solutions now, inside this try
+        with guard:
+            result = graph.query(prepared, initBindings=dict(bindings or {}))
+            if result.type == "SELECT":
+                result.bindings  # noqa: B018 - evaluates rdflib's lazy solutions now, inside this try
     except Exception as error:  # rdflib raises assorted errors while evaluating (urllib's for a SERVICE)
         raise QueryError(f"query failed: {' '.join(str(error).split())}", file=file) from error
     return result
+
+
+class ServiceLimit(Exception):
+    """An allowed SERVICE call beyond :data:`SERVICE_TIMEOUT_S` or :data:`SERVICE_MAX_BYTES`."""
+
+
+class _BoundedAnswer:
+    """A SERVICE endpoint's HTTP response as rdflib reads it (``status``, ``read()``), read in chunks within
+    the deadline and the size bound."""
+
+    def __init__(self, response: Any, url: str, deadline: float, limit: float, max_bytes: int) -> None:
+        self.status = response.status
+        self._response, self._url, self._deadline = response, url, deadline
+        self._limit, self._max_bytes = limit, max_bytes
+
+    def read(self) -> bytes:
+        chunks: list[bytes] = []
+        size = 0
+        while True:
+            try:
+                chunk = self._response.read(SERVICE_CHUNK)
+            except TimeoutError:
+                raise ServiceLimit(late(self._url, self._limit)) from None
+            if not chunk:
+                return b"".join(chunks)
+            size += len(chunk)
+            if size > self._max_bytes:
+                raise ServiceLimit(f"SERVICE <{self._url}> answered more than {self._max_bytes:,} bytes")
+            if time.monotonic() > self._deadline:
+                raise ServiceLimit(late(self._url, self._limit))
+            chunks.append(chunk)
+
+
+def late(url: str, limit: float) -> str:
+    return f"SERVICE <{url}> did not answer within {limit:g} s (kcf.semantic.sandbox.SERVICE_TIMEOUT_S)"
+
+
+@contextlib.contextmanager
+def bounded_service(timeout: float | None = None, max_bytes: int | None = None) -> Iterator[None]:
+    """While the block runs, every SERVICE call rdflib makes has a deadline (``timeout`` seconds from now in
+    all, default :data:`SERVICE_TIMEOUT_S`) and a size bound (default :data:`SERVICE_MAX_BYTES`).
+
+    rdflib calls ``urllib.request.urlopen`` without a timeout; it is replaced, for the block only, in
+    rdflib's evaluation module (one query at a time: the command line does not run queries in threads).
+    """
+    from urllib.error import URLError
+
+    from rdflib.plugins.sparql import evaluate
+
+    limit = SERVICE_TIMEOUT_S if timeout is None else timeout
+    deadline, most = time.monotonic() + limit, SERVICE_MAX_BYTES if max_bytes is None else max_bytes
+    original = evaluate.urlopen
+
+    def urlopen(request: Any, *args: Any, **kwargs: Any) -> _BoundedAnswer:
+        url = str(getattr(request, "full_url", request)).split("?", 1)[0]
+        left = deadline - time.monotonic()
+        if left <= 0:
+            raise ServiceLimit(late(url, limit))
+        try:
+            response = original(request, timeout=left)
+        except (TimeoutError, URLError) as error:
+            if isinstance(error, URLError) and not isinstance(error.reason, TimeoutError):
+                raise
+            raise ServiceLimit(late(url, limit)) from None
+        return _BoundedAnswer(response, url, deadline, limit, most)
+
+    evaluate.urlopen = urlopen  # type: ignore[assignment]
+    try:
+        yield
+    finally:
+        evaluate.urlopen = original

@@ -87,7 +87,7 @@ def seed_run(tmp_path: Path, steps: bytes) -> RunDirectory:
     run.seeds_dir.mkdir(parents=True)
     write_zip(run.seed_path("with_transfer", 0), seed_members(steps))
     write_zip(run.seed_path("without_transfer", 0), seed_members(array_bytes(np.arange(5))))
-    entry = {key: 0 for key in REPORTED_KEYS} | {"seeds": [0]}
+    entry = {key: 0 for key in REPORTED_KEYS} | {"seeds": [0], "episodes": 5}
     (run.path / "metrics.json").write_text(json.dumps({"demo": entry}))
     (run.path / "config.yaml").write_text("name: demo\n")
     (run.path / "run.json").write_text("{}")

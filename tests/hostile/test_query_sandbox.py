@@ -412,8 +412,73 @@ def test_a_check_query_that_is_not_utf8_is_a_finding(tmp_path: Path) -> None:
 
     shipped = tmp_path / "checks"
     shipped.mkdir()
-    (shipped / "latin1.rq").write_bytes('# title: caf\u00e9\nASK { ?s ?p ?o }\n'.encode("latin-1"))
+    (shipped / "latin1.rq").write_bytes("# title: caf\u00e9\nASK { ?s ?p ?o }\n".encode("latin-1"))
     ran: list[str] = []
     [finding] = run_query_checks(Sources(), small_graph(), shipped, ran)
     assert (finding.check, finding.severity, finding.line) == ("KCF-USER-CHECK", "error", 1)
     assert "not UTF-8 text (byte 0xe9)" in finding.message and ran == ["KCF-USER-CHECK"]
+
+
+# --- an allowed SERVICE is bounded in time and size ---------------------------------------------------------
+
+
+@pytest.fixture
+def silent_endpoint() -> Iterator[tuple[str, list[object]]]:
+    """A TCP server on 127.0.0.1 that accepts every connection and never answers: the IRI, the connections."""
+    import socket
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(8)
+    server.settimeout(0.1)
+    connections: list[object] = []
+    stop = threading.Event()
+
+    def accept() -> None:
+        while not stop.is_set():
+            try:
+                connections.append(server.accept()[0])
+            except OSError:
+                continue
+
+    thread = threading.Thread(target=accept, daemon=True)
+    thread.start()
+    try:
+        yield f"http://127.0.0.1:{server.getsockname()[1]}/sparql", connections
+    finally:
+        stop.set()
+        thread.join(timeout=5)
+        for connection in connections:
+            connection.close()  # type: ignore[attr-defined]
+        server.close()
+
+
+def test_an_allowed_service_that_never_answers_times_out(
+    tmp_path: Path, silent_endpoint: tuple[str, list[object]], monkeypatch: pytest.MonkeyPatch, capsys
+) -> None:
+    """urllib has no timeout of its own: such an endpoint hung `kcf query --allow-service` forever."""
+    monkeypatch.setattr("kcf.semantic.sandbox.SERVICE_TIMEOUT_S", 1.0)
+    iri, connections = silent_endpoint
+    path = query_file(tmp_path, SERVICE_PLACES["plain"].format(iri=iri) + "\n")
+    status = within(20, lambda: main(["query", str(path), "--allow-service"]))
+    err = capsys.readouterr().err
+    assert status == 2 and connections
+    assert err.count("\n") == 1 and f"SERVICE <{iri}> did not answer within 1 s" in err
+
+
+def test_an_allowed_service_answer_is_bounded_in_size(
+    tmp_path: Path, endpoint: Endpoint, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr("kcf.semantic.sandbox.SERVICE_MAX_BYTES", 10)
+    path = query_file(tmp_path, SERVICE_PLACES["plain"].format(iri=endpoint.iri))
+    with pytest.raises(QueryError, match=r"answered more than 10 bytes"):
+        within(30, lambda: len(list(run_query(small_graph(), path, allow_service=True))))
+
+
+def test_the_service_guard_is_removed_after_the_query(tmp_path: Path, endpoint: Endpoint) -> None:
+    from rdflib.plugins.sparql import evaluate
+
+    original = evaluate.urlopen
+    path = query_file(tmp_path, SERVICE_PLACES["plain"].format(iri=endpoint.iri))
+    assert within(30, lambda: len(list(run_query(small_graph(), path, allow_service=True)))) == 1
+    assert evaluate.urlopen is original
