@@ -28,6 +28,12 @@ ACTION_TOP = KCF + "Action"
 """Level 1 of the action hierarchy (C^A_1)."""
 STATE_TOP = KCF + "StateVariable"
 """Level 1 of the state hierarchy."""
+LEVEL = "level"
+"""The one name, and scale, of how specific a meeting class is wherever kcf shows it (``kcf resolve``, the
+mapping JSON, the docs): its level, the longest ``rdfs:subClassOf`` chain from it up to the top class, top = 1
+(:data:`ACTION_TOP`, :data:`STATE_TOP`; ``act:MoveRight`` 3, ``act:MoveFrontRight`` 4); an element that meets
+itself is one level below its most specific class. The mapping queries rank classes by a count SPARQL can
+compute (``?classRank``) and do not select it, so ``kcf query`` shows no second scale."""
 
 # --- what the ontologies describe ---
 SightMetric = Literal["chebyshev", "manhattan", "euclidean"]

@@ -15,17 +15,14 @@ reasoner: a second run on unchanged files neither reasons nor runs the mapping q
 from __future__ import annotations
 
 import argparse
-import functools
 import json
-import os
 import re
 import sys
-from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from kcf.errors import ExitStatus
-from kcf.vocabulary import CLOSURE_REASONERS, DEFAULT_REASONER
+from kcf.vocabulary import CLOSURE_REASONERS, DEFAULT_REASONER, LEVEL
 
 if TYPE_CHECKING:  # the handlers import rdflib, rich and the semantic stage when they run
     from rdflib import Graph
@@ -41,7 +38,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     agents = subparsers.add_parser("agents", help="list the agent types and their actions from the ontology")
     _common(agents)
     agents.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    agents.set_defaults(handler=survives_closed_pipe(agents_command))
+    agents.set_defaults(handler=agents_command)
 
     resolve = subparsers.add_parser("resolve", help="resolve the inter-task mapping between two agent types")
     _common(resolve)
@@ -54,7 +51,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--target-task", default=None, help="task it is reused in (default: the source task)"
     )
     resolve.add_argument("--json", action="store_true", help="print JSON (with the compiled arrays)")
-    resolve.set_defaults(handler=survives_closed_pipe(resolve_command))
+    resolve.set_defaults(handler=resolve_command)
 
     query = subparsers.add_parser(
         "query", help="run a SPARQL query file on the ontology closed under reasoning"
@@ -72,7 +69,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     output = query.add_mutually_exclusive_group()
     output.add_argument("--json", action="store_true", help="print the solutions as JSON")
     output.add_argument("--csv", action="store_true", help="print the solutions as CSV")
-    query.set_defaults(handler=survives_closed_pipe(query_command))
+    query.set_defaults(handler=query_command)
 
 
 def add_allow_service(parser: argparse.ArgumentParser, queries: str) -> None:
@@ -82,26 +79,6 @@ def add_allow_service(parser: argparse.ArgumentParser, queries: str) -> None:
         action="store_true",
         help=f"let a SERVICE <http(s)://...> in {queries} ask that endpoint (else kcf opens no connection)",
     )
-
-
-def survives_closed_pipe(handler: Callable[[argparse.Namespace], ExitStatus]) -> Callable[..., ExitStatus]:
-    """Wrap a command handler so that ``kcf query ... | head`` ends quietly when the reader leaves.
-
-    The output already printed is what the reader wanted; the rest is dropped (stdout is pointed at
-    ``os.devnull`` so that the interpreter's final flush does not fail again).
-    """
-
-    @functools.wraps(handler)
-    def wrapped(args: argparse.Namespace) -> ExitStatus:
-        try:
-            status = handler(args)
-            sys.stdout.flush()
-        except BrokenPipeError:
-            sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - replaces the closed stdout until exit
-            return ExitStatus.OK
-        return status
-
-    return wrapped
 
 
 def _common(parser: argparse.ArgumentParser) -> None:
@@ -212,7 +189,7 @@ def resolve_command(args: argparse.Namespace) -> ExitStatus:
         ),
     ):
         table = Table(title=title)
-        for column in ("target", "source(s)", "weight(s)", "met at", "level"):
+        for column in ("target", "source(s)", "weight(s)", "met at", LEVEL):
             table.add_column(column)
         for match in matches:
             table.add_row(

@@ -21,7 +21,7 @@ from kcf.errors import ConfigError
 
 GAME_PRESETS: dict[str, dict[str, Any]] = {
     # Follows the paper's text: the prey flees what it sees; a flee move can be blocked; 8-neighbourhood
-    # capture (4-neighbourhood with a fleeing prey is never captured: see CALIBRATION / README); sight of one
+    # capture (4-neighbourhood with a fleeing prey is never captured: see docs/calibration.md); sight of one
     # cell around every agent, the reading under which the 3-vs-1 first-100 levels match Table II.
     "text": {
         "adjacency": 8,

@@ -246,6 +246,27 @@ def mean_interval(values: Sequence[float], confidence: float = 0.95) -> Estimate
     return Estimate(mean, mean - half, mean + half, per_seed, int(finite.size))
 
 
+MIN_SEEDS_FOR_INTERVAL = 3
+"""Fewest seeds whose t interval the report shows. With two, the 97.5 % t quantile is 12.7 and the interval
+of a mean of steps spans far below zero (``4520.4 [-12963.5, 22004.2]``): it says only that two seeds are too
+few, so the report writes ``n=2, no interval`` instead (metrics.json keeps the computed bounds)."""
+NON_NEGATIVE = frozenset(
+    {
+        "early_with",
+        "early_without",
+        "RJS",
+        "RDCS",
+        "asymptotic_with",
+        "asymptotic_without",
+        "total_steps_ratio",
+        "time_to_threshold_with",
+        "time_to_threshold_without",
+    }
+)
+"""The metrics that cannot be negative (steps, ratios of steps, episodes): a symmetric t interval of one is
+clipped at 0 where it is shown. JS and DCS are differences and may be negative."""
+
+
 @dataclass(frozen=True)
 class MetricOptions:
     """How the metrics are computed (see ``metrics:`` in docs/experiments.md)."""

@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 from kcf.errors import ConfigError
 from kcf.fileio import atomic_write_text
 from kcf.results.markup import OVERVIEW, figure_stem, html_text, markdown_text, plain_text
+from kcf.results.metrics import MIN_SEEDS_FOR_INTERVAL, NON_NEGATIVE
 from kcf.results.plots import CurvePanel, save_overview, save_panel
 from kcf.vocabulary import PAPER_TABLE_II, PAPER_TITLES
 
@@ -130,12 +131,25 @@ def _number(value: float | None, digits: int) -> str:
     return "–" if value is None or (isinstance(value, float) and math.isnan(value)) else f"{value:.{digits}f}"
 
 
-def _estimate(entry: dict[str, Any], digits: int) -> str:
-    """``mean [low, high]`` of a metrics.json estimate."""
+def _estimate(entry: dict[str, Any], digits: int, metric: str = "") -> str:
+    """``mean [low, high]`` of a metrics.json estimate: the interval from :data:`MIN_SEEDS_FOR_INTERVAL`
+    values on (``mean (n=2, no interval)`` below), clipped at 0 for a metric in :data:`NON_NEGATIVE`.
+
+    >>> _estimate({"mean": 4520.4, "ci_low": -12963.5, "ci_high": 22004.2, "n": 2}, 1, "early_with")
+    '4520.4 (n=2, no interval)'
+    >>> _estimate({"mean": 90.0, "ci_low": -20.0, "ci_high": 200.0, "n": 3}, 1, "early_with")
+    '90.0 [0.0, 200.0]'
+    >>> _estimate({"mean": 5.0, "ci_low": -2.0, "ci_high": 12.0, "n": 3}, 1, "JS")
+    '5.0 [-2.0, 12.0]'
+    """
     mean = _number(entry.get("mean"), digits)
-    if entry.get("ci_low") is None:
+    if entry.get("ci_low") is None or entry.get("ci_high") is None:
         return mean
-    return f"{mean} [{_number(entry['ci_low'], digits)}, {_number(entry['ci_high'], digits)}]"
+    n = entry.get("n") or 0
+    if n < MIN_SEEDS_FOR_INTERVAL:
+        return f"{mean} (n={n}, no interval)"
+    low = max(entry["ci_low"], 0.0) if metric in NON_NEGATIVE else entry["ci_low"]
+    return f"{mean} [{_number(low, digits)}, {_number(entry['ci_high'], digits)}]"
 
 
 def _digits(metric: str) -> int:
@@ -152,7 +166,7 @@ def table_ii(runs: Sequence[RunData]) -> tuple[list[str], list[list[str]]]:
         paper = PAPER_TABLE_II.get(run.paper_row or "", {})
         row = [run.title]
         for metric in ("JS", "RJS", "DCS", "RDCS"):
-            row += [_estimate(run.metrics[metric], _digits(metric)), _number(paper.get(metric), 2)]
+            row += [_estimate(run.metrics[metric], _digits(metric), metric), _number(paper.get(metric), 2)]
         rows.append(row)
     return header, rows
 
@@ -175,13 +189,13 @@ def levels_table(runs: Sequence[RunData]) -> tuple[list[str], list[list[str]]]:
         paper = implied_levels(PAPER_TABLE_II[run.paper_row]) if run.paper_row in PAPER_TABLE_II else {}
         row = [run.title]
         for key in ("early_without", "early_with", "asymptotic_without", "asymptotic_with"):
-            row += [_estimate(run.metrics[key], 1), _number(paper.get(key), 0)]
+            row += [_estimate(run.metrics[key], 1, key), _number(paper.get(key), 0)]
         rows.append(row)
     return header, rows
 
 
 def _reached(entry: dict[str, Any]) -> str:
-    return f"{_estimate(entry, 0)} ({entry['n']}/{len(entry['per_seed'])} reached)"
+    return f"{_estimate(entry, 0, 'time_to_threshold_with')} ({entry['n']}/{len(entry['per_seed'])} reached)"
 
 
 def literature_table(runs: Sequence[RunData]) -> tuple[list[str], list[list[str]]]:
@@ -204,7 +218,7 @@ def literature_table(runs: Sequence[RunData]) -> tuple[list[str], list[list[str]
         rows.append(
             [
                 run.title,
-                _estimate(metrics["total_steps_ratio"], 2),
+                _estimate(metrics["total_steps_ratio"], 2, "total_steps_ratio"),
                 _reached(metrics["time_to_threshold_without"]),
                 _reached(metrics["time_to_threshold_with"]),
                 _number(metrics["threshold_steps"], 1),
@@ -308,7 +322,10 @@ def default_report_dir(runs: Sequence[RunData]) -> Path:
 
 INTRO = (
     "Paper: Table II of the KCF/HTL paper (one run per condition). Ours: every metric per seed, mean "
-    "and 95% Student-t confidence interval over seeds. Steps per episode: lower is better; "
+    "and Student-t confidence interval over seeds (the level the experiment sets, 95% by default), shown "
+    f"from {MIN_SEEDS_FOR_INTERVAL} seeds on: with two the t factor is 12.7 and the interval says only that "
+    "two seeds are too few (n=2, no interval). Intervals of steps, ratios and episodes, which cannot be "
+    "negative, are clipped at 0. Steps per episode: lower is better; "
     "RJS/RDCS < 1 and JS/DCS > 0 mean transfer helped."
 )
 

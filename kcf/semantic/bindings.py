@@ -19,6 +19,7 @@ matches ``"1"^^xsd:nonNegativeInteger``), are applied instead as a filter on the
 
 from __future__ import annotations
 
+import difflib
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -181,12 +182,13 @@ def parse_binding(text: str, query: LoadedQuery, kb: KnowledgeBase) -> tuple[str
     """``NAME=VALUE`` -> (variable, RDF term).
 
     NAME is a variable of the query or a unique prefix of one; ``source``/``target`` given an agent type
-    (task) name bind ``?sourceAgent``/``?targetAgent`` (``?sourceTask``/``?targetTask``). VALUE is a CURIE
-    with a known prefix, a full ``<IRI>``, an agent type or task name (its IRI), a ``"quoted"`` string
-    literal, or else a plain literal.
+    (task), by name or by IRI (``hunter1``, ``agt:hunter1``), bind ``?sourceAgent``/``?targetAgent``
+    (``?sourceTask``/``?targetTask``). VALUE is a CURIE with a known prefix, a full ``<IRI>``, an agent type
+    or task name (its IRI), a ``"quoted"`` string literal, or else a plain literal.
 
     Raises:
-        QueryError: no ``=``, or NAME matches no variable of the query (or several).
+        QueryError: no ``=``, or NAME is no variable of the query and the start of none or of several (the
+            message names the near match and lists the query's variables).
     """
     name, separator, value = text.partition("=")
     name = name.strip().lstrip("?$")
@@ -198,16 +200,50 @@ def parse_binding(text: str, query: LoadedQuery, kb: KnowledgeBase) -> tuple[str
         return name, term
     candidates = [variable for variable in variables if variable.startswith(name)]
     if len(candidates) > 1 and kind is not None:
-        candidates = [variable for variable in candidates if variable == name + kind]
-    if len(candidates) != 1:
-        raise QueryError(
-            f"--bind {name}: {'several variables' if candidates else 'no variable'} of the query "
-            f"{'start' if candidates else 'starts'} with {name!r}; "
-            f"its variables: {', '.join('?' + variable for variable in variables)}",
-            file=str(query.path),
-            element=name,
+        candidates = [variable for variable in candidates if variable == name + kind] or candidates
+    if len(candidates) == 1:
+        return candidates[0], term
+    message = unknown_variable(name, value.strip(), candidates, query)
+    raise QueryError(message, file=str(query.path), element=name)
+
+
+def unknown_variable(name: str, value: str, candidates: list[str], query: LoadedQuery) -> str:
+    """The message for ``--bind NAME=...`` when NAME names no single variable: the ambiguity or the near
+    match, and the query's variables (those it selects first)."""
+    variables = query_variables(query)
+    selected = [variable.lstrip("?") for variable in query.variables]
+    inner = [variable for variable in variables if variable not in selected]
+    listed = "it selects " + (", ".join("?" + variable for variable in selected) or "no variable")
+    if inner:
+        listed += "; its other variables: " + ", ".join("?" + variable for variable in inner)
+    if candidates:
+        choices = " or ".join("?" + variable for variable in candidates)
+        return (
+            f"--bind {name}: the query has no variable ?{name}, and {choices} all start with it: name one in "
+            f"full (--bind {candidates[0]}={value}); {listed}"
         )
-    return candidates[0], term
+    near = near_variable(name, variables)
+    guess = f" (did you mean ?{near}: --bind {near}={value}?)" if near else ""
+    return f"--bind {name}: the query has no variable ?{name} and none starts with it{guess}; {listed}"
+
+
+def near_variable(name: str, variables: Sequence[str]) -> str | None:
+    """The variable ``name`` most likely means: a close spelling of the variable or of its start (``sorce``
+    -> ``sourceAgent``), case ignored; None if none is close.
+
+    >>> near_variable("sorce", ["sourceAgent", "targetAgent"]), near_variable("TargetAgent", ["targetAgent"])
+    ('sourceAgent', 'targetAgent')
+    >>> near_variable("xyz", ["sourceAgent"]) is None
+    True
+    """
+    lowered = name.lower()
+    scored = []
+    for variable in variables:
+        whole = difflib.SequenceMatcher(None, lowered, variable.lower()).ratio()
+        start = difflib.SequenceMatcher(None, lowered, variable.lower()[: len(name) + 1]).ratio()
+        scored.append((max(whole, start), variable))
+    best = max(scored, default=(0.0, None))
+    return best[1] if best[0] >= 0.75 else None
 
 
 def _term(value: str, kb: KnowledgeBase) -> tuple[Node, str | None]:
@@ -221,18 +257,28 @@ def _term(value: str, kb: KnowledgeBase) -> tuple[Node, str | None]:
             raise QueryError(
                 f"{value} is not an absolute IRI (write <https://...>, or a CURIE like agt:prey)"
             )
-        return URIRef(value[1:-1]), None
+        return URIRef(value[1:-1]), _kind_of(value[1:-1], kb)
     if len(value) >= 2 and value[0] == value[-1] == '"':
         return Literal(value[1:-1]), None
     prefix, colon, rest = value.partition(":")
     prefixes = prefix_map()
     if colon and prefix in prefixes and not rest.startswith("//"):
-        return URIRef(prefixes[prefix] + rest), None
+        return URIRef(prefixes[prefix] + rest), _kind_of(prefixes[prefix] + rest, kb)
     if value in kb.agent_types:
         return URIRef(kb.agent_types[value].iri), "Agent"
     if value in kb.tasks:
         return URIRef(kb.tasks[value].iri), "Task"
     return literal_for(value), None
+
+
+def _kind_of(iri: str, kb: KnowledgeBase) -> str | None:
+    """``"Agent"`` for an agent type's IRI, ``"Task"`` for a task's, else None (``source=agt:hunter1``
+    binds ``?sourceAgent`` as ``source=hunter1`` does)."""
+    if any(agent.iri == iri for agent in kb.agent_types.values()):
+        return "Agent"
+    if any(task.iri == iri for task in kb.tasks.values()):
+        return "Task"
+    return None
 
 
 def show_term(term: Node | None) -> str:

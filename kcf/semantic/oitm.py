@@ -26,7 +26,7 @@ from kcf.errors import MappingError, UnknownNameError
 from kcf.model import AgentType, Mapping, Match, TaskSpec
 from kcf.paths import ONTOLOGY_DIR
 from kcf.semantic.hierarchy import ClassHierarchy, local_name
-from kcf.vocabulary import ACTION_TOP, DEFAULT_REASONER, STATE_TOP, Reasoner
+from kcf.vocabulary import ACTION_TOP, DEFAULT_REASONER, LEVEL, STATE_TOP, Reasoner
 
 if TYPE_CHECKING:  # rdflib, numpy, the loaders: imported where they run (from the cache: no rdflib at all)
     import numpy as np
@@ -331,7 +331,7 @@ def match_rows(matches: Sequence[Match]) -> list[dict[str, Any]]:
             "sources": list(match.sources),
             "weights": list(match.weights),
             "meet_classes": list(match.meet_classes),
-            "level": match.level,
+            LEVEL: match.level,
         }
         for match in matches
     ]

@@ -181,7 +181,7 @@ def test_query_table_output(capsys: pytest.CaptureFixture[str]) -> None:
     [
         (
             ["query", "queries/action_mapping.rq", "--bind", "nothing=hunter1"],
-            "no variable of the query starts with 'nothing'",
+            "the query has no variable ?nothing and none starts with it",
         ),
         (["query", "queries/action_mapping.rq", "--bind", "hunter1"], "NAME=VALUE"),
         (["query", "no_such_query"], "known: action_mapping"),

@@ -49,7 +49,10 @@ def test_report_has_table_ii_with_the_papers_values_beside_ours(finished_runs: P
     assert "| 4433.01 |" in table_ii_rows[1] and "| 1095.25 |" in table_ii_rows[1]
     ours = json.loads((finished_runs / "self_transfer" / "metrics.json").read_text())["self_transfer"]
     js = ours["JS"]
-    assert f"| {js['mean']:.1f} [{js['ci_low']:.1f}, {js['ci_high']:.1f}] |" in table_ii_rows[0]
+    if js["n"] >= 3:
+        assert f"| {js['mean']:.1f} [{js['ci_low']:.1f}, {js['ci_high']:.1f}] |" in table_ii_rows[0]
+    else:  # two seeds: a t interval 12.7 spreads wide says nothing (tests/hostile/test_newcomer.py)
+        assert f"| {js['mean']:.1f} (n={js['n']}, no interval) |" in table_ii_rows[0]
     assert "| 371 |" in text  # the paper's implied first-100 level without transfer (self-transfer)
 
 
