@@ -95,7 +95,7 @@ def test_bad_content_is_a_4xx_with_a_json_body_and_stores_nothing(
 
 
 def test_a_body_far_over_the_limit_is_cut_off_with_a_clear_error(served):
-    """Past the drained margin the server answers and closes at once: the client says so (or reads the 413)."""
+    """Past the drained margin the server answers and closes at once: the client says so, or reads the 413."""
     with pytest.raises(KnowledgeError, match="HTTP 413|closed the connection while the request"):
         Repository.open(served, token=TOKEN).put(b"\0" * (LIMIT + 12 * 2**20), description("hunter1", "2v1"))
 
