@@ -20,7 +20,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from kcf.commands.oitm import _common, _load, survives_closed_pipe
+from kcf.commands.oitm import _common, _load
 from kcf.errors import ExitStatus, KnowledgeError
 
 LINEAGE_FORMATS = ("text", "dot", "png")
@@ -52,7 +52,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         parser.add_argument("--json", action="store_true", help="print JSON")
         parser.add_argument("--token-file", type=Path, help="bearer token for pushes to a served repository")
         _common(parser)
-        parser.set_defaults(handler=survives_closed_pipe(handler))
+        parser.set_defaults(handler=handler)
         parsers[name] = parser
     parsers["list"].add_argument("--agent", help="only this agent type's items")
     parsers["list"].add_argument("--task", help="only items of this task")

@@ -155,7 +155,7 @@ class RemoteRepository:
                 summary_from_json(row["item"]),
                 row["known"],
                 row["coverage"],
-                row["specificity"],
+                row["relative_level"],
                 row["reason"],
             )
             for row in rows

@@ -4,8 +4,8 @@
   agent's own items, best first (fewest mean steps over the last 100 episodes).
 - **Unknown environment**: every other item whose action and state spaces map onto the agent through OITM,
   resolved on the repository's ontologies. Ranked by **coverage** (the share of the agent's actions and of the
-  task's slots that have a source; their product), then **specificity** (how deep the meeting classes lie:
-  the mean level of the matched rows over the deepest level of each hierarchy), then measured performance.
+  task's slots that have a source; their product), then the **relative level** (how deep the meeting classes
+  lie: the mean level of the matched rows over the deepest level of each hierarchy), then measured performance.
 
 Each :class:`Choice` says why it was chosen. Only plain data goes in and out: the summaries of
 :mod:`kcf.knowledge.repository` and the :class:`~kcf.model.Mapping` s the knowledge base resolves.
@@ -52,7 +52,7 @@ class Choice:
     item: Summary
     known: bool
     coverage: float
-    specificity: float
+    relative_level: float
     reason: str
     mapping: Mapping | None = None
 
@@ -61,7 +61,7 @@ class Choice:
             "item": self.item.as_json(),
             "known": self.known,
             "coverage": self.coverage,
-            "specificity": self.specificity,
+            "relative_level": self.relative_level,
             "reason": self.reason,
         }
 
@@ -70,7 +70,7 @@ def _share_matched(matches: Sequence[Match]) -> float:
     return sum(bool(match.sources) for match in matches) / len(matches) if matches else 0.0
 
 
-def _specificity(matches: Sequence[Match], deepest: int) -> float:
+def _relative_level(matches: Sequence[Match], deepest: int) -> float:
     levels = [match.level for match in matches if match.sources and match.level is not None]
     return sum(levels) / (len(levels) * deepest) if levels and deepest else 0.0
 
@@ -90,7 +90,7 @@ def rank(
         items: every item of the repository (summaries).
         agent, task, grid_size: the robot and the environment it observes.
         resolve: ``(source agent, target agent, source task, target task) -> Mapping`` (OITM).
-        deepest: the deepest level of the action and of the state hierarchy (specificity's scale).
+        deepest: the deepest level of the action and of the state hierarchy (the relative level's scale).
         limit: how many choices to return (None: all).
     """
     groups: dict[tuple[str, str], list[Summary]] = {}
@@ -122,7 +122,7 @@ def rank(
 
 
 Fit = tuple[float, float, Mapping, float, float]
-"""Coverage, specificity, the mapping, and the shares of actions and of slots matched."""
+"""Coverage, relative level, the mapping, and the shares of actions and of slots matched."""
 
 
 def _fit(
@@ -141,15 +141,16 @@ def _fit(
     actions, slots = _share_matched(mapping.action_matches), _share_matched(mapping.slot_matches)
     if actions * slots == 0:
         return None
-    specificity = (
-        _specificity(mapping.action_matches, deepest[0]) + _specificity(mapping.slot_matches, deepest[1])
+    relative_level = (
+        _relative_level(mapping.action_matches, deepest[0])
+        + _relative_level(mapping.slot_matches, deepest[1])
     ) / 2
-    return actions * slots, specificity, mapping, actions, slots
+    return actions * slots, relative_level, mapping, actions, slots
 
 
 def _reason(item: Summary, agent: str, task: str, fit: Fit) -> str:
     return (
         f"unknown environment: {item.agent}'s knowledge of {item.task} maps onto {agent} in {task} "
         f"through OITM (covers {fit[3]:.0%} of the actions and {fit[4]:.0%} of the state slots, "
-        f"specificity {fit[1]:.2f}; mean {item.mean_steps_last_100:.1f} steps)"
+        f"relative level {fit[1]:.2f}; mean {item.mean_steps_last_100:.1f} steps)"
     )

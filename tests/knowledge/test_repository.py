@@ -143,7 +143,7 @@ def test_select_for_an_unknown_environment_ranks_others_through_oitm(make_repo, 
     assert all("through OITM" in choice.reason for choice in choices)
     by_id = {choice.item.id: choice for choice in choices}
     assert by_id[one.id].coverage == by_id[two.id].coverage == 1.0
-    assert by_id[two.id].specificity > by_id[one.id].specificity
+    assert by_id[two.id].relative_level > by_id[one.id].relative_level
     assert choices[0].item.id == two.id
 
 
