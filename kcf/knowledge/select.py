@@ -5,7 +5,8 @@
 - **Unknown environment**: every other item whose action and state spaces map onto the agent through OITM,
   resolved on the repository's ontologies. Ranked by **coverage** (the share of the agent's actions and of the
   task's slots that have a source; their product), then the **relative level** (how deep the meeting classes
-  lie: the mean level of the matched rows over the deepest level of each hierarchy), then measured performance.
+  lie: the mean level of the matched rows over the deepest level of each hierarchy), then measured
+  performance.
 
 Each :class:`Choice` says why it was chosen. Only plain data goes in and out: the summaries of
 :mod:`kcf.knowledge.repository` and the :class:`~kcf.model.Mapping` s the knowledge base resolves.
