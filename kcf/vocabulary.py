@@ -46,16 +46,30 @@ ROLES: tuple[str, ...] = get_args(Role)
 CATALOG_NAME = "catalog-v001.xml"
 """The OASIS XML catalog Protégé writes beside the ontologies (ontology IRI -> file)."""
 ROOT_FILE = "kcf.ttl"
-"""The umbrella ontology that imports the others (open this one in Protégé)."""
+"""The shipped umbrella ontology that imports the others (open this one in Protégé). The loader finds the
+root of a folder through its catalog (the one ontology no other imports), whatever its name; ``--root``
+overrides."""
 ONTOLOGY_FORMATS: dict[str, str] = {
     ".ttl": "turtle",
     ".owl": "xml",
     ".rdf": "xml",
+    ".owx": "owlxml",
     ".nt": "nt",
     ".n3": "n3",
     ".jsonld": "json-ld",
 }
-"""rdflib parser format by file suffix (Protégé can save any of these)."""
+"""The syntax a file's suffix suggests (Protégé can save any of these). The file's content decides the
+parser (:func:`kcf.semantic.syntax.sniff`); the suffix only picks the files to read and explains a mismatch.
+The names are rdflib's parser names, and ``owlxml`` (owlready2's OWL/XML parser reads it: rdflib has none)."""
+SYNTAX_NAMES: dict[str, str] = {
+    "turtle": "Turtle",
+    "xml": "RDF/XML",
+    "owlxml": "OWL/XML",
+    "nt": "N-Triples",
+    "n3": "Notation3",
+    "json-ld": "JSON-LD",
+}
+"""How a user calls each syntax (the names in Protégé's Save As dialogue)."""
 PREFIX_FILE = "prefixes.rq"
 """The file in ``queries/`` whose PREFIX lines are prepended to every query."""
 
@@ -76,8 +90,9 @@ REPORT_FORMATS: tuple[str, ...] = ("text", "json", "junit", "github")
 VALIDATE_MAX_FILE_SIZE = 16 * 2**20
 """Largest file ``kcf validate`` reads by default (``--max-file-size``): rdflib parses about 0.3 MB/s, and the
 checks after it took 455 s and 2.8 GB for a 50 MB ontology."""
-ROUND_TRIP_FORMATS: tuple[str, ...] = ("turtle", "rdfxml", "both")
-"""How ``kcf roundtrip`` saves the ontologies: Turtle under their names, RDF/XML (``.owl``), or both."""
+ROUND_TRIP_FORMATS: tuple[str, ...] = ("turtle", "rdfxml", "owlxml", "both", "all")
+"""How ``kcf roundtrip`` saves the ontologies: Turtle under their names, RDF/XML (``.owl``), OWL/XML
+(``.owx``), both Turtle and RDF/XML, or all three."""
 
 # --- the paper's Table II (one run each, 10 000 episodes, window 100) ---
 PaperRow = Literal["self_transfer", "different_action_space", "different_state_space", "heterogeneous"]

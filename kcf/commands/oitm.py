@@ -6,7 +6,8 @@
 - ``kcf query FILE.rq --bind target=hunter3 [--json | --csv] [--allow-service]``: any SPARQL query, run on the
   closed ontology; it reads no file and opens no connection (SERVICE only with ``--allow-service``).
 
-Each takes ``--ontologies DIR`` (default: the shipped ``ontologies/``), ``--reasoner owlrl|hermit|none`` and
+Each takes ``--ontologies DIR`` (default: the shipped ``ontologies/``), ``--root FILE`` (default: found
+through the catalog), ``--reasoner owlrl|hermit|none`` and
 ``--no-cache``. Without it the closed ontologies and what was read from them are cached in the user cache
 folder (``$XDG_CACHE_HOME/kcf`` on Linux; :mod:`kcf.semantic.cache`), keyed by the files' contents and the
 reasoner: a second run on unchanged files neither reasons nor runs the mapping queries.
@@ -24,6 +25,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from kcf.commands import ROOT_HELP
 from kcf.errors import ExitStatus
 from kcf.vocabulary import CLOSURE_REASONERS, DEFAULT_REASONER
 
@@ -107,6 +109,7 @@ def survives_closed_pipe(handler: Callable[[argparse.Namespace], ExitStatus]) ->
 def _common(parser: argparse.ArgumentParser) -> None:
     """The ``--ontologies`` and ``--reasoner`` options every ontology command takes."""
     parser.add_argument("--ontologies", type=Path, default=None, metavar="DIR", help="ontology folder")
+    parser.add_argument("--root", default=None, metavar="FILE", help=ROOT_HELP)
     parser.add_argument(
         "--reasoner",
         choices=CLOSURE_REASONERS,
@@ -130,7 +133,10 @@ def _load(args: argparse.Namespace) -> KnowledgeBase:
         from platformdirs import user_cache_path
 
         cache_dir = user_cache_path("kcf")
-    return load_knowledge_base(args.ontologies, args.reasoner, cache_dir=cache_dir)
+    kb = load_knowledge_base(args.ontologies, args.reasoner, cache_dir=cache_dir, root=args.root)
+    for note in kb.notes:
+        print(f"note: {note}", file=sys.stderr)
+    return kb
 
 
 def _console() -> Console:

@@ -1,9 +1,10 @@
 """``kcf roundtrip``: open and save the ontologies with the OWL API, as Protégé does, and say what changed.
 
-``kcf roundtrip --out DIR [--ontologies DIR] [--format turtle|rdfxml|both] [--json]`` writes the saved copy
-(every ontology of the imports closure, and the catalog) to ``--out`` and compares each file with its copy,
-statement by statement. It exits 0 when every statement survived unchanged, 1 when the OWL API dropped or
-added some (listed: an undeclared property it had to guess a declaration for, say), 2 on an error.
+``kcf roundtrip --out DIR [--ontologies DIR] [--root FILE] [--format turtle|rdfxml|owlxml|both|all] [--json]``
+writes the saved copy (every ontology of the imports closure, and the catalog) to ``--out`` and compares each
+file with its copy, statement by statement. It exits 0 when every statement survived unchanged, 1 when the
+OWL API dropped or added some (listed: an undeclared property it had to guess a declaration for, say), 2 on
+an error.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from kcf.commands import ROOT_HELP
 from kcf.errors import ExitStatus
 from kcf.paths import ONTOLOGY_DIR
 from kcf.vocabulary import ROUND_TRIP_FORMATS
@@ -32,12 +34,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="save the ontologies again with the OWL API (as Protégé does) and report what changed",
     )
     parser.add_argument("--ontologies", type=Path, default=None, metavar="DIR", help="ontology folder")
+    parser.add_argument("--root", default=None, metavar="FILE", help=ROOT_HELP)
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="where the saved copy goes")
     parser.add_argument(
         "--format",
         choices=ROUND_TRIP_FORMATS,
         default="turtle",
-        help="turtle (same names, default), rdfxml (.owl names) or both (RDF/XML in OUT/rdfxml)",
+        help="turtle (same names, default), rdfxml (.owl names), owlxml (.owx names), both (RDF/XML in "
+        "OUT/rdfxml) or all (also OWL/XML in OUT/owlxml)",
     )
     parser.add_argument("--json", action="store_true", help="print JSON")
     parser.set_defaults(handler=roundtrip_command)
@@ -48,8 +52,8 @@ def roundtrip_command(args: argparse.Namespace) -> ExitStatus:
     from kcf.validate.protege import compare_round_trip, round_trip
 
     directory = args.ontologies if args.ontologies is not None else ONTOLOGY_DIR
-    round_trip(directory, args.out, args.format)
-    report = compare_round_trip(directory, args.out, args.format)
+    round_trip(directory, args.out, args.format, root=args.root)
+    report = compare_round_trip(directory, args.out, args.format, root=args.root)
     changed = [item for item in report if item.lost or item.added]
     if args.json:
         json.dump([_as_dict(item) for item in report], sys.stdout, indent=1)

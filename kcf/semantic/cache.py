@@ -2,7 +2,7 @@
 that a warm ``kcf agents`` or ``kcf resolve`` neither reasons nor runs SPARQL (nor imports rdflib).
 
 An entry is one text file, ``CACHE_DIR/knowledge-base/KEY.json``. :func:`cache_key` is the SHA-256 of every
-input that decides its content: the root ontology, the catalog and every file the catalog maps (path and
+input that decides its content: the ``--root`` option, the catalog and every file the catalog maps (path and
 bytes: a file reached through ``owl:imports`` is always in the catalog), the query files, the reasoner, the
 installed versions of rdflib, owlrl, owlready2 and pyoxigraph, the kcf version and the source of the
 semantic stage. Edit any of them, or choose another reasoner, and the key changes: the entry is built again.
@@ -38,7 +38,7 @@ from kcf.paths import QUERY_DIR
 from kcf.semantic.cache_entry import MAPPING_QUERIES, CacheEntry, Row, decode, encode, graph_record
 from kcf.semantic.catalog import read_catalog
 from kcf.semantic.hierarchy import ClassHierarchy
-from kcf.vocabulary import CATALOG_NAME, ROOT_FILE
+from kcf.vocabulary import CATALOG_NAME
 
 if TYPE_CHECKING:
     from rdflib import Graph
@@ -80,8 +80,9 @@ def load_cached(
     directory: Path,
     reasoner: str,
     cache_dir: Path,
-    build: Callable[[Path, str], Base],
+    build: Callable[[Path, str, str | None], Base],
     restore: Callable[..., Base],
+    root: str | None = None,
 ) -> Base:
     """The knowledge base of ``directory`` under ``reasoner`` from its entry in ``cache_dir``; without a
     usable entry, ``build(directory, reasoner)`` and store it. Cold or warm, the base then answers the
@@ -91,47 +92,53 @@ def load_cached(
         directory: the ontology folder.
         reasoner: the reasoner's name.
         cache_dir: the cache folder (entries go to its ``knowledge-base/`` subfolder).
-        build: loads and reasons without a cache (:func:`kcf.semantic.oitm.build_knowledge_base`).
+        build: loads and reasons without a cache (:func:`kcf.semantic.oitm.build_knowledge_base`), given the
+            folder, the reasoner and the root file.
         restore: makes a base from its parts (:class:`kcf.semantic.oitm.KnowledgeBase`); its ontologies and
             graph are given as functions, called only if something asks for them.
+        root: the root file (``--root``; None: found through the catalog).
     """
-    key = cache_key(directory, reasoner)
+    key = cache_key(directory, reasoner, root)
     entry = read_entry(cache_dir, key) if key else None
     if entry is None:
-        base = build(directory, reasoner)
+        base = build(directory, reasoner, root)
         parts = (base.agent_types, base.tasks, base.action_hierarchy, base.state_hierarchy)
         entry = CacheEntry(reasoner, *parts, mapping_rows(base.graph), graph_record(base.graph))
         if key:
             write_entry(cache_dir, key, entry)
     else:
-        ontologies: Callable[[], OntologySet] = functools.partial(_load_ontologies, directory)
+        ontologies: Callable[[], OntologySet] = functools.partial(_load_ontologies, directory, root)
         parts = (entry.agent_types, entry.tasks, entry.action_hierarchy, entry.state_hierarchy)
         base = restore(ontologies, entry.graph, reasoner, *parts, directory)
     base.use_mapping_rows(entry.mapping_rows)
     return base
 
 
-def _load_ontologies(directory: Path) -> OntologySet:
+def _load_ontologies(directory: Path, root: str | None) -> OntologySet:
     from kcf.semantic.ontology import load_ontologies  # rdflib: only when the files are asked for
 
-    return load_ontologies(directory)
+    return load_ontologies(directory, root)
 
 
-def cache_key(directory: Path, reasoner: str) -> str | None:
-    """The SHA-256 (hex) of every input of a knowledge base of ``directory`` closed under ``reasoner``.
+def cache_key(directory: Path, reasoner: str, root: str | None = None) -> str | None:
+    """The SHA-256 (hex) of every input of a knowledge base of ``directory`` closed under ``reasoner``,
+    loaded from ``root`` (None: the root the catalog's files give, so they decide it).
 
     None when the inputs cannot be read (no folder, no catalog, a malformed catalog): the caller then loads
     without the cache and reports the problem as usual.
     """
     try:
         catalog = directory / CATALOG_NAME
-        ontologies = {(directory / ROOT_FILE).resolve(), catalog.resolve(), *read_catalog(catalog).values()}
+        ontologies = {catalog.resolve(), *read_catalog(catalog).values()}
+        if root is not None:
+            ontologies.add((directory / root).resolve())
         package = Path(kcf.__file__).parent
         code = [*sorted(Path(__file__).parent.glob("*.py")), *(package / name for name in BASE_MODULES)]
         inputs: list[list[str]] = [
             ["format", f"{FORMAT} {VERSION}"],
             ["kcf", kcf.__version__],
             ["reasoner", reasoner],
+            ["root", str(root)],
             *([library, installed_version(library)] for library in LIBRARIES),
             *([str(path), file_digest(path)] for path in sorted(ontologies)),
             *([str(path), file_digest(path)] for path in sorted(QUERY_DIR.glob("*.rq"))),

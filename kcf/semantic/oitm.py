@@ -26,7 +26,8 @@ from kcf.errors import MappingError, UnknownNameError
 from kcf.model import AgentType, Mapping, Match, TaskSpec
 from kcf.paths import ONTOLOGY_DIR
 from kcf.semantic.hierarchy import ClassHierarchy, local_name
-from kcf.vocabulary import ACTION_TOP, DEFAULT_REASONER, STATE_TOP, Reasoner
+from kcf.semantic.tables import mapping_as_dict, match_rows  # noqa: F401 (re-exported: the public names)
+from kcf.vocabulary import ACTION_TOP, CATALOG_NAME, DEFAULT_REASONER, STATE_TOP, Reasoner
 
 if TYPE_CHECKING:  # rdflib, numpy, the loaders: imported where they run (from the cache: no rdflib at all)
     import numpy as np
@@ -56,6 +57,8 @@ class KnowledgeBase:
         tasks: task name (``kcf:taskName``) -> :class:`~kcf.model.TaskSpec`.
         action_hierarchy: levels of the abstract action classes (kcf:Action = 1).
         state_hierarchy: levels of the state classes (kcf:StateVariable = 1).
+        notes: for the user: a file whose content is not in the syntax its name suggests (parsed by its
+            content, :mod:`kcf.semantic.syntax`).
     """
 
     def __init__(
@@ -76,6 +79,7 @@ class KnowledgeBase:
         self.tasks = tasks
         self.action_hierarchy = action_hierarchy
         self.state_hierarchy = state_hierarchy
+        self.notes: tuple[str, ...] = ()
         self._mappings: dict[tuple[str, str, str, str], Mapping] = {}
         self._rows: dict[tuple[str, str, str], list[dict]] = {}
 
@@ -323,73 +327,53 @@ def compile_states(
     return state_combos, np.full(len(combos), 1.0 / len(combos), dtype=np.float64)
 
 
-def match_rows(matches: Sequence[Match]) -> list[dict[str, Any]]:
-    """JSON-ready rows of a mapping table: target, sources, weights, meeting classes, level."""
-    return [
-        {
-            "target": match.target,
-            "sources": list(match.sources),
-            "weights": list(match.weights),
-            "meet_classes": list(match.meet_classes),
-            "level": match.level,
-        }
-        for match in matches
-    ]
-
-
-def mapping_as_dict(mapping: Mapping) -> dict[str, Any]:
-    """A JSON-ready dict of a mapping: names, the match tables, the compiled arrays as lists, the warnings."""
-    table = match_rows
-    return {
-        "source_agent": mapping.source_agent,
-        "target_agent": mapping.target_agent,
-        "source_task": mapping.source_task,
-        "target_task": mapping.target_task,
-        "action_matches": table(mapping.action_matches),
-        "slot_matches": table(mapping.slot_matches),
-        "action_sources": mapping.action_sources.tolist(),
-        "action_weights": mapping.action_weights.tolist(),
-        "state_combos": mapping.state_combos.tolist(),
-        "state_weights": mapping.state_weights.tolist(),
-        "warnings": list(mapping.warnings),
-    }
-
-
 def load_knowledge_base(
-    ontology_dir: Path | None = None, reasoner: Reasoner = DEFAULT_REASONER, cache_dir: Path | None = None
+    ontology_dir: Path | None = None,
+    reasoner: Reasoner = DEFAULT_REASONER,
+    cache_dir: Path | None = None,
+    root: str | None = None,
 ) -> KnowledgeBase:
     """Load, reason over and read the ontologies of ``ontology_dir`` (default: the shipped ``ontologies/``).
 
     Args:
-        ontology_dir: folder with ``kcf.ttl`` and ``catalog-v001.xml``.
+        ontology_dir: folder with the ontologies and ``catalog-v001.xml``.
         reasoner: ``"owlrl"`` (default, pure Python), ``"hermit"`` (OWL 2 DL, needs Java) or ``"none"``.
         cache_dir: where to keep the closed graph and what was read from it (:mod:`kcf.semantic.cache`): the
             next load of the same files with the same reasoner skips reasoning and SPARQL. None (default):
             no cache, everything is loaded and reasoned afresh.
+        root: the root ontology file in ``ontology_dir`` (default: the one the catalog's other ontologies
+            do not import; see :func:`kcf.semantic.ontology.find_root`).
 
     Raises:
         OntologyError: unreadable or inconsistent ontologies, or an element the simulator cannot use.
     """
     directory = Path(ontology_dir) if ontology_dir is not None else ONTOLOGY_DIR
     if cache_dir is None:
-        return build_knowledge_base(directory, reasoner)
+        return build_knowledge_base(directory, reasoner, root)
     from kcf.semantic.cache import load_cached
+    from kcf.semantic.catalog import read_catalog
+    from kcf.semantic.syntax import syntax_notes
 
-    return load_cached(directory, reasoner, cache_dir, build=build_knowledge_base, restore=KnowledgeBase)
+    kb = load_cached(
+        directory, reasoner, cache_dir, build=build_knowledge_base, restore=KnowledgeBase, root=root
+    )
+    if not kb.notes:  # read from the cache: nothing was parsed, the first bytes of the files tell
+        kb.notes = syntax_notes(sorted(set(read_catalog(directory / CATALOG_NAME).values())))
+    return kb
 
 
-def build_knowledge_base(directory: Path, reasoner: Reasoner) -> KnowledgeBase:
+def build_knowledge_base(directory: Path, reasoner: Reasoner, root: str | None = None) -> KnowledgeBase:
     """Load, check, reason and read, without a cache (see :func:`load_knowledge_base`)."""
     from kcf.semantic.ontology import load_ontologies
     from kcf.semantic.readers import check_asserted_types, read_agent_types, read_tasks
     from kcf.semantic.reasoning import close_graph, read_hierarchy
 
-    ontologies = load_ontologies(directory)
+    ontologies = load_ontologies(directory, root)
     check_asserted_types(ontologies)
     graph = close_graph(ontologies.merged, reasoner)
     action_hierarchy = read_hierarchy(graph, ACTION_TOP)
     state_hierarchy = read_hierarchy(graph, STATE_TOP)
-    return KnowledgeBase(
+    kb = KnowledgeBase(
         ontologies=ontologies,
         graph=graph,
         reasoner=reasoner,
@@ -398,3 +382,5 @@ def build_knowledge_base(directory: Path, reasoner: Reasoner) -> KnowledgeBase:
         action_hierarchy=action_hierarchy,
         state_hierarchy=state_hierarchy,
     )
+    kb.notes = ontologies.notes
+    return kb

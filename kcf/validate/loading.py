@@ -5,15 +5,15 @@ entry must point to a file, and no two files may declare one ontology IRI.
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ElementTree
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
 from rdflib import Graph, URIRef
 from rdflib.namespace import OWL, RDF
 
-from kcf.errors import KcfError
-from kcf.semantic.ontology import catalog_target
+from kcf.errors import KcfError, OntologyError
+from kcf.semantic import catalog as semantic_catalog
+from kcf.semantic.syntax import suffix_syntax
 from kcf.validate.findings import Finding
 from kcf.validate.sources import (
     Sources,
@@ -86,13 +86,13 @@ def load_sources(
             f"({' '.join(sorted(ONTOLOGY_FORMATS))}), query (.rq) or experiment (experiments/*.yaml) file",
             hint="give the folder that holds your ontologies (e.g. kcf validate ontologies/)",
         )
-    resolve_imports(sources, {p.parent for p in files if p.suffix in ONTOLOGY_FORMATS})
+    resolve_imports(sources, {p.parent for p in files if suffix_syntax(p)})
     return sources
 
 
 def reader_for(path: Path, explicit: set[Path]) -> Callable[[Sources, Path], object] | None:
     """The parser of ``path``: ontology, query or experiment; None for a file kcf does not check."""
-    if path.suffix in ONTOLOGY_FORMATS:
+    if suffix_syntax(path):
         return parse_ontology
     if path.suffix == ".rq":
         return parse_query
@@ -100,7 +100,8 @@ def reader_for(path: Path, explicit: set[Path]) -> Callable[[Sources, Path], obj
 
 
 def read_catalog(sources: Sources, directory: Path) -> dict[str, Path]:
-    """The IRI -> file entries of ``directory/catalog-v001.xml`` ({} if there is none)."""
+    """The IRI -> file entries of ``directory/catalog-v001.xml`` ({} if there is none), read by the loader's
+    catalog reader (:func:`kcf.semantic.catalog.read_catalog`); a malformed catalog is a KCF-SYNTAX error."""
     catalog = directory / CATALOG_NAME
     if not catalog.is_file():
         return {}
@@ -111,15 +112,10 @@ def read_catalog(sources: Sources, directory: Path) -> dict[str, Path]:
     # the XML declaration says the encoding (Protégé writes UTF-8; an editor may save ISO-8859-1)
     sources.texts.setdefault(catalog, raw.decode("utf-8", errors="replace"))
     try:
-        root = ElementTree.fromstring(raw)
-    except ElementTree.ParseError as error:
-        syntax_finding(sources, catalog, error, error.position[0])
+        return semantic_catalog.read_catalog(catalog)
+    except OntologyError as error:
+        syntax_finding(sources, catalog, error.message, error.line)
         return {}
-    entries: dict[str, Path] = {}
-    for element in root.iter():
-        if element.tag.rsplit("}", 1)[-1] == "uri" and element.get("name") and element.get("uri"):
-            entries[element.get("name", "")] = catalog_target(directory, element.get("uri", ""))
-    return entries
 
 
 def declared_iris(graph: Graph) -> Iterable[str]:

@@ -34,11 +34,22 @@ from kcf.fileio import atomic_write_text
 from kcf.paths import TOOLS_DIR
 from kcf.semantic.ontology import OntologySet, catalog_target, load_ontologies, read_catalog
 from kcf.validate import java
-from kcf.vocabulary import CATALOG_NAME, ROOT_FILE, ROUND_TRIP_FORMATS
+from kcf.vocabulary import CATALOG_NAME, ROUND_TRIP_FORMATS
 
-RoundTripFormat = Literal["turtle", "rdfxml", "both"]
+RoundTripFormat = Literal["turtle", "rdfxml", "owlxml", "both", "all"]
 FORMATS = ROUND_TRIP_FORMATS
-#: With ``fmt="both"`` the RDF/XML copy goes into this subfolder of the output folder (with its own catalog).
+#: The syntaxes each ``fmt`` saves, Turtle first.
+SAVED_SYNTAXES: dict[str, tuple[str, ...]] = {
+    "turtle": ("turtle",),
+    "rdfxml": ("rdfxml",),
+    "owlxml": ("owlxml",),
+    "both": ("turtle", "rdfxml"),
+    "all": ("turtle", "rdfxml", "owlxml"),
+}
+#: The suffix the OWL API tool (``RoundTrip.java``) gives a file saved in each syntax other than Turtle.
+SAVED_SUFFIXES = {"rdfxml": ".owl", "owlxml": ".owx"}
+#: With ``fmt="both"`` the RDF/XML copy goes into this subfolder of the output folder (with its own catalog);
+#: with ``fmt="all"`` the OWL/XML copy into ``owlxml/`` too.
 RDFXML_SUBDIR = "rdfxml"
 ROUND_TRIP_SOURCE = TOOLS_DIR / "owlapi" / "RoundTrip.java"
 #: OWL's symmetric predicates: ``A p B`` and ``B p A`` state the same axiom, and the OWL API writes the pair
@@ -64,7 +75,7 @@ def round_trip(
     fmt: RoundTripFormat = "turtle",
     *,
     additions: Mapping[str, Path] | None = None,
-    root: str = ROOT_FILE,
+    root: str | None = None,
     cache_dir: Path = java.DEFAULT_CACHE,
     timeout_s: float = 300.0,
 ) -> list[Path]:
@@ -74,11 +85,12 @@ def round_trip(
         ontology_dir: folder with the root file and ``catalog-v001.xml``.
         out_dir: where the files go (created if needed), at the paths they had in ``ontology_dir``. It may be
             ``ontology_dir`` itself (everything is read before anything is written; each write is atomic).
-        fmt: ``"turtle"`` (same file names), ``"rdfxml"`` (``.owl`` names) or ``"both"`` (Turtle in
-            ``out_dir``, RDF/XML in ``out_dir / "rdfxml"``).
+        fmt: ``"turtle"`` (same file names), ``"rdfxml"`` (``.owl`` names), ``"owlxml"`` (``.owx`` names),
+            ``"both"`` (Turtle in ``out_dir``, RDF/XML in ``out_dir / "rdfxml"``) or ``"all"`` (also OWL/XML
+            in ``out_dir / "owlxml"``).
         additions: ontology IRI -> an OWL functional syntax file whose axioms are added to that ontology
             before saving (a scripted Protégé edit).
-        root: the root file's name in ``ontology_dir``.
+        root: the root file's name in ``ontology_dir`` (default: found through the catalog).
         cache_dir: where the compiled Java tool is kept.
         timeout_s: how long the Java program may run.
 
@@ -94,20 +106,30 @@ def round_trip(
     ontology_dir, out_dir = Path(ontology_dir), Path(out_dir)
     expected = load_ontologies(ontology_dir, root)  # precise errors (file, line) before starting Java
     tool = round_trip_tool(cache_dir)
-    targets = {"turtle": out_dir, "rdfxml": out_dir / RDFXML_SUBDIR if fmt == "both" else out_dir}
-    formats = ("turtle", "rdfxml") if fmt == "both" else (fmt,)
+    targets = {name: saved_folder(out_dir, fmt, name) for name in SAVED_SYNTAXES[fmt]}
     arguments = java.map_arguments(read_catalog(expected.catalog))
     arguments += _addition_arguments(additions or {}, expected)
-    for name in formats:
+    for name in targets:
         targets[name].mkdir(parents=True, exist_ok=True)
         arguments += ["--save", f"{name}={targets[name].resolve()}"]
     arguments += ["--base", str(ontology_dir.resolve()), str(expected.root)]
     records = java.collect(java.start(tool, arguments), "the OWL API round trip (RoundTrip.java)", timeout_s)
     saved = [record for record in records if record.get("kind") == "saved"]
     written: list[Path] = [Path(str(record["file"])) for record in saved]
-    for name in formats:
+    for name in targets:
         written.append(_write_saved_catalog(expected, saved, name, targets[name]))
     return written
+
+
+def saved_folder(out_dir: Path, fmt: RoundTripFormat, syntax: str) -> Path:
+    """Where :func:`round_trip` with ``fmt`` saves the copy in ``syntax``: ``out_dir``, or its subfolder named
+    after the syntax when ``fmt`` saves several and ``syntax`` is not Turtle.
+
+    >>> saved_folder(Path("out"), "both", "rdfxml"), saved_folder(Path("out"), "owlxml", "owlxml")
+    (PosixPath('out/rdfxml'), PosixPath('out'))
+    """
+    several = len(SAVED_SYNTAXES[fmt]) > 1
+    return out_dir / syntax if several and syntax != "turtle" else out_dir
 
 
 def _addition_arguments(additions: Mapping[str, Path], expected: OntologySet) -> list[str]:
@@ -208,28 +230,24 @@ class FileDifference:
 
 
 def compare_round_trip(
-    ontology_dir: Path, out_dir: Path, fmt: RoundTripFormat = "turtle", root: str = ROOT_FILE
+    ontology_dir: Path, out_dir: Path, fmt: RoundTripFormat = "turtle", root: str | None = None
 ) -> list[FileDifference]:
     """Compare every ontology of ``ontology_dir`` with its copy written by :func:`round_trip` to ``out_dir``.
 
     The files are paired by ontology IRI (each folder is read through its own catalog). With ``fmt="both"``
-    both copies are compared, Turtle first.
+    or ``"all"`` every copy is compared, Turtle first.
 
     Raises:
         OntologyError: a folder cannot be read, or an ontology has no saved copy.
     """
     ontology_dir, out_dir = Path(ontology_dir), Path(out_dir)
     original = load_ontologies(ontology_dir, root)
-    copies = {
-        "turtle": (out_dir, root),
-        "rdfxml": (out_dir / RDFXML_SUBDIR if fmt == "both" else out_dir, f"{Path(root).stem}.owl"),
-    }
     report: list[FileDifference] = []
-    for name in ("turtle", "rdfxml") if fmt == "both" else (fmt,):
-        saved = load_ontologies(*copies[name])
+    for name in SAVED_SYNTAXES[fmt]:
+        saved = load_ontologies(saved_folder(out_dir, fmt, name), _saved_root(root, name))
         for iri, source in original.files.items():
             if iri not in saved.files:
-                raise OntologyError(f"no saved copy of <{iri}> in {copies[name][0]}", file=str(source))
+                raise OntologyError(f"no saved copy of <{iri}> in {saved.directory}", file=str(source))
             lost, added = differences(original.graphs[source], saved.graphs[saved.files[iri]])
             report.append(
                 FileDifference(
@@ -242,6 +260,14 @@ def compare_round_trip(
                 )
             )
     return report
+
+
+def _saved_root(root: str | None, syntax: str) -> str | None:
+    """The name the OWL API gives the root file ``root`` when it saves it in ``syntax`` (None: found through
+    the saved catalog)."""
+    if root is None or syntax == "turtle":
+        return root
+    return f"{Path(root).stem}{SAVED_SUFFIXES[syntax]}"
 
 
 def differences(original: Graph, saved: Graph) -> tuple[set[Triple], set[Triple]]:

@@ -11,7 +11,6 @@ No file over ``Sources.max_file_size`` is read (:func:`check_size`, a KcfError n
 from __future__ import annotations
 
 import functools
-import io
 import re
 import time
 from collections.abc import Callable
@@ -21,14 +20,13 @@ from pathlib import Path
 import yaml
 from rdflib import Graph, URIRef
 from rdflib.namespace import OWL, RDF
-from rdflib.plugins.parsers.notation3 import BadSyntax
 from rdflib.plugins.sparql import prepareQuery
 from rdflib.plugins.sparql.sparql import Query
 
 from kcf.config.yamlfile import load_bounded
-from kcf.errors import KcfError
+from kcf.errors import KcfError, OntologyError
 from kcf.validate.findings import Finding
-from kcf.vocabulary import ONTOLOGY_FORMATS, PREFIX_FILE, VALIDATE_MAX_FILE_SIZE
+from kcf.vocabulary import PREFIX_FILE, VALIDATE_MAX_FILE_SIZE
 
 SHACL = "http://www.w3.org/ns/shacl#"
 STANDARD_PREFIXES = {
@@ -208,7 +206,7 @@ def read_text(sources: Sources, path: Path) -> str | None:
         try:
             text = path.read_text(encoding="utf-8")
         except UnicodeDecodeError:
-            text = xml_text(path.read_bytes()) if path.suffix in (".owl", ".rdf", ".xml") else None
+            text = xml_text(path.read_bytes())
             if text is None:
                 raise
     except UnicodeDecodeError as error:
@@ -245,6 +243,7 @@ def syntax_finding(sources: Sources, path: Path, error: Exception | str, line: i
     """Record a KCF-SYNTAX finding for ``path`` (the line from the error text when not given)."""
     message = " ".join(str(error).split())
     message = re.sub(r"\s*\(at char \d+\),? ?\(line:\d+, col:(\d+)\)", r" (column \1)", message)
+
     if line is None:
         found = LINE_NUMBER.search(str(error))
         line = int(found.group(1)) if found else None
@@ -252,21 +251,6 @@ def syntax_finding(sources: Sources, path: Path, error: Exception | str, line: i
         Finding("KCF-SYNTAX", "error", f"does not parse: {message[:300]}", file=display_path(path), line=line)
     )
     sources.syntax_failed.append(path)
-
-
-def rdf_error_position(error: Exception, text: str) -> tuple[str, int | None]:
-    """A short message and the 1-based line of an rdflib parse error (Turtle BadSyntax or RDF/XML SAX)."""
-    if isinstance(error, BadSyntax):
-        data: bytes = getattr(error, "_str", b"")
-        index: int = getattr(error, "_i", 0)
-        line = data[:index].count(b"\n") + 1
-        near = data[index : index + 40].decode("utf-8", "replace").split("\n")[0].strip()
-        why = getattr(error, "_why", "bad syntax")
-        return (f"{why} (near {near!r})" if near else why), min(line, text.count("\n") + 1)
-    if hasattr(error, "getLineNumber"):
-        return str(getattr(error, "getMessage", lambda: error)()), error.getLineNumber()
-    found = LINE_NUMBER.search(str(error))
-    return str(error), int(found.group(1)) if found else None
 
 
 def parse_ontology(sources: Sources, path: Path) -> Graph | None:
@@ -286,18 +270,21 @@ def parse_ontology(sources: Sources, path: Path) -> Graph | None:
 
 
 def _parse_graph(sources: Sources, path: Path, text: str) -> Graph | None:
-    graph = Graph()
+    """Parse through the loader's parser (:func:`kcf.semantic.syntax.parse_ontology_file`: by content, the
+    file's declared encoding honoured); a parse error is a KCF-SYNTAX error, a file whose content is not in
+    the syntax its name suggests a KCF-SYNTAX note (info)."""
+    from kcf.semantic.syntax import parse_ontology_file
+
     try:
-        rdf_format = ONTOLOGY_FORMATS[path.suffix]
-        # RDF/XML from the bytes: the XML parser honours the file's declared encoding
-        if rdf_format == "xml":
-            graph.parse(source=io.BytesIO(path.read_bytes()), format="xml", publicID=path.resolve().as_uri())
-        else:
-            graph.parse(data=text, format=rdf_format, publicID=path.resolve().as_uri())
-    except Exception as error:  # rdflib raises many types (BadSyntax, SAXParseException, ValueError...)
-        message, line = rdf_error_position(error, text)
-        syntax_finding(sources, path, message, line)
+        parsed = parse_ontology_file(path, path.read_bytes())
+    except OntologyError as error:
+        syntax_finding(sources, path, error.message, error.line)
         return None
+    except OSError as error:
+        raise KcfError(f"cannot read the file: {error.strerror or error}", file=display_path(path)) from error
+    if parsed.note:
+        sources.findings.append(Finding("KCF-SYNTAX", "info", parsed.note, file=display_path(path)))
+    graph = parsed.graph
     if (None, RDF.type, URIRef(SHACL + "NodeShape")) in graph or (
         None,
         RDF.type,

@@ -178,7 +178,7 @@ def test_ontology_folder_that_is_a_file_or_missing(copy: Path) -> None:
     """`--ontologies ontologies/kcf.ttl` (a file, not the folder) and a mistyped folder say so."""
     error = _error(copy / "kcf.ttl")
     assert str(error) == f"{copy / 'kcf.ttl'}: not a folder"
-    assert error.hint and "kcf.ttl and catalog-v001.xml" in error.hint
+    assert error.hint and "ontologies and catalog-v001.xml" in error.hint
     assert str(_error(copy.parent / "ontologes")) == f"{copy.parent / 'ontologes'}: no such folder"
 
 

@@ -1,14 +1,15 @@
 /*
  * kcf protege: open an ontology and save it again exactly as Protégé would, with the OWL API (Protégé's library).
  *
- * Usage: java -cp <owlapi jars> RoundTrip [--map IRI=PATH]... --save turtle|rdfxml=DIR... [--base DIR]
+ * Usage: java -cp <owlapi jars> RoundTrip [--map IRI=PATH]... --save turtle|rdfxml|owlxml=DIR... [--base DIR]
  *            [--add IRI=FILE.ofn]... ROOT
  *   Loads ROOT (Turtle, RDF/XML, OWL/XML, functional or Manchester syntax) with its imports resolved through the
  *   --map pairs only (never the network: an import that is not mapped is an error), optionally adds the axioms of
  *   each --add file (OWL functional syntax) to the ontology IRI (what a Protégé user does with the active ontology
  *   set to it), then saves EVERY ontology of the imports closure to its own file under --out, at the path it had
  *   relative to --base (default: ROOT's folder), once per --save, in that format's DIR: Turtle (TurtleDocumentFormat, the format Protégé keeps for a file
- *   it opened as Turtle) under the same file name, RDF/XML (RDFXMLDocumentFormat) under the name with ".owl".
+ *   it opened as Turtle) under the same file name, RDF/XML (RDFXMLDocumentFormat) under the name with ".owl",
+ *   OWL/XML (OWLXMLDocumentFormat) under the name with ".owx".
  *   The prefixes of the loaded document are kept, as Protégé keeps them. Each file is written to a temporary file
  *   and moved into place. One JSON object per line on stdout:
  *     {"kind":"saved","ontology":IRI,"source":PATH,"file":PATH,"format":"turtle","axioms":N}
@@ -32,6 +33,7 @@ import java.util.Map;
 import java.util.stream.Collectors;
 
 import org.semanticweb.owlapi.apibinding.OWLManager;
+import org.semanticweb.owlapi.formats.OWLXMLDocumentFormat;
 import org.semanticweb.owlapi.formats.PrefixDocumentFormat;
 import org.semanticweb.owlapi.formats.RDFXMLDocumentFormat;
 import org.semanticweb.owlapi.formats.TurtleDocumentFormat;
@@ -47,6 +49,7 @@ import org.semanticweb.owlapi.model.OWLOntologyIRIMapper;
 import org.semanticweb.owlapi.model.OWLOntologyLoaderConfiguration;
 import org.semanticweb.owlapi.model.OWLOntologyManager;
 import org.semanticweb.owlapi.owlxml.parser.OWLXMLParserFactory;
+import org.semanticweb.owlapi.owlxml.renderer.OWLXMLStorerFactory;
 import org.semanticweb.owlapi.rdf.rdfxml.parser.RDFXMLParserFactory;
 import org.semanticweb.owlapi.rdf.rdfxml.renderer.RDFXMLStorerFactory;
 import org.semanticweb.owlapi.rdf.turtle.parser.TurtleOntologyParserFactory;
@@ -75,8 +78,8 @@ public final class RoundTrip {
                 additions.put(pair[0], new File(pair[1]));
             } else if (arg.equals("--save") && hasValue) {
                 String[] pair = split(args[++i], "--save");
-                if (!pair[0].equals("turtle") && !pair[0].equals("rdfxml")) {
-                    usage("--save wants turtle=DIR or rdfxml=DIR, got " + args[i]);
+                if (!pair[0].equals("turtle") && !pair[0].equals("rdfxml") && !pair[0].equals("owlxml")) {
+                    usage("--save wants turtle=DIR, rdfxml=DIR or owlxml=DIR, got " + args[i]);
                 }
                 saves.put(pair[0], new File(pair[1]).getAbsoluteFile());
             } else if (arg.equals("--base") && hasValue) {
@@ -115,6 +118,7 @@ public final class RoundTrip {
         manager.getOntologyStorers().clear();
         manager.getOntologyStorers().add(new TurtleStorerFactory());
         manager.getOntologyStorers().add(new RDFXMLStorerFactory());
+        manager.getOntologyStorers().add(new OWLXMLStorerFactory());
         manager.getIRIMappers().clear();
         // Offline: an IRI that is not mapped goes to a file that does not exist, so its import fails.
         manager.getIRIMappers().add(iri -> IRI.create(new File("/nonexistent-kcf-offline/" + Math.abs(iri.hashCode()))));
@@ -170,14 +174,15 @@ public final class RoundTrip {
             relative = source.toPath().getFileName();
         }
         String name = relative.toString();
-        if (format.equals("rdfxml")) {
+        if (!format.equals("turtle")) {
             int dot = name.lastIndexOf('.');
-            name = (dot > name.lastIndexOf(File.separatorChar) && dot > 0 ? name.substring(0, dot) : name) + ".owl";
+            name = (dot > name.lastIndexOf(File.separatorChar) && dot > 0 ? name.substring(0, dot) : name)
+                    + (format.equals("rdfxml") ? ".owl" : ".owx");
         }
         File target = new File(out, name);
         target.getParentFile().mkdirs();
         PrefixDocumentFormat document = format.equals("turtle") ? new TurtleDocumentFormat()
-                : new RDFXMLDocumentFormat();
+                : format.equals("rdfxml") ? new RDFXMLDocumentFormat() : new OWLXMLDocumentFormat();
         OWLDocumentFormat loaded = manager.getOntologyFormat(ontology);
         if (loaded != null && loaded.isPrefixOWLDocumentFormat()) {
             document.copyPrefixesFrom(loaded.asPrefixOWLDocumentFormat());
@@ -207,7 +212,7 @@ public final class RoundTrip {
 
     private static void usage(String message) {
         System.err.println("RoundTrip: " + message);
-        System.err.println("usage: RoundTrip [--map IRI=PATH]... --save turtle|rdfxml=DIR... [--base DIR]"
+        System.err.println("usage: RoundTrip [--map IRI=PATH]... --save turtle|rdfxml|owlxml=DIR... [--base DIR]"
                 + " [--add IRI=FILE.ofn]... ROOT");
         System.exit(3);
     }

@@ -1,0 +1,43 @@
+"""A resolved :class:`~kcf.model.Mapping` as plain data: JSON-ready rows of its match tables and arrays.
+
+``kcf resolve --json``, ``kcf run --dry-run`` and the tests compare and print mappings through these.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from kcf.model import Mapping, Match
+
+
+def match_rows(matches: Sequence[Match]) -> list[dict[str, Any]]:
+    """JSON-ready rows of a mapping table: target, sources, weights, meeting classes, level."""
+    return [
+        {
+            "target": match.target,
+            "sources": list(match.sources),
+            "weights": list(match.weights),
+            "meet_classes": list(match.meet_classes),
+            "level": match.level,
+        }
+        for match in matches
+    ]
+
+
+def mapping_as_dict(mapping: Mapping) -> dict[str, Any]:
+    """A JSON-ready dict of a mapping: names, the match tables, the compiled arrays as lists, the warnings."""
+    table = match_rows
+    return {
+        "source_agent": mapping.source_agent,
+        "target_agent": mapping.target_agent,
+        "source_task": mapping.source_task,
+        "target_task": mapping.target_task,
+        "action_matches": table(mapping.action_matches),
+        "slot_matches": table(mapping.slot_matches),
+        "action_sources": mapping.action_sources.tolist(),
+        "action_weights": mapping.action_weights.tolist(),
+        "state_combos": mapping.state_combos.tolist(),
+        "state_weights": mapping.state_weights.tolist(),
+        "warnings": list(mapping.warnings),
+    }
