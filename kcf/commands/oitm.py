@@ -133,7 +133,8 @@ def _load(args: argparse.Namespace) -> KnowledgeBase:
         from platformdirs import user_cache_path
 
         cache_dir = user_cache_path("kcf")
-    kb = load_knowledge_base(args.ontologies, args.reasoner, cache_dir=cache_dir, root=args.root)
+    root = {"root": args.root} if args.root is not None else {}  # without: the root the catalog gives
+    kb = load_knowledge_base(args.ontologies, args.reasoner, cache_dir=cache_dir, **root)
     for note in kb.notes:
         print(f"note: {note}", file=sys.stderr)
     return kb

@@ -152,9 +152,12 @@ def error_position(error: Exception, data: bytes) -> tuple[str, int | None]:
         return (f"{why} (near {near!r})" if near else why), min(line, data.count(b"\n") + 1)
     if hasattr(error, "getLineNumber"):
         return str(getattr(error, "getMessage", lambda: error)()), error.getLineNumber()
-    message = " ".join(str(error).split())
-    if error.__cause__ is not None:  # owlready2 wraps expat's error, which says what is wrong
-        message = f"{message} {' '.join(str(error.__cause__).split())}"
+    message = " ".join(str(error).split()).replace(" in file ???", "")
+    cause = error.__cause__  # owlready2 wraps the error that says what is wrong
+    if isinstance(cause, KeyError):
+        message = f"{message} undeclared prefix or no base for {cause.args[0]!r} (add a <Prefix> element)"
+    elif cause is not None:
+        message = f"{message} {' '.join(str(cause).split())}"
     found = _LINE.search(message)
     return message[:300], int(found.group(1)) if found else None
 
