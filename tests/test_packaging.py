@@ -23,7 +23,7 @@ from kcf.errors import KcfError
 PACKAGE = Path(paths.__file__).resolve().parent
 SHIPPED = {
     "ontologies": ["kcf.ttl", "catalog-v001.xml", "core.ttl", "shapes.ttl"],
-    "queries": ["prefixes.rq", "asserted_types.rq", "action_mapping.rq", "checks/missing-label.rq"],
+    "queries": ["prefixes.rq", "element_classes.rq", "action_mapping.rq", "checks/missing-label.rq"],
     "experiments": ["source_2v1.yaml", "self_transfer.yaml"],
     "tools": ["owlapi/ProfileCheck.java", "owlapi/RoundTrip.java", "hermit/HermitCheck.java"],
 }

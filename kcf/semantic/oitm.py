@@ -365,11 +365,12 @@ def load_knowledge_base(
 def build_knowledge_base(directory: Path, reasoner: Reasoner, root: str | None = None) -> KnowledgeBase:
     """Load, check, reason and read, without a cache (see :func:`load_knowledge_base`)."""
     from kcf.semantic.ontology import load_ontologies
-    from kcf.semantic.readers import check_asserted_types, read_agent_types, read_tasks
+    from kcf.semantic.readers import read_agent_types, read_tasks
     from kcf.semantic.reasoning import close_graph, read_hierarchy
+    from kcf.semantic.rules import check_meaning
 
     ontologies = load_ontologies(directory, root)
-    check_asserted_types(ontologies)
+    check_meaning(ontologies)  # the rules of queries/checks/ marked `# enforce: load`, as validate runs
     graph = close_graph(ontologies.merged, reasoner)
     action_hierarchy = read_hierarchy(graph, ACTION_TOP)
     state_hierarchy = read_hierarchy(graph, STATE_TOP)

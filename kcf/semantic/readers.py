@@ -1,10 +1,12 @@
 """Read the agent types and tasks (:mod:`kcf.model` dataclasses) out of a closed ontology graph.
 
 Everything goes through the queries in ``queries/`` (``agent_types``, ``agent_actions``, ``task_slots``,
-``element_classes``, ``asserted_types``). The readers check what the simulator needs and raise an
-:class:`~kcf.errors.OntologyError` naming the element and the file it is described in: a missing or
-non-integer value, two values for a single-valued property, action or slot indices that are not 0..n-1, an
-unknown sight metric or slot kind, a task whose slots do not match its hunter and prey counts.
+``element_classes``). The rules of meaning (an action typed against its displacement, a slot against its kind,
+an undeclared type) are graph patterns in ``queries/checks/`` (:mod:`kcf.semantic.rules`). The readers check
+what the simulator needs and raise an :class:`~kcf.errors.OntologyError` naming the element and the file it is
+described in: a missing or non-integer value, two values for a single-valued property, action or slot indices
+that are not 0..n-1, an unknown sight metric or slot kind, a task whose slots do not match its hunter and prey
+counts.
 
 >>> from kcf.semantic.ontology import load_ontologies
 >>> from kcf.semantic.reasoning import close_graph, read_hierarchy
@@ -88,23 +90,6 @@ def element_classes(graph: Graph, hierarchy: ClassHierarchy) -> dict[str, tuple[
         element: tuple(sorted(classes, key=lambda c: (-(hierarchy.level(c) or 0), c)))
         for element, classes in found.items()
     }
-
-
-def check_asserted_types(ontologies: OntologySet) -> None:
-    """Every action and slot must have an asserted class (other than owl:NamedIndividual and the top classes).
-
-    Raises:
-        OntologyError: naming the first element without one and its file.
-    """
-    for row in rows(ontologies.merged, "asserted_types"):
-        if row["class"] is None:
-            element = str(row["element"])
-            raise OntologyError(
-                "has no class: give this individual an abstract action class (e.g. act:MoveRight) or a state "
-                "class (e.g. st:PreyCoordinates) as its type",
-                file=_where(ontologies, element),
-                element=local_name(element),
-            )
 
 
 def read_agent_types(

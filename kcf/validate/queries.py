@@ -7,7 +7,8 @@ A check query may start with header comments that name its check and severity::
     # severity: error
     # title: concrete action without an abstract action class
 
-Without ``# id:`` the check is ``KCF-USER-CHECK``; without ``# severity:`` it is an error. The row's
+Without ``# id:`` the check is ``KCF-USER-CHECK``; without ``# severity:`` it is an error; ``# enforce: load``
+marks a rule the readers enforce too (:mod:`kcf.semantic.rules`, which runs every check for both). The row's
 ``?element`` (or its first variable) is the element reported, ``?message`` (if selected) the message; every
 other bound variable is appended to the message. The shared ``queries/prefixes.rq`` is prepended, as for every
 kcf query.
@@ -15,29 +16,15 @@ kcf query.
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
+from typing import Any
 
 from rdflib import BNode, Graph, Literal, URIRef
 from rdflib.namespace import RDF
 
-from kcf.errors import QueryError
-from kcf.semantic.sandbox import run_sandboxed
-from kcf.semantic.sparql import parse_query_text
+from kcf.semantic.rules import Violation, run_rule
 from kcf.validate.findings import Finding
 from kcf.validate.sources import SHACL, Locator, display_path, query_with_prefixes
-
-HEADER = re.compile(r"^#\s*(id|severity|title)\s*:\s*(.+?)\s*$", re.MULTILINE)
-SEVERITIES = ("error", "warning", "info")
-
-
-def query_header(text: str) -> dict[str, str]:
-    """The ``# key: value`` header of a check query.
-
-    >>> query_header("# id: KCF-LABEL\\n# severity: warning\\nSELECT ...")
-    {'id': 'KCF-LABEL', 'severity': 'warning'}
-    """
-    return {key: value for key, value in HEADER.findall(text)}
 
 
 def term_text(term: object, locator: Locator) -> str:
@@ -50,53 +37,30 @@ def term_text(term: object, locator: Locator) -> str:
 
 
 def run_check_query(
-    path: Path, text: str, graph: Graph, locator: Locator, *, allow_service: bool = False
+    path: Path, text: str, graph: Graph, locator: Locator, *, allow_service: bool = False, store: Any = None
 ) -> list[Finding]:
-    """Run one check query over ``graph``: a SELECT gives one finding per returned row, an ASK one finding
-    when it answers true. It runs inside the rules of :mod:`kcf.semantic.sandbox`: no update, no FROM beyond
-    the loaded graphs, no SERVICE unless ``allow_service``.
+    """Run one check query over ``graph`` through the function the readers use
+    (:func:`kcf.semantic.rules.run_rule`; ``store``: the graph in Oxigraph, made once for every check), one
+    finding per violation.
 
     Raises:
         QueryError: a bad ``# severity:`` header, a query refused by the sandbox, a CONSTRUCT/DESCRIBE query,
             or a failure while evaluating.
     """
-    header = query_header(text)
-    check = header.get("id", "KCF-USER-CHECK")
-    severity = header.get("severity", "error").lower()
-    if severity not in SEVERITIES:
-        raise QueryError(f"severity must be one of {', '.join(SEVERITIES)}, not {severity!r}", file=str(path))
-    title = header.get("title", path.stem.replace("-", " ").replace("_", " "))
     full, _ = query_with_prefixes(path, text)
-    prepared = parse_query_text(text, full[: len(full) - len(text)], str(path))
-    result = run_sandboxed(graph, prepared, allow_service=allow_service, file=str(path), text=text)
-    if result.type == "ASK":
-        if not result.askAnswer:
-            return []
-        return [Finding(check, severity, f"{title} [{path.name}]", file=display_path(path))]  # type: ignore[arg-type]
-    if result.type != "SELECT":
-        raise QueryError(
-            f"a check query is a SELECT (a finding per row) or an ASK (a finding if true), not {result.type}",
-            file=str(path),
-        )
-    return [row_finding(check, severity, title, path, row, result.vars or [], locator) for row in result]
+    prefixes = full[: len(full) - len(text)]
+    violations = run_rule(path, text, graph, prefixes, allow_service=allow_service, store=store)
+    return [violation_finding(violation, path, locator) for violation in violations]
 
 
-def row_finding(
-    check: str, severity: str, title: str, path: Path, row: object, variables: list, locator: Locator
-) -> Finding:
-    """The finding for one row of a SELECT check: ``?element`` (or the first variable), ``?message`` (or the
-    title), the other bound variables appended as ``name=value``."""
-    names = [str(v) for v in variables]
-    values = dict(zip(names, row, strict=False))  # type: ignore[call-overload]
-    element = values.get("element", row[0] if names else None)  # type: ignore[index]
-    message = str(values["message"]) if values.get("message") is not None else title
-    extras = [
-        f"{name}={term_text(value, locator)}"
-        for name, value in values.items()
-        if value is not None and name not in ("element", "message") and value != element
-    ]
+def violation_finding(violation: Violation, path: Path, locator: Locator) -> Finding:
+    """The finding for one violation: its element located (file, line), the extra variables appended to the
+    message as ``name=value``."""
+    message = violation.message
+    extras = [f"{name}={term_text(value, locator)}" for name, value in violation.extras]
     if extras:
         message += f" ({', '.join(extras)})"
+    element = violation.element
     where: dict[str, object] = {"file": display_path(path)}
     if isinstance(element, URIRef):
         found, line = locator.locate(str(element))
@@ -108,7 +72,7 @@ def row_finding(
         }
     elif element is not None:
         where["element"] = term_text(element, locator)
-    return Finding(check, severity, f"{message} [{path.name}]", **where)  # type: ignore[arg-type]
+    return Finding(violation.check, violation.severity, f"{message} [{path.name}]", **where)  # type: ignore[arg-type]
 
 
 def check_query_paths(given: list[Path], shipped_dir: Path) -> list[Path]:

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from kcf.errors import KcfError, QueryError
 from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR, QUERY_DIR
+from kcf.semantic.rules import query_header, rule_store
 from kcf.validate import domain, java, logic, mapping, queries
 from kcf.validate.findings import CHECKS, Finding, ValidationReport, sort_findings
 from kcf.validate.loading import load_sources
@@ -161,13 +162,14 @@ def run_query_checks(
     from kcf.semantic.sparql import read_query_text
 
     locator = sources.locator()
+    store = rule_store(graph)  # type: ignore[arg-type]
     findings: list[Finding] = []
     for path in queries.check_query_paths(sources.check_queries, shipped_checks):
         try:
             text = sources.queries.get(path) or read_query_text(path)
-            ran.append(queries.query_header(text).get("id", "KCF-USER-CHECK"))
+            ran.append(query_header(text).get("id", "KCF-USER-CHECK"))
             findings += queries.run_check_query(
-                path, text, graph, locator, allow_service=allow_service  # type: ignore[arg-type]
+                path, text, graph, locator, allow_service=allow_service, store=store  # type: ignore[arg-type]
             )
         except QueryError as error:
             message = f"the check query cannot run: {error.message}"
