@@ -17,6 +17,8 @@ A cell is encoded as ``x * grid_size + y``; "not seen" is encoded as ``grid_size
 
 from __future__ import annotations
 
+from collections.abc import Mapping as MappingType
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from math import gcd
 from typing import TYPE_CHECKING, Protocol
@@ -162,6 +164,55 @@ class TaskSpec:
         """Number of distinct observations: self is always seen (N² values), every other slot has N²+1."""
         cells = grid_size * grid_size
         return cells * (cells + 1) ** (len(self.slots) - 1)
+
+
+def numbering_problem(numbers: MappingType[str, int]) -> str | None:
+    """Why the indexes of ``numbers`` (element name -> index) are not 0..n-1, each once; None when they are.
+
+    The one rule for action indexes (Q-table columns), slot indexes and slot ordinals: the readers, ``kcf
+    validate`` and the game rules call it.
+
+    >>> numbering_problem({"front": 0, "back": 1}) is None
+    True
+    >>> numbering_problem({"front": 0, "back": 2, "right": 2})
+    'index 2 used by back, right; missing index 1'
+    """
+    by_index: dict[int, list[str]] = {}
+    for name, index in numbers.items():
+        by_index.setdefault(index, []).append(name)
+    expected = range(len(numbers))
+    parts = [
+        f"index {index} used by {', '.join(sorted(names))}"
+        for index, names in sorted(by_index.items())
+        if len(names) > 1
+    ]
+    missing = [str(index) for index in expected if index not in by_index]
+    if missing:
+        parts.append(f"missing index {', '.join(missing)}")
+    return "; ".join(parts) or None
+
+
+def slot_layout_problem(slots: Sequence[tuple[str, int]], n_hunters: int, n_prey: int) -> str | None:
+    """Why a task's slots, ``(kind, ordinal)`` in index order, are not what a hunter observes: itself first,
+    then ``n_hunters - 1`` hunter slots and ``n_prey`` prey slots, each kind's ordinals 0..k-1; None when
+    they are. The one rule the readers, ``kcf validate`` and the game rules call.
+
+    >>> slot_layout_problem([("self", 0), ("hunter", 0), ("prey", 0)], 2, 1) is None
+    True
+    >>> slot_layout_problem([("self", 0), ("prey", 0)], 3, 1)
+    'expects 2 hunter slot(s) with ordinals 0..1 (3 hunters, 1 prey), found ordinals []'
+    """
+    expected = {"self": 1, "hunter": n_hunters - 1, "prey": n_prey}
+    for kind, count in expected.items():
+        ordinals = sorted(ordinal for slot_kind, ordinal in slots if slot_kind == kind)
+        if ordinals != list(range(count)):
+            return (
+                f"expects {count} {kind} slot(s) with ordinals 0..{count - 1} ({n_hunters} hunters, "
+                f"{n_prey} prey), found ordinals {ordinals}"
+            )
+    if slots and slots[0][0] != "self":
+        return "slot 0 must be the self location (kind 'self')"
+    return None
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,7 @@ from typing import Any
 from rdflib import Graph, Literal, URIRef
 
 from kcf.errors import OntologyError
-from kcf.model import ActionSpec, AgentType, StateSlot, TaskSpec
+from kcf.model import ActionSpec, AgentType, StateSlot, TaskSpec, numbering_problem, slot_layout_problem
 from kcf.semantic.hierarchy import ClassHierarchy, local_name
 from kcf.semantic.ontology import OntologySet
 from kcf.semantic.sparql import rows
@@ -157,7 +157,8 @@ def _agent_type(ontologies: OntologySet, iri: str, row: dict, actions: list[Acti
     if radius < 0:
         raise OntologyError(f"kcf:sightRadius must be >= 0, not {radius}", **where)  # type: ignore[arg-type]
     ordered = tuple(sorted(actions, key=lambda action: action.index))
-    _check_indices(ontologies, iri, [a.index for a in ordered], "actions", "kcf:hasAction", "kcf:actionIndex")
+    numbers = {action.name: action.index for action in ordered}
+    _check_indices(ontologies, iri, numbers, "actions", "kcf:hasAction", "kcf:actionIndex")
     return AgentType(
         iri=iri,
         name=name,
@@ -170,16 +171,17 @@ def _agent_type(ontologies: OntologySet, iri: str, row: dict, actions: list[Acti
 
 
 def _check_indices(
-    ontologies: OntologySet, iri: str, indices: list[int], items: str, link: str, index: str
+    ontologies: OntologySet, iri: str, numbers: dict[str, int], items: str, link: str, index: str
 ) -> None:
-    """``indices`` (sorted) of the ``items`` linked by ``link`` must be exactly 0..n-1, and not empty."""
+    """``numbers`` (name -> index) of the ``items`` linked by ``link`` must be exactly 0..n-1
+    (:func:`kcf.model.numbering_problem`), and not empty."""
     where = {"file": _where(ontologies, iri), "element": local_name(iri)}
-    if not indices:
+    if not numbers:
         raise OntologyError(f"has no {items} ({link})", **where)  # type: ignore[arg-type]
-    if indices != list(range(len(indices))):
+    problem = numbering_problem(numbers)
+    if problem:
         raise OntologyError(
-            f"{index} of its {items} must be 0..{len(indices) - 1} without duplicates or gaps, "
-            f"found {indices}",
+            f"{index} of its {items} must be 0..{len(numbers) - 1} without duplicates or gaps: {problem}",
             **where,  # type: ignore[arg-type]
         )
 
@@ -249,21 +251,13 @@ def _slot(ontologies: OntologySet, iri: str, row: dict, classes: tuple[str, ...]
 
 def _check_slots(ontologies: OntologySet, task: TaskSpec) -> None:
     """Slots 0..n-1, self at 0, then n_hunters - 1 hunter slots and n_prey prey slots with ordinals 0..k-1."""
-    indices = [slot.index for slot in task.slots]
-    _check_indices(ontologies, task.iri, indices, "slots", "kcf:hasSlot", "kcf:slotIndex")
-    expected = {"self": 1, "hunter": task.n_hunters - 1, "prey": task.n_prey}
-    for kind, count in expected.items():
-        ordinals = sorted(slot.ordinal for slot in task.slots if slot.kind == kind)
-        if ordinals != list(range(count)):
-            raise OntologyError(
-                f"expects {count} {kind} slot(s) with kcf:slotOrdinal 0..{count - 1} "
-                f"(kcf:hunterCount {task.n_hunters}, kcf:preyCount {task.n_prey}), found ordinals {ordinals}",
-                file=_where(ontologies, task.iri),
-                element=local_name(task.iri),
-            )
-    if task.slots[0].kind != "self":
+    numbers = {slot.name: slot.index for slot in task.slots}
+    _check_indices(ontologies, task.iri, numbers, "slots", "kcf:hasSlot", "kcf:slotIndex")
+    layout = [(slot.kind, slot.ordinal) for slot in task.slots]
+    problem = slot_layout_problem(layout, task.n_hunters, task.n_prey)
+    if problem:
         raise OntologyError(
-            'slot 0 must be the self location (kcf:slotKind "self")',
+            f"{problem} (kcf:slotKind, kcf:slotOrdinal; kcf:hunterCount, kcf:preyCount)",
             file=_where(ontologies, task.iri),
-            element=local_name(task.slots[0].iri),
+            element=local_name(task.iri),
         )

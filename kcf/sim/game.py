@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 from kcf.config.rules import GameConfig, default_start_positions
 from kcf.errors import ConfigError
-from kcf.model import AgentType, TaskSpec
+from kcf.model import AgentType, TaskSpec, numbering_problem, slot_layout_problem
 from kcf.vocabulary import SIGHT_METRICS
 
 Cell = tuple[int, int]
@@ -91,8 +91,10 @@ def build_rules(task: TaskSpec, hunters: Sequence[AgentType], prey: AgentType, g
             raise ConfigError(
                 f"agent type {agent.name} is a {agent.role}, used as a {role}", element=agent.name
             )
-        if [a.index for a in agent.actions] != list(range(agent.n_actions)) or agent.n_actions == 0:
-            raise ConfigError(f"agent type {agent.name}: action indexes must be 0..n-1", element=agent.name)
+        problem = numbering_problem({action.name: action.index for action in agent.actions})
+        if problem or agent.n_actions == 0:
+            why = f"agent type {agent.name}: action indexes must be 0..n-1: {problem or 'no action'}"
+            raise ConfigError(why, element=agent.name)
     agents = (*hunters, prey)
     n = game.grid_size
     if n * n < len(agents):
@@ -135,13 +137,9 @@ def _sight(agent: AgentType, game: GameConfig) -> tuple[str, int]:
 def _slot_agents(task: TaskSpec) -> tuple[tuple[int, ...], ...]:
     """Per hunter, the agent index in each slot: other hunters in agent order (self skipped), then prey."""
     kinds = [(slot.kind, slot.ordinal) for slot in task.slots]
-    expected = [("self", 0), *[("hunter", i) for i in range(task.n_hunters - 1)], ("prey", 0)]
-    if sorted(kinds) != sorted(expected) or kinds[0] != ("self", 0):
-        raise ConfigError(
-            f"task {task.name}: slots must be self first, then {task.n_hunters - 1} hunter slot(s) and "
-            f"one prey slot with ordinals 0..k-1; got {kinds}",
-            element=task.name,
-        )
+    problem = slot_layout_problem(kinds, task.n_hunters, task.n_prey)
+    if problem:
+        raise ConfigError(f"task {task.name}: {problem}", element=task.name)
     result = []
     for hunter in range(task.n_hunters):
         others = [h for h in range(task.n_hunters) if h != hunter]

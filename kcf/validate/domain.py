@@ -13,6 +13,7 @@ from rdflib import Graph, Literal, Namespace, URIRef
 from rdflib.namespace import RDF, RDFS
 
 from kcf import vocabulary
+from kcf.model import numbering_problem
 from kcf.validate.findings import Finding
 from kcf.validate.sources import Locator, display_path
 from kcf.vocabulary import SIGHT_METRICS, SLOT_KINDS
@@ -86,23 +87,11 @@ def single_int(report: Reporter, graph: Graph, node: object, prop: URIRef, what:
 
 
 def check_numbering(report: Reporter, owner: object, numbers: dict[object, int], what: str) -> None:
-    """``numbers`` (element -> index) must be 0..n-1, each once."""
-    expected = list(range(len(numbers)))
-    if sorted(numbers.values()) == expected:
-        return
-    by_index: dict[int, list[str]] = {}
-    for element, index in numbers.items():
-        by_index.setdefault(index, []).append(report.name(element))
-    duplicates = {i: sorted(names) for i, names in by_index.items() if len(names) > 1}
-    missing = [i for i in expected if i not in by_index]
-    parts = [f"index {i} used by {', '.join(names)}" for i, names in sorted(duplicates.items())]
-    if missing:
-        parts.append(f"missing index {', '.join(map(str, missing))}")
-    report.error(
-        owner,
-        f"{report.name(owner)}: {what} must be numbered 0..{len(numbers) - 1}, each once: "
-        + "; ".join(parts),
-    )
+    """``numbers`` (element -> index) must be 0..n-1, each once (:func:`kcf.model.numbering_problem`)."""
+    problem = numbering_problem({report.name(element): index for element, index in numbers.items()})
+    if problem:
+        count = len(numbers) - 1
+        report.error(owner, f"{report.name(owner)}: {what} must be numbered 0..{count}, each once: {problem}")
 
 
 def agent_types(graph: Graph) -> set[URIRef]:

@@ -42,7 +42,8 @@ CHECKS: dict[str, CheckInfo] = {
         CheckInfo(
             "KCF-SYNTAX",
             "error",
-            "every .ttl/.owl/.rdf ontology, .rq query, catalog and experiment file parses",
+            "every ontology file (.ttl/.owl/.rdf/.owx/..., parsed by its content), .rq query, catalog and "
+            "experiment file parses",
             "fix the file at the line given (Protégé: reopen the file and read its parser message)",
         ),
         CheckInfo(
@@ -78,8 +79,22 @@ CHECKS: dict[str, CheckInfo] = {
         CheckInfo(
             "KCF-ACTION-DISPLACEMENT",
             "error",
-            "every concrete action has one integer kcf:dx and kcf:dy",
-            "add kcf:dx and kcf:dy (cells, x = right, y = front) to the action",
+            "every concrete action has one integer kcf:dx and kcf:dy, and its classes and its displacement "
+            "agree both ways (dy > 0 iff act:MoveFront, ..., (0, 0) iff act:Stay)",
+            "add kcf:dx and kcf:dy (cells, x = right, y = front), or fix the type or the sign",
+        ),
+        CheckInfo(
+            "KCF-SLOT-KIND",
+            "error",
+            "every state slot's class agrees with its kcf:slotKind (self: st:SelfLocation, hunter: "
+            "st:CooperativeAgentCoordinates, prey: st:PreyCoordinates)",
+            "type the slot by its kind's class, or fix its kcf:slotKind",
+        ),
+        CheckInfo(
+            "KCF-UNDECLARED-CLASS",
+            "error",
+            "every rdf:type is a declared class (owl:Class) or an OWL/RDF/RDFS/SHACL term",
+            "fix the misspelt type, or declare the class",
         ),
         CheckInfo(
             "KCF-AGENT-ACTIONS",

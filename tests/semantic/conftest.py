@@ -1,4 +1,5 @@
-"""Fixtures of the semantic-stage tests: the shipped ontologies as Protégé saves them in each format.
+"""Fixtures of the semantic-stage tests: an editable copy of the shipped ontologies (``copy``, edited with
+:func:`edit_turtle`), and the shipped ontologies as Protégé saves them in each format.
 
 ``protege_folders`` runs the OWL API once a session (``kcf.validate.protege.round_trip`` with ``fmt="all"``:
 Turtle, RDF/XML and OWL/XML, as Protégé's File > Save As writes them) and builds from that one save every
@@ -8,6 +9,7 @@ folder a Protégé user may end up with (see :data:`FOLDERS`). Read only: a test
 from __future__ import annotations
 
 import shutil
+from collections.abc import Iterable
 from pathlib import Path
 
 import pytest
@@ -27,6 +29,27 @@ MIXED = {
     "agents.ttl": ("owlxml", "agents.ttl"),
 }
 SAVED_SUFFIX = {"turtle": ".ttl", "rdfxml": ".owl", "owlxml": ".owx"}
+
+
+@pytest.fixture
+def copy(tmp_path: Path) -> Path:
+    """A copy of the shipped ontology folder, to edit."""
+    target = tmp_path / "ontologies"
+    shutil.copytree(ONTOLOGY_DIR, target)
+    return target
+
+
+def edit_turtle(path: Path, add: Iterable[tuple] = (), remove: Iterable[tuple] = ()) -> None:
+    """Remove, then add triples to the Turtle file ``path`` (a ``None`` in a removed triple matches any
+    term), and write it back."""
+    from rdflib import Graph
+
+    graph = Graph().parse(path, format="turtle")
+    for triple in remove:
+        graph.remove(triple)
+    for triple in add:
+        graph.add(triple)
+    graph.serialize(path, format="turtle")
 
 
 @pytest.fixture(scope="session")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import shutil
 from io import BytesIO
 from pathlib import Path
 
@@ -17,6 +16,7 @@ from kcf.semantic.oitm import load_knowledge_base
 from kcf.semantic.ontology import load_ontologies, read_catalog
 from kcf.semantic.reasoning import ClassHierarchy, close_graph
 from kcf.semantic.sparql import load_query
+from tests.semantic.conftest import edit_turtle
 
 KCF = Namespace("https://w3id.org/kcf/core#")
 ACT = Namespace("https://w3id.org/kcf/actions#")
@@ -120,22 +120,6 @@ def test_class_hierarchy_levels_on_an_equivalence_cycle() -> None:
 # ---- broken copies -------------------------------------------------------------------------------
 
 
-@pytest.fixture
-def copy(tmp_path: Path) -> Path:
-    target = tmp_path / "ontologies"
-    shutil.copytree(ONTOLOGY_DIR, target)
-    return target
-
-
-def _edit(path: Path, add: list[tuple] = (), remove: list[tuple] = ()) -> None:
-    graph = Graph().parse(path, format="turtle")
-    for triple in remove:
-        graph.remove(triple)
-    for triple in add:
-        graph.add(triple)
-    graph.serialize(path, format="turtle")
-
-
 def _error(directory: Path, reasoner: str = "owlrl") -> OntologyError:
     with pytest.raises(OntologyError) as caught:
         load_knowledge_base(directory, reasoner)  # type: ignore[arg-type]
@@ -183,7 +167,7 @@ def test_ontology_folder_that_is_a_file_or_missing(copy: Path) -> None:
 
 
 def test_action_without_class_names_it_and_its_file(copy: Path) -> None:
-    _edit(copy / "actions.ttl", remove=[(ACT.hunter3_long_right, RDF.type, ACT.MoveRight)])
+    edit_turtle(copy / "actions.ttl", remove=[(ACT.hunter3_long_right, RDF.type, ACT.MoveRight)])
     error = _error(copy)
     assert error.element == "hunter3_long_right" and error.file == str(copy / "actions.ttl")
     assert "not typed by an abstract action class" in str(error)
@@ -223,7 +207,7 @@ def test_action_without_class_names_it_and_its_file(copy: Path) -> None:
     ids=["missing-dx", "missing-index", "gapped-indices", "duplicate-indices", "non-integer-dy"],
 )
 def test_actions_the_simulator_cannot_use(copy: Path, edit: dict, element: str, needle: str) -> None:
-    _edit(copy / "actions.ttl", **edit)
+    edit_turtle(copy / "actions.ttl", **edit)
     error = _error(copy)
     assert error.element == element and needle in str(error)
     assert error.file in (str(copy / "actions.ttl"), str(copy / "agents.ttl"))
@@ -231,7 +215,7 @@ def test_actions_the_simulator_cannot_use(copy: Path, edit: dict, element: str, 
 
 @pytest.mark.slow  # reasons over an edited copy of the ontologies
 def test_unknown_sight_metric(copy: Path) -> None:
-    _edit(
+    edit_turtle(
         copy / "agents.ttl",
         remove=[(AGT.hunter2, KCF.sightMetric, None)],
         add=[(AGT.hunter2, KCF.sightMetric, Literal("hexagonal"))],
@@ -243,7 +227,7 @@ def test_unknown_sight_metric(copy: Path) -> None:
 
 @pytest.mark.slow  # reasons over an edited copy of the ontologies
 def test_task_slots_must_match_its_counts(copy: Path) -> None:
-    _edit(
+    edit_turtle(
         copy / "states.ttl",
         remove=[(ST.task3v1, KCF.hunterCount, None)],
         add=[(ST.task3v1, KCF.hunterCount, Literal(4))],
@@ -256,7 +240,7 @@ def test_task_slots_must_match_its_counts(copy: Path) -> None:
 @pytest.mark.parametrize("reasoner", ["owlrl", pytest.param("hermit", marks=pytest.mark.slow)])
 def test_inconsistent_ontology_is_reported(copy: Path, reasoner: str) -> None:
     # act:MoveFront and act:MoveBack are disjoint: an action cannot be both
-    _edit(copy / "actions.ttl", add=[(ACT.hunter1_front, RDF.type, ACT.MoveBack)])
+    edit_turtle(copy / "actions.ttl", add=[(ACT.hunter1_front, RDF.type, ACT.MoveBack)])
     error = _error(copy, reasoner)
     assert "inconsistent" in str(error)
 
@@ -283,7 +267,7 @@ def test_every_shipped_query_parses(name: str) -> None:
 
 @pytest.mark.slow  # reasons over an edited copy of the ontologies
 def test_two_values_for_a_functional_property(copy: Path) -> None:
-    _edit(copy / "actions.ttl", add=[(ACT.hunter3_long_front, KCF.dy, Literal(3))])
+    edit_turtle(copy / "actions.ttl", add=[(ACT.hunter3_long_front, KCF.dy, Literal(3))])
     error = _error(copy)
     assert error.element == "hunter3_long_front" and "kcf:dy must have one value" in str(error)
     assert error.file == str(copy / "actions.ttl")
@@ -291,7 +275,7 @@ def test_two_values_for_a_functional_property(copy: Path) -> None:
 
 @pytest.mark.slow  # reasons over an edited copy of the ontologies
 def test_negative_sight_radius(copy: Path) -> None:
-    _edit(
+    edit_turtle(
         copy / "agents.ttl",
         remove=[(AGT.prey, KCF.sightRadius, None)],
         add=[(AGT.prey, KCF.sightRadius, Literal(-2))],
@@ -302,7 +286,7 @@ def test_negative_sight_radius(copy: Path) -> None:
 
 @pytest.mark.slow  # reasons over an edited copy of the ontologies
 def test_agent_type_that_is_neither_hunter_nor_prey(copy: Path) -> None:
-    _edit(
+    edit_turtle(
         copy / "agents.ttl",
         remove=[(AGT.hunter1, RDF.type, KCF.HunterType)],
         add=[(AGT.hunter1, RDF.type, KCF.AgentType)],
@@ -316,7 +300,7 @@ def test_two_agent_types_may_share_an_action_individual(copy: Path) -> None:
     # a second hunter model reusing hunter 1's action individuals: both get them, with the same columns
     twin = AGT.hunter1b
     actions = [ACT.hunter1_front, ACT.hunter1_back, ACT.hunter1_right, ACT.hunter1_left, ACT.hunter1_stop]
-    _edit(
+    edit_turtle(
         copy / "agents.ttl",
         add=[
             (twin, RDF.type, OWL.NamedIndividual),
@@ -345,14 +329,14 @@ def test_an_import_written_with_a_version_iri_resolves(copy: Path) -> None:
 
 @pytest.mark.slow  # reasons over an edited copy of the ontologies
 def test_agent_type_without_actions(copy: Path) -> None:
-    _edit(copy / "agents.ttl", remove=[(AGT.hunter2, KCF.hasAction, None)])
+    edit_turtle(copy / "agents.ttl", remove=[(AGT.hunter2, KCF.hasAction, None)])
     error = _error(copy)
     assert error.element == "hunter2" and "has no actions (kcf:hasAction)" in str(error)
 
 
 @pytest.mark.slow  # reasons over an edited copy of the ontologies
 def test_task_without_slots(copy: Path) -> None:
-    _edit(copy / "states.ttl", remove=[(ST.task2v1, KCF.hasSlot, None)])
+    edit_turtle(copy / "states.ttl", remove=[(ST.task2v1, KCF.hasSlot, None)])
     error = _error(copy)
     assert error.element == "task2v1" and "has no slots (kcf:hasSlot)" in str(error)
 
