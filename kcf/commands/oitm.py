@@ -256,7 +256,9 @@ def query_command(args: argparse.Namespace) -> ExitStatus:
 
     query = load_query(args.file)
     kb = _load(args)
-    plan = plan_bindings(query, parse_bindings(args.bind, query, kb))
+    bindings = parse_bindings(args.bind, query, kb)
+    _note_unknown_iris(bindings, kb.graph)
+    plan = plan_bindings(query, bindings)
     result = run_query(kb.graph, query, plan.initial, allow_service=args.allow_service)
     if result.type == "ASK":
         _print_ask(bool(result.askAnswer), args)
@@ -274,15 +276,42 @@ def query_command(args: argparse.Namespace) -> ExitStatus:
 
 def _note_bare_words(texts: list[str], kb: KnowledgeBase) -> None:
     """After an empty answer: say which ``--bind`` values were bare words bound as strings, not names (the
-    likely cause: a misspelt agent type or task)."""
+    likely cause: a misspelt agent type or task), with the near names."""
+    import difflib
+
     for text in texts:
         value = text.partition("=")[2].strip()
         if re.fullmatch(r"[A-Za-z_][\w-]*", value) and value not in kb.agent_types and value not in kb.tasks:
+            near = difflib.get_close_matches(value, [*kb.agent_types, *kb.tasks], n=3, cutoff=0.6)
             print(
                 f"kcf query: note: {value!r} is no agent type ({', '.join(sorted(kb.agent_types))}) or task "
-                f'({", ".join(sorted(kb.tasks))}); it was bound as the string "{value}"',
+                f'({", ".join(sorted(kb.tasks))}); it was bound as the string "{value}"'
+                + (f"; did you mean {' or '.join(near)}?" if near else ""),
                 file=sys.stderr,
             )
+
+
+def _note_unknown_iris(bindings: dict[str, Node], graph: Graph) -> None:
+    """Warn about a ``--bind`` IRI that occurs nowhere in the closed graph (``agt:huntr1``: the query can only
+    answer nothing for it), with the IRIs of the graph nearest to it."""
+    import difflib
+
+    from rdflib import URIRef
+
+    from kcf.semantic.bindings import show_term
+
+    for name, term in bindings.items():
+        if not isinstance(term, URIRef) or any(
+            pattern in graph for pattern in ((term, None, None), (None, term, None), (None, None, term))
+        ):
+            continue
+        known = {show_term(node) for node in graph.all_nodes() if isinstance(node, URIRef)}
+        near = difflib.get_close_matches(show_term(term), sorted(known), n=3, cutoff=0.6)
+        print(
+            f"kcf query: warning: --bind {name}={show_term(term)}: this IRI occurs nowhere in the ontologies"
+            + (f"; did you mean {' or '.join(near)}?" if near else ""),
+            file=sys.stderr,
+        )
 
 
 def _print_solutions(

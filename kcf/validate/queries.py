@@ -36,6 +36,21 @@ def term_text(term: object, locator: Locator) -> str:
     return str(term)
 
 
+def datatype_text(term: object, locator: Locator) -> str:
+    """`` of type xsd:integer`` for a typed literal, `` (a language-tagged string)``, else nothing: a SHACL
+    datatype violation then says which datatype it found beside the one expected.
+
+    >>> datatype_text(Literal(0), Locator({}))
+    ' of type xsd:integer'
+    """
+    if not isinstance(term, Literal):
+        return ""
+    if term.language:
+        return f" of type rdf:langString (@{term.language})"
+    datatype = term.datatype or "http://www.w3.org/2001/XMLSchema#string"
+    return f" of type {locator.compact(str(datatype))}"
+
+
 def run_check_query(
     path: Path, text: str, graph: Graph, locator: Locator, *, allow_service: bool = False, store: Any = None
 ) -> list[Finding]:
@@ -104,7 +119,7 @@ def shacl_findings(data: Graph, shapes: Graph, locator: Locator, shapes_file: Pa
         text = str(message) if isinstance(message, Literal) else "violates a shape"
         value = results.value(result, URIRef(SHACL + "value"))
         if value is not None and value != focus:
-            text += f" (found {term_text(value, locator)!r})"
+            text += f" (found {term_text(value, locator)!r}{datatype_text(value, locator)})"
         if isinstance(path, URIRef) and not text.startswith(locator.compact(str(path))):
             text = f"{locator.compact(str(path))}: {text}"
         where: dict[str, object] = {"file": display_path(shapes_file)}

@@ -322,6 +322,16 @@ def test_a_misspelt_agent_gets_a_note_when_nothing_matches(capsys: pytest.Captur
     status, out, err = run(capsys, "query", "agent_actions", "--bind", "agent=huntr1", "--csv")
     assert status == 0 and out == "agent,action,label,actionIndex,dx,dy\n"
     assert "'huntr1' is no agent type (hunter1, hunter2, hunter3, prey) or task (2v1, 3v1)" in err
+    assert "did you mean hunter1" in err
+
+
+def test_an_iri_that_occurs_nowhere_is_a_warning_with_near_iris(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, err = run(capsys, "query", "agent_actions", "--bind", "agent=agt:huntr1", "--csv")
+    assert status == 0 and out == "agent,action,label,actionIndex,dx,dy\n"
+    assert "--bind agent=agt:huntr1: this IRI occurs nowhere in the ontologies" in err
+    assert "did you mean agt:hunter1" in err
+    status, _, err = run(capsys, "query", "agent_actions", "--bind", "agent=agt:hunter1", "--csv")
+    assert status == 0 and "occurs nowhere" not in err
 
 
 def test_an_invalid_iri_is_refused(capsys: pytest.CaptureFixture[str]) -> None:

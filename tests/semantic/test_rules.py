@@ -1,6 +1,6 @@
 """The rules of meaning: edits that parse, reason and pass the OWL 2 DL profile, yet would give wrong or
-meaningless mappings, are refused by the loader (``kcf resolve``, ``kcf run``) and reported by ``kcf validate``,
-through one rule function (:func:`kcf.semantic.rules.run_rule`) over the check queries marked
+meaningless mappings, are refused by the loader (``kcf resolve``, ``kcf run``) and reported by ``kcf
+validate``, through one rule function (:func:`kcf.semantic.rules.run_rule`) over the check queries marked
 ``# enforce: load``.
 
 Each case edits one thing in a copy of the shipped ontologies; the expected check, element and message were
