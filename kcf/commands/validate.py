@@ -127,7 +127,8 @@ def run(args: argparse.Namespace) -> ExitStatus:
     report = validate(sources, reasoner=args.reasoner, skip=args.skip, allow_service=args.allow_service)
     import shutil
 
-    width = 140 if args.output or not sys.stdout.isatty() else max(80, shutil.get_terminal_size().columns)
+    # no terminal (a file, a pipe, a CI log): as wide as the rows, so that no IRI or path is broken
+    width = None if args.output or not sys.stdout.isatty() else max(80, shutil.get_terminal_size().columns)
     text = render(report, args.output_format, fail_on=args.fail_on, width=width)
     if args.output:
         write_atomically(args.output, text + "\n")

@@ -39,17 +39,39 @@ def headline(finding: Finding) -> str:
     return f"{finding.element}: {finding.message}" if finding.element else finding.message
 
 
-def render_text(report: ValidationReport, fail_on: Severity = "error", width: int = 140) -> str:
-    """A readable table of the findings (or a one-line all-clear), then the summary."""
+TEXT_COLUMNS = ("severity", "check", "where", "element", "message")
+
+
+def render_text(report: ValidationReport, fail_on: Severity = "error", width: int | None = 140) -> str:
+    """A readable table of the findings (or a one-line all-clear), then the summary.
+
+    ``width`` is a terminal's: long cells fold to fit it. ``width`` None (the output is no terminal: a file,
+    a pipe, a CI log) makes the table as wide as its widest row, so that nothing wraps: each finding is one
+    line, and no IRI or path is broken in the middle (it can be searched for, and copied).
+    """
+    rows = [
+        (
+            finding.severity,
+            finding.check,
+            finding.location,
+            finding.element or "",
+            finding.message + "".join(f"\n  because: {line}" for line in finding.explanation),
+        )
+        for finding in report.findings
+    ]
+    if width is None:
+        widest = [
+            max([len(column), *(len(line) for row in rows for line in row[i].splitlines())])
+            for i, column in enumerate(TEXT_COLUMNS)
+        ]
+        width = max(80, sum(widest) + 3 * len(TEXT_COLUMNS) + 1)
     buffer = io.StringIO()
     console = Console(file=buffer, width=width, no_color=True, highlight=False, soft_wrap=False)
-    if report.findings:
+    if rows:
         table = Table(show_lines=False, header_style="bold")
-        for column in ("severity", "check", "where", "element", "message"):
+        for column in TEXT_COLUMNS:
             table.add_column(column, overflow="fold")
-        for finding in report.findings:
-            message = finding.message + "".join(f"\n  because: {line}" for line in finding.explanation)
-            cells = (finding.severity, finding.check, finding.location, finding.element or "", message)
+        for cells in rows:
             table.add_row(*(Text(cell) for cell in cells))  # Text: "[checks.rq]" is no rich markup
         console.print(table)
     else:
@@ -185,9 +207,10 @@ RENDERERS = {"text": render_text, "json": render_json, "junit": render_junit, "g
 
 
 def render(
-    report: ValidationReport, output_format: str, fail_on: Severity = "error", width: int = 140
+    report: ValidationReport, output_format: str, fail_on: Severity = "error", width: int | None = 140
 ) -> str:
-    """The report in ``output_format`` (one of :data:`FORMATS`); ``width`` is the text table's width."""
+    """The report in ``output_format`` (one of :data:`FORMATS`); ``width`` is the text table's width (None:
+    as wide as its rows)."""
     if output_format == "text":
         return render_text(report, fail_on=fail_on, width=width)
     return RENDERERS[output_format](report, fail_on=fail_on)  # type: ignore[operator]

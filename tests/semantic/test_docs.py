@@ -1,4 +1,5 @@
-"""The add-a-robot recipe of docs/ontology.md, executed as it is written.
+"""The examples of docs/ontology.md, executed as they are written: the add-a-robot recipe and the compiled
+arrays of the state mapping.
 
 The recipe's Turtle blocks (each opening with ``# append to ontologies/FILE``) are appended to a copy of the
 shipped ontologies, which must then load, give the mappings the recipe states (written there by hand from the
@@ -17,6 +18,9 @@ from kcf.semantic.oitm import KnowledgeBase, load_knowledge_base
 
 RECIPE = PROJECT_ROOT / "docs" / "ontology.md"
 BLOCK = re.compile(r"```turtle\n# append to ontologies/(\S+)\n(.*?)```", re.DOTALL)
+
+
+COMBOS = re.compile(r"(\dv\d) -> (\dv\d)(?: \([^)]*\))? gives `(\[\[[-\d, \[\]]*\]\])`")
 
 
 def recipe_blocks() -> list[tuple[str, str]]:
@@ -61,3 +65,14 @@ def test_the_recipe_passes_validate(with_recipe: Path) -> None:
 
     report = validate([with_recipe], reasoner="owlrl", skip=("KCF-DL-PROFILE",))
     assert [f"{f.check} {f.element}: {f.message}" for f in report.findings if f.severity != "info"] == []
+
+
+def test_the_compiled_arrays_examples_are_what_kcf_resolves(kb: KnowledgeBase) -> None:
+    """docs/ontology.md "Compiled arrays": each "SOURCE -> TARGET gives `combos`" is what kcf resolves."""
+    import json
+
+    examples = COMBOS.findall(RECIPE.read_text(encoding="utf-8"))
+    assert [(source, target) for source, target, _ in examples] == [("2v1", "3v1"), ("3v1", "2v1")]
+    for source, target, combos in examples:
+        mapping = kb.resolve("hunter1", "hunter1", source, target)
+        assert mapping.state_combos.tolist() == json.loads(combos), (source, target)
