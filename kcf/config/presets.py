@@ -50,11 +50,7 @@ GAME_PRESETS: dict[str, dict[str, Any]] = {
         "prey_policy": "random",
         "prey_flee_blocked": "stay",
         "long_move": "stop_before_obstacle",
-        "sight": {
-            "hunter1": {"metric": "chebyshev", "radius": 4},
-            "hunter2": {"metric": "chebyshev", "radius": 4},
-            "hunter3": {"metric": "chebyshev", "radius": 4},
-        },
+        "sight_hunters": {"metric": "chebyshev", "radius": 4},  # every hunter type, a new one too
     },
 }
 

@@ -128,8 +128,11 @@ class GameConfig(StrictModel):
     """A multi-cell straight move (hunter 3's 2-cell moves): ``stop_before_obstacle`` advances cell by cell
     and stops before the first occupied or off-grid cell; ``all_or_nothing`` fails whole (agent stays) if any
     cell on the way or the final cell is blocked. A jump (knight move) only checks its final cell."""
+    sight_hunters: Sight | None = None
+    """If set, replaces the sight range of every hunter type, whatever its name (one added to the ontology
+    later too); the prey keeps the ontology's."""
     sight: dict[str, Sight] = Field(default_factory=dict)
-    """Per agent type name, a sight range that replaces the one in the ontology."""
+    """Per agent type name, a sight range that replaces the one in the ontology (after ``sight_hunters``)."""
     sight_all: Sight | None = None
     """If set, replaces every agent type's sight range (after ``sight``)."""
     start_positions: dict[str, list[tuple[int, int]]] = Field(default_factory=dict)

@@ -119,7 +119,8 @@ def build_rules(task: TaskSpec, hunters: Sequence[AgentType], prey: AgentType, g
 
 
 def _sight(agent: AgentType, game: GameConfig) -> tuple[str, int]:
-    """The ontology's sight range, replaced by ``game.sight[name]``, then by ``game.sight_all``."""
+    """The ontology's sight range, replaced by ``game.sight_hunters`` (a hunter), then by
+    ``game.sight[name]``, then by ``game.sight_all``."""
     if agent.sight_metric not in SIGHT_METRICS or agent.sight_radius < 0:
         raise ConfigError(
             f"agent type {agent.name}: sight {agent.sight_metric!r} radius {agent.sight_radius} is not "
@@ -127,6 +128,8 @@ def _sight(agent: AgentType, game: GameConfig) -> tuple[str, int]:
             element=agent.name,
         )
     sight = (agent.sight_metric, agent.sight_radius)
+    if game.sight_hunters is not None and agent.role == "hunter":
+        sight = (game.sight_hunters.metric, game.sight_hunters.radius)
     if agent.name in game.sight:
         sight = (game.sight[agent.name].metric, game.sight[agent.name].radius)
     if game.sight_all is not None:

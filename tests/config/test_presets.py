@@ -25,8 +25,8 @@ def test_preset_holds_the_rules_docs_calibration_describes() -> None:
     assert game.prey_policy == "random"
     assert game.long_move == "stop_before_obstacle"
     square_of_four = Sight(metric="chebyshev", radius=4)
-    assert game.sight == {"hunter1": square_of_four, "hunter2": square_of_four, "hunter3": square_of_four}
-    assert game.sight_all is None
+    assert game.sight_hunters == square_of_four  # every hunter type, whatever its name; not the prey
+    assert game.sight == {} and game.sight_all is None
     assert game.grid_size == 7  # the paper's 7 x 7 world is not changed by the preset
 
 

@@ -230,6 +230,15 @@ def test_sight_overrides():
     assert blind.observation(0) == (0, 49, 49) and blind.observation(1) == (48, 49, 49)
 
 
+def test_sight_hunters_is_every_hunter_type_whatever_its_name_and_not_the_prey():
+    knight = agent("hunter4", moves=[("stop", 0, 0)], sight=("manhattan", 1), role="hunter")
+    rules = rules_for(("hunter1", knight), sight_hunters=Sight(metric="chebyshev", radius=4))
+    assert rules.sights[:2] == (("chebyshev", 4), ("chebyshev", 4))  # a type the preset never named too
+    assert rules.sights[2] == (agent("prey").sight_metric, agent("prey").sight_radius)
+    named = rules_for(sight_hunters=Sight(radius=4), sight={"hunter2": Sight(metric="manhattan", radius=2)})
+    assert named.sights[:2] == (("chebyshev", 4), ("manhattan", 2))  # a name set on top of it wins
+
+
 def test_prey_moves_at_random_when_it_sees_no_hunter():
     both = Both(rules_for(sight={"prey": Sight(radius=1)}), [(0, 0), (6, 6), (3, 3)])
     assert both.prey_candidates() == [FRONT, BACK, RIGHT, LEFT, STOP]
