@@ -149,9 +149,36 @@ def duplicate_iri_finding(sources: Sources, path: Path, iri: str, first: Path) -
     )
 
 
+def check_root(sources: Sources, directory: Path, catalog: dict[str, Path]) -> None:
+    """KCF-IMPORT warning: the loader of ``kcf agents``/``resolve``/``run`` finds no single root ontology in
+    the catalog of ``directory`` (:func:`kcf.semantic.ontology.find_root`, on the graphs read here)."""
+    from kcf.semantic.ontology import find_root
+    from kcf.semantic.syntax import ParsedFile
+
+    if not catalog:
+        return
+    parsed = {path.resolve(): ParsedFile(graph, "") for path, graph in sources.ontology_graphs.items()}
+    try:
+        find_root(catalog, directory / CATALOG_NAME, parsed)
+    except OntologyError as error:
+        sources.findings.append(
+            Finding(
+                "KCF-IMPORT",
+                "warning",
+                f"kcf agents, resolve and run cannot tell this folder's root ontology: {error.message} "
+                "(map every import in the catalog, or give them --root FILE)",
+                file=display_path(directory / CATALOG_NAME),
+            )
+        )
+
+
 def resolve_imports(sources: Sources, directories: set[Path]) -> None:
-    """Follow every owl:imports through the catalog beside the importing file; parse imported files."""
+    """Follow every owl:imports through the catalog beside the importing file; parse imported files; check
+    that the loader can tell each catalog's root (:func:`check_root`)."""
     catalogs = {directory: read_catalog(sources, directory) for directory in directories}
+    for directory, catalog in sorted(catalogs.items()):
+        if not sources.syntax_failed:  # a file that does not parse is already an error
+            check_root(sources, directory, catalog)
     for catalog in catalogs.values():
         for iri, target in catalog.items():
             if target.is_file():

@@ -226,3 +226,12 @@ def test_kcf_agents_and_validate_read_the_mixed_folder(
     assert [f for f in report.findings if f.severity == "error"] == []
     notes = [f for f in report.findings if f.check == "KCF-SYNTAX"]
     assert [(f.severity, Path(f.file or "").name) for f in notes] == [("info", "agents.ttl")]
+
+
+def test_validate_warns_when_the_loader_cannot_tell_the_root(two_roots: Path) -> None:
+    from kcf.validate.loading import load_sources
+
+    findings = load_sources([two_roots]).findings
+    assert [(f.check, f.severity) for f in findings] == [("KCF-IMPORT", "warning")]
+    message = findings[0].message
+    assert "cannot tell this folder's root ontology" in message and "--root" in message
