@@ -19,10 +19,10 @@ import sys
 from collections.abc import Sequence
 
 from kcf import __version__
-from kcf.commands import experiment, oitm, protege, sim, validate
+from kcf.commands import diff, experiment, oitm, protege, sim, validate
 from kcf.errors import ExitStatus, KcfError
 
-COMMAND_MODULES = (oitm, sim, experiment, validate, protege)
+COMMAND_MODULES = (oitm, sim, experiment, validate, protege, diff)  # diff: ``diff``
 
 
 def build_parser() -> argparse.ArgumentParser:

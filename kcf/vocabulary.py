@@ -90,6 +90,8 @@ REPORT_FORMATS: tuple[str, ...] = ("text", "json", "junit", "github")
 VALIDATE_MAX_FILE_SIZE = 16 * 2**20
 """Largest file ``kcf validate`` reads by default (``--max-file-size``): rdflib parses about 0.3 MB/s, and the
 checks after it took 455 s and 2.8 GB for a 50 MB ontology."""
+DIFF_FORMATS: tuple[str, ...] = ("text", "markdown", "json")
+"""The formats ``kcf diff`` prints its report in (:mod:`kcf.validate.diff_format`; Markdown: a PR comment)."""
 ROUND_TRIP_FORMATS: tuple[str, ...] = ("turtle", "rdfxml", "owlxml", "both", "all")
 """How ``kcf roundtrip`` saves the ontologies: Turtle under their names, RDF/XML (``.owl``), OWL/XML
 (``.owx``), both Turtle and RDF/XML, or all three."""

@@ -1,0 +1,60 @@
+"""``kcf diff``: what an ontology edit changes, in the ontologies and in every resolved mapping.
+
+- ``kcf diff OLD NEW``: two ontology folders.
+- ``kcf diff --git REV1..REV2 [--path ontologies]``: the folder at two git revisions of the repository of the
+  working directory (``REV1..`` compares with the working tree).
+
+``--format text|markdown|json`` (Markdown: a pull-request comment). Exit status 0 when no resolved mapping
+changed (statements may have), 1 when one did, 2 on an error (a folder that does not load names its file).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from kcf.errors import ExitStatus, KcfError
+from kcf.vocabulary import CLOSURE_REASONERS, DEFAULT_REASONER, DIFF_FORMATS
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``diff`` to the ``kcf`` command."""
+    parser = subparsers.add_parser(
+        "diff", help="what an ontology edit changes: statements by label, and every resolved mapping"
+    )
+    parser.add_argument("folders", nargs="*", type=Path, metavar="FOLDER", help="OLD and NEW folders")
+    parser.add_argument("--git", metavar="REV1..REV2", help="compare the ontology folder at two revisions")
+    parser.add_argument(
+        "--path", type=Path, default=Path("ontologies"), help="the ontology folder in the repository (--git)"
+    )
+    parser.add_argument("--format", choices=DIFF_FORMATS, default="text", dest="output_format", help="format")
+    parser.add_argument("--reasoner", choices=CLOSURE_REASONERS, default=DEFAULT_REASONER, help="reasoner")
+    parser.add_argument("--no-cache", action="store_true", help="load and reason afresh, without the cache")
+    parser.set_defaults(handler=diff_command)
+
+
+def diff_command(args: argparse.Namespace) -> ExitStatus:
+    """Compare, print the report, exit 1 when a mapping changed."""
+    from kcf.validate.diff import diff_folders, git_folders, temporary_folder
+    from kcf.validate.diff_format import render_diff
+
+    cache_dir = None
+    if not args.no_cache:
+        from platformdirs import user_cache_path
+
+        cache_dir = user_cache_path("kcf")
+    with temporary_folder() as scratch:
+        if args.git:
+            if args.folders:
+                raise KcfError("give either two folders or --git REV1..REV2, not both")
+            old, new = git_folders(args.git, args.path, Path(scratch))
+            first, _, second = args.git.partition("..")
+            names = (f"{first}:{args.path.as_posix()}", f"{second or 'working tree'}:{args.path.as_posix()}")
+        elif len(args.folders) == 2:
+            old, new = args.folders
+            names = (str(old), str(new))
+        else:
+            raise KcfError("kcf diff wants two folders (OLD NEW) or --git REV1..REV2")
+        diff = diff_folders(old, new, reasoner=args.reasoner, cache_dir=cache_dir, names=names)
+    print(render_diff(diff, args.output_format))
+    return ExitStatus.VIOLATIONS if diff.mappings_changed else ExitStatus.OK
