@@ -9,5 +9,5 @@
   entry: kcf validate
   language: system
   pass_filenames: false
-  files: '\.(ttl|owl|rdf|nt|rq|ya?ml|xml)$'
+  files: '\.(ttl|owl|owx|rdf|nt|n3|jsonld|rq|ya?ml|xml)$'
   types: [file]
