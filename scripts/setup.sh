@@ -18,5 +18,5 @@ fi
 
 [ -x .venv/bin/python ] || python3 -m venv .venv
 .venv/bin/python -m pip install -q --upgrade pip
-.venv/bin/python -m pip install -q -e ".[dev,pettingzoo,ray]"
+.venv/bin/python -m pip install -q -e ".[dev,pettingzoo,ray,docs]"
 echo "setup: done (.venv/bin/kcf --version: $(.venv/bin/kcf --version))"

@@ -1,4 +1,6 @@
-"""``kcf diff``: what an ontology edit changes, in the ontologies and in every resolved mapping.
+"""``kcf diff`` and ``kcf docs``, for CI: what an ontology edit changes; the ontologies' HTML pages.
+
+``kcf diff``: what an ontology edit changes, in the ontologies and in every resolved mapping.
 
 - ``kcf diff OLD NEW``: two ontology folders.
 - ``kcf diff --git REV1..REV2 [--path ontologies]``: the folder at two git revisions of the repository of the
@@ -6,6 +8,10 @@
 
 ``--format text|markdown|json`` (Markdown: a pull-request comment). Exit status 0 when no resolved mapping
 changed (statements may have), 1 when one did, 2 on an error (a folder that does not load names its file).
+
+``kcf docs --out DIR [--ontologies DIR] [--root FILE] [--no-pages]``: one pyLODE page per ontology file and an
+``index.html`` with the agent types' action tables and every resolved mapping table
+(:mod:`kcf.validate.htmldocs`).
 """
 
 from __future__ import annotations
@@ -13,6 +19,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from kcf.commands import ROOT_HELP
 from kcf.errors import ExitStatus, KcfError
 from kcf.vocabulary import CLOSURE_REASONERS, DEFAULT_REASONER, DIFF_FORMATS
 
@@ -31,6 +38,27 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--reasoner", choices=CLOSURE_REASONERS, default=DEFAULT_REASONER, help="reasoner")
     parser.add_argument("--no-cache", action="store_true", help="load and reason afresh, without the cache")
     parser.set_defaults(handler=diff_command)
+
+    docs = subparsers.add_parser("docs", help="HTML pages of the ontologies (pyLODE) and the mapping tables")
+    docs.add_argument("--out", type=Path, required=True, metavar="DIR", help="where the pages go")
+    docs.add_argument("--ontologies", type=Path, default=None, metavar="DIR", help="ontology folder")
+    docs.add_argument("--root", default=None, metavar="FILE", help=ROOT_HELP)
+    docs.add_argument("--reasoner", choices=CLOSURE_REASONERS, default=DEFAULT_REASONER, help="reasoner")
+    docs.add_argument("--no-pages", action="store_true", help="only index.html (no pyLODE)")
+    docs.set_defaults(handler=docs_command)
+
+
+def docs_command(args: argparse.Namespace) -> ExitStatus:
+    """Write the pages, say where."""
+    from kcf.semantic.oitm import load_knowledge_base
+    from kcf.validate.htmldocs import write_ontology_docs
+
+    root = {"root": args.root} if args.root is not None else {}
+    kb = load_knowledge_base(args.ontologies, args.reasoner, **root)
+    kb.resolve_all()
+    written = write_ontology_docs(kb, args.out, pages=not args.no_pages)
+    print(f"kcf docs: {len(written)} page(s) written to {args.out} (open {written[-1]})")
+    return ExitStatus.OK
 
 
 def diff_command(args: argparse.Namespace) -> ExitStatus:

@@ -27,11 +27,13 @@ import io
 import re
 from dataclasses import dataclass
 from pathlib import Path
-
-from rdflib import BNode, Graph, Literal, URIRef
+from typing import TYPE_CHECKING
 
 from kcf.errors import OntologyError
 from kcf.vocabulary import ONTOLOGY_FORMATS, SYNTAX_NAMES
+
+if TYPE_CHECKING:  # rdflib is imported where a file is parsed: sniffing (a warm cached load) needs none
+    from rdflib import Graph
 
 #: How many bytes :func:`sniff` reads: enough for an XML declaration, a DOCTYPE with Protégé's entities and
 #: the root element's start tag.
@@ -121,6 +123,8 @@ def parse_ontology_file(path: Path, data: bytes | None = None) -> ParsedFile:
             data = path.read_bytes()
         except OSError as error:
             raise OntologyError(f"cannot read the file: {error.strerror or error}", file=str(path)) from error
+    from rdflib import Graph
+
     syntax, note = content_syntax(path, data[:SNIFF_BYTES])
     graph = Graph()
     base = path.resolve().as_uri()
@@ -166,6 +170,7 @@ def _parse_owl_xml(graph: Graph, data: bytes, base: str) -> None:
     """Add the triples of an OWL/XML document to ``graph`` (owlready2's parser, mapped to RDF as OWL 2
     specifies)."""
     from owlready2.owlxml_2_ntriples import parse
+    from rdflib import BNode, Literal, URIRef
 
     def node(term: str) -> URIRef | BNode:
         return BNode(term[2:]) if term.startswith("_:") else URIRef(term)

@@ -6,9 +6,12 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from kcf.model import Mapping, Match
+
+if TYPE_CHECKING:
+    from kcf.semantic.oitm import KnowledgeBase
 
 
 def match_rows(matches: Sequence[Match]) -> list[dict[str, Any]]:
@@ -40,4 +43,23 @@ def mapping_as_dict(mapping: Mapping) -> dict[str, Any]:
         "state_combos": mapping.state_combos.tolist(),
         "state_weights": mapping.state_weights.tolist(),
         "warnings": list(mapping.warnings),
+    }
+
+
+def mapping_tables(kb: KnowledgeBase) -> dict[str, dict[tuple[str, str], tuple[Match, ...]]]:
+    """Every match table of ``kb``: ``chi_A`` for every (source, target) pair of agent types, resolved in its
+    first task, and ``chi_S`` for every pair of tasks, resolved for its first agent type (χ_A does not depend
+    on the tasks, nor χ_S on the agent types). ``kcf diff`` and ``kcf docs`` show these."""
+    task, agent = next(iter(kb.tasks)), next(iter(kb.agent_types))
+    return {
+        "chi_A": {
+            (source, target): kb.resolve(source, target, task, task).action_matches
+            for source in kb.agent_types
+            for target in kb.agent_types
+        },
+        "chi_S": {
+            (source, target): kb.resolve(agent, agent, source, target).slot_matches
+            for source in kb.tasks
+            for target in kb.tasks
+        },
     }

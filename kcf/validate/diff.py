@@ -224,29 +224,17 @@ def _pair_changes(mapping: str, old_rows: Tables, new_rows: Tables) -> list[Mapp
 
 
 def mapping_changes(old: KnowledgeBase, new: KnowledgeBase) -> list[MappingChange]:
-    """The χ_A rows that differ, for every pair of agent types of either side (whatever the task), then the
-    χ_S rows, for every pair of tasks (whatever the agent types)."""
-    return [
-        *_pair_changes("chi_A", _tables(old, "chi_A"), _tables(new, "chi_A")),
-        *_pair_changes("chi_S", _tables(old, "chi_S"), _tables(new, "chi_S")),
-    ]
+    """The χ_A rows that differ, for every pair of agent types of either side, then the χ_S rows, for every
+    pair of tasks (:func:`kcf.semantic.tables.mapping_tables`)."""
+    from kcf.semantic.tables import mapping_tables
 
-
-def _tables(kb: KnowledgeBase, mapping: str) -> Tables:
-    """Every χ_A table of ``kb`` (agent type pairs, resolved in its first task) or every χ_S table (task
-    pairs, resolved for its first agent type): the other half of a mapping does not change them."""
-    task, agent = next(iter(kb.tasks)), next(iter(kb.agent_types))
-    if mapping == "chi_A":
-        return {
-            (source, target): _rows(kb.resolve(source, target, task, task).action_matches)
-            for source in kb.agent_types
-            for target in kb.agent_types
-        }
-    return {
-        (source, target): _rows(kb.resolve(agent, agent, source, target).slot_matches)
-        for source in kb.tasks
-        for target in kb.tasks
-    }
+    before, after = mapping_tables(old), mapping_tables(new)
+    changes: list[MappingChange] = []
+    for mapping in ("chi_A", "chi_S"):
+        old_rows = {pair: _rows(matches) for pair, matches in before[mapping].items()}
+        new_rows = {pair: _rows(matches) for pair, matches in after[mapping].items()}
+        changes += _pair_changes(mapping, old_rows, new_rows)
+    return changes
 
 
 def git_folders(revisions: str, path: Path, into: Path, repository: Path | None = None) -> tuple[Path, Path]:

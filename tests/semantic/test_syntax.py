@@ -219,9 +219,10 @@ def test_kcf_agents_and_validate_read_the_mixed_folder(
     from kcf.validate import validate
 
     mixed = protege_folders["mixed"]
-    assert main(["agents", "--ontologies", str(mixed), "--no-cache", "--json"]) == 0
-    captured = capsys.readouterr()
-    assert '"hunter3"' in captured.out and "note: agents.ttl holds OWL/XML" in captured.err
+    for _ in ("cold", "warm"):  # read from the cache, which parses nothing, the note is still given
+        assert main(["agents", "--ontologies", str(mixed), "--json"]) == 0
+        captured = capsys.readouterr()
+        assert '"hunter3"' in captured.out and "note: agents.ttl holds OWL/XML" in captured.err
     report = validate([mixed], reasoner="owlrl", skip=("KCF-DL-PROFILE",))
     assert [f for f in report.findings if f.severity == "error"] == []
     notes = [f for f in report.findings if f.check == "KCF-SYNTAX"]
