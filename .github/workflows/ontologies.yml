@@ -46,3 +46,15 @@ jobs:
         with:
           name: kcf-validate-report
           path: reports/kcf-validate.xml
+
+      - name: HTML documentation of the ontologies (pyLODE pages, action and mapping tables)
+        if: always()
+        run: |
+          pip install -e ".[docs]"
+          kcf docs --out site
+
+      - uses: actions/upload-artifact@v4
+        if: always()
+        with:
+          name: kcf-ontology-docs
+          path: site
