@@ -18,7 +18,7 @@ on the ontologies as written (before reasoning), as ``kcf validate`` reads them.
 >>> from kcf.semantic.ontology import load_ontologies
 >>> check_meaning(load_ontologies())  # the shipped ontologies break no rule
 >>> sorted(path.stem for path in enforced_rules())[:2]
-['action-without-class', 'displacement-contradicts-class']
+['displacement-contradicts-class', 'displacement-needs-class']
 """
 
 from __future__ import annotations

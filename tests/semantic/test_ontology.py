@@ -170,7 +170,7 @@ def test_action_without_class_names_it_and_its_file(copy: Path) -> None:
     edit_turtle(copy / "actions.ttl", remove=[(ACT.hunter3_long_right, RDF.type, ACT.MoveRight)])
     error = _error(copy)
     assert error.element == "hunter3_long_right" and error.file == str(copy / "actions.ttl")
-    assert "not typed by an abstract action class" in str(error)
+    assert "has no class" in str(error)
 
 
 @pytest.mark.slow  # reasons over an edited copy of the ontologies

@@ -35,14 +35,6 @@ EDITS = {
         "s3v1_third_hunter",
         ['kcf:slotKind "hunter" needs a type that is (or is below) st:CooperativeAgentCoordinates'],
     ),
-    "self-slot-also-typed-as-prey": (
-        "states.ttl",
-        [],
-        [(ST.s2v1_self, RDF.type, ST.PreyCoordinates)],
-        "KCF-SLOT-KIND",
-        "s2v1_self",
-        ['kcf:slotKind "self" contradicts its type st:PreyCoordinates'],
-    ),
     "diagonal-typed-only-move-front": (
         "actions.ttl",
         [(ACT.hunter2_upper_right, RDF.type, ACT.MoveFrontRight)],
@@ -102,14 +94,15 @@ def apply_edit(directory: Path, case: str) -> None:
 def test_the_enforced_rules_are_the_check_queries_that_say_so() -> None:
     names = {path.stem for path in enforced_rules()}
     assert {
-        "action-without-class",
+        "element-without-class",
         "displacement-contradicts-class",
         "displacement-needs-class",
         "slot-kind-contradicts-class",
-        "slot-without-state-class",
         "undeclared-class",
     } <= names
     assert "missing-comment" not in names  # a warning about documentation, not about meaning
+    # a class outside the hierarchy is refused by kcf validate, but loads (a warning, no transfer for the row)
+    assert "action-without-class" not in names and "slot-without-state-class" not in names
     for path in enforced_rules():
         assert query_header(path.read_text(encoding="utf-8"))["severity"] == "error", path.name
 

@@ -240,6 +240,25 @@ def test_kcf_sees_the_action_added_in_protege(edited: Path) -> None:
     assert to_hunter2["hunter2_lower_left"] == ("hunter1_back", "hunter1_left")
 
 
+def test_kcf_diff_prints_what_the_protege_edit_changes(
+    saved: tuple[Path, list[Path]], edited: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from kcf.cli import main
+
+    assert main(["diff", str(saved[0]), str(edited)]) == 1  # a mapping changed
+    lines = [line.strip() for line in capsys.readouterr().out.splitlines()]
+    label = "hunter 1: move front-right (1 cell diagonally)"
+    assert f"+ individual: {label} (act:hunter1_front_right)" in lines
+    assert f"+ hunter 1 | has action | {label}" in lines
+    assert (  # upper right now meets the new diagonal, one level below front and right
+        "chi_A hunter1 -> hunter2: hunter2_upper_right: was {hunter1_front, hunter1_right} at MoveFront, "
+        "MoveRight, now {hunter1_front_right} at MoveFrontRight"
+    ) in lines
+    new_row = "hunter1_front_right: new row, {hunter2_upper_right} at MoveFrontRight"
+    assert f"chi_A hunter2 -> hunter1: {new_row}" in lines
+    assert not any(line.startswith("chi_S") for line in lines)
+
+
 def test_an_edit_for_an_ontology_outside_the_closure_is_a_clear_error(tmp_path: Path) -> None:
     edit = tmp_path / "edit.ofn"
     edit.write_text(AGENT_EDIT, encoding="utf-8")
