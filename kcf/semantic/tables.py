@@ -5,13 +5,21 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping as MappingOf
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 from kcf.model import Mapping, Match
 
-if TYPE_CHECKING:
-    from kcf.semantic.oitm import KnowledgeBase
+
+class Resolver(Protocol):
+    """What :func:`mapping_tables` needs of a :class:`kcf.semantic.oitm.KnowledgeBase` (which imports this
+    module)."""
+
+    agent_types: MappingOf[str, Any]
+    tasks: MappingOf[str, Any]
+
+    def resolve(self, source: str, target: str, source_task: str, target_task: str) -> Mapping: ...
 
 
 def match_rows(matches: Sequence[Match]) -> list[dict[str, Any]]:
@@ -46,7 +54,7 @@ def mapping_as_dict(mapping: Mapping) -> dict[str, Any]:
     }
 
 
-def mapping_tables(kb: KnowledgeBase) -> dict[str, dict[tuple[str, str], tuple[Match, ...]]]:
+def mapping_tables(kb: Resolver) -> dict[str, dict[tuple[str, str], tuple[Match, ...]]]:
     """Every match table of ``kb``: ``chi_A`` for every (source, target) pair of agent types, resolved in its
     first task, and ``chi_S`` for every pair of tasks, resolved for its first agent type (χ_A does not depend
     on the tasks, nor χ_S on the agent types). ``kcf diff`` and ``kcf docs`` show these."""
