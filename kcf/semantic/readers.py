@@ -181,7 +181,8 @@ def _check_indices(
     problem = numbering_problem(numbers)
     if problem:
         raise OntologyError(
-            f"{index} of its {items} must be 0..{len(numbers) - 1} without duplicates or gaps: {problem}",
+            f"{index} of its {items} must be 0..{len(numbers) - 1} without duplicates or gaps: {problem} "
+            f"(found {sorted(numbers.values())})",
             **where,  # type: ignore[arg-type]
         )
 
