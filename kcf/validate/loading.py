@@ -158,8 +158,9 @@ def check_root(sources: Sources, directory: Path, catalog: dict[str, Path]) -> N
     if not catalog:
         return
     parsed = {path.resolve(): ParsedFile(graph, "") for path, graph in sources.ontology_graphs.items()}
+    read = {iri: path for iri, path in catalog.items() if path in parsed}  # parse nothing validate did not
     try:
-        find_root(catalog, directory / CATALOG_NAME, parsed)
+        find_root(read, directory / CATALOG_NAME, parsed)
     except OntologyError as error:
         sources.findings.append(
             Finding(
@@ -176,9 +177,6 @@ def resolve_imports(sources: Sources, directories: set[Path]) -> None:
     """Follow every owl:imports through the catalog beside the importing file; parse imported files; check
     that the loader can tell each catalog's root (:func:`check_root`)."""
     catalogs = {directory: read_catalog(sources, directory) for directory in directories}
-    for directory, catalog in sorted(catalogs.items()):
-        if not sources.syntax_failed:  # a file that does not parse is already an error
-            check_root(sources, directory, catalog)
     for catalog in catalogs.values():
         for iri, target in catalog.items():
             if target.is_file():
@@ -200,10 +198,7 @@ def resolve_imports(sources: Sources, directories: set[Path]) -> None:
         for iri in declared_iris(graph):
             declared.setdefault(iri, path)
     done: set[Path] = set()
-    while True:
-        pending = [path for path in sources.ontology_graphs if path not in done]
-        if not pending:
-            return
+    while pending := [path for path in sources.ontology_graphs if path not in done]:
         for path in pending:
             done.add(path)
             directory = path.parent
@@ -211,6 +206,9 @@ def resolve_imports(sources: Sources, directories: set[Path]) -> None:
                 catalogs[directory] = read_catalog(sources, directory)
             for _, _, imported in sources.ontology_graphs[path].triples((None, OWL.imports, None)):
                 check_import(sources, path, str(imported), catalogs[directory], declared)
+    for directory in sorted(directories):  # every file the imports reach is read now, within the size limit
+        if not sources.syntax_failed:  # a file that does not parse is already an error
+            check_root(sources, directory, catalogs[directory])
 
 
 def check_import(
