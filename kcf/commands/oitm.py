@@ -6,7 +6,8 @@
 - ``kcf query FILE.rq --bind target=hunter3 [--json | --csv] [--allow-service]``: any SPARQL query, run on the
   closed ontology; it reads no file and opens no connection (SERVICE only with ``--allow-service``).
 
-Each takes ``--ontologies DIR`` (default: the shipped ``ontologies/``), ``--reasoner owlrl|hermit|none`` and
+Each takes ``--ontologies DIR`` (default: the shipped ``ontologies/``), ``--root FILE`` (default: found
+through the catalog), ``--reasoner owlrl|hermit|none`` and
 ``--no-cache``. Without it the closed ontologies and what was read from them are cached in the user cache
 folder (``$XDG_CACHE_HOME/kcf`` on Linux; :mod:`kcf.semantic.cache`), keyed by the files' contents and the
 reasoner: a second run on unchanged files neither reasons nor runs the mapping queries.
@@ -21,6 +22,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from kcf.commands import ROOT_HELP
 from kcf.errors import ExitStatus
 from kcf.vocabulary import CLOSURE_REASONERS, DEFAULT_REASONER, LEVEL
 
@@ -84,6 +86,7 @@ def add_allow_service(parser: argparse.ArgumentParser, queries: str) -> None:
 def _common(parser: argparse.ArgumentParser) -> None:
     """The ``--ontologies`` and ``--reasoner`` options every ontology command takes."""
     parser.add_argument("--ontologies", type=Path, default=None, metavar="DIR", help="ontology folder")
+    parser.add_argument("--root", default=None, metavar="FILE", help=ROOT_HELP)
     parser.add_argument(
         "--reasoner",
         choices=CLOSURE_REASONERS,
@@ -107,7 +110,11 @@ def _load(args: argparse.Namespace) -> KnowledgeBase:
         from platformdirs import user_cache_path
 
         cache_dir = user_cache_path("kcf")
-    return load_knowledge_base(args.ontologies, args.reasoner, cache_dir=cache_dir)
+    root = {"root": args.root} if args.root is not None else {}  # without: the root the catalog gives
+    kb = load_knowledge_base(args.ontologies, args.reasoner, cache_dir=cache_dir, **root)
+    for note in kb.notes:
+        print(f"note: {note}", file=sys.stderr)
+    return kb
 
 
 def _console() -> Console:
@@ -226,7 +233,9 @@ def query_command(args: argparse.Namespace) -> ExitStatus:
 
     query = load_query(args.file)
     kb = _load(args)
-    plan = plan_bindings(query, parse_bindings(args.bind, query, kb))
+    bindings = parse_bindings(args.bind, query, kb)
+    _note_unknown_iris(bindings, kb.graph)
+    plan = plan_bindings(query, bindings)
     result = run_query(kb.graph, query, plan.initial, allow_service=args.allow_service)
     if result.type == "ASK":
         _print_ask(bool(result.askAnswer), args)
@@ -244,15 +253,42 @@ def query_command(args: argparse.Namespace) -> ExitStatus:
 
 def _note_bare_words(texts: list[str], kb: KnowledgeBase) -> None:
     """After an empty answer: say which ``--bind`` values were bare words bound as strings, not names (the
-    likely cause: a misspelt agent type or task)."""
+    likely cause: a misspelt agent type or task), with the near names."""
+    import difflib
+
     for text in texts:
         value = text.partition("=")[2].strip()
         if re.fullmatch(r"[A-Za-z_][\w-]*", value) and value not in kb.agent_types and value not in kb.tasks:
+            near = difflib.get_close_matches(value, [*kb.agent_types, *kb.tasks], n=3, cutoff=0.6)
             print(
                 f"kcf query: note: {value!r} is no agent type ({', '.join(sorted(kb.agent_types))}) or task "
-                f'({", ".join(sorted(kb.tasks))}); it was bound as the string "{value}"',
+                f'({", ".join(sorted(kb.tasks))}); it was bound as the string "{value}"'
+                + (f"; did you mean {' or '.join(near)}?" if near else ""),
                 file=sys.stderr,
             )
+
+
+def _note_unknown_iris(bindings: dict[str, Node], graph: Graph) -> None:
+    """Warn about a ``--bind`` IRI that occurs nowhere in the closed graph (``agt:huntr1``: the query can only
+    answer nothing for it), with the IRIs of the graph nearest to it."""
+    import difflib
+
+    from rdflib import URIRef
+
+    from kcf.semantic.bindings import show_term
+
+    for name, term in bindings.items():
+        if not isinstance(term, URIRef) or any(
+            pattern in graph for pattern in ((term, None, None), (None, term, None), (None, None, term))
+        ):
+            continue
+        known = {show_term(node) for node in graph.all_nodes() if isinstance(node, URIRef)}
+        near = difflib.get_close_matches(show_term(term), sorted(known), n=3, cutoff=0.6)
+        print(
+            f"kcf query: warning: --bind {name}={show_term(term)}: this IRI occurs nowhere in the ontologies"
+            + (f"; did you mean {' or '.join(near)}?" if near else ""),
+            file=sys.stderr,
+        )
 
 
 def _print_solutions(

@@ -5,15 +5,15 @@ entry must point to a file, and no two files may declare one ontology IRI.
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ElementTree
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
 from rdflib import Graph, URIRef
 from rdflib.namespace import OWL, RDF
 
-from kcf.errors import KcfError
-from kcf.semantic.ontology import catalog_target
+from kcf.errors import KcfError, OntologyError
+from kcf.semantic import catalog as semantic_catalog
+from kcf.semantic.syntax import suffix_syntax
 from kcf.validate.findings import Finding
 from kcf.validate.sources import (
     Sources,
@@ -86,13 +86,13 @@ def load_sources(
             f"({' '.join(sorted(ONTOLOGY_FORMATS))}), query (.rq) or experiment (experiments/*.yaml) file",
             hint="give the folder that holds your ontologies (e.g. kcf validate ontologies/)",
         )
-    resolve_imports(sources, {p.parent for p in files if p.suffix in ONTOLOGY_FORMATS})
+    resolve_imports(sources, {p.parent for p in files if suffix_syntax(p)})
     return sources
 
 
 def reader_for(path: Path, explicit: set[Path]) -> Callable[[Sources, Path], object] | None:
     """The parser of ``path``: ontology, query or experiment; None for a file kcf does not check."""
-    if path.suffix in ONTOLOGY_FORMATS:
+    if suffix_syntax(path):
         return parse_ontology
     if path.suffix == ".rq":
         return parse_query
@@ -100,7 +100,8 @@ def reader_for(path: Path, explicit: set[Path]) -> Callable[[Sources, Path], obj
 
 
 def read_catalog(sources: Sources, directory: Path) -> dict[str, Path]:
-    """The IRI -> file entries of ``directory/catalog-v001.xml`` ({} if there is none)."""
+    """The IRI -> file entries of ``directory/catalog-v001.xml`` ({} if there is none), read by the loader's
+    catalog reader (:func:`kcf.semantic.catalog.read_catalog`); a malformed catalog is a KCF-SYNTAX error."""
     catalog = directory / CATALOG_NAME
     if not catalog.is_file():
         return {}
@@ -111,15 +112,10 @@ def read_catalog(sources: Sources, directory: Path) -> dict[str, Path]:
     # the XML declaration says the encoding (Protégé writes UTF-8; an editor may save ISO-8859-1)
     sources.texts.setdefault(catalog, raw.decode("utf-8", errors="replace"))
     try:
-        root = ElementTree.fromstring(raw)
-    except ElementTree.ParseError as error:
-        syntax_finding(sources, catalog, error, error.position[0])
+        return semantic_catalog.read_catalog(catalog)
+    except OntologyError as error:
+        syntax_finding(sources, catalog, error.message, error.line)
         return {}
-    entries: dict[str, Path] = {}
-    for element in root.iter():
-        if element.tag.rsplit("}", 1)[-1] == "uri" and element.get("name") and element.get("uri"):
-            entries[element.get("name", "")] = catalog_target(directory, element.get("uri", ""))
-    return entries
 
 
 def declared_iris(graph: Graph) -> Iterable[str]:
@@ -153,8 +149,33 @@ def duplicate_iri_finding(sources: Sources, path: Path, iri: str, first: Path) -
     )
 
 
+def check_root(sources: Sources, directory: Path, catalog: dict[str, Path]) -> None:
+    """KCF-IMPORT warning: the loader of ``kcf agents``/``resolve``/``run`` finds no single root ontology in
+    the catalog of ``directory`` (:func:`kcf.semantic.ontology.find_root`, on the graphs read here)."""
+    from kcf.semantic.ontology import find_root
+    from kcf.semantic.syntax import ParsedFile
+
+    if not catalog:
+        return
+    parsed = {path.resolve(): ParsedFile(graph, "") for path, graph in sources.ontology_graphs.items()}
+    read = {iri: path for iri, path in catalog.items() if path in parsed}  # parse nothing validate did not
+    try:
+        find_root(read, directory / CATALOG_NAME, parsed)
+    except OntologyError as error:
+        sources.findings.append(
+            Finding(
+                "KCF-IMPORT",
+                "warning",
+                f"kcf agents, resolve and run cannot tell this folder's root ontology: {error.message} "
+                "(map every import in the catalog, or give them --root FILE)",
+                file=display_path(directory / CATALOG_NAME),
+            )
+        )
+
+
 def resolve_imports(sources: Sources, directories: set[Path]) -> None:
-    """Follow every owl:imports through the catalog beside the importing file; parse imported files."""
+    """Follow every owl:imports through the catalog beside the importing file; parse imported files; check
+    that the loader can tell each catalog's root (:func:`check_root`)."""
     catalogs = {directory: read_catalog(sources, directory) for directory in directories}
     for catalog in catalogs.values():
         for iri, target in catalog.items():
@@ -177,10 +198,7 @@ def resolve_imports(sources: Sources, directories: set[Path]) -> None:
         for iri in declared_iris(graph):
             declared.setdefault(iri, path)
     done: set[Path] = set()
-    while True:
-        pending = [path for path in sources.ontology_graphs if path not in done]
-        if not pending:
-            return
+    while pending := [path for path in sources.ontology_graphs if path not in done]:
         for path in pending:
             done.add(path)
             directory = path.parent
@@ -188,6 +206,9 @@ def resolve_imports(sources: Sources, directories: set[Path]) -> None:
                 catalogs[directory] = read_catalog(sources, directory)
             for _, _, imported in sources.ontology_graphs[path].triples((None, OWL.imports, None)):
                 check_import(sources, path, str(imported), catalogs[directory], declared)
+    for directory in sorted(directories):  # every file the imports reach is read now, within the size limit
+        if not sources.syntax_failed:  # a file that does not parse is already an error
+            check_root(sources, directory, catalogs[directory])
 
 
 def check_import(
