@@ -328,7 +328,7 @@ def test_a_check_that_cannot_run_is_a_finding_and_the_others_still_run(
     assert main(["validate", str(project), *FAST, "--format", "json"]) == 1
     report = json.loads(capsys.readouterr().out)
     found = {(f["check"], f["severity"], Path(f["file"]).name): f["message"] for f in report["findings"]}
-    assert "not CONSTRUCT" in found["KCF-USER-CHECK", "error", "graph.rq"]
+    assert "not a CONSTRUCT" in found["KCF-USER-CHECK", "error", "graph.rq"]
     assert (
         "severity must be one of error, warning, info, not 'critical'"
         in found["KCF-USER-CHECK", "error", "loud.rq"]
