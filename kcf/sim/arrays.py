@@ -6,19 +6,23 @@ compiles, so ``game.grid_size`` costs what an index into an array of rules did. 
 and per-source numbers are small integer tables whose columns are named by the constants below
 (``game.agents[hunter, SIGHT_RADIUS]``): one array per table, not one per column, keeps the arrays the
 compiled loop holds as few as they were before the names (each is a pointer and its shape).
-The structures split by who owns them, so that several independent learners could later share the first
-three:
+The structures split by who owns them (independent learners interleaved in one loop share the first
+two, :class:`LaneGroup`):
 
 - :class:`GameArrays`, :class:`LearningParams`, :class:`TransferArrays`: read only for the whole run;
-- :class:`LearnerState`: what one learner changes (Q-tables, previous pairs, RNG, learning curve);
+- :class:`LearnerState`: what one learner changes (Q-tables, previous pairs, RNG, learning curve, and the
+  clock saying where in its run it stands);
 - :class:`Board`: where the agents stand in the current episode;
-- :class:`Scratch`: work space of one turn, written before it is read.
+- :class:`Scratch`: work space of one turn, written before it is read;
+- :class:`LaneGroup`: the same six for several learners stacked, so that :func:`kcf.sim.kernel.run_lanes`
+  can advance independent learners in turn.
 
 Agents are indexed hunters first (in acting order), then the prey (index ``n_hunters``). Integer arrays are
 int64, weights float64, Q-values float32.
 
-numba's on-disk cache does not see edits to this file (it is keyed on the kernel's source file, and the
-constants are compiled in): after changing a constant or a field, touch ``kcf/sim/kernel.py``.
+numba's on-disk cache is keyed on the kernel's source file, and the constants are compiled in:
+importing :mod:`kcf.sim.kernel` gives it the newest time stamp of this file and the other modules it
+inlines, so an edit here recompiles it.
 """
 
 from __future__ import annotations
@@ -37,6 +41,8 @@ MOVE_PLANES = 5  # of GameArrays.moves, indexed (plane, agent, action)
 DX, DY, PATH_STEPS, UNIT_DX, UNIT_DY = range(MOVE_PLANES)
 SOURCE_COLUMNS = 5  # of TransferArrays.sources
 TABLE_OFFSET, ROW_LENGTH, N_SOURCE_SLOTS, N_COMBOS, USE_MAX = range(SOURCE_COLUMNS)
+CLOCK_FIELDS = 6  # of LearnerState.clock
+EPISODE, ROUND, HUNTER, ROW, TURNS, CAPPED = range(CLOCK_FIELDS)
 
 
 class GameArrays(NamedTuple):
@@ -137,7 +143,11 @@ class LearnerState(NamedTuple):
         q_offset: per hunter, where its table starts in ``q``.
         previous: per hunter, the index in ``q`` of its last (state, action) pair this episode (-1: none).
         rng: the SplitMix64 state (:mod:`kcf.sim.rng`).
-        steps: the steps of every episode, filled episode by episode.
+        steps: the steps of every episode, filled episode by episode; its length is the episode budget.
+        clock: ``(CLOCK_FIELDS,)``, where the run stands between two agent-steps: ``EPISODE`` (the current
+            episode), ``ROUND`` (its rounds begun), ``HUNTER`` (the next to act), ``ROW`` (the index in
+            ``q`` of that hunter's row for its current observation), ``TURNS`` (agent-steps played) and
+            ``CAPPED`` (episodes ended by the step cap). The kernel sets it at the start of a run.
     """
 
     q: NDArray[np.float32]
@@ -145,6 +155,7 @@ class LearnerState(NamedTuple):
     previous: Ints
     rng: NDArray[np.uint64]
     steps: Ints
+    clock: Ints
 
 
 class Board(NamedTuple):
@@ -163,7 +174,8 @@ class Scratch(NamedTuple):
     """Work space of one turn (allocated once: nothing is allocated in the loop).
 
     Attributes:
-        observation: the slot values of the acting hunter's observation.
+        observation: the slot values of the observation of the hunter to act next (kept from the end of
+            one agent-step to the start of the next).
         seen: the hunters the prey sees.
         candidates: the prey's candidate actions.
         distances: their squared distance to the nearest seen hunter.
@@ -179,3 +191,26 @@ class Scratch(NamedTuple):
     bases: Ints
     values: Floats
     weights: Floats
+
+
+class LaneGroup(NamedTuple):
+    """Several learning runs of the same rules and learning parameters, stacked for
+    :func:`kcf.sim.kernel.run_lanes` (:func:`kcf.sim.packing.pack_lanes` fills it).
+
+    Lane ``i`` sees the structures of one run as views (nothing is copied in the loop): every array of
+    ``transfer``, ``board``, ``state.q_offset``, ``state.previous``, ``state.clock`` and
+    ``scratch.observation`` has a leading lane axis (the transfer tables padded to common shapes);
+    ``state.rng`` holds one generator per lane; ``state.q``, ``state.steps`` and ``transfer.source_q`` are
+    the lanes' arrays end to end, lane ``i``'s from ``q_start[i]`` (``steps_start``, ``source_start``) to
+    the next lane's start. The rest of ``scratch`` is shared: it is written before it is read in a turn.
+    """
+
+    game: GameArrays
+    learning: LearningParams
+    transfer: TransferArrays
+    state: LearnerState
+    board: Board
+    scratch: Scratch
+    q_start: Ints
+    steps_start: Ints
+    source_start: Ints

@@ -16,177 +16,55 @@ An "agent-step" is one hunter's turn: observe, update its previous pair, select 
 from __future__ import annotations
 
 import math
+import os
+from pathlib import Path
 
 import numpy as np
 from numba import njit
 
 from kcf.sim.arrays import (
-    DX,
-    DY,
+    CAPPED,
+    EPISODE,
+    HUNTER,
     N_ACTIONS,
     N_COMBOS,
     N_SOURCE_SLOTS,
-    PATH_STEPS,
+    ROUND,
+    ROW,
     ROW_LENGTH,
-    SIGHT_METRIC,
-    SIGHT_RADIUS,
     TABLE_OFFSET,
-    UNIT_DX,
-    UNIT_DY,
+    TURNS,
     USE_MAX,
+    Board,
+    LearnerState,
+    Scratch,
+    TransferArrays,
 )
-from kcf.sim.rng import next_index, next_uniform
-from kcf.vocabulary import SIGHT_METRIC_CODES
+from kcf.sim.kernel_game import _captured, _move, _observe, _prey_action
+from kcf.sim.prefetch import prefetch
+from kcf.sim.rng import next_uniform
 
-CHEBYSHEV, MANHATTAN = SIGHT_METRIC_CODES["chebyshev"], SIGHT_METRIC_CODES["manhattan"]  # else euclidean
-
-
-@njit(cache=True, inline="always", _nrt=False)
-def _sees(metric, radius, dx, dy):
-    if metric == CHEBYSHEV:
-        return max(abs(dx), abs(dy)) <= radius
-    if metric == MANHATTAN:
-        return abs(dx) + abs(dy) <= radius
-    return dx * dx + dy * dy <= radius * radius
+INLINED_SOURCES = ("kernel_game.py", "arrays.py", "rng.py", "prefetch.py", "../vocabulary.py")
+"""Files whose code or constants numba compiles into this module's functions."""
 
 
-@njit(cache=True, inline="always", _nrt=False)
-def _observe(game, board, hunter, observation):
-    """Fill ``observation`` with the slot values and return the state code."""
-    n, pos = game.grid_size, board.positions
-    n_cells = n * n
-    sx, sy = pos[hunter, 0], pos[hunter, 1]
-    code = sx * n + sy
-    observation[0] = code
-    for slot in range(1, game.n_slots):
-        other = game.slot_agents[hunter, slot]
-        ox, oy = pos[other, 0], pos[other, 1]
-        value = n_cells
-        if _sees(game.agents[hunter, SIGHT_METRIC], game.agents[hunter, SIGHT_RADIUS], ox - sx, oy - sy):
-            value = ox * n + oy
-        observation[slot] = value
-        code = code * (n_cells + 1) + value
-    return code
+def _refresh_cache_stamp() -> None:
+    """Give this file the newest modification time of :data:`INLINED_SOURCES`.
+
+    numba's on-disk cache of a function is invalidated by its own file's time stamp only, so an edit in
+    ``kernel_game.py`` alone would leave the cached kernel stale. Run at import, before the functions below
+    are decorated; a read-only installation (nothing is edited there) is left alone.
+    """
+    here = Path(__file__)
+    try:
+        newest = max((here.parent / name).stat().st_mtime for name in INLINED_SOURCES)
+        if newest > here.stat().st_mtime:
+            os.utime(here, (newest, newest))
+    except OSError:
+        pass
 
 
-@njit(cache=True, inline="always", _nrt=False)
-def _move_target(game, board, agent, action):
-    """The cell (x, y) where ``agent`` would end up (its own if blocked)."""
-    n, pos, occupant, moves = game.grid_size, board.positions, board.occupant, game.moves
-    x, y = pos[agent, 0], pos[agent, 1]
-    rx, ry = x, y
-    ux, uy = moves[UNIT_DX, agent, action], moves[UNIT_DY, agent, action]
-    for step in range(1, moves[PATH_STEPS, agent, action] + 1):
-        cx = x + ux * step
-        cy = y + uy * step
-        if cx < 0 or cy < 0 or cx >= n or cy >= n or occupant[cx * n + cy] != 0:
-            if game.all_or_nothing:
-                return x, y
-            return rx, ry
-        rx, ry = cx, cy
-    return rx, ry
-
-
-@njit(cache=True, inline="always", _nrt=False)
-def _move_result(game, board, agent, action):
-    """The cell code ``x * N + y`` where ``agent`` would end up."""
-    x, y = _move_target(game, board, agent, action)
-    return x * game.grid_size + y
-
-
-@njit(cache=True, inline="always", _nrt=False)
-def _move(game, board, agent, action):
-    n, pos, occupant = game.grid_size, board.positions, board.occupant
-    x, y = _move_target(game, board, agent, action)
-    occupant[pos[agent, 0] * n + pos[agent, 1]] = 0
-    pos[agent, 0] = x
-    pos[agent, 1] = y
-    occupant[x * n + y] = agent + 1
-
-
-@njit(cache=True, inline="always", _nrt=False)
-def _captured(game, board):
-    pos, n_hunters = board.positions, game.n_hunters
-    px, py = pos[n_hunters, 0], pos[n_hunters, 1]
-    for h in range(n_hunters):
-        dx, dy = abs(pos[h, 0] - px), abs(pos[h, 1] - py)
-        if game.adjacency == 4:
-            if dx + dy != 1:
-                return False
-        elif max(dx, dy) != 1:
-            return False
-    return True
-
-
-@njit(cache=True, inline="always", _nrt=False)
-def _nearest(x, y, pos, seen, n_seen):
-    best = 1 << 60
-    for i in range(n_seen):
-        dx, dy = x - pos[seen[i], 0], y - pos[seen[i], 1]
-        best = min(best, dx * dx + dy * dy)
-    return best
-
-
-@njit(cache=True, inline="always", _nrt=False)
-def _prey_options(game, board, scratch, n_seen):
-    """Fill ``scratch.candidates``/``distances`` with the moves the prey may consider and their distance to
-    the nearest of the ``n_seen`` hunters in ``scratch.seen``."""
-    n, pos, prey = game.grid_size, board.positions, game.n_hunters
-    x, y = pos[prey, 0], pos[prey, 1]
-    n_options = 0
-    for a in range(game.agents[prey, N_ACTIONS]):
-        tx, ty = x + game.moves[DX, prey, a], y + game.moves[DY, prey, a]
-        if game.prey_choose_free:
-            inside = 0 <= tx < n and 0 <= ty < n
-            if not inside or _move_result(game, board, prey, a) != tx * n + ty:
-                continue
-        scratch.candidates[n_options] = a
-        scratch.distances[n_options] = _nearest(tx, ty, pos, scratch.seen, n_seen)
-        n_options += 1
-    return n_options
-
-
-@njit(cache=True, inline="always", _nrt=False)
-def _flee(game, board, scratch, n_seen):
-    """The number of flee candidates left at the front of ``scratch.candidates`` (as
-    ``PursuitGame.prey_candidates``)."""
-    pos, prey, cand, dist = board.positions, game.n_hunters, scratch.candidates, scratch.distances
-    n_options = _prey_options(game, board, scratch, n_seen)
-    chosen = 0
-    if n_seen > 1:
-        now = _nearest(pos[prey, 0], pos[prey, 1], pos, scratch.seen, n_seen)
-        for i in range(n_options):
-            a = cand[i]
-            if (game.moves[DX, prey, a] != 0 or game.moves[DY, prey, a] != 0) and dist[i] > now:
-                cand[chosen] = a
-                chosen += 1
-    if chosen == 0:
-        best = -1
-        for i in range(n_options):
-            best = max(best, dist[i])
-        for i in range(n_options):
-            if dist[i] == best:
-                cand[chosen] = cand[i]
-                chosen += 1
-    return chosen
-
-
-@njit(cache=True, inline="always", _nrt=False)
-def _prey_action(game, board, scratch, rng):
-    """The prey's action, as :meth:`kcf.sim.game.PursuitGame.prey_action` chooses it."""
-    pos, prey, agents = board.positions, game.n_hunters, game.agents
-    x, y = pos[prey, 0], pos[prey, 1]
-    n_seen = 0
-    for h in range(game.n_hunters):
-        if _sees(agents[prey, SIGHT_METRIC], agents[prey, SIGHT_RADIUS], pos[h, 0] - x, pos[h, 1] - y):
-            scratch.seen[n_seen] = h
-            n_seen += 1
-    if not game.prey_flees or n_seen == 0:
-        return next_index(rng, agents[prey, N_ACTIONS])
-    if game.prey_flee_probability < 1.0 and next_uniform(rng) >= game.prey_flee_probability:
-        return next_index(rng, agents[prey, N_ACTIONS])
-    chosen = _flee(game, board, scratch, n_seen)
-    return scratch.candidates[next_index(rng, chosen)]
+_refresh_cache_stamp()
 
 
 @njit(cache=True, inline="always", _nrt=False)
@@ -299,10 +177,21 @@ def _select(game, learning, transfer, state, scratch, hunter, row, count):
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _hunter_turn(game, learning, transfer, state, board, scratch, hunter):
-    """Observe, update the previous pair with reward 0 (eq. 1-2), select (eq. 3, 8) and move."""
-    count, q, previous = game.agents[hunter, N_ACTIONS], state.q, state.previous
+def _prepare_turn(game, state, board, scratch, hunter):
+    """Observe for ``hunter``'s coming turn: its row of ``Q_t`` into the clock, the row's cache lines
+    fetched ahead (other lanes play meanwhile, :func:`run_lanes`)."""
+    count, clock = game.agents[hunter, N_ACTIONS], state.clock
     row = state.q_offset[hunter] + _observe(game, board, hunter, scratch.observation) * count
+    clock[HUNTER], clock[ROW] = hunter, row
+    prefetch(state.q, row)
+    prefetch(state.q, row + count - 1)
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _hunter_turn(game, learning, transfer, state, board, scratch, hunter):
+    """Update the previous pair with reward 0 (eq. 1-2), select (eq. 3, 8) and move, from the observation
+    :func:`_prepare_turn` made."""
+    count, q, previous, row = game.agents[hunter, N_ACTIONS], state.q, state.previous, state.clock[ROW]
     if previous[hunter] >= 0:
         _q_update(q, previous[hunter], learning.gamma * _row_max(q, row, count), learning.alpha)
     action = _select(game, learning, transfer, state, scratch, hunter, row, count)
@@ -311,8 +200,8 @@ def _hunter_turn(game, learning, transfer, state, board, scratch, hunter):
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _start_episode(game, state, board):
-    """Every agent back on its start cell; no previous (state, action) pair."""
+def _start_episode(game, state, board, scratch):
+    """Every agent back on its start cell; no previous (state, action) pair; hunter 0 to act."""
     n, pos, starts, occupant = game.grid_size, board.positions, game.starts, board.occupant
     occupant[:] = 0
     for agent in range(game.n_hunters + 1):
@@ -320,51 +209,123 @@ def _start_episode(game, state, board):
         occupant[starts[agent, 0] * n + starts[agent, 1]] = agent + 1
     for hunter in range(game.n_hunters):
         state.previous[hunter] = -1
+    state.clock[ROUND] = 0
+    _prepare_turn(game, state, board, scratch, 0)
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _episode(game, learning, transfer, state, board, scratch):
-    """One episode, rewarded at capture; returns (steps, captured, hunter turns)."""
-    _start_episode(game, state, board)
-    n_hunters, steps, turns, captured = game.n_hunters, 0, 0, False
-    while steps < game.step_cap and not captured:
-        steps += 1
-        for h in range(n_hunters):
-            _hunter_turn(game, learning, transfer, state, board, scratch, h)
-            turns += 1
-            if game.capture_each_move and _captured(game, board):
-                captured = True
-                break
-        if not captured:
-            _move(game, board, n_hunters, _prey_action(game, board, scratch, state.rng))
-            captured = _captured(game, board)
+def _end_episode(game, learning, state, board, scratch, captured):
+    """Reward every hunter's last pair at capture, record the episode, start the next one if any is left."""
+    clock = state.clock
     if captured:
-        for h in range(n_hunters):
+        for h in range(game.n_hunters):
             if state.previous[h] >= 0:
                 _q_update(state.q, state.previous[h], learning.reward, learning.alpha)
-    return steps, captured, turns
+    else:
+        clock[CAPPED] += 1
+    state.steps[clock[EPISODE]] = clock[ROUND]
+    clock[EPISODE] += 1
+    if clock[EPISODE] < state.steps.size:
+        _start_episode(game, state, board, scratch)
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _agent_step(game, learning, transfer, state, board, scratch):
+    """One agent-step of a run: the next hunter's turn, the prey's move after the last hunter's, and at an
+    episode's end (capture or step cap) its reward, its record and the next episode's start.
+
+    Returns False once the run has played its last episode (``state.steps`` is full).
+    """
+    clock, n_hunters = state.clock, game.n_hunters
+    hunter = clock[HUNTER]
+    if hunter == 0:
+        clock[ROUND] += 1
+    _hunter_turn(game, learning, transfer, state, board, scratch, hunter)
+    clock[TURNS] += 1
+    captured = game.capture_each_move and _captured(game, board)
+    if not captured and hunter + 1 < n_hunters:
+        _prepare_turn(game, state, board, scratch, hunter + 1)
+        return True
+    if not captured:
+        _move(game, board, n_hunters, _prey_action(game, board, scratch, state.rng))
+        captured = _captured(game, board)
+    if captured or clock[ROUND] == game.step_cap:
+        _end_episode(game, learning, state, board, scratch, captured)
+        return clock[EPISODE] < state.steps.size
+    _prepare_turn(game, state, board, scratch, 0)
+    return True
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _start_run(game, state, board, scratch):
+    """The clock at zero and the first episode started; returns whether there is an episode to play."""
+    state.clock[:] = 0
+    if state.steps.size == 0:
+        return False
+    _start_episode(game, state, board, scratch)
+    return True
 
 
 @njit(cache=True, _nrt=False)
-def run_learning(game, learning, transfer, state, board, scratch, episodes):
-    """Run ``episodes`` learning episodes in place on ``state``; returns (capped episodes, agent-steps).
+def run_learning(game, learning, transfer, state, board, scratch):
+    """Run ``state.steps.size`` learning episodes in place on ``state``; returns (capped episodes,
+    agent-steps).
 
     Args:
         game: the rules (:func:`kcf.sim.packing.pack_rules`).
         learning: α, γ, r, 1/T (:func:`kcf.sim.packing.pack_learning`).
         transfer: the eq. 8 tables (:func:`kcf.sim.packing.pack_transfer`).
-        state: Q-tables, previous pairs, RNG (all advanced in place) and ``steps``, which receives the steps
-            of each episode.
+        state: Q-tables, previous pairs, RNG and clock (all advanced in place) and ``steps``, which receives
+            the steps of each episode.
         board: the positions, overwritten (:func:`kcf.sim.packing.new_board`).
         scratch: work space (:func:`kcf.sim.packing.new_scratch`).
-        episodes: number of episodes.
     """
-    capped = 0
-    turns = 0
-    for episode in range(episodes):
-        steps, captured, episode_turns = _episode(game, learning, transfer, state, board, scratch)
-        state.steps[episode] = steps
-        turns += episode_turns
-        if not captured:
-            capped += 1
-    return capped, turns
+    if _start_run(game, state, board, scratch):
+        while _agent_step(game, learning, transfer, state, board, scratch):
+            pass
+    return state.clock[CAPPED], state.clock[TURNS]
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _lane(group, lane):
+    """Lane ``lane`` of ``group`` as the structures of one run: views, nothing copied or allocated."""
+    t, s, b, c = group.transfer, group.state, group.board, group.scratch
+    first, last = group.source_start[lane], group.source_start[lane + 1]
+    transfer = TransferArrays(
+        t.first_source[lane], t.keep[lane], t.tau[lane], t.sources[lane], t.source_q[first:last],
+        t.combos[lane], t.combo_weights[lane], t.action_sources[lane], t.action_weights[lane],
+    )  # fmt: skip
+    q = s.q[group.q_start[lane] : group.q_start[lane + 1]]
+    steps = s.steps[group.steps_start[lane] : group.steps_start[lane + 1]]
+    rng = s.rng[lane : lane + 1]
+    state = LearnerState(q, s.q_offset[lane], s.previous[lane], rng, steps, s.clock[lane])
+    scratch = Scratch(
+        c.observation[lane], c.seen, c.candidates, c.distances, c.bases, c.values, c.weights
+    )  # fmt: skip
+    return transfer, state, Board(b.positions[lane], b.occupant[lane]), scratch
+
+
+@njit(cache=True, _nrt=False)
+def run_lanes(group):
+    """Run independent learning runs interleaved, one agent-step of each lane in turn, until all are done.
+
+    Each lane ends up exactly as :func:`run_learning` would leave it alone: lanes share no array they
+    write (only the rules and the turn's work space), and each draws from its own RNG. A lane that has
+    played its episodes drops out; the others go on. While one lane waits for a Q row from memory, the
+    next ones compute: their misses overlap (each turn's row is requested at the end of the lane's
+    previous agent-step, :func:`_prepare_turn`).
+
+    Args:
+        group: the lanes, stacked (:class:`kcf.sim.arrays.LaneGroup`, :func:`kcf.sim.packing.pack_lanes`).
+    """
+    game, learning, n_lanes = group.game, group.learning, group.q_start.size - 1
+    active = 0
+    for lane in range(n_lanes):
+        transfer, state, board, scratch = _lane(group, lane)
+        active += _start_run(game, state, board, scratch)
+    while active > 0:
+        for lane in range(n_lanes):
+            transfer, state, board, scratch = _lane(group, lane)
+            if state.clock[EPISODE] < state.steps.size:
+                if not _agent_step(game, learning, transfer, state, board, scratch):
+                    active -= 1

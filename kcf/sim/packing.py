@@ -30,6 +30,8 @@ from kcf.sim.arrays import (
     USE_MAX,
     Board,
     GameArrays,
+    LaneGroup,
+    LearnerState,
     LearningParams,
     Scratch,
     TransferArrays,
@@ -149,4 +151,69 @@ def new_scratch(game: GameArrays, max_combos: int = 1) -> Scratch:
         bases=np.zeros(max_combos, dtype=np.int64),
         values=np.zeros(max_actions, dtype=np.float64),
         weights=np.zeros(max_actions, dtype=np.float64),
+    )
+
+
+PADDING = {"combos": -1, "action_sources": -1}
+"""The "none" value of the transfer tables whose rows end with -1 (the others are padded with 0)."""
+
+
+def _stack(arrays: Sequence[np.ndarray], fill: float) -> np.ndarray:
+    """Arrays of one field stacked along a new leading axis, each padded to the largest shape."""
+    shape = tuple(max(sizes) for sizes in zip(*(array.shape for array in arrays), strict=True))
+    stacked = np.full((len(arrays), *shape), fill, dtype=arrays[0].dtype)
+    for number, array in enumerate(arrays):
+        stacked[(number, *(slice(0, size) for size in array.shape))] = array
+    return stacked
+
+
+def pack_lanes(
+    game: GameArrays,
+    learning: LearningParams,
+    transfers: Sequence[TransferArrays],
+    states: Sequence[LearnerState],
+    q: np.ndarray,
+    steps: np.ndarray,
+) -> LaneGroup:
+    """Several runs of the same rules and learning parameters as one :class:`~kcf.sim.arrays.LaneGroup`.
+
+    ``states[i].q`` and ``states[i].steps`` must be consecutive views of ``q`` and ``steps`` (lane 0
+    first), so that the Q-tables are not copied; the transfer tables are padded and stacked, their source
+    tables put end to end (a copy: the sources are the small tables).
+    """
+    fields = {
+        name: _stack([getattr(t, name) for t in transfers], PADDING.get(name, 0))
+        for name in TransferArrays._fields
+        if name != "source_q"
+    }
+    transfer = TransferArrays(**fields, source_q=np.concatenate([t.source_q for t in transfers]))
+    state = LearnerState(
+        q,
+        np.stack([s.q_offset for s in states]),
+        np.stack([s.previous for s in states]),
+        np.concatenate([s.rng for s in states]),
+        steps,
+        np.stack([s.clock for s in states]),
+    )
+    n_lanes, n_agents = len(states), game.n_hunters + 1
+    board = Board(
+        np.zeros((n_lanes, n_agents, 2), np.int64), np.zeros((n_lanes, game.grid_size**2), np.int64)
+    )
+    scratch = new_scratch(game, transfer.combos.shape[2])._replace(
+        observation=np.zeros((n_lanes, game.n_slots), dtype=np.int64)
+    )
+
+    def starts(sizes: list[int]) -> np.ndarray:
+        return np.cumsum([0, *sizes]).astype(np.int64)
+
+    return LaneGroup(
+        game,
+        learning,
+        transfer,
+        state,
+        board,
+        scratch,
+        starts([s.q.size for s in states]),
+        starts([s.steps.size for s in states]),
+        starts([t.source_q.size for t in transfers]),
     )

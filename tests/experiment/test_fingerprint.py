@@ -40,7 +40,7 @@ def test_the_closure_holds_the_simulator_config_and_model_but_not_the_semantic_l
         ("config/rules.py", "return [corners[0], corners[1], (last // 2, last // 2)]",
          "return [corners[0], corners[1], (last // 2, last // 2 + 1)]"),  # default 2v1 start of the prey
         ("model.py", "return g if max(abs(ux), abs(uy)) == 1 else 1", "return 1"),  # ActionSpec.path_steps
-        ("sim/kernel.py", "CHEBYSHEV, MANHATTAN =", "CHEBYSHEV, MANHATTAN  =  "),  # any byte of the kernel
+        ("sim/kernel_game.py", "CHEBYSHEV, MANHATTAN =", "CHEBYSHEV, MANHATTAN  =  "),  # any byte
     ],
 )
 def test_editing_what_changes_learning_gives_a_new_key(package_copy, file, old, new):

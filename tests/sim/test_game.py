@@ -1,6 +1,6 @@
 """The pursuit game's rules one by one, with expectations written from the paper (Sec. IV) and the rule
 options of GameConfig. Every position is checked twice: in the readable game (kcf.sim.game) and in the
-compiled kernel's helpers (kcf.sim.kernel), which must agree."""
+compiled kernel's game helpers (kcf.sim.kernel_game), which must agree."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 
 from kcf.config.rules import GameConfig, Sight
 from kcf.errors import ConfigError
-from kcf.sim import kernel
+from kcf.sim import kernel_game as kernel
 from kcf.sim.arrays import N_ACTIONS, SIGHT_METRIC, SIGHT_RADIUS, Board
 from kcf.sim.game import PursuitGame, build_rules
 from kcf.sim.packing import new_scratch, pack_rules
