@@ -70,7 +70,14 @@ def simulate_command(args: argparse.Namespace) -> ExitStatus:
     game = _game(args.preset, args.grid_size)
     kb = load_knowledge_base()
     result = simulate(
-        args.task, args.hunters, args.episodes, args.seed, game, None, kb, args.prey  # None: LearningConfig()
+        args.task,
+        args.hunters,
+        args.episodes,
+        args.seed,
+        game,
+        None,
+        kb,
+        args.prey,  # None: LearningConfig()
     )
     head, tail = result.steps[:100], result.steps[-100:]
     summary = {
@@ -115,7 +122,7 @@ def simulate_command(args: argparse.Namespace) -> ExitStatus:
 
 
 def bench_command(args: argparse.Namespace) -> ExitStatus:
-    from kcf.experiment.bench import BENCH_EPISODES, run_benchmark
+    from kcf.experiment.bench import BENCH_EPISODES, LANE_EPISODES, LANES, run_benchmark
 
     figures = run_benchmark(quick=args.quick, game=_game(args.preset, None))
     if args.json:
@@ -127,6 +134,17 @@ def bench_command(args: argparse.Namespace) -> ExitStatus:
         row = figures[name]
         rate, wall = row["agent_steps_per_s"] / 1e6, row["wall_agent_steps_per_s"] / 1e6
         print(f"  {name:<13} {rate:7.2f} M agent-steps/s (wall {wall:.2f})  {row['agent_steps']:,} steps")
+    print("K interleaved runs (learn_lanes; all lanes per CPU second; x = over the single run beside them):")
+    for name, episodes in LANE_EPISODES.items():
+        single = figures[f"{name}_single"]
+        print(
+            f"  {name} single   {single['agent_steps_per_s'] / 1e6:7.2f} M agent-steps/s         "
+            f"peak RSS {single['peak_rss_mib']:6.0f} MiB  ({episodes[int(args.quick)]:,} episodes a run)"
+        )
+        for lanes in LANES:
+            row = figures[f"{name}_k{lanes}"]
+            print(f"  {name} K={lanes:<6} {row['agent_steps_per_s'] / 1e6:7.2f} M agent-steps/s  "
+                  f"x{row['speedup']:4.2f}  peak RSS {row['peak_rss_mib']:6.0f} MiB")  # fmt: skip
     reference = figures["reference_agent_steps_per_s"] / 1e6
     print(f"  reference     {reference:7.3f} M agent-steps/s (pure Python, 2v1)")
     print(f"  ratio         {figures['ratio']:7.1f} x")

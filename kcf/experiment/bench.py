@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 from kcf.config import GameConfig, LearningConfig
 from kcf.semantic import KnowledgeBase, load_knowledge_base
 from kcf.sim import HunterSetup, LearningResult, TransferSource, learn
+from kcf.sim.learner import LearningRun, learn_lanes
 from kcf.sim.reference import reference_learn
 
 # Episodes per scenario: (full, quick). A 2v1 run of the paper's length (10 000 episodes) takes about a
@@ -31,6 +32,10 @@ REFERENCE_EPISODES = (30, 8)
 # Best of (full, quick) runs per scenario. One 0.3 s run of 2v1 on a shared machine reads 20-30 % low
 # whenever another process thrashes the cache; --quick keeps three of the cheap 2v1 runs (~3 s more).
 REPEATS = {"2v1": (3, 3), "2v1_transfer": (3, 3), "3v1": (3, 1), "3v1_transfer": (3, 1)}
+LANES = (1, 2, 4, 8)
+"""Numbers of interleaved runs measured (:func:`kcf.sim.learner.learn_lanes`)."""
+LANE_EPISODES = {"2v1": (10_000, 2_000), "3v1": (600, 60)}
+"""Episodes per lane (full, quick); the single-run kernel runs as many beside them, as the baseline."""
 
 
 def run_benchmark(quick: bool = False, game: GameConfig | None = None) -> dict[str, Any]:
@@ -65,6 +70,8 @@ def run_benchmark(quick: bool = False, game: GameConfig | None = None) -> dict[s
             source = result.q_tables if name == "2v1" else source
             del result  # one set of tables at a time: 3v1 peak RSS stays below 1 GiB
         del hunters
+    for name, episodes in LANE_EPISODES.items():
+        figures.update(_lanes_benchmark(kb, name, game, learning, episodes[pick]))
     pair = _setups(kb, ("hunter1", "hunter2"))
     reference = reference_learn(kb.task("2v1"), pair, prey, game, learning, REFERENCE_EPISODES[pick], 0)
     figures["reference_agent_steps_per_s"] = _per_cpu_second(reference)
@@ -83,6 +90,7 @@ def _warm_up(kb: KnowledgeBase, game: GameConfig, learning: LearningConfig) -> f
     compile_s = time.perf_counter() - started
     trio, tiny = _setups(kb, ("hunter1", "hunter2", "hunter3")), game.model_copy(update={"grid_size": 3})
     learn(kb.task("3v1"), trio, kb.agent("prey"), tiny, learning, 1, 0)
+    learn_lanes([LearningRun(kb.task("3v1"), trio, kb.agent("prey"), tiny, learning, 1, 0)])
     return compile_s
 
 
@@ -108,6 +116,37 @@ def _scenario(
     origins = (("hunter2", 1, "hunter1"), ("hunter1", 0, "hunter2"), ("hunter1", 0, "hunter3"))
     sources = tuple(TransferSource(source[i], kb.resolve(o, t, "2v1", "3v1")) for o, i, t in origins)
     return "3v1", _setups(kb, ("hunter1", "hunter2", "hunter3"), sources)
+
+
+def _lanes_benchmark(
+    kb: KnowledgeBase, name: str, game: GameConfig, learning: LearningConfig, episodes: int
+) -> dict[str, Any]:
+    """``NAME_single`` (the single-run kernel, seed 0) and ``NAME_kK`` for K in :data:`LANES` (seeds 0 to
+    K - 1), each lane ``episodes`` long; ``speedup`` is the rate over the single run's."""
+    task, hunters = _scenario(kb, name, None)
+    single = learn(kb.task(task), hunters, kb.agent("prey"), game, learning, episodes, 0)
+    figures = {f"{name}_single": _lanes_figures([single])}
+    del single
+    for lanes in LANES:
+        runs = [LearningRun(kb.task(task), hunters, kb.agent("prey"), game, learning, episodes, seed)
+                for seed in range(lanes)]  # fmt: skip
+        row = _lanes_figures(learn_lanes(runs))
+        row["speedup"] = row["agent_steps_per_s"] / figures[f"{name}_single"]["agent_steps_per_s"]
+        figures[f"{name}_k{lanes}"] = row
+    return figures
+
+
+def _lanes_figures(results: list[LearningResult]) -> dict[str, Any]:
+    """All lanes' agent-steps per CPU second of the group, and the process's peak RSS so far (the groups
+    run from the smallest tables to the largest, so it is this group's)."""
+    agent_steps, cpu = sum(r.agent_steps for r in results), sum(r.cpu_s for r in results)
+    return {
+        "agent_steps_per_s": agent_steps / cpu if cpu > 0 else float("inf"),
+        "wall_agent_steps_per_s": agent_steps / max(1e-9, sum(r.elapsed_s for r in results)),
+        "agent_steps": agent_steps,
+        "lanes": len(results),
+        "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+    }
 
 
 def _per_cpu_second(result: LearningResult) -> float:

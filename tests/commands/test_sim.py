@@ -43,12 +43,19 @@ def test_kcf_bench_json_reports_every_figure(monkeypatch, capsys):
     tiny = {"2v1": (20, 20), "2v1_transfer": (20, 20), "3v1": (2, 2), "3v1_transfer": (2, 2)}
     monkeypatch.setattr(bench, "BENCH_EPISODES", tiny)
     monkeypatch.setattr(bench, "REFERENCE_EPISODES", (2, 2))
+    monkeypatch.setattr(bench, "LANE_EPISODES", {"2v1": (20, 20), "3v1": (2, 2)})
+    monkeypatch.setattr(bench, "LANES", (1, 2))  # 8 lanes of 3v1 tables are 3 GiB
     assert main(["bench", "--quick", "--json", "--preset", "calibrated"]) == 0
     figures = json.loads(capsys.readouterr().out)
+    for name in ("2v1", "3v1"):
+        one, two = figures[f"{name}_k1"], figures[f"{name}_k2"]
+        assert two["lanes"] == 2 and two["agent_steps"] > one["agent_steps"] > 0
+        assert two["agent_steps_per_s"] > 0 and two["peak_rss_mib"] >= one["peak_rss_mib"] > 0
+        assert two["speedup"] == two["agent_steps_per_s"] / figures[f"{name}_single"]["agent_steps_per_s"]
     for name in tiny:
         assert figures[name]["agent_steps_per_s"] > 0 and figures[name]["episodes"] == tiny[name][1]
     assert figures["ratio"] == figures["2v1"]["agent_steps_per_s"] / figures["reference_agent_steps_per_s"]
-    assert figures["compile_s"] > 0 and 0 < figures["peak_rss_mib"] < 1024
+    assert figures["compile_s"] > 0 and 0 < figures["peak_rss_mib"] < 2048
     assert figures["game"]["adjacency"] == 4  # the calibrated preset
 
 
