@@ -70,14 +70,7 @@ def simulate_command(args: argparse.Namespace) -> ExitStatus:
     game = _game(args.preset, args.grid_size)
     kb = load_knowledge_base()
     result = simulate(
-        args.task,
-        args.hunters,
-        args.episodes,
-        args.seed,
-        game,
-        None,
-        kb,
-        args.prey,  # None: LearningConfig()
+        args.task, args.hunters, args.episodes, args.seed, game, None, kb, args.prey  # None: LearningConfig()
     )
     head, tail = result.steps[:100], result.steps[-100:]
     summary = {
