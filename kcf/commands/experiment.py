@@ -123,6 +123,9 @@ def _add_execution(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--jobs", type=_positive, default=available_cores(), help="parallel runs (default: usable cores)"
     )
+    parser.add_argument(
+        "--lanes", type=_positive, help="most runs a worker interleaves (default 8; fewer if memory is short)"
+    )
     parser.add_argument("--backend", choices=("local", "ray"), default="local", help="where runs execute")
     parser.add_argument("--address", help="Ray cluster address (default: a local instance on 127.0.0.1)")
     parser.add_argument(
@@ -200,6 +203,7 @@ def _execute(
                 resume=args.resume,
                 force=args.force,
                 progress=progress,
+                lanes=args.lanes,
             )
             report()
             return done
@@ -281,7 +285,12 @@ def run_command(args: argparse.Namespace) -> ExitStatus | int:
     _check_options(args)
     loaded = _overridden(args.file, args)
     if args.dry_run:
-        print(format_plan(load_plans([loaded])[0]))
+        from kcf.experiment.budget import MAX_LANES, choose_lanes
+
+        plan = load_plans([loaded])[0]
+        (choice,) = choose_lanes([plan], backend=args.backend, jobs=args.jobs, most=args.lanes or MAX_LANES)
+        print(format_plan(plan))
+        print(f"  lanes   {choice.lanes} runs interleaved per worker ({choice.reason})")
         return ExitStatus.OK
     from kcf.experiment.rundir import RunDirectory
 

@@ -14,6 +14,10 @@ What is counted (an upper bound; the interpreter and the compiled kernel are the
   its Q-tables, a copy of its transferred source tables, its curve;
 - results, afterwards: every curve as an array, in ``curves.csv`` and in the metrics
   (:data:`CURVE_ROW_BYTES` per episode of each arm and seed).
+
+A worker interleaves up to :data:`MAX_LANES` runs of one condition in one compiled loop
+(:func:`kcf.sim.learner.learn_lanes`); :func:`choose_lanes` picks how many from the same sums: as many as
+fit beside the kept tables, one group per worker at a time, with the margin.
 """
 
 from __future__ import annotations
@@ -30,6 +34,9 @@ CURVE_ROW_BYTES = 160
 ``curves.csv`` text at its peak (measured), the rest for the float64 copies of the metrics."""
 STEP_BYTES = 8
 """One episode of a curve (int64) while it is learned."""
+MAX_LANES = 8
+"""Most runs one worker interleaves. Measured here (``kcf bench``): the gain on 3 vs. 1 grows up to 8 lanes
+(the CPU overlaps that many DRAM misses); more lanes add memory, not speed."""
 
 
 def table_bytes(team: Team, grid_size: int) -> int:
@@ -61,6 +68,42 @@ class PlanNeeds:
             len(plan.seeds) * table_bytes(source.team, source_grid),
             2 * len(plan.seeds) * config.episodes * CURVE_ROW_BYTES,
         )
+
+
+@dataclass(frozen=True)
+class LaneChoice:
+    """How many runs of one plan a worker interleaves, and why."""
+
+    lanes: int
+    reason: str
+
+
+def choose_lanes(
+    plans: Sequence[ExperimentPlan],
+    *,
+    backend: str = "local",
+    jobs: int = 1,
+    available: memory.Memory | None = None,
+    most: int = MAX_LANES,
+) -> list[LaneChoice]:
+    """Lanes per plan: up to ``most``, as many as fit in the memory left beside the kept source tables when
+    every worker learns such a group at once (:mod:`kcf.sim.memory`'s margin kept). Unknown memory: ``most``.
+    """
+    available = available or memory.available_memory()
+    needs = [PlanNeeds.of(plan) for plan in plans]
+    workers = max(1, min(jobs, sum(3 * len(plan.seeds) for plan in plans)))
+    room = None if available is None else available.usable - sum(need.kept for need in needs)
+    choices = []
+    for need in needs:
+        fit = most if room is None else max(1, min(most, room // max(1, workers * need.job)))
+        where = f"--jobs {jobs}" if backend != "ray" else "Ray workers, sized from this machine's memory"
+        reason = f"each run up to {memory.format_bytes(need.job)} ({need.job_what}), {workers} at a time"
+        reason += f" ({where})"
+        if available is not None:
+            usable = memory.format_bytes(available.usable)
+            reason += f"; {usable} usable ({available.source}, after the margin)"
+        choices.append(LaneChoice(fit, reason if fit < most else f"{reason}; at most {most}"))
+    return choices
 
 
 def check_plans(

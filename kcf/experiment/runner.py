@@ -1,11 +1,15 @@
 """Runs experiment plans: source tasks (or their stored knowledge), then both target arms for every seed.
 
-One learning run is one job (:class:`SourceJob`, :class:`TargetJob`), executed by :func:`execute` in a worker:
-a process pool on the local cores by default, the calling process with one job, or a Ray cluster. A
-with-transfer job is submitted as soon as its seed's source knowledge exists; every finished target job is
-written at once, atomically, to its run directory (:mod:`kcf.experiment.rundir`), so an interrupted run
-resumes where it stopped. Seeds come from the plan (:func:`kcf.experiment.plan.derive_seed`), never from the
-order of completion: the results are the same bit for bit whatever the backend and the number of jobs.
+One learning run is one job (:class:`SourceJob`, :class:`TargetJob`). Jobs of one condition (its seeds and
+arms; a source's seeds) go out in lane groups: :func:`execute_lanes` learns a group interleaved in one
+compiled loop (:func:`kcf.sim.learner.learn_lanes`; a group of one is :func:`execute`), in a worker: a
+process pool on the local cores by default, the calling process with one job, or a Ray cluster. The number
+of lanes per plan comes from :func:`kcf.experiment.budget.choose_lanes`. A with-transfer job is submitted as
+soon as its seed's source knowledge exists; every finished target job is written at once, atomically, to
+its run directory (:mod:`kcf.experiment.rundir`), so an interrupted run resumes where it stopped (a group
+interrupted midway is learned again). Seeds come from the plan (:func:`kcf.experiment.plan.derive_seed`),
+never from the order of completion or the grouping: the results are the same bit for bit whatever the
+backend, the number of jobs and of lanes.
 """
 
 from __future__ import annotations
@@ -21,11 +25,11 @@ from numpy.typing import NDArray
 from kcf.config.rules import GameConfig, LearningConfig
 from kcf.errors import ConfigError
 from kcf.experiment.backends import Backend, BackendName, check_reachable, make_backend
-from kcf.experiment.budget import check_plans
+from kcf.experiment.budget import MAX_LANES, check_plans, choose_lanes
 from kcf.experiment.plan import ARMS, Arm, ExperimentPlan, Team
 from kcf.experiment.rundir import RunDirectory, SeedResult, locked
 from kcf.experiment.store import KnowledgeStore, content_key
-from kcf.sim.learner import HunterSetup, TransferSource, learn
+from kcf.sim.learner import HunterSetup, LearningResult, LearningRun, TransferSource, learn, learn_lanes
 
 
 @dataclass(frozen=True)
@@ -77,13 +81,49 @@ class Outcome:
 
 def execute(job: Job) -> Outcome:
     """Run one job (in a worker process, a Ray task or the calling process)."""
-    if isinstance(job, SourceJob):
-        setups = [HunterSetup(agent) for agent in job.team.hunters]
-    else:
-        setups = list(job.setups)
-    result = learn(job.team.task, setups, job.team.prey, job.game, job.learning, job.episodes, job.run_seed)
+    run = _learning_run(job)
+    result = learn(run.task, run.hunters, run.prey, run.game, run.learning, run.episodes, run.seed)
+    return _outcome(job, result)
+
+
+def execute_lanes(group: tuple[Job, ...]) -> tuple[Outcome, ...]:
+    """Run a group of jobs sharing their rules interleaved (:func:`kcf.sim.learner.learn_lanes`); one job
+    alone runs in the single-run kernel. The outcomes are those of :func:`execute`, bit for bit."""
+    if len(group) == 1:
+        return (execute(group[0]),)
+    results = learn_lanes([_learning_run(job) for job in group])
+    return tuple(_outcome(job, result) for job, result in zip(group, results, strict=True))
+
+
+def _learning_run(job: Job) -> LearningRun:
+    setups = [HunterSetup(agent) for agent in job.team.hunters] if isinstance(job, SourceJob) else job.setups
+    task, prey = job.team.task, job.team.prey
+    return LearningRun(task, tuple(setups), prey, job.game, job.learning, job.episodes, job.run_seed)
+
+
+def _outcome(job: Job, result: LearningResult) -> Outcome:
     tables = tuple(result.q_tables) if isinstance(job, SourceJob) else ()
     return Outcome(result.steps, result.capped, result.elapsed_s, result.agent_steps, tables)
+
+
+def lane_key(job: Job) -> str:
+    """Jobs with the same key share task, agents, rules and learning parameters: they may share a group."""
+    return f"source {job.label.rsplit(' seed ', 1)[0]}" if isinstance(job, SourceJob) else job.condition
+
+
+def lane_groups(jobs: Sequence[Job], most: dict[str, int]) -> list[tuple[Job, ...]]:
+    """``jobs`` in groups of one key each, as few as ``most[key]`` lanes allow, of sizes differing by one at
+    most (in the order of ``jobs``: sources, which others wait for, stay first)."""
+    by_key: dict[str, list[Job]] = {}
+    for job in jobs:
+        by_key.setdefault(lane_key(job), []).append(job)
+    groups = []
+    for key, members in by_key.items():
+        count = -(-len(members) // max(1, most.get(key, 1)))
+        size, extra = divmod(len(members), count)
+        starts = [number * size + min(number, extra) for number in range(count + 1)]
+        groups += [tuple(members[first:last]) for first, last in zip(starts, starts[1:], strict=False)]
+    return groups
 
 
 class Progress(Protocol):
@@ -202,39 +242,66 @@ def run_plans(
     backend: Backend,
     progress: Progress | None = None,
     on_source: Callable[[SourceJob, Outcome], None] | None = None,
+    lanes: Sequence[int] | None = None,
 ) -> None:
     """Run every missing job of ``plans`` (their run directories already prepared) with ``backend``.
 
     Finished target runs are written to their run directory at once; learned sources go to ``store``.
+    ``lanes``: per plan, the most runs a worker interleaves (default 1: every run alone); a source's
+    seeds take the lanes of the first plan that learns it.
     """
     schedule = _plan_jobs(plans, run_dirs, store)
+    if progress:
+        _start_progress(progress, schedule, plans, run_dirs)
+    most = _lane_limits(plans, lanes or [1] * len(plans))
+    running: dict[Any, tuple[Job, ...]] = {}
+
+    def submit(jobs: Sequence[Job]) -> None:
+        for group in lane_groups(jobs, most):
+            running[backend.submit(execute_lanes, group)] = group
+
+    submit(schedule.jobs)
+    by_name = {plan.name: run_dir for plan, run_dir in zip(plans, run_dirs, strict=True)}
+    try:
+        while running:
+            for handle in backend.wait_any(list(running)):
+                group, outcomes = running.pop(handle), backend.result(handle)
+                follow: list[Job] = []
+                for job, outcome in zip(group, outcomes, strict=True):
+                    if isinstance(job, SourceJob):
+                        _source_done(job, outcome, schedule, on_source)
+                        for number, seed in schedule.waiting.pop(job.key, []):
+                            follow.append(_target_job(plans[number], seed, "with_transfer", outcome.q_tables))
+                    else:
+                        by_name[job.condition].write_seed(_seed_result(job, outcome))
+                    if progress:
+                        progress.advance(job.label, job.episodes, _seeds_done(plans, run_dirs))
+                submit(follow)
+    except BaseException:  # Ctrl-C, SIGTERM or a failed job: stop the workers, keep what is written
+        backend.close(abort=True)
+        raise
+    backend.close()
+
+
+def _start_progress(
+    progress: Progress, schedule: _Schedule, plans: Sequence[ExperimentPlan], run_dirs: Sequence[RunDirectory]
+) -> None:
     n_with_waiting = sum(len(v) for v in schedule.waiting.values())
     total_runs = len(schedule.jobs) + n_with_waiting
     total_episodes = sum(job.episodes for job in schedule.jobs) + sum(
         plans[number].config.episodes for waiting in schedule.waiting.values() for number, _ in waiting
     )
-    if progress:
-        total_seeds = sum(len(plan.seeds) for plan in plans)
-        progress.start(total_runs, total_episodes, total_seeds, _seeds_done(plans, run_dirs))
-    running = {backend.submit(execute, job): job for job in schedule.jobs}
-    by_name = {plan.name: run_dir for plan, run_dir in zip(plans, run_dirs, strict=True)}
-    try:
-        while running:
-            for handle in backend.wait_any(list(running)):
-                job, outcome = running.pop(handle), backend.result(handle)
-                if isinstance(job, SourceJob):
-                    _source_done(job, outcome, schedule, on_source)
-                    for number, seed in schedule.waiting.pop(job.key, []):
-                        follow = _target_job(plans[number], seed, "with_transfer", outcome.q_tables)
-                        running[backend.submit(execute, follow)] = follow
-                else:
-                    by_name[job.condition].write_seed(_seed_result(job, outcome))
-                if progress:
-                    progress.advance(job.label, job.episodes, _seeds_done(plans, run_dirs))
-    except BaseException:  # Ctrl-C, SIGTERM or a failed job: stop the workers, keep what is written
-        backend.close(abort=True)
-        raise
-    backend.close()
+    total_seeds = sum(len(plan.seeds) for plan in plans)
+    progress.start(total_runs, total_episodes, total_seeds, _seeds_done(plans, run_dirs))
+
+
+def _lane_limits(plans: Sequence[ExperimentPlan], lanes: Sequence[int]) -> dict[str, int]:
+    """The most lanes per :func:`lane_key`: a plan's for its targets and, first come, its source's seeds."""
+    most: dict[str, int] = {}
+    for plan, count in zip(plans, lanes, strict=True):
+        most[plan.name] = count
+        most.setdefault(lane_key(_source_job(plan, 0)), count)
+    return most
 
 
 def _seed_result(job: TargetJob, outcome: Outcome) -> SeedResult:
@@ -277,6 +344,7 @@ def run_experiments(
     resume: bool = False,
     force: bool = False,
     progress: Progress | None = None,
+    lanes: int | None = None,
 ) -> list[Path]:
     """Prepare the run directories, run what is missing, write curves and metrics; returns the run
     directories.
@@ -290,6 +358,8 @@ def run_experiments(
         knowledge_root: the knowledge store (default: ``knowledge/`` beside the first run directory).
         backend, jobs, address: where the jobs run (:func:`make_backend`).
         resume, force: what to do with existing run directories (:meth:`RunDirectory.prepare`).
+        lanes: the most runs a worker interleaves (default :data:`kcf.experiment.budget.MAX_LANES`), fewer
+            where memory is short (:func:`kcf.experiment.budget.choose_lanes`).
     """
     names = [plan.name for plan in plans]
     if len(set(names)) != len(names):
@@ -297,13 +367,15 @@ def run_experiments(
     if backend == "ray" and address:
         check_reachable(address)  # before anything is written
     check_plans(plans, backend=backend, jobs=jobs)  # the runs fit in memory: before anything is written
+    choices = choose_lanes(plans, backend=backend, jobs=jobs, most=lanes or MAX_LANES)
     run_dirs = [path if isinstance(path, RunDirectory) else RunDirectory(path) for path in run_paths]
     with locked(run_dirs):  # every directory, before any is prepared: a second writer changes nothing
         for plan, run_dir in zip(plans, run_dirs, strict=True):
             run_dir.prepare(plan, resume=resume, force=force)
         store = KnowledgeStore(knowledge_root or default_knowledge_root(run_dirs[0].path))
         chosen = make_backend(backend, jobs, address)
-        run_plans(plans, run_dirs, store=store, backend=chosen, progress=progress)
+        counts = [choice.lanes for choice in choices]
+        run_plans(plans, run_dirs, store=store, backend=chosen, progress=progress, lanes=counts)
         for plan, run_dir in zip(plans, run_dirs, strict=True):
             run_dir.finalize(plan)
     return [run_dir.path for run_dir in run_dirs]

@@ -97,3 +97,39 @@ def test_progress_counts_runs_episodes_and_finished_seeds(tmp_path: Path, kb) ->
     recorder = Recorder()
     run_experiments([more], [tmp_path / "run"], jobs=1, progress=recorder, resume=True)
     assert recorder.calls[0] == ("start", 3, 70, 3, 2) and recorder.calls[-1][3] == 3
+
+
+def without_timing(metrics: dict) -> dict:
+    """metrics.json without the wall times (which differ between any two runs)."""
+    return {name: {k: v for k, v in entry.items() if k != "elapsed_s"} for name, entry in metrics.items()}
+
+
+@pytest.mark.slow  # two tiny experiments of 5 seeds
+def test_lanes_give_the_metrics_of_single_runs(tmp_path: Path, kb) -> None:
+    plan = plan_of(kb, EXPERIMENT_DIR / "self_transfer.yaml", seeds=5)
+    (alone,) = run_experiments([plan], [tmp_path / "alone" / "run"], jobs=1, lanes=1)
+    (lanes,) = run_experiments([plan], [tmp_path / "lanes" / "run"], jobs=2, lanes=3)
+    metrics = [json.loads((path / "metrics.json").read_text()) for path in (alone, lanes)]
+    assert without_timing(metrics[0]) == without_timing(metrics[1])
+    assert curves(alone) == curves(lanes)
+
+
+def test_lane_groups_keep_keys_apart_and_sizes_even(kb) -> None:
+    from kcf.experiment.runner import _plan_jobs, lane_groups, lane_key
+
+    plan = plan_of(kb, EXPERIMENT_DIR / "self_transfer.yaml", seeds=7)
+
+    class Empty:
+        def has_seed(self, arm, seed):
+            return False
+
+    class NoStore:
+        def get(self, *args, **kwargs):
+            return None
+
+    jobs = _plan_jobs([plan], [Empty()], NoStore()).jobs  # 7 sources, then 7 without-transfer targets
+    groups = lane_groups(jobs, {plan.name: 3, lane_key(jobs[0]): 8})
+    assert [len(group) for group in groups] == [7, 3, 2, 2]
+    assert all(len({lane_key(job) for job in group}) == 1 for group in groups)
+    assert [job for group in groups for job in group] == jobs  # every job once, sources first
+    assert [len(group) for group in lane_groups(jobs, {})] == [1] * 14
