@@ -124,7 +124,7 @@ def _add_execution(parser: argparse.ArgumentParser) -> None:
         "--jobs", type=_positive, default=available_cores(), help="parallel runs (default: usable cores)"
     )
     parser.add_argument(
-        "--lanes", type=_positive, help="most runs a worker interleaves (default 8; fewer if memory is short)"
+        "--lanes", type=_positive, help="most runs a worker interleaves (default: 4, or 1 for small tables)"
     )
     parser.add_argument("--backend", choices=("local", "ray"), default="local", help="where runs execute")
     parser.add_argument("--address", help="Ray cluster address (default: a local instance on 127.0.0.1)")
@@ -285,10 +285,10 @@ def run_command(args: argparse.Namespace) -> ExitStatus | int:
     _check_options(args)
     loaded = _overridden(args.file, args)
     if args.dry_run:
-        from kcf.experiment.budget import MAX_LANES, choose_lanes
+        from kcf.experiment.budget import choose_lanes
 
         plan = load_plans([loaded])[0]
-        (choice,) = choose_lanes([plan], backend=args.backend, jobs=args.jobs, most=args.lanes or MAX_LANES)
+        (choice,) = choose_lanes([plan], backend=args.backend, jobs=args.jobs, most=args.lanes)
         print(format_plan(plan))
         print(f"  lanes   {choice.lanes} runs interleaved per worker ({choice.reason})")
         return ExitStatus.OK

@@ -34,7 +34,7 @@ REFERENCE_EPISODES = (30, 8)
 REPEATS = {"2v1": (3, 3), "2v1_transfer": (3, 3), "3v1": (3, 1), "3v1_transfer": (3, 1)}
 LANES = (1, 2, 4, 8)
 """Numbers of interleaved runs measured (:func:`kcf.sim.learner.learn_lanes`)."""
-LANE_EPISODES = {"2v1": (10_000, 2_000), "3v1": (600, 60)}
+LANE_EPISODES = {"2v1": (10_000, 1_000), "3v1": (600, 30)}
 """Episodes per lane (full, quick); the single-run kernel runs as many beside them, as the baseline."""
 
 

@@ -34,9 +34,12 @@ CURVE_ROW_BYTES = 160
 ``curves.csv`` text at its peak (measured), the rest for the float64 copies of the metrics."""
 STEP_BYTES = 8
 """One episode of a curve (int64) while it is learned."""
-MAX_LANES = 8
-"""Most runs one worker interleaves. Measured here (``kcf bench``): the gain on 3 vs. 1 grows up to 8 lanes
-(the CPU overlaps that many DRAM misses); more lanes add memory, not speed."""
+MAX_LANES = 4
+"""Most runs one worker interleaves by default. Measured here (``kcf bench --quick``, a loaded 2-core
+machine): 3 vs. 1 at 1.5x the single run with 2 lanes, 1.35x with 4, 0.9x with 8 (3.2 GB of tables)."""
+LANE_MIN_TABLE_BYTES = 64 * 2**20
+"""Smaller Q-tables than this (2 vs. 1: 14 MiB) stay in the caches, and interleaving does not pay: 2 vs. 1
+ran at 0.6-0.75x the single run. Their runs go alone unless ``--lanes`` asks otherwise."""
 
 
 def table_bytes(team: Team, grid_size: int) -> int:
@@ -84,25 +87,31 @@ def choose_lanes(
     backend: str = "local",
     jobs: int = 1,
     available: memory.Memory | None = None,
-    most: int = MAX_LANES,
+    most: int | None = None,
 ) -> list[LaneChoice]:
     """Lanes per plan: up to ``most``, as many as fit in the memory left beside the kept source tables when
     every worker learns such a group at once (:mod:`kcf.sim.memory`'s margin kept). Unknown memory: ``most``.
+    Without ``most``: up to :data:`MAX_LANES` for tables of :data:`LANE_MIN_TABLE_BYTES` or more, else 1.
     """
     available = available or memory.available_memory()
     needs = [PlanNeeds.of(plan) for plan in plans]
     workers = max(1, min(jobs, sum(3 * len(plan.seeds) for plan in plans)))
     room = None if available is None else available.usable - sum(need.kept for need in needs)
     choices = []
-    for need in needs:
-        fit = most if room is None else max(1, min(most, room // max(1, workers * need.job)))
+    for plan, need in zip(plans, needs, strict=True):
+        if most is None and table_bytes(plan.team, plan.config.game.rules.grid_size) < LANE_MIN_TABLE_BYTES:
+            size = memory.format_bytes(table_bytes(plan.team, plan.config.game.rules.grid_size))
+            choices.append(LaneChoice(1, f"Q-tables of {size} stay in the caches: interleaving does not pay"))
+            continue
+        limit = MAX_LANES if most is None else most
+        fit = limit if room is None else max(1, min(limit, room // max(1, workers * need.job)))
         where = f"--jobs {jobs}" if backend != "ray" else "Ray workers, sized from this machine's memory"
         reason = f"each run up to {memory.format_bytes(need.job)} ({need.job_what}), {workers} at a time"
         reason += f" ({where})"
         if available is not None:
             usable = memory.format_bytes(available.usable)
             reason += f"; {usable} usable ({available.source}, after the margin)"
-        choices.append(LaneChoice(fit, reason if fit < most else f"{reason}; at most {most}"))
+        choices.append(LaneChoice(fit, reason if fit < limit else f"{reason}; at most {limit}"))
     return choices
 
 

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from kcf.config.rules import GameConfig, LearningConfig
 from kcf.errors import ConfigError
 from kcf.experiment.backends import Backend, BackendName, check_reachable, make_backend
-from kcf.experiment.budget import MAX_LANES, check_plans, choose_lanes
+from kcf.experiment.budget import check_plans, choose_lanes
 from kcf.experiment.plan import ARMS, Arm, ExperimentPlan, Team
 from kcf.experiment.rundir import RunDirectory, SeedResult, locked
 from kcf.experiment.store import KnowledgeStore, content_key
@@ -358,8 +358,8 @@ def run_experiments(
         knowledge_root: the knowledge store (default: ``knowledge/`` beside the first run directory).
         backend, jobs, address: where the jobs run (:func:`make_backend`).
         resume, force: what to do with existing run directories (:meth:`RunDirectory.prepare`).
-        lanes: the most runs a worker interleaves (default :data:`kcf.experiment.budget.MAX_LANES`), fewer
-            where memory is short (:func:`kcf.experiment.budget.choose_lanes`).
+        lanes: the most runs a worker interleaves (default: :func:`kcf.experiment.budget.choose_lanes`
+            decides from the table sizes), fewer where memory is short.
     """
     names = [plan.name for plan in plans]
     if len(set(names)) != len(names):
@@ -367,7 +367,7 @@ def run_experiments(
     if backend == "ray" and address:
         check_reachable(address)  # before anything is written
     check_plans(plans, backend=backend, jobs=jobs)  # the runs fit in memory: before anything is written
-    choices = choose_lanes(plans, backend=backend, jobs=jobs, most=lanes or MAX_LANES)
+    choices = choose_lanes(plans, backend=backend, jobs=jobs, most=lanes)
     run_dirs = [path if isinstance(path, RunDirectory) else RunDirectory(path) for path in run_paths]
     with locked(run_dirs):  # every directory, before any is prepared: a second writer changes nothing
         for plan, run_dir in zip(plans, run_dirs, strict=True):
