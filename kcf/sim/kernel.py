@@ -11,6 +11,10 @@ Layout: every hunter's Q-table lives in one flat ``float32`` array ``state.q`` a
 row-major ``(n_states, n_actions[h])``; a state code is the mixed-radix packing of the observation (self
 most significant). Values are read as float64, all arithmetic is float64, stores round to float32.
 An "agent-step" is one hunter's turn: observe, update its previous pair, select (with transfer), move.
+
+Two loops share one per-agent-step function (:func:`_agent_step`): :func:`run_learning` plays one run,
+:func:`run_lanes` several independent runs in turn, one agent-step each, so that their memory misses
+overlap. The game rules themselves are compiled in :mod:`kcf.sim.kernel_game`.
 """
 
 from __future__ import annotations

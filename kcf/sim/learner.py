@@ -2,8 +2,9 @@
 
 :func:`learn` takes agent types, a task and transfer setups built from mappings already resolved (plain data
 from :mod:`kcf.model` and :mod:`kcf.sim.transfer`), checks them, packs them into arrays once
-(:mod:`kcf.sim.packing`) and runs the whole learning loop in :mod:`kcf.sim.kernel`. Learning from names,
-through the ontologies, is :func:`kcf.experiment.simulate`.
+(:mod:`kcf.sim.packing`) and runs the whole learning loop in :mod:`kcf.sim.kernel`; :func:`learn_lanes`
+does the same for several runs interleaved in one loop. Learning from names, through the ontologies, is
+:func:`kcf.experiment.simulate`.
 """
 
 from __future__ import annotations
