@@ -124,7 +124,7 @@ def _add_execution(parser: argparse.ArgumentParser) -> None:
         "--jobs", type=_positive, default=available_cores(), help="parallel runs (default: usable cores)"
     )
     parser.add_argument(
-        "--lanes", type=_positive, help="most runs a worker interleaves (default: 4, or 1 for small tables)"
+        "--lanes", type=_positive, help="most runs a worker interleaves (default: 2, or 1 for small tables)"
     )
     parser.add_argument("--backend", choices=("local", "ray"), default="local", help="where runs execute")
     parser.add_argument("--address", help="Ray cluster address (default: a local instance on 127.0.0.1)")

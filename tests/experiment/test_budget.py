@@ -18,7 +18,7 @@ def test_large_tables_get_the_most_lanes_that_fit(kb):
     assert plenty.lanes == MAX_LANES and f"at most {MAX_LANES}" in plenty.reason
     need, kept = PlanNeeds.of(plan).job, PlanNeeds.of(plan).kept
     room = Memory(MARGIN_MIN_BYTES + kept + 2 * 3 * need + need // 2, "a test")  # 3.5 runs per worker of 2
-    (short,) = choose_lanes([plan], jobs=2, available=room)
+    (short,) = choose_lanes([plan], jobs=2, available=room, most=8)
     assert short.lanes == 3 and "2 at a time (--jobs 2)" in short.reason
     (none,) = choose_lanes([plan], jobs=2, available=Memory(0, "a test"))
     assert none.lanes == 1  # a single run is check_plans' to refuse
