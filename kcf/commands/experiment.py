@@ -197,18 +197,10 @@ def _execute(
             _terminate_as_interrupt(),
             locked(run_dirs),
         ):
+            placement = {"knowledge_root": args.knowledge, "backend": args.backend, "jobs": args.jobs}
             done = run_experiments(
-                plans,
-                run_dirs,
-                knowledge_root=args.knowledge,
-                backend=args.backend,
-                jobs=args.jobs,
-                address=args.address,
-                resume=args.resume,
-                force=args.force,
-                progress=progress,
-                repository=repository,
-                lanes=args.lanes,
+                plans, run_dirs, **placement, address=args.address, resume=args.resume, force=args.force,
+                progress=progress, repository=repository, lanes=args.lanes,
             )
             report()
             return done
