@@ -357,8 +357,7 @@ def run_experiments(
         knowledge_root: the knowledge store (default: ``knowledge/`` beside the first run directory).
         backend, jobs, address: where the jobs run (:func:`make_backend`).
         resume, force: what to do with existing run directories (:meth:`RunDirectory.prepare`).
-        lanes: the most runs a worker interleaves (default: :func:`kcf.experiment.budget.choose_lanes`
-            decides from the table sizes), fewer where memory is short.
+        lanes: the most runs a worker interleaves (default: :func:`choose_lanes` decides, by table size).
         repository: a knowledge repository (``kcf.knowledge.Repository.open``) to pull source knowledge
             from and publish every learned table to, with its lineage, instead of the knowledge store.
     """
@@ -373,10 +372,8 @@ def run_experiments(
     with locked(run_dirs):  # every directory, before any is prepared: a second writer changes nothing
         for plan, run_dir in zip(plans, run_dirs, strict=True):
             run_dir.prepare(plan, resume=resume, force=force)
-        store = (
-            RepositoryStore(repository)
-            if repository is not None
-            else KnowledgeStore(knowledge_root or default_knowledge_root(run_dirs[0].path))
+        store = RepositoryStore(repository) if repository is not None else KnowledgeStore(
+            knowledge_root or default_knowledge_root(run_dirs[0].path)
         )
         chosen = make_backend(backend, jobs, address)
         counts = [choice.lanes for choice in choices]
