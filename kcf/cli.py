@@ -30,10 +30,10 @@ from collections.abc import Iterator, Sequence
 from typing import Any, TextIO
 
 from kcf import __version__
-from kcf.commands import diff, experiment, knowledge, oitm, protege, serve, sim, validate
+from kcf.commands import diff, experiment, explain, knowledge, oitm, protege, serve, sim, validate
 from kcf.errors import ExitStatus, KcfError
 
-COMMAND_MODULES = (oitm, sim, experiment, validate, protege, diff, knowledge, serve)
+COMMAND_MODULES = (oitm, sim, experiment, validate, protege, diff, explain, knowledge, serve)
 
 
 def build_parser() -> argparse.ArgumentParser:
