@@ -175,7 +175,7 @@ def _explain(
     element, candidates = _find(members(target), wanted, target.name, kind), members(source)
     match = next(item for item in matches if item.target == element[1])
     reasons = _Reasons(kb.ontologies.merged, hierarchy)
-    target = reasons.of(element)
+    target_reasons = reasons.of(element)
     self_transfer = element[1] in match.meet_classes
     found = []
     for candidate in candidates:
@@ -189,14 +189,14 @@ def _explain(
     shared = {c for candidate in candidates for c in candidate[2]}
     unshared = tuple(
         reason
-        for iri, reason in zip(element[2], target.classes, strict=True)
+        for iri, reason in zip(element[2], target_reasons.classes, strict=True)
         if not self_transfer and iri not in shared and reason.level > (match.level or 0)
     )
     return Explanation(
         kind=kind,
         source=source.name,
         target=target.name,
-        target_element=target,
+        target_element=target_reasons,
         sources=match.sources,
         meet_classes=match.meet_classes,
         level=match.level,

@@ -25,6 +25,7 @@ def candidate(why: Explanation, name: str) -> Any:
 
 def test_long_right_meets_hunter1_right_at_move_right(kb: Any) -> None:
     why = explain_action(kb, "hunter1", "hunter3", "long_right")
+    assert (why.kind, why.source, why.target) == ("action", "hunter1", "hunter3")
     assert (why.target_element.name, why.sources, why.meet_classes, why.level) == (
         "hunter3_long_right",
         ("hunter1_right",),
