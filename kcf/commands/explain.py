@@ -4,6 +4,9 @@
   and inferred, with the axioms placing it in each), every source action's classes and its most specific class
   in common with the target, the meeting class(es), and the target's more specific classes no source has.
 - ``kcf explain --slot third_hunter --source-task 2v1 --target-task 3v1``: the same for a state slot.
+- ``kcf explain --unsat [--ontologies DIR] [--max N]`` (or ``--inconsistent``): up to N justifications
+  (default 5) of each unsatisfiable class (of the inconsistency) HermiT finds
+  (:mod:`kcf.validate.justifications`); exit status 1 if there is such a problem.
 
 ``--format text`` (default), ``markdown`` (for an issue) or ``json``. Names are taken as ``kcf resolve`` takes
 them; an action or slot may be given without its owner's prefix (``long_right`` for ``hunter3_long_right``).
@@ -21,6 +24,7 @@ from kcf.errors import ExitStatus, MappingError
 
 if TYPE_CHECKING:
     from kcf.semantic.explain import ClassReason, ElementReasons, Explanation
+    from kcf.validate.justifications import Problem
 
 FORMATS = ("text", "markdown", "json")
 
@@ -36,6 +40,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--action", metavar="NAME", help="an action of --target (long_right or hunter3_long_right)"
     )
     element.add_argument("--slot", metavar="NAME", help="a state slot of --target-task (third_hunter)")
+    element.add_argument(
+        "--unsat", action="store_true", help="every justification of each unsatisfiable class"
+    )
+    element.add_argument(
+        "--inconsistent", action="store_true", help="every justification of an inconsistency"
+    )
+    parser.add_argument(
+        "--max", type=int, default=5, metavar="N", help="justifications per problem, at most (default 5)"
+    )
     parser.add_argument("--source", help="source agent type (with --action)")
     parser.add_argument("--target", help="target agent type (with --action)")
     parser.add_argument("--source-task", default="2v1", help="task of the source slots (default 2v1)")
@@ -50,6 +63,8 @@ def explain_command(args: argparse.Namespace) -> ExitStatus:
     """Print the explanation of one action (``--action``) or state slot (``--slot``)."""
     from kcf.semantic.explain import explain_action, explain_slot
 
+    if args.unsat or args.inconsistent:
+        return justifications_command(args)
     if args.action is not None and (args.source is None or args.target is None):
         raise MappingError("--action needs --source and --target (the agent types)")
     kb = _load(args)
@@ -181,4 +196,38 @@ def markdown_lines(why: Explanation) -> list[str]:
         "",
         *(f"- {line}" for line in _why_not_lower(why)),
     ]
+    return lines
+
+
+def justifications_command(args: argparse.Namespace) -> ExitStatus:
+    """Print up to ``--max`` justifications of each unsatisfiable class (``--unsat``) or of the
+    inconsistency (``--inconsistent``); exit status 1 when there is such a problem."""
+    from dataclasses import asdict
+
+    from kcf.paths import ONTOLOGY_DIR
+    from kcf.validate.justifications import find_justifications
+
+    kind = "unsatisfiable" if args.unsat else "inconsistent"
+    directory = args.ontologies if args.ontologies is not None else ONTOLOGY_DIR
+    problems = [problem for problem in find_justifications(directory, args.max) if problem.kind == kind]
+    if args.format == "json":
+        print(json.dumps([asdict(problem) for problem in problems], indent=2, ensure_ascii=False))
+    elif not problems:
+        print(f"no {'unsatisfiable class' if args.unsat else 'inconsistency'} in {directory} (HermiT)")
+    else:
+        print("\n\n".join("\n".join(problem_lines(problem, args.max)) for problem in problems))
+    return ExitStatus.VIOLATIONS if problems else ExitStatus.OK
+
+
+def problem_lines(problem: Problem, maximum: int) -> list[str]:
+    """One problem and its justifications, as Markdown (also the text output: it reads as plain text)."""
+    if problem.element:
+        lines = [f"### Class `{problem.element}` is unsatisfiable"]
+    else:
+        lines = ["### The ontologies are inconsistent"]
+    lines += ["", f"{len(problem.justifications)} justification(s), at most {maximum} asked for:"]
+    for number, why in enumerate(problem.justifications, 1):
+        lines += ["", f"{number}. justification {number}:", *(f"   - `{axiom}`" for axiom in why)]
+    if not problem.justifications:
+        lines += ["", "(the time budget ran out before the first justification was found)"]
     return lines

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import shutil
+from pathlib import Path
 
 import pytest
 
@@ -92,4 +94,54 @@ def test_bad_names_one_line_exit_2(capsys: pytest.CaptureFixture[str], argv: lis
 
 def test_action_or_slot_is_required(capsys: pytest.CaptureFixture[str]) -> None:
     status, _, err = run(capsys, "--source", "hunter1", "--target", "hunter3")
-    assert status == 2 and "one of the arguments --action --slot is required" in err
+    assert status == 2 and "one of the arguments --action --slot --unsat --inconsistent is required" in err
+
+
+BROKEN = Path(__file__).resolve().parents[1] / "data" / "broken"
+needs_java = pytest.mark.skipif(not (shutil.which("java") and shutil.which("javac")), reason="needs a JDK")
+
+
+@pytest.fixture
+def two_ways_unsatisfiable(tmp_path: Path) -> Path:
+    """The corpus's unsatisfiable class, made unsatisfiable a second way: SelfLocation disjoint with
+    PreyCoordinates directly, besides through OtherAgentCoordinates."""
+    folder = tmp_path / "ontologies"
+    shutil.copytree(BROKEN / "unsatisfiable-class" / "ontologies", folder)
+    with (folder / "states.ttl").open("a", encoding="utf-8") as states:
+        states.write("\nst:SelfLocation owl:disjointWith st:PreyCoordinates .\n")
+    return folder
+
+
+@needs_java
+def test_unsat_shows_every_justification(
+    capsys: pytest.CaptureFixture[str], two_ways_unsatisfiable: Path
+) -> None:
+    status, out, err = run(capsys, "--unsat", "--ontologies", str(two_ways_unsatisfiable), "--max", "5")
+    assert status == 1, err
+    assert out.startswith("### Class `st:SelfOrPreyCoordinates` is unsatisfiable")
+    assert "2 justification(s), at most 5 asked for:" in out
+    first, second = out.split("2. justification 2:")
+    assert "`DisjointClasses(st:PreyCoordinates st:SelfLocation)`" in first
+    assert "`DisjointClasses(st:OtherAgentCoordinates st:SelfLocation)`" in second
+    assert "`SubClassOf(st:PreyCoordinates st:OtherAgentCoordinates)`" in second
+    status, out, _ = run(capsys, "--unsat", "--ontologies", str(two_ways_unsatisfiable), "--max", "1")
+    assert status == 1 and "1 justification(s), at most 1 asked for:" in out and "justification 2" not in out
+
+
+@needs_java
+def test_inconsistent_json_and_a_clean_folder(capsys: pytest.CaptureFixture[str]) -> None:
+    folder = BROKEN / "inconsistent-disjoint-types" / "ontologies"
+    status, out, err = run(capsys, "--inconsistent", "--ontologies", str(folder), "--format", "json")
+    assert status == 1, err
+    (problem,) = json.loads(out)
+    assert problem["kind"] == "inconsistent" and problem["element"] is None
+    assert problem["justifications"] and all(
+        any("Disjoint" in axiom for axiom in why) for why in problem["justifications"]
+    )
+    status, out, _ = run(capsys, "--unsat")
+    assert status == 0 and out.startswith("no unsatisfiable class in ")
+
+
+def test_max_below_one_is_refused(capsys: pytest.CaptureFixture[str]) -> None:
+    status, out, err = run(capsys, "--unsat", "--max", "0")
+    assert (status, out) == (2, "") and "--max must be at least 1" in err

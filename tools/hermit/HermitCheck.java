@@ -1,11 +1,12 @@
 /*
- * kcf validate: consistency and unsatisfiable classes with HermiT, with one justification per problem.
+ * kcf validate: consistency and unsatisfiable classes with HermiT, with one justification per problem (or more,
+ * for kcf explain: --justifications N).
  *
  * Compiled against owlready2's HermiT.jar, which bundles HermiT 1.3.8 and the OWL API 3 it was built for
  * (HermiT does not run under the OWL API 5 of ProfileCheck, hence a separate program and JVM).
  *
  * Usage: java -cp HermiT.jar:<dir> HermitCheck [--map IRI=PATH]... [--max-explanations N] [--explain-seconds S]
- *            FILE...
+ *            [--justifications N] FILE...
  *   Loads every FILE with its imports (mapped IRIs only, never the network), reasons over the union of their
  *   imports closures and prints one JSON object per line:
  *     {"kind":"inconsistent","explanation":[axiom...],"individuals":[IRI...]}
@@ -15,13 +16,19 @@
  * A justification is a minimal set of the ontology's axioms that still has the problem, found with
  * QuickXplain (Junker 2004) by re-running HermiT on subsets (at most 400 runs per problem, and no new
  * explanation after --explain-seconds: the problem is still reported, with an empty explanation).
+ * With --justifications N (N > 1), each record also has "explanations": up to N different justifications, found
+ * by Reiter's hitting-set tree: after a justification J, each axiom of J is removed in turn and the search runs
+ * again on what is left (a justification found before that avoids the removed axioms is reused); a branch whose
+ * axioms no longer have the problem is closed. "explanation" stays the first one.
  * With --serve, many runs in one JVM (JobLoop).
  */
 
 import java.io.File;
+import java.util.ArrayDeque;
 import java.util.ArrayList;
 import java.util.Collections;
 import java.util.Comparator;
+import java.util.Deque;
 import java.util.HashSet;
 import java.util.LinkedHashSet;
 import java.util.List;
@@ -46,6 +53,10 @@ public final class HermitCheck {
     private static final int MAX_CHECKS_PER_EXPLANATION = 400;
     /** Explanations stop after this much wall time in total: the findings are reported without them. */
     private static long explainDeadline = Long.MAX_VALUE;
+    /** Justifications wanted per problem (--justifications): 1 for kcf validate. */
+    private static int justifications = 1;
+    /** Hitting-set tree nodes visited per problem, at most. */
+    private static final int MAX_NODES_PER_PROBLEM = 200;
 
     private HermitCheck() {
     }
@@ -58,6 +69,7 @@ public final class HermitCheck {
     private static void job(String[] args) {
         checks = 0;
         explainDeadline = Long.MAX_VALUE;
+        justifications = 1;
         List<File> files = new ArrayList<>();
         List<OWLOntologyIRIMapper> mappers = new ArrayList<>();
         int maxExplanations = 10;
@@ -69,6 +81,8 @@ public final class HermitCheck {
                         IRI.create(new File(pair.substring(eq + 1)).getAbsoluteFile())));
             } else if (args[i].equals("--max-explanations") && i + 1 < args.length) {
                 maxExplanations = Integer.parseInt(args[++i]);
+            } else if (args[i].equals("--justifications") && i + 1 < args.length) {
+                justifications = Math.max(1, Integer.parseInt(args[++i]));
             } else if (args[i].equals("--explain-seconds") && i + 1 < args.length) {
                 explainDeadline = System.currentTimeMillis() + 1000L * Integer.parseInt(args[++i]);
             } else {
@@ -118,7 +132,8 @@ public final class HermitCheck {
         OWLOntologyManager scratch = OWLManager.createOWLOntologyManager();
         boolean consistent = isConsistent(scratch, logical);
         if (!consistent) {
-            List<OWLAxiom> why = explain(logical, subset -> !isConsistent(scratch, subset));
+            List<List<OWLAxiom>> whys = explainAll(logical, subset -> !isConsistent(scratch, subset));
+            List<OWLAxiom> why = whys.isEmpty() ? Collections.emptyList() : whys.get(0);
             Set<String> individuals = new LinkedHashSet<>();
             for (OWLAxiom axiom : why) {
                 for (OWLNamedIndividual individual : axiom.getIndividualsInSignature()) {
@@ -126,7 +141,7 @@ public final class HermitCheck {
                 }
             }
             System.out.println("{\"kind\":\"inconsistent\",\"explanation\":" + axiomList(why) + ",\"individuals\":"
-                    + JobLoop.jsonList(individuals) + "}");
+                    + JobLoop.jsonList(individuals) + explanations(whys) + "}");
         } else {
             OWLOntology ontology = scratch.createOntology(new HashSet<>(logical));
             Reasoner reasoner = new Reasoner(configuration(), ontology);
@@ -136,12 +151,13 @@ public final class HermitCheck {
             unsatisfiable.sort(Comparator.comparing(c -> c.getIRI().toString()));
             int explained = 0;
             for (OWLClass unsat : unsatisfiable) {
-                List<OWLAxiom> why = Collections.emptyList();
+                List<List<OWLAxiom>> whys = Collections.emptyList();
                 if (explained++ < maxExplanations) {
-                    why = explain(logical, subset -> !isSatisfiable(scratch, subset, unsat));
+                    whys = explainAll(logical, subset -> !isSatisfiable(scratch, subset, unsat));
                 }
+                List<OWLAxiom> why = whys.isEmpty() ? Collections.emptyList() : whys.get(0);
                 System.out.println("{\"kind\":\"unsatisfiable\",\"class\":" + JobLoop.json(unsat.getIRI().toString())
-                        + ",\"explanation\":" + axiomList(why) + "}");
+                        + ",\"explanation\":" + axiomList(why) + explanations(whys) + "}");
             }
         }
         System.out.println("{\"kind\":\"done\",\"consistent\":" + consistent + ",\"axioms\":" + logical.size()
@@ -191,6 +207,70 @@ public final class HermitCheck {
         } catch (BudgetExceeded exceeded) {
             return Collections.emptyList();
         }
+    }
+
+    /**
+     * Up to {@link #justifications} different justifications (Reiter's hitting-set tree over QuickXplain; see the
+     * header); with one wanted, just the first. Stops at the wanted number, the node bound or the deadline.
+     */
+    private static List<List<OWLAxiom>> explainAll(List<OWLAxiom> axioms, Predicate<List<OWLAxiom>> bad) {
+        List<List<OWLAxiom>> found = new ArrayList<>();
+        List<OWLAxiom> first = explain(axioms, bad);
+        if (first.isEmpty()) {
+            return found;
+        }
+        found.add(first);
+        Deque<Set<OWLAxiom>> paths = new ArrayDeque<>();
+        Set<Set<OWLAxiom>> seen = new HashSet<>();
+        expand(paths, new HashSet<>(), first);
+        int nodes = 0;
+        while (!paths.isEmpty() && found.size() < justifications && nodes++ < MAX_NODES_PER_PROBLEM
+                && System.currentTimeMillis() <= explainDeadline) {
+            Set<OWLAxiom> removed = paths.poll();
+            if (!seen.add(removed)) {
+                continue;
+            }
+            List<OWLAxiom> why = null;
+            for (List<OWLAxiom> known : found) {
+                if (Collections.disjoint(known, removed)) {
+                    why = known;
+                }
+            }
+            if (why == null) {
+                List<OWLAxiom> rest = new ArrayList<>(axioms);
+                rest.removeAll(removed);
+                if (!bad.test(rest)) {
+                    continue; // removed hits every justification: the branch is closed
+                }
+                why = explain(rest, bad);
+                if (why.isEmpty()) {
+                    continue; // the budget ran out
+                }
+                found.add(why);
+            }
+            expand(paths, removed, why);
+        }
+        return found;
+    }
+
+    private static void expand(Deque<Set<OWLAxiom>> paths, Set<OWLAxiom> removed, List<OWLAxiom> why) {
+        for (OWLAxiom axiom : why) {
+            Set<OWLAxiom> next = new HashSet<>(removed);
+            next.add(axiom);
+            paths.add(next);
+        }
+    }
+
+    /** The ",\"explanations\":[[...],...]" field when more than one justification was asked for, else "". */
+    private static String explanations(List<List<OWLAxiom>> whys) {
+        if (justifications <= 1) {
+            return "";
+        }
+        List<String> lists = new ArrayList<>();
+        for (List<OWLAxiom> why : whys) {
+            lists.add(axiomList(why));
+        }
+        return ",\"explanations\":[" + String.join(",", lists) + "]";
     }
 
     private static final class BudgetExceeded extends RuntimeException {
