@@ -41,7 +41,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     element.add_argument("--slot", metavar="NAME", help="a state slot of --target-task (third_hunter)")
     element.add_argument(
-        "--unsat", action="store_true", help="every justification of each unsatisfiable class"
+        "--unsat",
+        action="store_true",
+        help="every justification of each unsatisfiable class (HermiT, whatever --reasoner)",
     )
     element.add_argument(
         "--inconsistent", action="store_true", help="every justification of an inconsistency"
