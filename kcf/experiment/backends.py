@@ -91,6 +91,12 @@ class LocalBackend:
             worker.kill()  # they hold nothing: results are written by the main process
         for worker in workers:
             worker.join(timeout=10)
+        # A job already handed to the queue's feeder thread (a with-transfer job carries its source tables)
+        # can block it on a pipe no worker reads any more; the interpreter joins that thread at exit, and
+        # the process would hang after "interrupted". Nothing in the queue is needed now.
+        call_queue = getattr(self._pool, "_call_queue", None)
+        if call_queue is not None:
+            call_queue.cancel_join_thread()
 
 
 class RayBackend:
