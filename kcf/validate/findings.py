@@ -129,6 +129,37 @@ CHECKS: dict[str, CheckInfo] = {
             'add rdfs:comment "..."@en',
         ),
         CheckInfo(
+            "KCF-DUPLICATE-LABEL",
+            "error",
+            "no two entities share an rdfs:label (same text and language; ROBOT duplicate_label)",
+            "give each entity its own label",
+        ),
+        CheckInfo(
+            "KCF-MULTIPLE-LABELS",
+            "error",
+            "no entity has two rdfs:label values in one language (ROBOT multiple_labels)",
+            "keep one label per language (another name is a skos:altLabel)",
+        ),
+        CheckInfo(
+            "KCF-WHITESPACE",
+            "warning",
+            "no label or annotation value has leading, trailing or double whitespace "
+            "(ROBOT annotation_whitespace)",
+            "remove the extra spaces",
+        ),
+        CheckInfo(
+            "KCF-ONTOLOGY-METADATA",
+            "warning",
+            "every ontology has a dcterms:title, dcterms:description, dcterms:license and owl:versionIRI",
+            'add dcterms:title "..."@en (Protégé: Active ontology, Annotations) and the others',
+        ),
+        CheckInfo(
+            "KCF-DEPRECATED-REFERENCE",
+            "error",
+            "no entity uses an entity marked owl:deprecated true (as a type, superclass, property or value)",
+            "use the deprecated entity's replacement",
+        ),
+        CheckInfo(
             "KCF-EXPERIMENT",
             "error",
             "every experiment (and source-task) YAML file passes the strict schema kcf run applies "

@@ -127,7 +127,7 @@ public final class ProfileCheck {
         String ontologyIri = ontology.getOntologyID().getOntologyIRI().map(IRI::toString).orElse("");
         OWLProfileReport report = profile.checkOntology(ontology);
         for (OWLProfileViolation violation : report.getViolations()) {
-            OWLAxiom axiom = violation.getAxiom();
+            OWLAxiom axiom = axiomOf(violation);
             String axiomText = axiom == null ? "" : axiom.toString();
             String message = violation.toString().strip().replace("\n", " ");
             if (!SEEN.add(violation.getClass().getSimpleName() + "|" + axiomText + "|" + message)) {
@@ -153,5 +153,15 @@ public final class ProfileCheck {
         }
         System.out.println("{\"kind\":\"ok\",\"file\":" + JobLoop.json(file.getPath()) + ",\"ontology\":" + JobLoop.json(ontologyIri)
                 + ",\"axioms\":" + ontology.getAxiomCount() + "}");
+    }
+
+    /** The violation's axiom, or null: an ontology annotation by an undeclared property has none, and the OWL
+     * API's getAxiom() then throws ("value cannot be null at this stage"). */
+    private static OWLAxiom axiomOf(OWLProfileViolation violation) {
+        try {
+            return violation.getAxiom();
+        } catch (IllegalStateException error) {
+            return null;
+        }
     }
 }

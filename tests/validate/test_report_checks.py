@@ -1,0 +1,107 @@
+"""The ROBOT-report-class checks of ``kcf validate`` (issue 9, section 3): duplicate and multiple labels,
+whitespace in annotations, ontology metadata, references to deprecated entities, classes inferred equivalent.
+
+One copy of the shipped ontologies holds one fault per check, each put on a line of its own by a text edit (so
+the line numbers below are the ones the edit wrote); it is validated once (OWL RL, no JVM). Each test asserts
+its check names the element, the file and the line, and that no fault trips another check.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from kcf.paths import ONTOLOGY_DIR
+from kcf.validate import validate
+
+#: file -> (text replaced, replacement) in the copy
+EDITS = {
+    "actions.ttl": [
+        # KCF-DUPLICATE-LABEL: hunter 1's stop gets the label of hunter 2's
+        ('rdfs:label "hunter 1: stop"@en ;', 'rdfs:label "hunter 2: stop"@en ;'),
+        # KCF-MULTIPLE-LABELS: a second English label on act:Stay
+        ('    rdfs:label "stay"@en ;\n', '    rdfs:label "stay"@en ;\n    rdfs:label "stop"@en ;\n'),
+        # KCF-WHITESPACE: a trailing space in act:Move's comment
+        ("any action that changes the agent's cell.\"@en", "any action that changes the agent's cell. \"@en"),
+        # KCF-DEPRECATED-REFERENCE: act:MoveFrontLeft deprecated, hunter 2's upper-left move still typed by it
+        (
+            '    rdfs:label "move front-left"@en ;\n',
+            '    rdfs:label "move front-left"@en ;\n    owl:deprecated true ;\n',
+        ),
+    ],
+    # KCF-ONTOLOGY-METADATA: the state ontology loses its license
+    "states.ttl": [("    dcterms:license <https://spdx.org/licenses/MIT> ;\n", "")],
+}
+
+
+def line_of(path: Path, text: str) -> int:
+    return next(n for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1) if text in line)
+
+
+@pytest.fixture(scope="module")
+def edited(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, object]:
+    folder = tmp_path_factory.mktemp("report-checks") / "ontologies"
+    shutil.copytree(ONTOLOGY_DIR, folder)
+    for name, edits in EDITS.items():
+        path = folder / name
+        text = path.read_text(encoding="utf-8")
+        for old, new in edits:
+            assert text.count(old) == 1, old
+            text = text.replace(old, new)
+        path.write_text(text, encoding="utf-8")
+    return folder, validate([folder], reasoner="owlrl", skip=["KCF-DL-PROFILE"])
+
+
+def only(report, check: str) -> list:
+    return [f for f in report.findings if f.check == check]
+
+
+def test_no_fault_trips_another_check(edited) -> None:
+    _, report = edited
+    assert {f.check for f in report.findings} == {
+        "KCF-DUPLICATE-LABEL", "KCF-MULTIPLE-LABELS", "KCF-WHITESPACE", "KCF-ONTOLOGY-METADATA",
+        "KCF-DEPRECATED-REFERENCE",
+    }
+
+
+def test_duplicate_label_names_both_entities(edited) -> None:
+    folder, report = edited
+    found = {f.element: f for f in only(report, "KCF-DUPLICATE-LABEL")}
+    assert set(found) == {"act:hunter1_stop", "act:hunter2_stop"}
+    first = found["act:hunter1_stop"]
+    assert first.severity == "error" and '"hunter 2: stop"' in first.message
+    assert "of hunter2_stop" in first.message
+    assert Path(first.file).name == "actions.ttl"
+    assert first.line == line_of(folder / "actions.ttl", "act:hunter1_stop a")
+
+
+def test_two_labels_in_one_language(edited) -> None:
+    folder, report = edited
+    (finding,) = only(report, "KCF-MULTIPLE-LABELS")
+    assert finding.element == "act:Stay" and "@en" in finding.message and '"stop"' in finding.message
+    assert finding.line == line_of(folder / "actions.ttl", "act:Stay a owl:Class")
+
+
+def test_trailing_whitespace_in_a_comment(edited) -> None:
+    folder, report = edited
+    (finding,) = only(report, "KCF-WHITESPACE")
+    assert (finding.element, finding.severity) == ("act:Move", "warning")
+    assert "comment has trailing whitespace" in finding.message
+    assert finding.line == line_of(folder / "actions.ttl", "act:Move a owl:Class")
+
+
+def test_ontology_without_license(edited) -> None:
+    folder, report = edited
+    (finding,) = only(report, "KCF-ONTOLOGY-METADATA")
+    assert finding.message.startswith("ontology has no dcterms:license") and finding.severity == "warning"
+    assert Path(finding.file).name == "states.ttl"
+    assert finding.line == line_of(folder / "states.ttl", "a owl:Ontology")
+
+
+def test_reference_to_a_deprecated_class(edited) -> None:
+    folder, report = edited
+    (finding,) = only(report, "KCF-DEPRECATED-REFERENCE")
+    assert finding.element == "act:hunter2_upper_left" and "MoveFrontLeft is deprecated" in finding.message
+    assert finding.line == line_of(folder / "actions.ttl", "act:hunter2_upper_left a")
