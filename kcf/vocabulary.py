@@ -123,6 +123,8 @@ ConsistencyReasoner = Literal["hermit", "pellet", "owlrl"]
 CONSISTENCY_REASONERS: tuple[str, ...] = get_args(ConsistencyReasoner)
 REASONERS: tuple[str, ...] = ("owlrl", "hermit", "pellet", "none")
 """Every reasoner name kcf knows."""
+OWL_PROFILES: tuple[str, ...] = ("DL", "EL", "QL", "RL")
+"""The OWL 2 profiles ``kcf validate --profile`` checks (the OWL API's OWL2DLProfile, OWL2ELProfile...)."""
 DEFAULT_REASONER: Reasoner = "owlrl"
 
 # --- what the commands write (the command line lists them without loading the stage that writes them) ---

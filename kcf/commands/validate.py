@@ -13,7 +13,7 @@ from pathlib import Path
 
 from kcf.commands.oitm import add_allow_service
 from kcf.errors import ExitStatus, KcfError
-from kcf.vocabulary import CONSISTENCY_REASONERS, REPORT_FORMATS, VALIDATE_MAX_FILE_SIZE
+from kcf.vocabulary import CONSISTENCY_REASONERS, OWL_PROFILES, REPORT_FORMATS, VALIDATE_MAX_FILE_SIZE
 
 SIZE_UNITS = {"": 1, "K": 2**10, "M": 2**20, "G": 2**30}
 
@@ -60,12 +60,30 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         metavar="CHECK",
         help="a check identifier not to run (repeatable), e.g. KCF-DL-PROFILE",
     )
+    add_profiles(parser)
     add_allow_service(parser, "a check query")
     parser.add_argument(
         "--list-checks", action="store_true", help="print the checks (id, severity, what) and exit"
     )
     add_limits(parser)
     parser.set_defaults(handler=run)
+
+
+def add_profiles(parser: argparse.ArgumentParser) -> None:
+    """``--profile`` (the OWL 2 profile) and ``--profile-file`` (the severity profile)."""
+    parser.add_argument(
+        "--profile",
+        dest="owl_profile",
+        choices=OWL_PROFILES,
+        default="DL",
+        help="OWL 2 profile checked besides DL (KCF-OWL-PROFILE): EL, QL or RL (default: DL alone)",
+    )
+    parser.add_argument(
+        "--profile-file",
+        type=Path,
+        metavar="FILE",
+        help="severity profile: one 'CHECK-ID error|warning|info|skip' a line, as ROBOT report --profile",
+    )
 
 
 def add_limits(parser: argparse.ArgumentParser) -> None:
@@ -116,14 +134,19 @@ def run(args: argparse.Namespace) -> ExitStatus:
     from kcf.validate.formats import render, render_checks
     from kcf.validate.loading import load_sources
     from kcf.validate.runner import check_options
+    from kcf.validate.severity import read_profile_file
 
     if args.list_checks:
         print(render_checks())
         return ExitStatus.OK
     paths = args.paths or default_paths(Path.cwd())
-    check_options(args.reasoner, args.skip)  # a usage error before minutes of parsing
+    severities = read_profile_file(args.profile_file) if args.profile_file else {}
+    check_options(args.reasoner, args.skip, args.owl_profile)  # a usage error before minutes of parsing
     sources = load_sources(paths, max_file_size=args.max_file_size, progress=say)
-    report = validate(sources, reasoner=args.reasoner, skip=args.skip, allow_service=args.allow_service)
+    report = validate(
+        sources, reasoner=args.reasoner, skip=args.skip, allow_service=args.allow_service,
+        owl_profile=args.owl_profile, severities=severities,
+    )
     import shutil
 
     # no terminal (a file, a pipe, a CI log): as wide as the rows, so that no IRI or path is broken

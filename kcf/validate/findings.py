@@ -59,6 +59,13 @@ CHECKS: dict[str, CheckInfo] = {
             "declare the entity, or remove the construct DL reasoners cannot handle",
         ),
         CheckInfo(
+            "KCF-OWL-PROFILE",
+            "error",
+            "with --profile EL, QL or RL: the ontologies are in that OWL 2 profile too (OWL API "
+            "OWL2ELProfile, OWL2QLProfile, OWL2RLProfile)",
+            "rewrite the axiom within the profile (e.g. OWL 2 RL: no intersection on the superclass side)",
+        ),
+        CheckInfo(
             "KCF-INCONSISTENT",
             "error",
             "the ontologies are consistent (DL reasoner)",

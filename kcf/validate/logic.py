@@ -56,14 +56,18 @@ def pellet_unavailable_reason() -> str:
     )
 
 
-def start_java_checks(sources: Sources, profile: bool, reasoner: str, cache_dir: Path) -> JavaRuns:
-    """Compile (at first use) and start the profile and HermiT tools on the parsed ontology files."""
+def start_java_checks(
+    sources: Sources, profile: bool, reasoner: str, cache_dir: Path, owl_profile: str = "DL"
+) -> JavaRuns:
+    """Compile (at first use) and start the profile and HermiT tools on the parsed ontology files; the profile
+    tool checks OWL 2 DL and, for ``owl_profile`` EL, QL or RL, that profile too (KCF-OWL-PROFILE)."""
     runs = JavaRuns(files=sorted(sources.ontology_graphs))
     if not runs.files:
         return runs
     arguments = jvm.map_arguments(sources.import_map) + [str(path.resolve()) for path in runs.files]
     if profile:
-        runs.profile = jvm.start(java.profile_tool(cache_dir), arguments)
+        chosen = ["--profile", "DL"] + (["--profile", owl_profile] if owl_profile != "DL" else [])
+        runs.profile = jvm.start(java.profile_tool(cache_dir), chosen + arguments)
     if reasoner == "hermit":
         budget = ["--max-explanations", str(MAX_EXPLANATIONS), "--explain-seconds", str(EXPLAIN_SECONDS)]
         runs.hermit = jvm.start(java.hermit_tool(cache_dir), budget + arguments)
@@ -114,14 +118,22 @@ def profile_findings(records: list[dict[str, object]], locator: Locator) -> list
                 )
             )  # type: ignore[arg-type]
         elif record["kind"] == "violation":
-            entities = [str(e) for e in record.get("entities", [])]  # type: ignore[union-attr]
-            axiom = compact_axiom(str(record.get("axiom", "")), locator)
-            message = f"OWL 2 DL: {humanize(str(record['type']))}" + (f" in {axiom}" if axiom else "")
-            # the offending entity is the first one the OWL API names before the "[axiom in ontology]" part
-            named = IRI_IN_TEXT.findall(str(record.get("message", "")).split(" [")[0])
-            where = element_fields(next(iter(named), entities[0] if entities else None), locator)
-            findings.append(Finding("KCF-DL-PROFILE", "error", message, **where))  # type: ignore[arg-type]
+            findings.append(violation_finding(record, locator))
     return findings
+
+
+def violation_finding(record: dict[str, object], locator: Locator) -> Finding:
+    """A KCF-DL-PROFILE finding for an OWL 2 DL violation, KCF-OWL-PROFILE for one of the profile chosen by
+    ``--profile`` (EL, QL, RL)."""
+    profile = str(record.get("profile", "DL"))
+    entities = [str(e) for e in record.get("entities", [])]  # type: ignore[union-attr]
+    axiom = compact_axiom(str(record.get("axiom", "")), locator)
+    message = f"OWL 2 {profile}: {humanize(str(record['type']))}" + (f" in {axiom}" if axiom else "")
+    # the offending entity is the first one the OWL API names before the "[axiom in ontology]" part
+    named = IRI_IN_TEXT.findall(str(record.get("message", "")).split(" [")[0])
+    where = element_fields(next(iter(named), entities[0] if entities else None), locator)
+    check = "KCF-DL-PROFILE" if profile == "DL" else "KCF-OWL-PROFILE"
+    return Finding(check, "error", message, **where)  # type: ignore[arg-type]
 
 
 def hermit_findings(records: list[dict[str, object]], sources: Sources, locator: Locator) -> list[Finding]:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 from kcf.errors import KcfError, QueryError
@@ -19,8 +19,9 @@ from kcf.semantic.rules import query_header, rule_store
 from kcf.validate import domain, experiments, java, logic, mapping, queries
 from kcf.validate.findings import CHECKS, Finding, ValidationReport, sort_findings
 from kcf.validate.loading import load_sources
+from kcf.validate.severity import apply_severities, skipped_by
 from kcf.validate.sources import Sources, display_path, parse_ontology
-from kcf.vocabulary import CONSISTENCY_REASONERS
+from kcf.vocabulary import CONSISTENCY_REASONERS, OWL_PROFILES
 
 DEFAULT_PATHS = (ONTOLOGY_DIR, QUERY_DIR, EXPERIMENT_DIR)
 SHIPPED_CHECKS = QUERY_DIR / "checks"
@@ -36,6 +37,8 @@ def validate(
     shipped_checks: Path = SHIPPED_CHECKS,
     shipped_shapes: Path = SHIPPED_SHAPES,
     allow_service: bool = False,
+    owl_profile: str = "DL",
+    severities: Mapping[str, str] | None = None,
 ) -> ValidationReport:
     """Validate the ontologies, queries and experiments under ``paths``.
 
@@ -50,12 +53,16 @@ def validate(
         shipped_shapes: the SHACL shapes used when ``paths`` hold none.
         allow_service: let a check query's ``SERVICE`` query an http(s) endpoint (refused otherwise: a
             KCF-USER-CHECK error).
+        owl_profile: ``DL`` (default); ``EL``, ``QL``, ``RL``: that OWL 2 profile too (KCF-OWL-PROFILE).
+        severities: check id -> error/warning/info/skip (:func:`kcf.validate.severity.read_profile_file`).
 
     Raises:
         KcfError: a path does not exist, the reasoner is unknown or unavailable, a Java tool cannot run.
     """
     start = time.perf_counter()
-    check_options(reasoner, skip)
+    severities = dict(severities or {})
+    skip = [*skip, *skipped_by(severities)]
+    check_options(reasoner, skip, owl_profile)
     sources = paths if isinstance(paths, Sources) else load_sources(list(paths or DEFAULT_PATHS))
     findings: list[Finding] = [f for f in sources.findings if f.check not in skip]
     ran = ["KCF-SYNTAX", "KCF-IMPORT"]
@@ -67,12 +74,25 @@ def validate(
     else:
         findings += run_semantic_checks(
             sources, reasoner, set(skip), cache_dir, shipped_checks, shipped_shapes, ran, skipped,
-            allow_service=allow_service,
+            allow_service=allow_service, owl_profile=owl_profile,
         )
+    return make_report(sources, findings, ran, skipped, skip, severities, start)
+
+
+def make_report(
+    sources: Sources,
+    findings: list[Finding],
+    ran: list[str],
+    skipped: dict[str, str],
+    skip: Sequence[str],
+    severities: Mapping[str, str],
+    start: float,
+) -> ValidationReport:
+    """The report: the findings of the checks not skipped, at the profile file's severities."""
     return ValidationReport(
-        findings=sort_findings(f for f in findings if f.check not in skip),
+        findings=sort_findings(apply_severities((f for f in findings if f.check not in skip), severities)),
         checks_run=tuple(c for c in dict.fromkeys(ran) if c not in skip),
-        skipped={**skipped, **{check: "--skip" for check in skip}},
+        skipped={**skipped, **{c: "--profile-file" if c in severities else "--skip" for c in skip}},
         files=tuple(display_path(p) for p in sources.texts),
         elapsed_s=time.perf_counter() - start,
     )
@@ -109,8 +129,11 @@ def run_blocked(
     return run_mapping(sources, ran, skipped)
 
 
-def check_options(reasoner: str, skip: Sequence[str]) -> None:
-    """KcfError (a usage error) for an unknown or unavailable reasoner, or an unknown check in ``skip``."""
+def check_options(reasoner: str, skip: Sequence[str], owl_profile: str = "DL") -> None:
+    """KcfError (a usage error) for an unknown or unavailable reasoner or OWL profile, or an unknown check in
+    ``skip``."""
+    if owl_profile not in OWL_PROFILES:
+        raise KcfError(f"unknown OWL 2 profile {owl_profile!r}; known: {', '.join(OWL_PROFILES)}")
     if reasoner not in CONSISTENCY_REASONERS:
         raise KcfError(f"unknown reasoner {reasoner!r}; known: {', '.join(CONSISTENCY_REASONERS)}")
     if reasoner == "pellet":
@@ -130,14 +153,11 @@ def run_semantic_checks(
     ran: list[str],
     skipped: dict[str, str],
     allow_service: bool = False,
+    owl_profile: str = "DL",
 ) -> list[Finding]:
     """Every check after syntax and imports; appends to ``ran`` and ``skipped``."""
-    runs = logic.start_java_checks(
-        sources,
-        profile="KCF-DL-PROFILE" not in skip,
-        reasoner=reasoner if not {"KCF-INCONSISTENT", "KCF-UNSAT"} <= skip else "none",
-        cache_dir=cache_dir,
-    )
+    owl_profile = "DL" if "KCF-OWL-PROFILE" in skip else owl_profile
+    runs = start_java(sources, reasoner, skip, cache_dir, owl_profile)
     findings: list[Finding] = []
     try:
         graph = sources.merged()
@@ -163,11 +183,27 @@ def run_semantic_checks(
                 started.abandon()
     if "KCF-DL-PROFILE" not in skip:
         ran.append("KCF-DL-PROFILE")
+    if owl_profile != "DL":
+        ran.append("KCF-OWL-PROFILE")
     if dropped:
         skipped.update({"KCF-INCONSISTENT": dropped, "KCF-UNSAT": dropped})
     else:
         ran += ["KCF-INCONSISTENT", "KCF-UNSAT"]
     return findings
+
+
+def start_java(
+    sources: Sources, reasoner: str, skip: set[str], cache_dir: Path, owl_profile: str
+) -> logic.JavaRuns:
+    """The OWL API profile check (unless skipped) and HermiT (unless the reasoner is another or both its
+    checks are skipped), started in the background."""
+    return logic.start_java_checks(
+        sources,
+        profile="KCF-DL-PROFILE" not in skip or owl_profile != "DL",
+        reasoner=reasoner if not {"KCF-INCONSISTENT", "KCF-UNSAT"} <= skip else "none",
+        cache_dir=cache_dir,
+        owl_profile=owl_profile,
+    )
 
 
 def run_query_checks(

@@ -105,3 +105,25 @@ def test_reference_to_a_deprecated_class(edited) -> None:
     (finding,) = only(report, "KCF-DEPRECATED-REFERENCE")
     assert finding.element == "act:hunter2_upper_left" and "MoveFrontLeft is deprecated" in finding.message
     assert finding.line == line_of(folder / "actions.ttl", "act:hunter2_upper_left a")
+
+
+def test_a_severity_profile_raises_lowers_and_skips(edited, tmp_path: Path) -> None:
+    """--profile-file: whitespace raised to an error, duplicate labels lowered to info, the metadata check
+    skipped (reported as skipped by the profile); a check the profile does not name keeps its severity."""
+    from kcf.validate.severity import read_profile_file
+
+    folder, _ = edited
+    profile = tmp_path / "profile.txt"
+    profile.write_text(
+        "KCF-WHITESPACE error\nKCF-DUPLICATE-LABEL info\nKCF-ONTOLOGY-METADATA skip\n", encoding="utf-8"
+    )
+    report = validate(
+        [folder], reasoner="owlrl", skip=["KCF-DL-PROFILE"], severities=read_profile_file(profile)
+    )
+    severity = {f.check: f.severity for f in report.findings}
+    assert severity == {
+        "KCF-WHITESPACE": "error", "KCF-DUPLICATE-LABEL": "info", "KCF-MULTIPLE-LABELS": "error",
+        "KCF-DEPRECATED-REFERENCE": "error",
+    }
+    assert report.skipped["KCF-ONTOLOGY-METADATA"] == "--profile-file"
+    assert "KCF-ONTOLOGY-METADATA" not in report.checks_run

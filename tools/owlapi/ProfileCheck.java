@@ -1,12 +1,13 @@
 /*
  * kcf validate: OWL 2 DL profile check with the OWL API (the library Protégé is built on).
  *
- * Usage: java -cp <owlapi jars> ProfileCheck [--map IRI=PATH]... FILE...
+ * Usage: java -cp <owlapi jars> ProfileCheck [--map IRI=PATH]... [--profile DL|EL|QL|RL]... FILE...
  *   Loads every FILE (Turtle, RDF/XML, OWL/XML, functional or Manchester syntax) with its imports resolved
  *   through the --map pairs only (never the network: an import that is not mapped is skipped silently; kcf's
- *   import check reports it), runs OWL2DLProfile over each ontology's imports closure and prints one JSON
- *   object per line on stdout:
- *     {"kind":"violation","file":...,"ontology":...,"type":...,"axiom":...,"entities":[...],"message":...}
+ *   import check reports it), runs each --profile (OWL2DLProfile, OWL2ELProfile, OWL2QLProfile, OWL2RLProfile;
+ *   default DL alone) over each ontology's imports closure and prints one JSON object per line on stdout:
+ *     {"kind":"violation","profile":"DL","file":...,"ontology":...,"type":...,"axiom":...,"entities":[...],
+ *      "message":...}
  *     {"kind":"parse-error","file":...,"line":N,"message":...}
  *     {"kind":"ok","file":...,"ontology":...,"axioms":N}
  * Exit status: 0 (the violations are data, not a failure), 3 on a usage error. With --serve, many runs in one
@@ -18,8 +19,10 @@
 
 import java.io.File;
 import java.util.ArrayList;
+import java.util.LinkedHashMap;
 import java.util.LinkedHashSet;
 import java.util.List;
+import java.util.Map;
 import java.util.Set;
 import java.util.regex.Matcher;
 import java.util.regex.Pattern;
@@ -38,6 +41,10 @@ import org.semanticweb.owlapi.model.OWLOntologyLoaderConfiguration;
 import org.semanticweb.owlapi.model.OWLOntologyManager;
 import org.semanticweb.owlapi.owlxml.parser.OWLXMLParserFactory;
 import org.semanticweb.owlapi.profiles.OWL2DLProfile;
+import org.semanticweb.owlapi.profiles.OWL2ELProfile;
+import org.semanticweb.owlapi.profiles.OWL2QLProfile;
+import org.semanticweb.owlapi.profiles.OWL2RLProfile;
+import org.semanticweb.owlapi.profiles.OWLProfile;
 import org.semanticweb.owlapi.profiles.OWLProfileReport;
 import org.semanticweb.owlapi.profiles.OWLProfileViolation;
 import org.semanticweb.owlapi.rdf.rdfxml.parser.RDFXMLParserFactory;
@@ -54,7 +61,8 @@ public final class ProfileCheck {
     }
 
     public static void main(String[] args) {
-        JobLoop.main("ProfileCheck", "ProfileCheck [--map IRI=PATH]... FILE...", args, ProfileCheck::run);
+        JobLoop.main("ProfileCheck", "ProfileCheck [--map IRI=PATH]... [--profile DL|EL|QL|RL]... FILE...", args,
+                ProfileCheck::run);
     }
 
     private static void run(String[] args) {
@@ -69,6 +77,7 @@ public final class ProfileCheck {
         manager.getOntologyParsers().add(new ManchesterOWLSyntaxOntologyParserFactory());
         manager.getIRIMappers().clear();
         List<OWLOntologyIRIMapper> mappers = new ArrayList<>();
+        Map<String, OWLProfile> profiles = new LinkedHashMap<>();
         for (int i = 0; i < args.length; i++) {
             if (args[i].equals("--map") && i + 1 < args.length) {
                 String pair = args[++i];
@@ -78,6 +87,9 @@ public final class ProfileCheck {
                 }
                 IRI iri = IRI.create(pair.substring(0, eq));
                 mappers.add(new SimpleIRIMapper(iri, IRI.create(new File(pair.substring(eq + 1)).getAbsoluteFile())));
+            } else if (args[i].equals("--profile") && i + 1 < args.length) {
+                String name = args[++i];
+                profiles.put(name, profileNamed(name));
             } else {
                 files.add(new File(args[i]));
             }
@@ -93,15 +105,17 @@ public final class ProfileCheck {
         OWLOntologyLoaderConfiguration config = new OWLOntologyLoaderConfiguration()
                 .setMissingImportHandlingStrategy(MissingImportHandlingStrategy.SILENT)
                 .setReportStackTraces(false);
-        OWL2DLProfile profile = new OWL2DLProfile();
+        if (profiles.isEmpty()) {
+            profiles.put("DL", new OWL2DLProfile());
+        }
         for (File file : files) {
-            check(manager, config, profile, file);
+            check(manager, config, profiles, file);
         }
         System.out.flush();
     }
 
     private static void check(OWLOntologyManager manager, OWLOntologyLoaderConfiguration config,
-            OWL2DLProfile profile, File file) {
+            Map<String, OWLProfile> profiles, File file) {
         OWLOntology ontology;
         try {
             IRI document = IRI.create(file.getAbsoluteFile());
@@ -125,12 +139,35 @@ public final class ProfileCheck {
             return;
         }
         String ontologyIri = ontology.getOntologyID().getOntologyIRI().map(IRI::toString).orElse("");
-        OWLProfileReport report = profile.checkOntology(ontology);
+        for (Map.Entry<String, OWLProfile> profile : profiles.entrySet()) {
+            report(profile.getKey(), profile.getValue().checkOntology(ontology), file, ontologyIri);
+        }
+        System.out.println("{\"kind\":\"ok\",\"file\":" + JobLoop.json(file.getPath()) + ",\"ontology\":" + JobLoop.json(ontologyIri)
+                + ",\"axioms\":" + ontology.getAxiomCount() + "}");
+    }
+
+    /** DL, EL, QL or RL: the OWL API's profile of that name; a usage error otherwise. */
+    private static OWLProfile profileNamed(String name) {
+        switch (name) {
+            case "DL":
+                return new OWL2DLProfile();
+            case "EL":
+                return new OWL2ELProfile();
+            case "QL":
+                return new OWL2QLProfile();
+            case "RL":
+                return new OWL2RLProfile();
+            default:
+                throw new JobLoop.UsageError("--profile wants DL, EL, QL or RL, got " + name);
+        }
+    }
+
+    private static void report(String profile, OWLProfileReport report, File file, String ontologyIri) {
         for (OWLProfileViolation violation : report.getViolations()) {
             OWLAxiom axiom = axiomOf(violation);
             String axiomText = axiom == null ? "" : axiom.toString();
             String message = violation.toString().strip().replace("\n", " ");
-            if (!SEEN.add(violation.getClass().getSimpleName() + "|" + axiomText + "|" + message)) {
+            if (!SEEN.add(profile + "|" + violation.getClass().getSimpleName() + "|" + axiomText + "|" + message)) {
                 continue;
             }
             Set<String> entities = new LinkedHashSet<>();
@@ -147,12 +184,10 @@ public final class ProfileCheck {
             } else if (expression instanceof IRI) {
                 entities.add(expression.toString());
             }
-            System.out.println("{\"kind\":\"violation\",\"file\":" + JobLoop.json(file.getPath()) + ",\"ontology\":"
+            System.out.println("{\"kind\":\"violation\",\"profile\":" + JobLoop.json(profile) + ",\"file\":" + JobLoop.json(file.getPath()) + ",\"ontology\":"
                     + JobLoop.json(ontologyIri) + ",\"type\":" + JobLoop.json(violation.getClass().getSimpleName()) + ",\"axiom\":"
                     + JobLoop.json(axiomText) + ",\"entities\":" + JobLoop.jsonList(entities) + ",\"message\":" + JobLoop.json(message) + "}");
         }
-        System.out.println("{\"kind\":\"ok\",\"file\":" + JobLoop.json(file.getPath()) + ",\"ontology\":" + JobLoop.json(ontologyIri)
-                + ",\"axioms\":" + ontology.getAxiomCount() + "}");
     }
 
     /** The violation's axiom, or null: an ontology annotation by an undeclared property has none, and the OWL
