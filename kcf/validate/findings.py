@@ -124,6 +124,14 @@ CHECKS: dict[str, CheckInfo] = {
             "remove one rdfs:subClassOf of the cycle (use owl:equivalentClass if they are the same)",
         ),
         CheckInfo(
+            "KCF-INFERRED-EQUIVALENT",
+            "warning",
+            "no two named classes are equivalent after the OWL RL closure (each a subclass of the other) "
+            "unless asserted so (owl:equivalentClass); an asserted subclass cycle is KCF-CYCLE's",
+            "remove the axiom that makes the narrower class collapse onto the other (often an owl:unionOf "
+            "holding its parent), or assert owl:equivalentClass if they are the same",
+        ),
+        CheckInfo(
             "KCF-LABEL",
             "error",
             "every class, property and individual has an rdfs:label",

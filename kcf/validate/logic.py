@@ -244,19 +244,18 @@ def disjoint_type_findings(
     return findings
 
 
-def owlrl_findings(sources: Sources) -> list[Finding]:
+def owlrl_findings(sources: Sources, closure: Graph | None = None) -> list[Finding]:
     """KCF-INCONSISTENT / KCF-UNSAT by the OWL RL closure (owlrl): its clash messages become findings.
 
     OWL RL only detects a clash that involves individuals; for classes, the asserted hierarchy is searched for
     a class below two disjoint classes (:func:`told_unsatisfiable_findings`); a DL reasoner finds more.
+    ``closure``: the merged graph's OWL RL closure, if already made.
     """
-    import owlrl
+    from kcf.validate.equivalence import rl_closure
 
     locator = sources.locator()
     graph = sources.merged()
-    closure = Graph()
-    closure += graph
-    owlrl.DeductiveClosure(owlrl.OWLRL_Semantics).expand(closure)
+    closure = rl_closure(graph) if closure is None else closure
     findings: list[Finding] = []
     errors = [
         str(m)

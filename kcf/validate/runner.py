@@ -9,6 +9,7 @@ mapping gaps), then collect the Java results.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -16,7 +17,7 @@ from pathlib import Path
 from kcf.errors import KcfError, QueryError
 from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR, QUERY_DIR
 from kcf.semantic.rules import query_header, rule_store
-from kcf.validate import domain, experiments, java, logic, mapping, queries
+from kcf.validate import domain, equivalence, experiments, java, logic, mapping, queries
 from kcf.validate.findings import CHECKS, Finding, ValidationReport, sort_findings
 from kcf.validate.loading import load_sources
 from kcf.validate.severity import apply_severities, skipped_by
@@ -162,19 +163,21 @@ def run_semantic_checks(
     try:
         graph = sources.merged()
         locator = sources.locator()
+        closure = functools.cache(lambda: equivalence.rl_closure(graph))  # made once, if a check needs it
         python_checks: list[tuple[str, Callable[[], list[Finding]]]] = [
             ("KCF-AGENT-ACTIONS", lambda: domain.check_agent_actions(graph, locator)),
             ("KCF-SLOTS", lambda: domain.check_slots(graph, locator)),
             ("KCF-CYCLE", lambda: domain.check_cycles(graph, locator)),
+            ("KCF-INFERRED-EQUIVALENT", lambda: equivalence.inferred_findings(graph, locator, closure())),
         ]
-        for check, run in python_checks:
+        for check, run in (c for c in python_checks if c[0] not in skip):
             ran.append(check)
             findings += run()
         findings += run_query_checks(sources, graph, shipped_checks, ran, allow_service)
         findings += run_shacl(sources, graph, shipped_shapes, ran, skipped)
         findings += run_mapping(sources, ran, skipped)
         if reasoner == "owlrl":
-            findings += logic.owlrl_findings(sources)
+            findings += logic.owlrl_findings(sources, closure())
         java_findings, dropped = logic.finish_java_checks(runs, sources)
         findings += java_findings
     finally:

@@ -392,7 +392,8 @@ def test_junit_has_one_failure_per_testcase(tmp_path: Path, capsys: pytest.Captu
     (comment_case,) = [case for case in suite.iter("testcase") if case.get("name") == "KCF-COMMENT"]
     assert comment_case.find("failure") is None
     quiet = comment_case.find("system-out").text
-    assert quiet.startswith("warning: ") and "ontologies/actions.ttl:197 act:hunter3_stop" in quiet
+    line = next(n for n, row in enumerate(text.splitlines(), 1) if row.startswith("act:hunter3_stop a"))
+    assert quiet.startswith("warning: ") and f"ontologies/actions.ttl:{line} act:hunter3_stop" in quiet
 
 
 @pytest.mark.slow  # a validation of an edited copy

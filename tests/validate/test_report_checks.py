@@ -30,6 +30,17 @@ EDITS = {
             '    rdfs:label "move front-left"@en ;\n',
             '    rdfs:label "move front-left"@en ;\n    owl:deprecated true ;\n',
         ),
+        # KCF-INFERRED-EQUIVALENT: a class meant as "front or front-right" below act:MoveFront; its union
+        # holds act:MoveFront itself, so act:MoveFront is below it too: the two collapse into one
+        (
+            "act:MoveBack a owl:Class ;\n",
+            "act:Advance a owl:Class ;\n"
+            "    rdfs:subClassOf act:MoveFront ;\n"
+            "    owl:equivalentClass [ a owl:Class ; owl:unionOf ( act:MoveFront act:MoveFrontRight ) ] ;\n"
+            '    rdfs:label "advance"@en ;\n'
+            '    rdfs:comment "A frontward move, straight or to the right."@en .\n\n'
+            "act:MoveBack a owl:Class ;\n",
+        ),
     ],
     # KCF-ONTOLOGY-METADATA: the state ontology loses its license
     "states.ttl": [("    dcterms:license <https://spdx.org/licenses/MIT> ;\n", "")],
@@ -61,8 +72,12 @@ def only(report, check: str) -> list:
 def test_no_fault_trips_another_check(edited) -> None:
     _, report = edited
     assert {f.check for f in report.findings} == {
-        "KCF-DUPLICATE-LABEL", "KCF-MULTIPLE-LABELS", "KCF-WHITESPACE", "KCF-ONTOLOGY-METADATA",
+        "KCF-DUPLICATE-LABEL",
+        "KCF-MULTIPLE-LABELS",
+        "KCF-WHITESPACE",
+        "KCF-ONTOLOGY-METADATA",
         "KCF-DEPRECATED-REFERENCE",
+        "KCF-INFERRED-EQUIVALENT",
     }
 
 
@@ -107,6 +122,37 @@ def test_reference_to_a_deprecated_class(edited) -> None:
     assert finding.line == line_of(folder / "actions.ttl", "act:hunter2_upper_left a")
 
 
+def test_classes_inferred_equivalent(edited) -> None:
+    folder, report = edited
+    (finding,) = only(report, "KCF-INFERRED-EQUIVALENT")
+    assert (finding.element, finding.severity) == ("act:Advance", "warning")
+    assert "act:Advance and act:MoveFront are inferred equivalent" in finding.message
+    assert finding.explanation == (
+        "act:Advance ⊑ act:MoveFront (inferred)",
+        "act:MoveFront ⊑ act:Advance (inferred)",
+    )
+    assert finding.line == line_of(folder / "actions.ttl", "act:Advance a owl:Class")
+
+
+def test_asserted_equivalence_and_cycles_are_not_inferred_equivalence() -> None:
+    """An owl:equivalentClass chain (A ≡ B ≡ C: A and C too) is what the author said; a subclass cycle is
+    KCF-CYCLE's finding: neither is reported here."""
+    from rdflib import Graph
+
+    from kcf.validate.equivalence import inferred_findings
+    from kcf.validate.sources import Locator
+
+    text = """@prefix owl: <http://www.w3.org/2002/07/owl#> . @prefix : <urn:x#> .
+    @prefix rdfs: <http://www.w3.org/2000/01/rdf-schema#> .
+    :A a owl:Class ; owl:equivalentClass :B . :B a owl:Class ; owl:equivalentClass :C . :C a owl:Class .
+    :D a owl:Class ; rdfs:subClassOf :E . :E a owl:Class ; rdfs:subClassOf :D .
+    :F a owl:Class ; rdfs:subClassOf :A ; owl:equivalentClass [ owl:unionOf ( :A :D ) ] .
+    """
+    graph = Graph().parse(data=text, format="turtle")
+    found = inferred_findings(graph, Locator({}))
+    assert [f.element for f in found] == ["urn:x#A"] and "urn:x#F" in found[0].message
+
+
 def test_a_severity_profile_raises_lowers_and_skips(edited, tmp_path: Path) -> None:
     """--profile-file: whitespace raised to an error, duplicate labels lowered to info, the metadata check
     skipped (reported as skipped by the profile); a check the profile does not name keeps its severity."""
@@ -122,8 +168,11 @@ def test_a_severity_profile_raises_lowers_and_skips(edited, tmp_path: Path) -> N
     )
     severity = {f.check: f.severity for f in report.findings}
     assert severity == {
-        "KCF-WHITESPACE": "error", "KCF-DUPLICATE-LABEL": "info", "KCF-MULTIPLE-LABELS": "error",
+        "KCF-WHITESPACE": "error",
+        "KCF-DUPLICATE-LABEL": "info",
+        "KCF-MULTIPLE-LABELS": "error",
         "KCF-DEPRECATED-REFERENCE": "error",
+        "KCF-INFERRED-EQUIVALENT": "warning",
     }
     assert report.skipped["KCF-ONTOLOGY-METADATA"] == "--profile-file"
     assert "KCF-ONTOLOGY-METADATA" not in report.checks_run
