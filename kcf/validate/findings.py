@@ -175,6 +175,13 @@ CHECKS: dict[str, CheckInfo] = {
             "use the deprecated entity's replacement",
         ),
         CheckInfo(
+            "KCF-DOMAIN-RANGE",
+            "warning",
+            "every object and datatype property has an rdfs:domain and an rdfs:range (OOPS! P11), except the "
+            "eight kcf core properties waived on purpose (docs/validate.md, Waivers)",
+            "add the rdfs:domain / rdfs:range, unless it would type every subject (then waive it)",
+        ),
+        CheckInfo(
             "KCF-EXPERIMENT",
             "error",
             "every experiment (and source-task) YAML file passes the strict schema kcf run applies "

@@ -42,6 +42,17 @@ EDITS = {
             "act:MoveBack a owl:Class ;\n",
         ),
     ],
+    # KCF-DOMAIN-RANGE: a new object property with a domain and no range (kcf's own eight are waived)
+    "core.ttl": [
+        (
+            "kcf:hasAction a owl:ObjectProperty ;\n",
+            "kcf:follows a owl:ObjectProperty ;\n"
+            "    rdfs:domain kcf:AgentType ;\n"
+            '    rdfs:label "follows"@en ;\n'
+            '    rdfs:comment "An agent type that follows another."@en .\n\n'
+            "kcf:hasAction a owl:ObjectProperty ;\n",
+        )
+    ],
     # KCF-ONTOLOGY-METADATA: the state ontology loses its license
     "states.ttl": [("    dcterms:license <https://spdx.org/licenses/MIT> ;\n", "")],
 }
@@ -78,6 +89,7 @@ def test_no_fault_trips_another_check(edited) -> None:
         "KCF-ONTOLOGY-METADATA",
         "KCF-DEPRECATED-REFERENCE",
         "KCF-INFERRED-EQUIVALENT",
+        "KCF-DOMAIN-RANGE",
     }
 
 
@@ -153,6 +165,15 @@ def test_asserted_equivalence_and_cycles_are_not_inferred_equivalence() -> None:
     assert [f.element for f in found] == ["urn:x#A"] and "urn:x#F" in found[0].message
 
 
+def test_property_without_range_and_the_waiver(edited) -> None:
+    """OOPS! P11: the new property is reported; kcf:hasAction (no range on purpose) is waived."""
+    folder, report = edited
+    (finding,) = only(report, "KCF-DOMAIN-RANGE")
+    assert (finding.element, finding.severity) == ("kcf:follows", "warning")
+    assert finding.message.startswith("ObjectProperty has no rdfs:range (OOPS! P11)")
+    assert finding.line == line_of(folder / "core.ttl", "kcf:follows a owl:ObjectProperty")
+
+
 def test_a_severity_profile_raises_lowers_and_skips(edited, tmp_path: Path) -> None:
     """--profile-file: whitespace raised to an error, duplicate labels lowered to info, the metadata check
     skipped (reported as skipped by the profile); a check the profile does not name keeps its severity."""
@@ -173,6 +194,7 @@ def test_a_severity_profile_raises_lowers_and_skips(edited, tmp_path: Path) -> N
         "KCF-MULTIPLE-LABELS": "error",
         "KCF-DEPRECATED-REFERENCE": "error",
         "KCF-INFERRED-EQUIVALENT": "warning",
+        "KCF-DOMAIN-RANGE": "warning",
     }
     assert report.skipped["KCF-ONTOLOGY-METADATA"] == "--profile-file"
     assert "KCF-ONTOLOGY-METADATA" not in report.checks_run
