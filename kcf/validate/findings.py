@@ -59,6 +59,13 @@ CHECKS: dict[str, CheckInfo] = {
             "declare the entity, or remove the construct DL reasoners cannot handle",
         ),
         CheckInfo(
+            "KCF-OWL-PROFILE",
+            "error",
+            "with --profile EL, QL or RL: the ontologies are in that OWL 2 profile too (OWL API "
+            "OWL2ELProfile, OWL2QLProfile, OWL2RLProfile)",
+            "rewrite the axiom within the profile (e.g. OWL 2 RL: no intersection on the superclass side)",
+        ),
+        CheckInfo(
             "KCF-INCONSISTENT",
             "error",
             "the ontologies are consistent (DL reasoner)",
@@ -117,6 +124,14 @@ CHECKS: dict[str, CheckInfo] = {
             "remove one rdfs:subClassOf of the cycle (use owl:equivalentClass if they are the same)",
         ),
         CheckInfo(
+            "KCF-INFERRED-EQUIVALENT",
+            "warning",
+            "no two named classes are equivalent after the OWL RL closure (each a subclass of the other) "
+            "unless asserted so (owl:equivalentClass); an asserted subclass cycle is KCF-CYCLE's",
+            "remove the axiom that makes the narrower class collapse onto the other (often an owl:unionOf "
+            "holding its parent), or assert owl:equivalentClass if they are the same",
+        ),
+        CheckInfo(
             "KCF-LABEL",
             "error",
             "every class, property and individual has an rdfs:label",
@@ -127,6 +142,44 @@ CHECKS: dict[str, CheckInfo] = {
             "warning",
             "every class, property and individual has an rdfs:comment",
             'add rdfs:comment "..."@en',
+        ),
+        CheckInfo(
+            "KCF-DUPLICATE-LABEL",
+            "error",
+            "no two entities share an rdfs:label (same text and language; ROBOT duplicate_label)",
+            "give each entity its own label",
+        ),
+        CheckInfo(
+            "KCF-MULTIPLE-LABELS",
+            "error",
+            "no entity has two rdfs:label values in one language (ROBOT multiple_labels)",
+            "keep one label per language (another name is a skos:altLabel)",
+        ),
+        CheckInfo(
+            "KCF-WHITESPACE",
+            "warning",
+            "no label or annotation value has leading, trailing or double whitespace "
+            "(ROBOT annotation_whitespace)",
+            "remove the extra spaces",
+        ),
+        CheckInfo(
+            "KCF-ONTOLOGY-METADATA",
+            "warning",
+            "every ontology has a dcterms:title, dcterms:description, dcterms:license and owl:versionIRI",
+            'add dcterms:title "..."@en (Protégé: Active ontology, Annotations) and the others',
+        ),
+        CheckInfo(
+            "KCF-DEPRECATED-REFERENCE",
+            "error",
+            "no entity uses an entity marked owl:deprecated true (as a type, superclass, property or value)",
+            "use the deprecated entity's replacement",
+        ),
+        CheckInfo(
+            "KCF-DOMAIN-RANGE",
+            "warning",
+            "every object and datatype property has an rdfs:domain and an rdfs:range (OOPS! P11), except the "
+            "eight kcf core properties waived on purpose (docs/validate.md, Waivers)",
+            "add the rdfs:domain / rdfs:range, unless it would type every subject (then waive it)",
         ),
         CheckInfo(
             "KCF-EXPERIMENT",
