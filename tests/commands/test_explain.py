@@ -112,6 +112,7 @@ def two_ways_unsatisfiable(tmp_path: Path) -> Path:
     return folder
 
 
+@pytest.mark.slow  # over 2 s: a run, a subprocess or a server
 @needs_java
 def test_unsat_shows_every_justification(
     capsys: pytest.CaptureFixture[str], two_ways_unsatisfiable: Path

@@ -73,6 +73,7 @@ def test_an_existing_run_is_refused_without_resume_or_force(tmp_path: Path, kb) 
     assert len(curves(tmp_path / "run").splitlines()) == 1 + 2 * 30
 
 
+@pytest.mark.slow  # over 2 s: a run, a subprocess or a server
 def test_progress_counts_runs_episodes_and_finished_seeds(tmp_path: Path, kb) -> None:
     class Recorder:
         def __init__(self) -> None:

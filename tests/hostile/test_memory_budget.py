@@ -95,6 +95,7 @@ def test_kcf_run_refuses_before_the_run_directory_exists(tmp_path, capsys, no_ru
     assert not out.exists()
 
 
+@pytest.mark.slow  # over 2 s: a run, a subprocess or a server
 def test_kcf_run_names_the_figures_when_the_machine_is_small(tmp_path, capsys, monkeypatch, no_run_directory):
     small = Memory(256 * 2**20, "MemAvailable in /proc/meminfo")
     monkeypatch.setattr(memory, "available_memory", lambda: small)

@@ -359,6 +359,7 @@ def test_kcf_query_refuses_in_one_line_with_status_2(
     assert endpoint.requests == [] and loads == []
 
 
+@pytest.mark.slow  # over 2 s: a run, a subprocess or a server
 def test_kcf_query_with_allow_service_asks_only_the_local_endpoint(
     tmp_path: Path, endpoint: Endpoint, capsys: pytest.CaptureFixture[str]
 ) -> None:

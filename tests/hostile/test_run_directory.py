@@ -51,6 +51,7 @@ def test_an_experiment_named_dot_dot_touches_nothing(tmp_path: Path, monkeypatch
     assert "name" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # over 2 s: a run, a subprocess or a server
 def test_force_deletes_only_the_files_kcf_wrote(tmp_path: Path) -> None:
     out = tmp_path / "run"
     assert run_kcf("run", SELF_TRANSFER, "--out", out) == 0
@@ -64,6 +65,7 @@ def test_force_deletes_only_the_files_kcf_wrote(tmp_path: Path) -> None:
     assert (out / "metrics.json").is_file() and (out / "seeds" / "with_transfer-0.npz").is_file()
 
 
+@pytest.mark.slow  # over 2 s: a run, a subprocess or a server
 @pytest.mark.parametrize("entry", ["../precious.txt", "{outside}/precious.txt"], ids=["dot-dot", "absolute"])
 def test_a_manifest_naming_a_file_outside_the_run_is_refused(run_copy: Path, capsys, entry: str) -> None:
     precious = run_copy.parent / "precious.txt"
@@ -77,6 +79,7 @@ def test_a_manifest_naming_a_file_outside_the_run_is_refused(run_copy: Path, cap
     assert "manifest.json" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # over 2 s: a run, a subprocess or a server
 def test_force_does_not_follow_a_folder_replaced_by_a_link(run_copy: Path, tmp_path: Path) -> None:
     elsewhere = tmp_path / "photos"
     elsewhere.mkdir()
@@ -98,6 +101,7 @@ def test_a_run_without_a_manifest_is_not_a_kcf_run_directory(run_copy: Path, cap
     assert "not a kcf run directory" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # over 2 s: a run, a subprocess or a server
 @pytest.mark.parametrize("option", ["--force", "--resume"])
 def test_a_second_writer_is_refused_and_told_which_process_holds_the_run(run_copy: Path, capsys, option):
     with open(run_copy / "run.lock", "a+", encoding="utf-8") as held:  # another kcf run, mid-way

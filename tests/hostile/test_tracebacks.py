@@ -153,6 +153,7 @@ def test_read_seed_checks_the_episodes_it_is_given(run_copy: Path) -> None:
 # --- a disk that fills while the run finalises -----------------------------------------------------------
 
 
+@pytest.mark.slow  # over 2 s: a run, a subprocess or a server
 def test_a_full_disk_at_finalise_is_one_line_and_resume_finishes_the_run(
     finished_run: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys
 ) -> None:
@@ -209,6 +210,7 @@ class ClosedPipe(io.StringIO):
         raise BrokenPipeError(errno.EPIPE, "Broken pipe")
 
 
+@pytest.mark.slow  # over 2 s: a run, a subprocess or a server
 def test_kcf_run_into_a_closed_pipe_finishes_and_exits_0(
     finished_run: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys
 ) -> None:
@@ -220,6 +222,7 @@ def test_kcf_run_into_a_closed_pipe_finishes_and_exits_0(
     assert capsys.readouterr().err == ""
 
 
+@pytest.mark.slow  # over 2 s: a run, a subprocess or a server
 @pytest.mark.parametrize(
     "argv", [["--version"], ["agents", "--json"], ["run", "--dry-run", str(SELF_TRANSFER)]]
 )

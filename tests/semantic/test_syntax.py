@@ -162,6 +162,7 @@ def test_two_candidate_roots_ask_for_root_and_root_overrides(two_roots: Path) ->
     assert load_ontologies(two_roots, "extra.ttl").files == {TEST_IRI: (two_roots / "extra.ttl").resolve()}
 
 
+@pytest.mark.slow  # over 2 s: a run, a subprocess or a server
 def test_kcf_agents_takes_root(two_roots: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["agents", "--ontologies", str(two_roots), "--no-cache", "--json"]) == 2
     assert "--root" in capsys.readouterr().err
