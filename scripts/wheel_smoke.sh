@@ -40,7 +40,10 @@ fi
 venv_python="$work/venv/bin/python"
 "$venv_python" -m pip wheel "$work/src" -w "$work/dist" --no-deps -v > "$work/build.log" 2>&1 \
   || { cat "$work/build.log" >&2; fail "pip wheel"; }
-if grep -i "deprecat" "$work/build.log" >&2; then fail "the build printed deprecation warnings (above)"; fi
+# (the file lists of the build are left out: a shipped check is named deprecated-reference.rq)
+if grep -i "deprecat" "$work/build.log" | grep -vE "^\s*(copying|adding) " >&2; then
+  fail "the build printed deprecation warnings (above)"
+fi
 wheel="$(echo "$work"/dist/kcf-*.whl)"
 say "built $(basename "$wheel")"
 
