@@ -8,12 +8,9 @@ described in: a missing or non-integer value, two values for a single-valued pro
 that are not 0..n-1, an unknown sight metric or slot kind, a task whose slots do not match its hunter and prey
 counts.
 
->>> from kcf.semantic.ontology import load_ontologies
->>> from kcf.semantic.reasoning import close_graph, read_hierarchy
->>> from kcf.vocabulary import ACTION_TOP
->>> ontologies = load_ontologies()
->>> graph = close_graph(ontologies.merged, "owlrl")
->>> agents = read_agent_types(ontologies, graph, read_hierarchy(graph, ACTION_TOP))
+>>> from kcf.semantic.oitm import load_knowledge_base
+>>> base = load_knowledge_base()  # the shipped folder, closed under owlrl: its files, graph and hierarchies
+>>> agents = read_agent_types(base.ontologies, base.graph, base.action_hierarchy)
 >>> [(action.name, action.dx, action.dy) for action in agents["hunter3"].actions][:2]
 [('hunter3_long_front', 0, 2), ('hunter3_long_right', 2, 0)]
 """

@@ -88,6 +88,7 @@ def test_a_submodule_is_still_importable_from_its_package():
     assert kernel.__name__ == "kcf.sim.kernel"
 
 
+@pytest.mark.slow  # a fresh interpreter importing numba
 def test_simulate_stays_the_function_when_its_module_is_imported_first():
     code = (
         "import types\nimport kcf.experiment.simulate\nfrom kcf.experiment import simulate\n"

@@ -129,6 +129,7 @@ def test_unsat_shows_every_justification(
     assert status == 1 and "1 justification(s), at most 1 asked for:" in out and "justification 2" not in out
 
 
+@pytest.mark.slow  # reasons over an inconsistent copy and the shipped folder
 @needs_java
 def test_inconsistent_json_and_a_clean_folder(capsys: pytest.CaptureFixture[str]) -> None:
     folder = BROKEN / "inconsistent-disjoint-types" / "ontologies"

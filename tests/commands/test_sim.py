@@ -6,6 +6,7 @@ from __future__ import annotations
 import pytest
 
 
+@pytest.mark.slow  # a learning run
 def test_kcf_simulate_command_saves_loadable_tables(tmp_path, capsys, kb):
     import json
 

@@ -52,6 +52,7 @@ def test_an_out_path_that_is_a_file_or_cannot_be_created_is_a_clear_error(tmp_pa
     assert (tmp_path / "notes.txt").read_text() == "mine"
 
 
+@pytest.mark.slow  # learning runs
 def test_a_corrupt_run_marker_is_an_error_on_resume_and_force_starts_over(tmp_path, plan) -> None:
     run = tmp_path / "run"
     RunDirectory(run).prepare(plan)

@@ -60,6 +60,7 @@ def test_resume_after_an_interruption_gives_the_uninterrupted_results(tmp_path: 
     assert curves(target) == curves(whole)
 
 
+@pytest.mark.slow  # a learning run
 def test_an_existing_run_is_refused_without_resume_or_force(tmp_path: Path, kb) -> None:
     plan = plan_of(kb, EXPERIMENT_DIR / "self_transfer.yaml", seeds=1)
     run_experiments([plan], [tmp_path / "run"], jobs=1)

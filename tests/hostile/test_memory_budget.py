@@ -78,6 +78,7 @@ def no_run_directory(monkeypatch):
     monkeypatch.setattr(RunDirectory, "prepare", refuse)
 
 
+@pytest.mark.slow  # plans a run over the shipped ontologies
 @pytest.mark.parametrize(
     ("change", "message"),
     [

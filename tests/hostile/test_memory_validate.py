@@ -91,6 +91,7 @@ def test_large_files_are_announced_while_they_are_parsed(tmp_path, monkeypatch):
     assert "b.ttl: 1 triples in " in said[1]
 
 
+@pytest.mark.slow  # validates a copy of the ontologies
 def test_progress_goes_to_stderr_on_the_command_line(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(sources_module, "PROGRESS_BYTES", 1000)
     ontology(tmp_path / "ontologies" / "b.ttl", size=5000)

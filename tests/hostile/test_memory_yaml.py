@@ -108,7 +108,12 @@ def test_shown_bounds_any_value():
     [
         ("episodes: 1000000000000000000", "episodes", f"less than or equal to {MAX_EPISODES}"),
         ("seeds: 1000000000000000000", "seeds", f"at most {MAX_SEEDS:,} seeds"),
-        (f"seeds: {list(range(MAX_SEEDS + 1))}", "seeds", "at most 10,000 seeds, got 10,001"),
+        pytest.param(  # PyYAML reads 10,001 seeds in about a second
+            f"seeds: {list(range(MAX_SEEDS + 1))}",
+            "seeds",
+            "at most 10,000 seeds, got 10,001",
+            marks=pytest.mark.slow,
+        ),
         ("game: {step_cap: 10000000000000000000}", "game.step_cap", "less than or equal to 1000000000"),
     ],
 )

@@ -454,6 +454,7 @@ def silent_endpoint() -> Iterator[tuple[str, list[object]]]:
         server.close()
 
 
+@pytest.mark.slow  # waits out a 1 s SERVICE timeout, rdflib's retry included
 def test_an_allowed_service_that_never_answers_times_out(
     tmp_path: Path, silent_endpoint: tuple[str, list[object]], monkeypatch: pytest.MonkeyPatch, capsys
 ) -> None:

@@ -21,6 +21,7 @@ from matplotlib.figure import Figure
 
 from tests.hostile.conftest import folder_view, run_kcf
 
+pytestmark = pytest.mark.slow  # every test reports a finished run (a learning run), most with figures
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 

@@ -92,6 +92,7 @@ def test_force_does_not_follow_a_folder_replaced_by_a_link(run_copy: Path, tmp_p
     assert (elsewhere / "self_transfer.png").read_bytes() == b"a photo with the same name"
 
 
+@pytest.mark.slow  # a finished run (a learning run)
 @pytest.mark.parametrize("option", ["--force", "--resume"])
 def test_a_run_without_a_manifest_is_not_a_kcf_run_directory(run_copy: Path, capsys, option: str) -> None:
     (run_copy / "manifest.json").unlink()  # as an older kcf left it, or someone's own folder with a run.json

@@ -113,6 +113,7 @@ def test_no_yaml_is_read_outside_the_one_loader() -> None:
 # --- a run directory whose files were edited ----------------------------------------------------------------
 
 
+@pytest.mark.slow  # a finished run (a learning run)
 @pytest.mark.parametrize(
     ("file", "content"),
     [("config.yaml", "name: x\ndescription:\n" + NESTED), ("metrics.json", "[" * 100_000 + "]" * 100_000)],
@@ -126,6 +127,7 @@ def test_a_run_file_nested_too_deeply_is_one_line_in_kcf_report(
     assert "cannot read the run's results" in one_line_error(capsys, "report")
 
 
+@pytest.mark.slow  # a finished run (a learning run)
 def test_a_seed_curve_of_another_length_is_refused_from_its_header(run_copy: Path, capsys) -> None:
     """The curve is bounded by the run's episodes, not by the file's size: a seed file of another run (or
     edited) was stacked with the others and failed in numpy."""
@@ -141,6 +143,7 @@ def test_a_seed_curve_of_another_length_is_refused_from_its_header(run_copy: Pat
     )
 
 
+@pytest.mark.slow  # a finished run (a learning run)
 def test_read_seed_checks_the_episodes_it_is_given(run_copy: Path) -> None:
     from kcf.errors import ConfigError
 
@@ -250,6 +253,7 @@ def test_kcf_run_piped_to_a_reader_that_left_exits_0_quietly(tmp_path: Path) -> 
     assert (out / "metrics.json").is_file() and (out / "report.md").is_file()
 
 
+@pytest.mark.slow  # a learning run and its report
 def test_a_finished_run_is_not_touched_by_a_second_look(finished_run: Path, tmp_path: Path) -> None:
     """Sanity: the session's finished run the tests above compare with is a complete run."""
     copy = tmp_path / "copy"

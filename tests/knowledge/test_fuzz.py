@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import pytest
 
-schemathesis = pytest.importorskip("schemathesis")
-from hypothesis import HealthCheck, settings  # noqa: E402 - after the skip
+from tests.knowledge.servers import kcf_serve
 
-from tests.knowledge.servers import kcf_serve  # noqa: E402
+# schemathesis and hypothesis are imported by the test, not at collection: together they cost ~3 s of CPU
+# at every collection, which the edit-test loop (-m "not slow" deselects this test) pays for nothing.
 
 pytestmark = pytest.mark.slow  # a server process and a hundred requests
 TOKEN = "fuzz-token"
@@ -16,6 +16,7 @@ TOKEN = "fuzz-token"
 
 @pytest.fixture(scope="module")
 def api_schema(tmp_path_factory):
+    schemathesis = pytest.importorskip("schemathesis")
     folder = tmp_path_factory.mktemp("fuzz")
     (folder / "token").write_text(TOKEN)
     with kcf_serve(
@@ -27,7 +28,8 @@ def api_schema(tmp_path_factory):
 def test_no_request_gets_a_server_error(api_schema):
     # Operation by operation (schemathesis' pytest loader fails on this pytest): examples drawn from the
     # operation's schema, sent with the token so that pushes reach the repository's checks.
-    from hypothesis import given
+    import schemathesis
+    from hypothesis import HealthCheck, given, settings
 
     operations = [result.ok() for result in api_schema.get_all_operations()]
     assert len(operations) >= 8

@@ -68,6 +68,7 @@ def test_report_writes_readable_figures_and_html(finished_runs: Path, tmp_path: 
     assert "![overview](figures/overview.png)" in (tmp_path / "report.md").read_text()
 
 
+@pytest.mark.slow  # the finished runs (learning runs)
 def test_unfinished_and_foreign_directories_are_clear_errors(finished_runs: Path, tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="not a run directory"):
         write_report(load_runs([tmp_path]))
@@ -132,6 +133,7 @@ def test_the_steps_axis_spans_the_seeds_not_a_two_seed_band() -> None:
     assert low == pytest.approx(20 / 1.5) and high == pytest.approx(200 * 1.5)
 
 
+@pytest.mark.slow  # the finished runs (learning runs)
 @pytest.mark.parametrize(
     ("damage", "expected"),
     [

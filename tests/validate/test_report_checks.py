@@ -16,6 +16,8 @@ import pytest
 from kcf.paths import ONTOLOGY_DIR
 from kcf.validate import validate
 
+pytestmark = pytest.mark.slow  # each test validates an edited copy of the ontologies (the module's fixture)
+
 #: file -> (text replaced, replacement) in the copy
 EDITS = {
     "actions.ttl": [
