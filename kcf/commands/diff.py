@@ -20,6 +20,7 @@ import argparse
 from pathlib import Path
 
 from kcf.commands import ROOT_HELP
+from kcf.commands.oitm import print_notes
 from kcf.errors import ExitStatus, KcfError
 from kcf.vocabulary import CLOSURE_REASONERS, DEFAULT_REASONER, DIFF_FORMATS
 
@@ -55,6 +56,7 @@ def docs_command(args: argparse.Namespace) -> ExitStatus:
 
     root = {"root": args.root} if args.root is not None else {}
     kb = load_knowledge_base(args.ontologies, args.reasoner, **root)
+    print_notes(kb)
     kb.resolve_all()
     written = write_ontology_docs(kb, args.out, pages=not args.no_pages)
     print(f"kcf docs: {len(written)} page(s) written to {args.out} (open {written[-1]})")
@@ -83,6 +85,8 @@ def diff_command(args: argparse.Namespace) -> ExitStatus:
             names = (str(old), str(new))
         else:
             raise KcfError("kcf diff wants two folders (OLD NEW) or --git REV1..REV2")
-        diff = diff_folders(old, new, reasoner=args.reasoner, cache_dir=cache_dir, names=names)
+        diff = diff_folders(
+            old, new, reasoner=args.reasoner, cache_dir=cache_dir, names=names, on_load=print_notes
+        )
     print(render_diff(diff, args.output_format))
     return ExitStatus.VIOLATIONS if diff.mappings_changed else ExitStatus.OK

@@ -20,6 +20,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from kcf.commands.oitm import print_notes
 from kcf.config.presets import PRESET_NAMES
 from kcf.errors import ConfigError, ExitStatus
 from kcf.paths import EXPERIMENT_DIR
@@ -187,7 +188,7 @@ def _execute(
 
     for run_dir in run_dirs:
         run_dir.check()  # before the ontologies are loaded: a refusal comes at once
-    plans = load_plans(loaded)
+    plans = load_plans(loaded, on_load=print_notes)
     check_plans(plans, backend=args.backend, jobs=args.jobs)  # before the lock creates the run directory
     run_paths = [run_dir.path for run_dir in run_dirs]
     repository = _open_repository(args.repo, plans) if getattr(args, "repo", None) else None
@@ -302,7 +303,7 @@ def run_command(args: argparse.Namespace) -> ExitStatus | int:
     if args.dry_run:
         from kcf.experiment.budget import choose_lanes
 
-        plan = load_plans([loaded])[0]
+        plan = load_plans([loaded], on_load=print_notes)[0]
         (choice,) = choose_lanes([plan], backend=args.backend, jobs=args.jobs, most=args.lanes)
         print(format_plan(plan))
         print(f"  lanes   {choice.lanes} runs interleaved per worker ({choice.reason})")

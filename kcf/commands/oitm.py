@@ -112,9 +112,15 @@ def _load(args: argparse.Namespace) -> KnowledgeBase:
         cache_dir = user_cache_path("kcf")
     root = {"root": args.root} if args.root is not None else {}  # without: the root the catalog gives
     kb = load_knowledge_base(args.ontologies, args.reasoner, cache_dir=cache_dir, **root)
+    print_notes(kb)
+    return kb
+
+
+def print_notes(kb: KnowledgeBase) -> None:
+    """Print the loader's notes on ``kb`` to stderr, one ``note: ...`` line each (a file whose content is not
+    in the format its name suggests): every command that loads ontologies tells the user the same way."""
     for note in kb.notes:
         print(f"note: {note}", file=sys.stderr)
-    return kb
 
 
 def _console() -> Console:

@@ -18,6 +18,7 @@ True
 from __future__ import annotations
 
 import zlib
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from typing import Any, Literal
 
@@ -297,8 +298,11 @@ def format_plan(plan: ExperimentPlan) -> str:
     return "\n".join(lines)
 
 
-def load_plans(loaded: list[ExperimentFile]) -> list[ExperimentPlan]:
-    """Plans for several experiments, loading each (ontology dir, reasoner) knowledge base once."""
+def load_plans(
+    loaded: list[ExperimentFile], on_load: Callable[[Any], None] | None = None
+) -> list[ExperimentPlan]:
+    """Plans for several experiments, loading each (ontology dir, reasoner) knowledge base once and handing
+    each to ``on_load`` as it is loaded (the CLI prints the loader's notes)."""
     from kcf.semantic.oitm import load_knowledge_base
 
     bases: dict[tuple[str, str], Any] = {}
@@ -308,5 +312,7 @@ def load_plans(loaded: list[ExperimentFile]) -> list[ExperimentPlan]:
         where = (str(config.ontology or ""), config.reasoner)
         if where not in bases:
             bases[where] = load_knowledge_base(config.ontology, reasoner=config.reasoner)
+            if on_load is not None:
+                on_load(bases[where])
         plans.append(build_plan(experiment, bases[where]))
     return plans

@@ -123,3 +123,33 @@ def test_reproduce_runs_the_four_conditions_with_the_preset_and_writes_the_compa
     # one source learning per seed, shared by the four conditions
     assert len(list((tmp_path / "knowledge").glob("*/*/meta.json"))) == 1
     assert (tmp_path / "figures" / "overview.png").is_file()
+
+
+@pytest.fixture
+def misnamed_experiment(tmp_path: Path) -> Path:
+    """self_transfer.yaml on a copy of the shipped ontologies whose agents.ttl holds RDF/XML (as Protégé's
+    default "Save" writes it under the old name)."""
+    from rdflib import Graph
+
+    folder = Path(shutil.copytree(ONTOLOGY_DIR, tmp_path / "ontologies"))
+    agents = folder / "agents.ttl"
+    agents.write_text(Graph().parse(agents, format="turtle").serialize(format="xml"))
+    text = (EXPERIMENT_DIR / "self_transfer.yaml").read_text()
+    text = text.replace("source: source_2v1.yaml", f"source: {EXPERIMENT_DIR / 'source_2v1.yaml'}")
+    experiment = tmp_path / "misnamed.yaml"
+    experiment.write_text(text.replace("ontology: ../ontologies", f"ontology: {folder}"))
+    return experiment
+
+
+@pytest.mark.slow  # two loads of the edited copy (reasoned afresh) and a tiny run
+def test_kcf_run_and_its_dry_run_print_the_loaders_format_note(
+    misnamed_experiment: Path, tmp_path: Path, capsys
+) -> None:
+    note = "note: agents.ttl holds RDF/XML, not the Turtle its name suggests"
+    assert main(["run", "--dry-run", str(misnamed_experiment)]) == 0
+    captured = capsys.readouterr()
+    assert "hunter1_stop" in captured.out and captured.err.count(note) == 1
+    budget = ["--seeds", "1", "--episodes", "12", "--source-episodes", "12", "--window", "4", "--jobs", "1"]
+    run = ["run", str(misnamed_experiment), *budget, "--out", str(tmp_path / "run"), "--quiet", "--no-report"]
+    assert main(run) == 0
+    assert capsys.readouterr().err.count(note) == 1
