@@ -217,19 +217,25 @@ def justifications_command(args: argparse.Namespace) -> ExitStatus:
     elif not problems:
         print(f"no {'unsatisfiable class' if args.unsat else 'inconsistency'} in {directory} (HermiT)")
     else:
-        print("\n\n".join("\n".join(problem_lines(problem, args.max)) for problem in problems))
+        markdown = args.format == "markdown"
+        print("\n\n".join("\n".join(problem_lines(problem, args.max, markdown)) for problem in problems))
     return ExitStatus.VIOLATIONS if problems else ExitStatus.OK
 
 
-def problem_lines(problem: Problem, maximum: int) -> list[str]:
-    """One problem and its justifications, as Markdown (also the text output: it reads as plain text)."""
+def problem_lines(problem: Problem, maximum: int, markdown: bool = False) -> list[str]:
+    """One problem and its justifications, as plain text (``--format text``) or as Markdown (``markdown``,
+    for an issue: a heading, a numbered list, the axioms as code)."""
     if problem.element:
-        lines = [f"### Class `{problem.element}` is unsatisfiable"]
+        title = f"Class {f'`{problem.element}`' if markdown else problem.element} is unsatisfiable"
     else:
-        lines = ["### The ontologies are inconsistent"]
-    lines += ["", f"{len(problem.justifications)} justification(s), at most {maximum} asked for:"]
+        title = "The ontologies are inconsistent"
+    count = f"{len(problem.justifications)} justification(s), at most {maximum} asked for:"
+    lines = [f"### {title}", "", count] if markdown else [title, count]
     for number, why in enumerate(problem.justifications, 1):
-        lines += ["", f"{number}. justification {number}:", *(f"   - `{axiom}`" for axiom in why)]
+        if markdown:
+            lines += ["", f"{number}. justification {number}:", *(f"   - `{axiom}`" for axiom in why)]
+        else:
+            lines += ["", f"justification {number}:", *(f"  {axiom}" for axiom in why)]
     if not problem.justifications:
         lines += ["", "(the time budget ran out before the first justification was found)"]
     return lines

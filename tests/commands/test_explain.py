@@ -20,6 +20,7 @@ def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
 def test_text_names_the_meeting_and_the_chain(capsys: pytest.CaptureFixture[str]) -> None:
     status, out, err = run(capsys, "--source", "hunter1", "--target", "hunter3", "--action", "long_right")
     assert status == 0, err
+    assert not has_markdown(out)
     lines = out.splitlines()
     assert lines[0] == (
         "hunter3_long_right (hunter3 action) <- hunter1: hunter1_right, met at MoveRight (level 3)"
@@ -117,7 +118,8 @@ def two_ways_unsatisfiable(tmp_path: Path) -> Path:
 def test_unsat_shows_every_justification(
     capsys: pytest.CaptureFixture[str], two_ways_unsatisfiable: Path
 ) -> None:
-    status, out, err = run(capsys, "--unsat", "--ontologies", str(two_ways_unsatisfiable), "--max", "5")
+    folder = str(two_ways_unsatisfiable)
+    status, out, err = run(capsys, "--unsat", "--ontologies", folder, "--max", "5", "--format", "markdown")
     assert status == 1, err
     assert out.startswith("### Class `st:SelfOrPreyCoordinates` is unsatisfiable")
     assert "2 justification(s), at most 5 asked for:" in out
@@ -125,8 +127,46 @@ def test_unsat_shows_every_justification(
     assert "`DisjointClasses(st:PreyCoordinates st:SelfLocation)`" in first
     assert "`DisjointClasses(st:OtherAgentCoordinates st:SelfLocation)`" in second
     assert "`SubClassOf(st:PreyCoordinates st:OtherAgentCoordinates)`" in second
-    status, out, _ = run(capsys, "--unsat", "--ontologies", str(two_ways_unsatisfiable), "--max", "1")
-    assert status == 1 and "1 justification(s), at most 1 asked for:" in out and "justification 2" not in out
+    status, out, _ = run(capsys, "--unsat", "--ontologies", folder, "--max", "1")  # text, the default
+    assert status == 1 and not has_markdown(out)
+    assert out.splitlines()[:2] == [
+        "Class st:SelfOrPreyCoordinates is unsatisfiable",
+        "1 justification(s), at most 1 asked for:",
+    ]
+    assert "justification 1:" in out and "justification 2" not in out
+
+
+def has_markdown(text: str) -> bool:
+    """Whether ``text`` holds Markdown markup: a heading, bold, code, a table row or a list item."""
+    lines = text.splitlines()
+    return any(line.lstrip().startswith(("#", "- ", "|")) or "**" in line or "`" in line for line in lines)
+
+
+@pytest.mark.parametrize("element", ["st:Broken", None], ids=["unsatisfiable", "inconsistent"])
+def test_justifications_are_plain_text_in_text_and_markdown_in_markdown(element: str | None) -> None:
+    from kcf.commands.explain import problem_lines
+    from kcf.validate.justifications import Problem
+
+    axioms = ("SubClassOf(st:Broken st:A)", "DisjointClasses(st:A st:Broken)")
+    problem = Problem("unsatisfiable" if element else "inconsistent", element, (axioms, axioms[:1]))
+    text = problem_lines(problem, 3)
+    title = "Class st:Broken is unsatisfiable" if element else "The ontologies are inconsistent"
+    assert text == [
+        title,
+        "2 justification(s), at most 3 asked for:",
+        "",
+        "justification 1:",
+        "  SubClassOf(st:Broken st:A)",
+        "  DisjointClasses(st:A st:Broken)",
+        "",
+        "justification 2:",
+        "  SubClassOf(st:Broken st:A)",
+    ]
+    assert not has_markdown("\n".join(text))
+    markdown = problem_lines(problem, 3, markdown=True)
+    assert markdown[0] == ("### Class `st:Broken` is unsatisfiable" if element else f"### {title}")
+    assert markdown[3:6] == ["", "1. justification 1:", "   - `SubClassOf(st:Broken st:A)`"]
+    assert has_markdown("\n".join(markdown))
 
 
 @needs_java
