@@ -19,7 +19,7 @@ from rdflib.namespace import OWL, RDF, RDFS
 
 from kcf.cli import main
 from kcf.errors import OntologyError
-from kcf.paths import ONTOLOGY_DIR
+from kcf.paths import ONTOLOGY_DIR, PROJECT_ROOT
 from kcf.semantic.oitm import KnowledgeBase, load_knowledge_base, mapping_as_dict
 from kcf.semantic.ontology import load_ontologies
 from kcf.semantic.syntax import parse_ontology_file, sniff
@@ -237,3 +237,33 @@ def test_validate_warns_when_the_loader_cannot_tell_the_root(two_roots: Path) ->
     assert [(f.check, f.severity) for f in findings] == [("KCF-IMPORT", "warning")]
     message = findings[0].message
     assert "cannot tell this folder's root ontology" in message and "--root" in message
+
+
+def parse_calls(path: Path) -> list[str]:
+    """``RECEIVER.parse`` of every ``.parse(...)`` call in the module ``path`` (doctests aside)."""
+    import ast
+
+    calls = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr == "parse":
+            calls.append(f"{ast.unparse(node.func.value)}.parse")
+    return calls
+
+
+def test_one_ontology_parser_and_one_catalog_reader_in_the_package() -> None:
+    """Issue 9 §1: one loader. Every ontology file (``kcf resolve``, ``kcf validate``, the SHACL shapes, the
+    Protégé round trip) is parsed by kcf.semantic.syntax, every catalog read by kcf.semantic.catalog; the
+    other ``.parse`` calls of the package read no ontology (Python source, the knowledge store's triples)."""
+    package = PROJECT_ROOT / "kcf"
+    found = {
+        path.relative_to(package).as_posix(): calls
+        for path in sorted(package.rglob("*.py"))
+        if (calls := parse_calls(path))
+    }
+    assert found == {
+        "semantic/syntax.py": ["graph.parse"],
+        "semantic/catalog.py": ["ElementTree.parse"],
+        "experiment/fingerprint.py": ["ast.parse"],
+        "knowledge/graphs.py": ["pyoxigraph.parse", "pyoxigraph.parse"],
+        "knowledge/repository.py": ["pyoxigraph.parse"],
+    }

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from kcf.paths import ONTOLOGY_DIR
+from kcf.paths import ONTOLOGY_DIR, QUERY_DIR
 from kcf.validate import validate
 
 #: file -> (text replaced, replacement) in the copy
@@ -198,3 +198,64 @@ def test_a_severity_profile_raises_lowers_and_skips(edited, tmp_path: Path) -> N
     }
     assert report.skipped["KCF-ONTOLOGY-METADATA"] == "--profile-file"
     assert "KCF-ONTOLOGY-METADATA" not in report.checks_run
+
+
+CHECKS = QUERY_DIR / "checks"
+TINY = """@prefix owl: <http://www.w3.org/2002/07/owl#> . @prefix dcterms: <http://purl.org/dc/terms/> .
+@prefix rdfs: <http://www.w3.org/2000/01/rdf-schema#> . @prefix : <urn:x#> .
+"""
+
+
+def tiny_findings(check: str, turtle: str) -> list[tuple[str, str]]:
+    """(element, message) of the check query ``check`` over a small graph (one query, no validation)."""
+    from rdflib import Graph
+
+    from kcf.validate.queries import run_check_query
+    from kcf.validate.sources import Locator
+
+    path = CHECKS / f"{check}.rq"
+    graph = Graph().parse(data=TINY + turtle, format="turtle")
+    found = run_check_query(path, path.read_text(encoding="utf-8"), graph, Locator({}))
+    return [(f.element, f.message.removesuffix(f" [{path.name}]")) for f in found]
+
+
+@pytest.mark.parametrize(
+    ("value", "fault"),
+    [
+        ('rdfs:label " stay"@en', 'label has leading whitespace: " stay"'),
+        ('rdfs:label "stay "@en', 'label has trailing whitespace: "stay "'),
+        ('rdfs:label "move  front"@en', 'label has double whitespace: "move  front"'),
+        ('rdfs:comment "Stays\tput."@en', None),  # one tab between words: a single whitespace
+        ('rdfs:comment "Two\\n\\nparagraphs."@en', 'comment has double whitespace: "Two\n\nparagraphs."'),
+        ('dcterms:title "kcf actions "@en', 'title has trailing whitespace: "kcf actions "'),
+        ('rdfs:label "stay"@en', None),
+    ],
+)
+def test_leading_trailing_and_double_whitespace_in_labels_and_annotations(
+    value: str, fault: str | None
+) -> None:
+    found = tiny_findings("annotation-whitespace", f":Stay a owl:Class ; {value} .")
+    assert [(element, message.split(" (property=")[0]) for element, message in found] == (
+        [("urn:x#Stay", fault)] if fault else []
+    )
+
+
+@pytest.mark.parametrize(
+    "missing", ["dcterms:title", "dcterms:description", "dcterms:license", "owl:versionIRI"]
+)
+def test_an_ontology_without_each_metadata_property(missing: str) -> None:
+    metadata = {
+        "dcterms:title": '"t"@en',
+        "dcterms:description": '"d"@en',
+        "dcterms:license": "<https://spdx.org/licenses/MIT>",
+        "owl:versionIRI": "<urn:x/0.1.0>",
+    }
+    statements = " ; ".join(f"{name} {value}" for name, value in metadata.items() if name != missing)
+    assert tiny_findings("ontology-metadata", f"<urn:x> a owl:Ontology ; {statements} .") == [
+        ("urn:x", f"ontology has no {missing}")
+    ]
+
+
+@pytest.mark.parametrize("path", sorted(ONTOLOGY_DIR.glob("*.ttl")), ids=lambda path: path.name)
+def test_kcfs_own_ontologies_have_title_description_license_and_version(path: Path) -> None:
+    assert tiny_findings("ontology-metadata", path.read_text(encoding="utf-8")) == []
