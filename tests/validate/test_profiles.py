@@ -51,6 +51,28 @@ def test_the_shipped_ontologies_are_in_owl2_rl(capsys: pytest.CaptureFixture[str
     assert '"KCF-OWL-PROFILE"' in out and '"check": "KCF-OWL-PROFILE"' not in out
 
 
+@pytest.mark.slow  # the OWL API in a JVM
+def test_el_profile_reports_a_union_that_dl_allows(tmp_path: Path) -> None:
+    """OWL 2 EL has no union: a class defined as "right or left" is a KCF-OWL-PROFILE error under
+    ``--profile EL``, while the copy is in OWL 2 DL (no KCF-DL-PROFILE finding)."""
+    folder = tmp_path / "ontologies"
+    shutil.copytree(ONTOLOGY_DIR, folder)
+    with (folder / "actions.ttl").open("a", encoding="utf-8") as actions:
+        actions.write(
+            "\nact:Sideways a owl:Class ;\n"
+            "    owl:equivalentClass [ a owl:Class ; owl:unionOf ( act:MoveRight act:MoveLeft ) ] ;\n"
+            '    rdfs:label "sideways"@en ;\n'
+            '    rdfs:comment "A move to the right or to the left."@en .\n'
+        )
+    report = validate([folder], reasoner="owlrl", owl_profile="EL")
+    assert "KCF-OWL-PROFILE" in report.checks_run
+    assert [f for f in report.findings if f.check == "KCF-DL-PROFILE"] == []
+    (union,) = [f for f in report.findings if f.check == "KCF-OWL-PROFILE"]
+    assert union.severity == "error" and union.message.startswith("OWL 2 EL: use of illegal class expression")
+    assert "EquivalentClasses(act:Sideways ObjectUnionOf(" in union.message
+    assert Path(union.file).name == "actions.ttl"
+
+
 def test_unknown_profile_is_a_usage_error(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["validate", "--profile", "FULL"]) == 2
     assert "invalid choice: 'FULL'" in capsys.readouterr().err
