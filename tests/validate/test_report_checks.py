@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from kcf.paths import ONTOLOGY_DIR, QUERY_DIR
+from kcf.paths import ONTOLOGY_DIR, PROJECT_ROOT, QUERY_DIR
 from kcf.validate import validate
 
 #: file -> (text replaced, replacement) in the copy
@@ -259,3 +259,26 @@ def test_an_ontology_without_each_metadata_property(missing: str) -> None:
 @pytest.mark.parametrize("path", sorted(ONTOLOGY_DIR.glob("*.ttl")), ids=lambda path: path.name)
 def test_kcfs_own_ontologies_have_title_description_license_and_version(path: Path) -> None:
     assert tiny_findings("ontology-metadata", path.read_text(encoding="utf-8")) == []
+
+
+def test_the_documented_waiver_is_the_one_the_check_applies() -> None:
+    """docs/validate.md "Waivers" names the properties KCF-DOMAIN-RANGE leaves alone (OOPS! P11): the same
+    eight the check query lists, each in kcf's core without the domain or range the docs say it lacks."""
+    import re
+
+    from rdflib import Graph, Namespace
+    from rdflib.namespace import RDFS
+
+    query = (CHECKS / "property-domain-range.rq").read_text(encoding="utf-8")
+    waived = set(re.findall(r"kcf:(\w+)", query.split("NOT IN (")[1].split(")")[0]))
+    docs = (PROJECT_ROOT / "docs" / "validate.md").read_text(encoding="utf-8")
+    paragraph = docs.split("**P11, waived on purpose.**")[1].split("\n\n")[0]
+    no_range, rest = paragraph.split("have no `rdfs:range`")
+    no_domain = rest.split("no `rdfs:domain`")[0]
+    assert "P11" in docs.split("### Waivers")[1].split("###")[0]
+    documented = set(re.findall(r"`kcf:(\w+)`", no_range)), set(re.findall(r"`kcf:(\w+)`", no_domain))
+    assert documented[0] | documented[1] == waived and len(waived) == 8
+    kcf = Namespace("https://w3id.org/kcf/core#")
+    core = Graph().parse(ONTOLOGY_DIR / "core.ttl", format="turtle")
+    assert all(core.value(kcf[name], RDFS.range) is None for name in documented[0])
+    assert all(core.value(kcf[name], RDFS.domain) is None for name in documented[1])
