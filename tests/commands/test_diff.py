@@ -113,3 +113,24 @@ def test_two_git_revisions(
 def test_usage_errors(capsys: pytest.CaptureFixture[str]) -> None:
     status, _, err = run(capsys, str(ONTOLOGY_DIR))
     assert status == 2 and "two folders (OLD NEW) or --git REV1..REV2" in err
+
+
+def test_an_added_class_is_shown_by_label_and_removed_the_other_way(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A class no action uses yet (act:Sideways below act:Move): a class and its statements added, no mapping
+    changed (exit 0); the same diff the other way round shows it removed."""
+    folder = Path(shutil.copytree(ONTOLOGY_DIR, tmp_path / "ontologies"))
+    with (folder / "actions.ttl").open("a", encoding="utf-8") as actions:
+        actions.write(
+            '\nact:Sideways a owl:Class ;\n    rdfs:subClassOf act:Move ;\n    rdfs:label "sideways"@en ;\n'
+            '    rdfs:comment "A move to the right or to the left."@en .\n'
+        )
+    status, out, _ = run(capsys, str(ONTOLOGY_DIR), str(folder))
+    lines = [line.strip() for line in out.splitlines()]
+    assert status == 0 and "mappings: no resolved mapping changed" in lines
+    assert "+ class: sideways (act:Sideways)" in lines
+    assert any(line.startswith("+ sideways |") for line in lines)  # its statements, by label
+    status, out, _ = run(capsys, str(folder), str(ONTOLOGY_DIR))
+    lines = [line.strip() for line in out.splitlines()]
+    assert status == 0 and "- class: sideways (act:Sideways)" in lines
