@@ -35,4 +35,5 @@ def test_kcf_docs_writes_a_pylode_page_per_ontology(
     ]
     actions = (tmp_path / "actions.html").read_text(encoding="utf-8")
     assert "move front-right" in actions and "kcf action ontology" in actions  # class label, ontology title
+    assert "a diagonal move, frontward and rightward (upper right)" in actions  # the class's rdfs:comment
     assert "index.html" in capsys.readouterr().out
