@@ -273,3 +273,21 @@ def test_actionlint_finds_nothing() -> None:
         ["actionlint", "-no-color", *map(str, WORKFLOWS)], capture_output=True, text=True, check=False
     )
     assert result.returncode == 0, result.stdout + result.stderr
+
+
+def test_the_diff_workflow_posts_the_markdown_diff_on_pull_requests_touching_ontologies() -> None:
+    """Issue 9 §4: on a pull request that touches ontologies/, `kcf diff --git BASE..HEAD --format markdown`
+    is written to a file that the next step posts as the pull request's comment."""
+    workflow = load(WORKFLOW_DIR / "ontology-diff.yml")
+    triggers = workflow.get("on", workflow.get(True))
+    assert list(triggers) == ["pull_request"] and triggers["pull_request"]["paths"] == ["ontologies/**"]
+    commands = [
+        (step, command) for _, step in steps_of(workflow) for command in commands_of(str(step.get("run", "")))
+    ]
+    (diff_step, diff), *_ = [(step, command) for step, command in commands if command[:2] == ["kcf", "diff"]]
+    assert diff[diff.index("--format") + 1] == "markdown" and diff[diff.index("--git") + 1] == "$BASE..HEAD"
+    assert "base.sha" in diff_step["env"]["BASE"]
+    body = diff[diff.index(">") + 1]
+    posts = [command for _, command in commands if command[:3] == ["gh", "pr", "comment"]]
+    assert posts and all(command[command.index("--body-file") + 1] == body for command in posts)
+    assert workflow["permissions"]["pull-requests"] == "write"
