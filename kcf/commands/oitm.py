@@ -116,11 +116,12 @@ def _load(args: argparse.Namespace) -> KnowledgeBase:
     return kb
 
 
-def print_notes(kb: KnowledgeBase) -> None:
+def print_notes(kb: KnowledgeBase, side: str | None = None) -> None:
     """Print the loader's notes on ``kb`` to stderr, one ``note: ...`` line each (a file whose content is not
-    in the format its name suggests): every command that loads ontologies tells the user the same way."""
+    in the format its name suggests): every command that loads ontologies tells the user the same way.
+    ``side`` names the folder when a command loads two (``kcf diff``: ``note: OLD: ...``)."""
     for note in kb.notes:
-        print(f"note: {note}", file=sys.stderr)
+        print(f"note: {side}: {note}" if side else f"note: {note}", file=sys.stderr)
 
 
 def _console() -> Console:

@@ -101,7 +101,7 @@ def diff_folders(
     reasoner: str = "owlrl",
     cache_dir: Path | None = None,
     names: tuple[str, str] | None = None,
-    on_load: Callable[[KnowledgeBase], None] | None = None,
+    on_load: Callable[[KnowledgeBase, str], None] | None = None,
 ) -> OntologyDiff:
     """Compare the ontologies of ``old`` and ``new`` and every mapping they resolve.
 
@@ -111,7 +111,8 @@ def diff_folders(
         reasoner: the reasoner both are closed under before the mappings are resolved.
         cache_dir: the knowledge-base cache (:mod:`kcf.semantic.cache`), or None.
         names: how to call the two sides in the output (default: the folders).
-        on_load: called with each knowledge base as it is loaded (the CLI prints the loader's notes).
+        on_load: called with each knowledge base and its side's name as it is loaded (the CLI prints the
+            loader's notes).
 
     Raises:
         OntologyError: either folder does not load (naming the file and element).
@@ -120,13 +121,13 @@ def diff_folders(
 
     before = load_knowledge_base(old, reasoner, cache_dir=cache_dir)  # type: ignore[arg-type]
     after = load_knowledge_base(new, reasoner, cache_dir=cache_dir)  # type: ignore[arg-type]
-    for kb in (before, after):
+    old_name, new_name = names or (str(old), str(new))
+    for kb, name in ((before, old_name), (after, new_name)):
         if on_load is not None:
-            on_load(kb)
+            on_load(kb, name)
         kb.resolve_all()  # every pair by the unbound queries: seconds, not a second per pair
     old_graph, new_graph = before.ontologies.merged, after.ontologies.merged
     labels = Labels(new_graph, old_graph)
-    old_name, new_name = names or (str(old), str(new))
     return OntologyDiff(
         old=old_name,
         new=new_name,

@@ -20,6 +20,7 @@ import pytest
 from kcf.cli import main
 from kcf.paths import ONTOLOGY_DIR
 from kcf.validate.diff import git_folders
+from tests.commands.conftest import MISNAMED_NOTE
 
 MOVES = "hunter3_long_front, hunter3_long_right, hunter3_lower_right, hunter3_lower_left, hunter3_long_left"
 EXPECTED_ROWS = [
@@ -134,3 +135,17 @@ def test_an_added_class_is_shown_by_label_and_removed_the_other_way(
     status, out, _ = run(capsys, str(folder), str(ONTOLOGY_DIR))
     lines = [line.strip() for line in out.splitlines()]
     assert status == 0 and "- class: sideways (act:Sideways)" in lines
+
+
+def test_diff_and_docs_print_the_loaders_format_note(
+    misnamed_folder: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The same statements in RDF/XML under agents.ttl: nothing changed, and the note names the side whose
+    file it is (``kcf docs`` loads one folder: the note as ``kcf agents`` prints it)."""
+    status, out, err = run(capsys, str(ONTOLOGY_DIR), str(misnamed_folder))
+    assert status == 0 and "0 statement(s) added" in out and "mappings: no resolved mapping changed" in out
+    assert err.count("note: ") == 1 and f"note: {misnamed_folder}: {MISNAMED_NOTE}" in err
+    site = str(tmp_path / "site")
+    assert main(["docs", "--no-pages", "--ontologies", str(misnamed_folder), "--out", site]) == 0
+    err = capsys.readouterr().err
+    assert err.count("note: ") == 1 and f"note: {MISNAMED_NOTE}" in err

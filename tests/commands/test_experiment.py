@@ -10,6 +10,7 @@ import pytest
 
 from kcf.cli import main
 from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR
+from tests.commands.conftest import MISNAMED_NOTE
 from tests.experiment.runs import curves
 
 
@@ -126,18 +127,12 @@ def test_reproduce_runs_the_four_conditions_with_the_preset_and_writes_the_compa
 
 
 @pytest.fixture
-def misnamed_experiment(tmp_path: Path) -> Path:
-    """self_transfer.yaml on a copy of the shipped ontologies whose agents.ttl holds RDF/XML (as Protégé's
-    default "Save" writes it under the old name)."""
-    from rdflib import Graph
-
-    folder = Path(shutil.copytree(ONTOLOGY_DIR, tmp_path / "ontologies"))
-    agents = folder / "agents.ttl"
-    agents.write_text(Graph().parse(agents, format="turtle").serialize(format="xml"))
+def misnamed_experiment(misnamed_folder: Path, tmp_path: Path) -> Path:
+    """self_transfer.yaml on the ontologies of ``misnamed_folder`` (agents.ttl holds RDF/XML)."""
     text = (EXPERIMENT_DIR / "self_transfer.yaml").read_text()
     text = text.replace("source: source_2v1.yaml", f"source: {EXPERIMENT_DIR / 'source_2v1.yaml'}")
     experiment = tmp_path / "misnamed.yaml"
-    experiment.write_text(text.replace("ontology: ../ontologies", f"ontology: {folder}"))
+    experiment.write_text(text.replace("ontology: ../ontologies", f"ontology: {misnamed_folder}"))
     return experiment
 
 
@@ -145,7 +140,7 @@ def misnamed_experiment(tmp_path: Path) -> Path:
 def test_kcf_run_and_its_dry_run_print_the_loaders_format_note(
     misnamed_experiment: Path, tmp_path: Path, capsys
 ) -> None:
-    note = "note: agents.ttl holds RDF/XML, not the Turtle its name suggests"
+    note = f"note: {MISNAMED_NOTE}"
     assert main(["run", "--dry-run", str(misnamed_experiment)]) == 0
     captured = capsys.readouterr()
     assert "hunter1_stop" in captured.out and captured.err.count(note) == 1
