@@ -39,3 +39,23 @@ def test_roundtrip_command_lists_the_declaration_the_owl_api_adds(
         "  + <https://w3id.org/kcf/core#dx> <http://www.w3.org/1999/02/22-rdf-syntax-ns#type> "
         "<http://www.w3.org/2002/07/owl#DatatypeProperty>"
     )
+
+
+def test_a_folder_saved_as_rdfxml_works_in_kcf_agents_and_kcf_validate(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Issue 9 §1, as reported: `kcf roundtrip --out D --format rdfxml` (Protégé's default format, `.owl`
+    names, no kcf.ttl) and then `kcf agents --ontologies D` failed with "kcf.ttl: ontology file not found".
+    The root now comes from the catalog: the agent types are the shipped ones, and D validates."""
+    import json
+
+    saved = tmp_path / "saved"
+    assert main(["roundtrip", "--out", str(saved), "--format", "rdfxml"]) == ExitStatus.OK
+    assert (saved / "kcf.owl").is_file() and not list(saved.glob("*.ttl"))
+    capsys.readouterr()
+    assert main(["agents", "--ontologies", str(saved), "--json", "--no-cache"]) == ExitStatus.OK
+    captured = capsys.readouterr()
+    assert [agent["name"] for agent in json.loads(captured.out)] == ["hunter1", "hunter2", "hunter3", "prey"]
+    assert "note:" not in captured.err  # .owl names holding RDF/XML: nothing to note
+    argv = ["validate", str(saved), "--reasoner", "owlrl", "--skip", "KCF-DL-PROFILE", "--format", "json"]
+    assert main(argv) == ExitStatus.OK
