@@ -13,7 +13,7 @@ from rdflib import Graph, Literal, Namespace, URIRef
 from rdflib.namespace import RDF, RDFS
 
 from kcf import vocabulary
-from kcf.model import numbering_problem
+from kcf.model import numbering_problem, slot_layout_problem
 from kcf.validate.findings import Finding
 from kcf.validate.sources import Locator, display_path
 from kcf.vocabulary import SIGHT_METRICS, SLOT_KINDS
@@ -152,7 +152,8 @@ def tasks(graph: Graph) -> set[URIRef]:
 
 
 def check_slots(graph: Graph, locator: Locator) -> list[Finding]:
-    """KCF-SLOTS: every task observes itself (slot 0), each other hunter and each prey, numbered 0..n-1."""
+    """KCF-SLOTS: every task observes itself (slot 0), each other hunter and each prey, numbered 0..n-1: the
+    readers' rule (:func:`kcf.model.slot_layout_problem`), once every slot has its values."""
     report = Reporter("KCF-SLOTS", locator)
     for task in sorted(tasks(graph)):
         if not list(graph.objects(task, KCF.taskName)):
@@ -163,7 +164,7 @@ def check_slots(graph: Graph, locator: Locator) -> list[Finding]:
         if not slots:
             report.error(task, f"{report.name(task)} has no state slot (kcf:hasSlot)")
             continue
-        indexes, kinds = {}, {kind: {} for kind in SLOT_KINDS}  # type: ignore[var-annotated]
+        indexes, layout = {}, {}
         for slot in slots:
             index = single_int(report, graph, slot, KCF.slotIndex, "its position in the observation")
             ordinal = single_int(report, graph, slot, KCF.slotOrdinal, "its rank among slots of its kind")
@@ -171,24 +172,17 @@ def check_slots(graph: Graph, locator: Locator) -> list[Finding]:
             if not kind:
                 report.error(slot, f"{report.name(slot)} has no kcf:slotKind ({', '.join(SLOT_KINDS)})")
             elif len(kind) == 1 and kind[0] in SLOT_KINDS and ordinal is not None:
-                kinds[kind[0]][slot] = ordinal
+                layout[slot] = (kind[0], ordinal)
             if index is not None:
                 indexes[slot] = index
         if len(indexes) == len(slots):
             check_numbering(report, task, indexes, "its slots' kcf:slotIndex")
-            self_slots = [s for s in kinds["self"] if indexes.get(s) == 0]
-            if len(kinds["self"]) != 1 or not self_slots:
-                report.error(task, f"{report.name(task)} needs exactly one slot of kind 'self', at index 0")
-        wanted = {"hunter": None if hunters is None else hunters - 1, "prey": prey}
-        for kind, count in wanted.items():
-            if count is not None and len(kinds[kind]) != count:
-                report.error(
-                    task,
-                    f"{report.name(task)} has {len(kinds[kind])} {kind} slot(s); with "
-                    f"{hunters} hunters and {prey} prey it needs {count}",
-                )
-            elif kinds[kind]:
-                check_numbering(report, task, kinds[kind], f"its {kind} slots' kcf:slotOrdinal")
+        if len(indexes) == len(layout) == len(slots) and hunters is not None and prey is not None:
+            in_order = [layout[slot] for slot in sorted(slots, key=indexes.__getitem__)]
+            problem = slot_layout_problem(in_order, hunters, prey)
+            if problem:
+                where = "(kcf:slotKind, kcf:slotOrdinal; kcf:hunterCount, kcf:preyCount)"
+                report.error(task, f"{report.name(task)} {problem} {where}")
     return report.findings
 
 
