@@ -10,6 +10,7 @@ import pytest
 
 from kcf.cli import main
 from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR
+from tests.commands.conftest import MISNAMED_NOTE
 from tests.experiment.runs import curves
 
 
@@ -123,3 +124,27 @@ def test_reproduce_runs_the_four_conditions_with_the_preset_and_writes_the_compa
     # one source learning per seed, shared by the four conditions
     assert len(list((tmp_path / "knowledge").glob("*/*/meta.json"))) == 1
     assert (tmp_path / "figures" / "overview.png").is_file()
+
+
+@pytest.fixture
+def misnamed_experiment(misnamed_folder: Path, tmp_path: Path) -> Path:
+    """self_transfer.yaml on the ontologies of ``misnamed_folder`` (agents.ttl holds RDF/XML)."""
+    text = (EXPERIMENT_DIR / "self_transfer.yaml").read_text()
+    text = text.replace("source: source_2v1.yaml", f"source: {EXPERIMENT_DIR / 'source_2v1.yaml'}")
+    experiment = tmp_path / "misnamed.yaml"
+    experiment.write_text(text.replace("ontology: ../ontologies", f"ontology: {misnamed_folder}"))
+    return experiment
+
+
+@pytest.mark.slow  # two loads of the edited copy (reasoned afresh) and a tiny run
+def test_kcf_run_and_its_dry_run_print_the_loaders_format_note(
+    misnamed_experiment: Path, tmp_path: Path, capsys
+) -> None:
+    note = f"note: {MISNAMED_NOTE}"
+    assert main(["run", "--dry-run", str(misnamed_experiment)]) == 0
+    captured = capsys.readouterr()
+    assert "hunter1_stop" in captured.out and captured.err.count(note) == 1
+    budget = ["--seeds", "1", "--episodes", "12", "--source-episodes", "12", "--window", "4", "--jobs", "1"]
+    run = ["run", str(misnamed_experiment), *budget, "--out", str(tmp_path / "run"), "--quiet", "--no-report"]
+    assert main(run) == 0
+    assert capsys.readouterr().err.count(note) == 1
