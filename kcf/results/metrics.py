@@ -13,8 +13,10 @@ asymptotic performance (mean steps over the last ``w`` episodes of each arm), th
 (area under the curve, ``sum(with) / sum(without)``) and time to threshold (the first episode at which the
 moving average of width ``w`` is at or below a threshold number of steps).
 
-Every statistic is reported per seed and as a mean with a two-sided confidence interval over seeds
-(Student t interval; see :func:`mean_interval`).
+Every statistic is reported per seed and as a mean with a two-sided Student t confidence interval over seeds
+and a t prediction interval for one run (:mod:`kcf.results.intervals`); the ratios RJS and RDCS also as a
+geometric mean (log-t interval) and as a pooled ratio (delta-method interval): ``RJS_geometric``,
+``RJS_pooled``, ``RDCS_geometric``, ``RDCS_pooled``.
 
 >>> with_t = [1.0, 2.0, 3.0, 4.0]
 >>> without = [3.0, 6.0, 3.0, 8.0]
@@ -34,6 +36,19 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from kcf.errors import ConfigError
+from kcf.results.intervals import (
+    Estimate,
+    geometric_interval,
+    mean_interval,
+    pooled_interval,
+    student_t_quantile,
+)
+
+__all__ = [
+    "Estimate",
+    "mean_interval",
+    "student_t_quantile",
+]  # from kcf.results.intervals, still importable here
 
 
 def _curve(curve: ArrayLike, window: int, name: str) -> NDArray[np.float64]:
@@ -136,116 +151,6 @@ def time_to_threshold(curve: ArrayLike, threshold: float, window: int = 100) -> 
     return float(reached[0] + window) if reached.size else math.nan
 
 
-# ---------------------------------------------------------------------------------------------------------
-# Confidence intervals over seeds
-
-
-def _incomplete_beta(a: float, b: float, x: float) -> float:
-    """Regularised incomplete beta function I_x(a, b) by its continued fraction (modified Lentz)."""
-    if x <= 0.0:
-        return 0.0
-    if x >= 1.0:
-        return 1.0
-    if x > (a + 1.0) / (a + b + 2.0):
-        return 1.0 - _incomplete_beta(b, a, 1.0 - x)
-    log_front = math.lgamma(a + b) - math.lgamma(a) - math.lgamma(b) + a * math.log(x) + b * math.log1p(-x)
-    tiny = 1e-300
-    c, d = 1.0, 1.0 - (a + b) * x / (a + 1.0)
-    d = 1.0 / (d if abs(d) > tiny else tiny)
-    fraction = d
-    for m in range(1, 300):
-        for numerator in (
-            m * (b - m) * x / ((a + 2 * m - 1) * (a + 2 * m)),
-            -(a + m) * (a + b + m) * x / ((a + 2 * m) * (a + 2 * m + 1)),
-        ):
-            d = 1.0 + numerator * d
-            d = 1.0 / (d if abs(d) > tiny else tiny)
-            c = 1.0 + numerator / c
-            c = c if abs(c) > tiny else tiny
-            fraction *= c * d
-        if abs(c * d - 1.0) < 1e-15:
-            break
-    return math.exp(log_front) * fraction / a
-
-
-def student_t_cdf(value: float, degrees: float) -> float:
-    """Cumulative distribution function of Student's t with ``degrees`` degrees of freedom."""
-    tail = 0.5 * _incomplete_beta(degrees / 2.0, 0.5, degrees / (degrees + value * value))
-    return 1.0 - tail if value >= 0 else tail
-
-
-def student_t_quantile(probability: float, degrees: float) -> float:
-    """Inverse of :func:`student_t_cdf` (bisection to 1e-12), e.g. the 97.5 % point for a 95 % interval.
-
-    >>> round(student_t_quantile(0.975, 19), 3)   # t tables: 2.093
-    2.093
-    >>> round(student_t_quantile(0.975, 1), 3)    # t tables: 12.706
-    12.706
-    """
-    if not 0.0 < probability < 1.0:
-        raise ValueError(f"probability must be in (0, 1), got {probability}")
-    low, high = -1.0, 1.0
-    while student_t_cdf(low, degrees) > probability:
-        low *= 2.0
-    while student_t_cdf(high, degrees) < probability:
-        high *= 2.0
-    while high - low > 1e-12 * max(1.0, abs(high)):
-        middle = 0.5 * (low + high)
-        if student_t_cdf(middle, degrees) < probability:
-            low = middle
-        else:
-            high = middle
-    return 0.5 * (low + high)
-
-
-@dataclass(frozen=True)
-class Estimate:
-    """A statistic over seeds: the mean, its confidence interval and the per-seed values.
-
-    ``ci_low`` / ``ci_high`` are NaN with fewer than two finite values; NaN per-seed values (a threshold never
-    reached) are left out of the mean and counted in ``n``.
-    """
-
-    mean: float
-    ci_low: float
-    ci_high: float
-    per_seed: tuple[float, ...]
-    n: int
-
-    def to_json(self) -> dict[str, object]:
-        """JSON-ready dict; NaN becomes ``null``."""
-
-        def clean(value: float) -> float | None:
-            return None if math.isnan(value) else value
-
-        return {
-            "mean": clean(self.mean),
-            "ci_low": clean(self.ci_low),
-            "ci_high": clean(self.ci_high),
-            "per_seed": [clean(v) for v in self.per_seed],
-            "n": self.n,
-        }
-
-
-def mean_interval(values: Sequence[float], confidence: float = 0.95) -> Estimate:
-    """Mean over seeds with a two-sided Student t confidence interval ``mean ± t * sd / sqrt(n)``.
-
-    >>> e = mean_interval([1.0, 2.0, 3.0])
-    >>> e.mean, round(e.ci_low, 4), round(e.ci_high, 4)   # sd 1, t(0.975, 2) = 4.3027
-    (2.0, -0.4841, 4.4841)
-    """
-    per_seed = tuple(float(v) for v in values)
-    finite = np.array([v for v in per_seed if not math.isnan(v)], dtype=np.float64)
-    if finite.size == 0:
-        return Estimate(math.nan, math.nan, math.nan, per_seed, 0)
-    mean = float(finite.mean())
-    if finite.size < 2:
-        return Estimate(mean, math.nan, math.nan, per_seed, 1)
-    half = student_t_quantile(0.5 + confidence / 2.0, finite.size - 1) * float(finite.std(ddof=1))
-    half /= math.sqrt(finite.size)
-    return Estimate(mean, mean - half, mean + half, per_seed, int(finite.size))
-
-
 MIN_SEEDS_FOR_INTERVAL = 3
 """Fewest seeds whose t interval the report shows. With two, the 97.5 % t quantile is 12.7 and the interval
 of a mean of steps spans far below zero (``4520.4 [-12963.5, 22004.2]``): it says only that two seeds are too
@@ -256,6 +161,10 @@ NON_NEGATIVE = frozenset(
         "early_without",
         "RJS",
         "RDCS",
+        "RJS_geometric",
+        "RDCS_geometric",
+        "RJS_pooled",
+        "RDCS_pooled",
         "asymptotic_with",
         "asymptotic_without",
         "total_steps_ratio",
@@ -320,7 +229,32 @@ def condition_metrics(
         "time_to_threshold_with": [time_to_threshold(w, level, window) for w, _ in pairs],
         "time_to_threshold_without": [time_to_threshold(wo, level, window) for _, wo in pairs],
     }
-    return {name: mean_interval(values, options.confidence) for name, values in columns.items()}
+    estimates = {name: mean_interval(values, options.confidence) for name, values in columns.items()}
+    return estimates | ratio_estimates(with_curves, without_curves, options)
+
+
+def ratio_estimates(
+    with_curves: Sequence[ArrayLike], without_curves: Sequence[ArrayLike], options: MetricOptions
+) -> dict[str, Estimate]:
+    """RJS and RDCS two more ways: ``<name>_geometric`` (geometric mean of the per-seed ratios, log-t
+    interval) and ``<name>_pooled`` (ratio of the summed window steps, delta-method interval)."""
+    window = options.window
+    sums = {
+        "RJS": (
+            [float(_first(c, window, "with_transfer").sum()) for c in with_curves],
+            [float(_first(c, window, "without_transfer").sum()) for c in without_curves],
+        ),
+        "RDCS": (
+            [float(_last(c, window, "with_transfer").sum()) for c in with_curves],
+            [float(_last(c, window, "without_transfer").sum()) for c in without_curves],
+        ),
+    }
+    found: dict[str, Estimate] = {}
+    for name, (with_sums, without_sums) in sums.items():
+        ratios = [w / wo if wo else math.nan for w, wo in zip(with_sums, without_sums, strict=True)]
+        found[f"{name}_geometric"] = geometric_interval(ratios, options.confidence)
+        found[f"{name}_pooled"] = pooled_interval(with_sums, without_sums, options.confidence)
+    return found
 
 
 def pooled_ratios(
