@@ -4,77 +4,52 @@
 learning curves, read by :func:`kcf.experiment.load_runs`) and writes ``report.md``, ``report.html`` and
 ``figures/<condition>.png`` plus ``figures/overview.png``.
 
-The paper's values are the published Table II; the mean steps per episode they imply (first and last
-100 episodes of each arm) follow from ``without = JS / (1 - RJS)``, ``with = RJS * without`` (likewise DCS,
-RDCS) and are shown beside our measured levels.
+The tables are built in :mod:`kcf.results.tables` (Table II, the paper's one run against our prediction
+intervals, the ratios three ways, the levels, Taylor & Stone, the set-up); this module lays them out as
+Markdown and HTML and draws the figures (:mod:`kcf.results.plots`).
 
 Names from the run data never reach a path or a page raw (:mod:`kcf.results.markup`): a figure's file name
 is sanitised, every cell and title escaped for its page.
-
->>> implied_levels(PAPER_TABLE_II["self_transfer"])["early_without"]
-371.45
 """
 
 from __future__ import annotations
 
 import contextlib
 import html
-import math
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path
-from typing import Any
-
-import numpy as np
-from numpy.typing import NDArray
 
 from kcf.errors import ConfigError
 from kcf.fileio import atomic_write_text
-from kcf.results.markup import OVERVIEW, figure_stem, html_text, markdown_text, plain_text
-from kcf.results.metrics import MIN_SEEDS_FOR_INTERVAL, NON_NEGATIVE
+from kcf.results.markup import OVERVIEW, html_text, markdown_text
+from kcf.results.metrics import MIN_SEEDS_FOR_INTERVAL
 from kcf.results.plots import CurvePanel, save_overview, save_panel
-from kcf.vocabulary import PAPER_TABLE_II, PAPER_TITLES
+from kcf.results.rundata import REPORTED_KEYS, RunData
+from kcf.results.tables import (
+    PAPER_WINDOW,
+    implied_levels,
+    levels_table,
+    literature_table,
+    outside_summary,
+    paper_check_table,
+    ratios_table,
+    setup_table,
+    table_ii,
+    windows,
+)
+from kcf.vocabulary import PAPER_TABLE_II
 
-
-def implied_levels(paper: dict[str, float]) -> dict[str, float]:
-    """Mean steps per episode implied by the paper's JS/RJS (first 100) and DCS/RDCS (last 100)."""
-    early_without = paper["JS"] / (1.0 - paper["RJS"])
-    late_without = paper["DCS"] / (1.0 - paper["RDCS"])
-    return {
-        "early_without": round(early_without, 2),
-        "early_with": round(paper["RJS"] * early_without, 2),
-        "asymptotic_without": round(late_without, 2),
-        "asymptotic_with": round(paper["RDCS"] * late_without, 2),
-    }
-
-
-@dataclass(frozen=True)
-class RunData:
-    """What the report needs from one run directory."""
-
-    path: Path
-    name: str
-    metrics: dict[str, Any]
-    config: dict[str, Any]
-    curves: dict[str, NDArray[np.int64]] = field(default_factory=dict)
-    """Per arm (``with``, ``without``), a ``(n_seeds, episodes)`` array of steps per episode."""
-
-    @property
-    def paper_row(self) -> str | None:
-        return self.metrics.get("paper_row")
-
-    tag: str = ""
-    """Set when several runs of one condition are reported together (their directories' parent)."""
-
-    @property
-    def title(self) -> str:
-        title = plain_text(PAPER_TITLES.get(self.paper_row or "", self.name))
-        return f"{title} [{self.tag}]" if self.tag else title
-
-    @property
-    def figure_name(self) -> str:
-        """The file name of this run's figure, without ``.png`` (:func:`figure_stem`)."""
-        return figure_stem(f"{self.name}-{self.tag}" if self.tag else self.name)
+__all__ = [  # RunData, REPORTED_KEYS and the tables are imported from here by older callers
+    "REPORTED_KEYS",
+    "RunData",
+    "implied_levels",
+    "levels_table",
+    "literature_table",
+    "setup_table",
+    "table_ii",
+    "write_report",
+]
 
 
 def tag_repeated_conditions(runs: Sequence[RunData]) -> list[RunData]:
@@ -95,170 +70,10 @@ def tag_repeated_conditions(runs: Sequence[RunData]) -> list[RunData]:
     return tagged
 
 
-REPORTED_KEYS = frozenset(
-    {
-        "JS",
-        "RJS",
-        "DCS",
-        "RDCS",
-        "early_with",
-        "early_without",
-        "asymptotic_with",
-        "asymptotic_without",
-        "total_steps_ratio",
-        "time_to_threshold_with",
-        "time_to_threshold_without",
-        "pooled",
-        "capped",
-        "threshold_steps",
-        "seeds",
-        "episodes",
-        "window",
-        "confidence",
-        "step_cap",
-    }
-)
-"""The metrics.json keys the report reads."""
-
-
 def paper_order(runs: Sequence[RunData]) -> list[RunData]:
     """The paper's four conditions first, in Table II's order; others after, by name."""
     order = list(PAPER_TABLE_II)
     return sorted(runs, key=lambda r: (order.index(r.paper_row) if r.paper_row in order else 99, r.name))
-
-
-def _number(value: float | None, digits: int) -> str:
-    return "–" if value is None or (isinstance(value, float) and math.isnan(value)) else f"{value:.{digits}f}"
-
-
-def _estimate(entry: dict[str, Any], digits: int, metric: str = "") -> str:
-    """``mean [low, high]`` of a metrics.json estimate: the interval from :data:`MIN_SEEDS_FOR_INTERVAL`
-    values on (``mean (n=2, no interval)`` below), clipped at 0 for a metric in :data:`NON_NEGATIVE`.
-
-    >>> _estimate({"mean": 4520.4, "ci_low": -12963.5, "ci_high": 22004.2, "n": 2}, 1, "early_with")
-    '4520.4 (n=2, no interval)'
-    >>> _estimate({"mean": 90.0, "ci_low": -20.0, "ci_high": 200.0, "n": 3}, 1, "early_with")
-    '90.0 [0.0, 200.0]'
-    >>> _estimate({"mean": 5.0, "ci_low": -2.0, "ci_high": 12.0, "n": 3}, 1, "JS")
-    '5.0 [-2.0, 12.0]'
-    """
-    mean = _number(entry.get("mean"), digits)
-    if entry.get("ci_low") is None or entry.get("ci_high") is None:
-        return mean
-    n = entry.get("n") or 0
-    if n < MIN_SEEDS_FOR_INTERVAL:
-        return f"{mean} (n={n}, no interval)"
-    low = max(entry["ci_low"], 0.0) if metric in NON_NEGATIVE else entry["ci_low"]
-    return f"{mean} [{_number(low, digits)}, {_number(entry['ci_high'], digits)}]"
-
-
-def _digits(metric: str) -> int:
-    return 2 if metric.startswith("R") or metric == "total_steps_ratio" else 1
-
-
-def table_ii(runs: Sequence[RunData]) -> tuple[list[str], list[list[str]]]:
-    """Rows in Table II's layout: per metric our mean [95 % CI] and the paper's value."""
-    header = ["Experiment"]
-    for metric in ("JS", "RJS", "DCS", "RDCS"):
-        header += [f"{metric} (ours)", f"{metric} (paper)"]
-    rows = []
-    for run in runs:
-        paper = PAPER_TABLE_II.get(run.paper_row or "", {})
-        row = [run.title]
-        for metric in ("JS", "RJS", "DCS", "RDCS"):
-            row += [_estimate(run.metrics[metric], _digits(metric), metric), _number(paper.get(metric), 2)]
-        rows.append(row)
-    return header, rows
-
-
-def levels_table(runs: Sequence[RunData]) -> tuple[list[str], list[list[str]]]:
-    """Mean steps per episode, first and last window, both arms; the paper's implied levels beside."""
-    header = [
-        "Experiment",
-        "first w/o",
-        "paper",
-        "first with",
-        "paper",
-        "last w/o",
-        "paper",
-        "last with",
-        "paper",
-    ]
-    rows = []
-    for run in runs:
-        paper = implied_levels(PAPER_TABLE_II[run.paper_row]) if run.paper_row in PAPER_TABLE_II else {}
-        row = [run.title]
-        for key in ("early_without", "early_with", "asymptotic_without", "asymptotic_with"):
-            row += [_estimate(run.metrics[key], 1, key), _number(paper.get(key), 0)]
-        rows.append(row)
-    return header, rows
-
-
-def _reached(entry: dict[str, Any]) -> str:
-    return f"{_estimate(entry, 0, 'time_to_threshold_with')} ({entry['n']}/{len(entry['per_seed'])} reached)"
-
-
-def literature_table(runs: Sequence[RunData]) -> tuple[list[str], list[list[str]]]:
-    """Taylor & Stone's metrics, the pooled ratios and the capped episodes."""
-    header = [
-        "Experiment",
-        "total steps ratio",
-        "time to threshold w/o",
-        "time to threshold with",
-        "threshold (steps)",
-        "pooled RJS",
-        "pooled RDCS",
-        "capped w/o",
-        "capped with",
-    ]
-    rows = []
-    for run in runs:
-        metrics = run.metrics
-        capped = metrics["capped"]
-        rows.append(
-            [
-                run.title,
-                _estimate(metrics["total_steps_ratio"], 2, "total_steps_ratio"),
-                _reached(metrics["time_to_threshold_without"]),
-                _reached(metrics["time_to_threshold_with"]),
-                _number(metrics["threshold_steps"], 1),
-                _number(metrics["pooled"]["RJS"], 2),
-                _number(metrics["pooled"]["RDCS"], 2),
-                str(sum(capped["without_transfer"])),
-                str(sum(capped["with_transfer"])),
-            ]
-        )
-    return header, rows
-
-
-def setup_table(runs: Sequence[RunData]) -> tuple[list[str], list[list[str]]]:
-    header = [
-        "Experiment",
-        "target",
-        "seeds",
-        "episodes",
-        "window",
-        "game preset",
-        "step cap",
-        "run directory",
-    ]
-    rows = []
-    for run in runs:
-        target = run.config["target"]
-        team = f"{target['task']} [{', '.join(target['hunters'])}]"
-        rows.append(
-            [
-                run.title,
-                team,
-                str(len(run.metrics["seeds"])),
-                str(run.metrics["episodes"]),
-                str(run.metrics["window"]),
-                str(run.metrics.get("game_preset") or "(custom)"),
-                str(run.metrics["step_cap"]),
-                str(run.path),
-            ]
-        )
-    return header, rows
 
 
 def markdown_table(header: list[str], rows: list[list[str]]) -> str:
@@ -274,12 +89,55 @@ def html_table(header: list[str], rows: list[list[str]]) -> str:
     return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
-SECTIONS = (
-    ("Table II: ours (mean [95% CI] over seeds) beside the paper's (one run)", table_ii),
-    ("Mean steps per episode (first / last window) beside the levels the paper's values imply", levels_table),
-    ("Taylor & Stone (2009) metrics, pooled ratios, capped episodes", literature_table),
-    ("Set-up", setup_table),
+def _no_lead(runs: Sequence[RunData]) -> str:
+    return ""
+
+
+def _ratio_lead(runs: Sequence[RunData]) -> str:
+    return RATIO_LEAD
+
+
+RATIO_LEAD = (
+    "Table II's RJS and RDCS are the plain means of the per-seed ratios (t interval). A mean of ratios is "
+    "pulled up by a few seeds with large ratios; beside it, the geometric mean (t interval on the log of the "
+    "ratios, defined when every ratio is > 0) and the pooled ratio (sum of the steps with transfer over the "
+    "sum without, over all seeds: the ratio of the mean curves, which agrees with JS and DCS; delta-method "
+    "t interval). metrics.json names each interval's method."
 )
+SECTIONS: tuple[tuple[str, Callable[..., tuple[list[str], list[list[str]]]], Callable[..., str]], ...] = (
+    (
+        "Table II: ours (mean [95% CI] over seeds; RJS, RDCS: plain mean of per-seed ratios) beside the "
+        "paper's (one run)",
+        table_ii,
+        _no_lead,
+    ),
+    (
+        "The paper's one run against a 95% prediction interval for one run of ours (mean [PI])",
+        paper_check_table,
+        outside_summary,
+    ),
+    ("RJS and RDCS three ways: plain mean, geometric mean, pooled ratio", ratios_table, _ratio_lead),
+    (
+        "Mean steps per episode (first / last window) beside the levels the paper's values imply",
+        levels_table,
+        _no_lead,
+    ),
+    ("Taylor & Stone (2009) metrics, pooled ratios, capped episodes", literature_table, _no_lead),
+    ("Set-up", setup_table, _no_lead),
+)
+
+
+def window_note(runs: Sequence[RunData]) -> str:
+    """A warning when our metric window is not the paper's 100 episodes (``kcf reproduce --quick``: 50)."""
+    other = windows(runs)
+    if not other:
+        return ""
+    shown = ", ".join(str(w) for w in other)
+    return (
+        f"Window: these runs' metrics are over the first and last {shown} episodes (kcf reproduce --quick "
+        f"uses 50); the paper's values are over its first and last {PAPER_WINDOW}. Jumpstarts and levels "
+        "over a different window are different quantities (the columns say w=...): compare signs, not sizes."
+    )
 
 
 @contextlib.contextmanager
@@ -334,10 +192,16 @@ def report_pages(runs: Sequence[RunData], figures: Sequence[str]) -> tuple[str, 
     """The Markdown and the HTML report; ``figures`` are the figures' paths relative to the report."""
     markdown = ["# kcf transfer report", "", INTRO, ""]
     body = [f"<h1>kcf transfer report</h1><p>{html.escape(INTRO)}</p>"]
-    for title, build in SECTIONS:
+    note = window_note(runs)
+    if note:
+        markdown += [f"**{note}**", ""]
+        body.append(f"<p><strong>{html.escape(note)}</strong></p>")
+    for title, build, lead in SECTIONS:
         header, rows = build(runs)
-        markdown += [f"## {title}", "", markdown_table(header, rows), ""]
-        body.append(f"<h2>{html.escape(title)}</h2>{html_table(header, rows)}")
+        text = lead(runs)
+        markdown += [f"## {title}", "", *([text, ""] if text else []), markdown_table(header, rows), ""]
+        body.append(f"<h2>{html.escape(title)}</h2>")
+        body.append((f"<p>{html.escape(text)}</p>" if text else "") + html_table(header, rows))
     markdown += ["## Learning curves", "", f"![overview]({figures[-1]})", ""]
     markdown += [f"- [{markdown_text(run.title)}]({path})" for run, path in zip(runs, figures, strict=False)]
     body.append(f'<h2>Learning curves</h2><img src="{figures[-1]}" alt="overview" style="max-width:100%">')
