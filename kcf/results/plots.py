@@ -1,11 +1,20 @@
 """Learning-curve figures in the style of the paper's Fig. 9 (matplotlib, Agg backend: no display needed).
 
-Each panel shows the steps per episode of both arms (without transfer, with transfer): per seed a trailing
-moving average, then the geometric mean over seeds with a confidence band (Student t over seeds on the log
-of the steps, per episode), on a logarithmic steps axis (the curves span orders of magnitude in 3 vs. 1).
+Each condition gets two panels side by side:
+
+- the whole run: per arm (without transfer, with transfer) the arithmetic mean over seeds of the per-seed
+  trailing moving averages (``w`` episodes, the metric window), so the curves' levels over the first and last
+  window are the levels Table II's JS and DCS are differences of; a band for the spread across seeds (their
+  25th to 75th percentile, per episode); the first and last metric windows shaded. The steps axis (log) is
+  fitted to the mean curves and bands from the first full window on, so the first episodes' partial averages
+  (one episode, one seed) do not pad it;
+- an early-episode zoom (the first ``3 w`` episodes, which are 1 % of a 10 000-episode run): the same mean
+  over a ``w/10``-episode average, with the first window shaded and each arm's mean level over it drawn (the
+  two levels whose difference is JS).
 
 A PNG is written like every other file kcf writes: into a temporary file beside it, then moved into place
-(:func:`kcf.fileio.atomic_write`), so a failed write (a full disk) leaves the previous figure whole.
+(:func:`kcf.fileio.atomic_write`), so a failed write (a full disk) leaves the previous figure whole. Margins
+are fixed (no ``tight_layout``: it lays the figure out again at every save and costs more than the drawing).
 """
 
 from __future__ import annotations
@@ -25,17 +34,23 @@ from matplotlib.figure import Figure  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
 from kcf.fileio import atomic_write  # noqa: E402
-from kcf.results.metrics import moving_average, student_t_quantile  # noqa: E402
+from kcf.results.metrics import moving_average  # noqa: E402
 
 ARM_STYLE = {
     "without_transfer": {"color": "#1f77b4", "label": "without transfer"},
     "with_transfer": {"color": "#d62728", "label": "with transfer"},
 }
+SPREAD = (25.0, 75.0)
+"""The band: these percentiles of the per-seed curves, per episode (the spread across seeds)."""
+ZOOM_WINDOWS = 3
+"""The zoom panel shows the first ``ZOOM_WINDOWS`` metric windows."""
+WINDOW_SHADE = {"color": "#999999", "alpha": 0.12, "linewidth": 0}
 
 
 @dataclass(frozen=True)
 class CurvePanel:
-    """The curves of one condition: per arm an array ``(n_seeds, episodes)`` of steps."""
+    """The curves of one condition: per arm an array ``(n_seeds, episodes)`` of steps; ``smooth`` is the
+    metric window (the moving average of the main panel and the shaded windows)."""
 
     title: str
     curves: dict[str, NDArray[np.int64]]
@@ -43,52 +58,63 @@ class CurvePanel:
     confidence: float = 0.95
 
 
-def smoothed_band(
-    curves: NDArray[np.int64], smooth: int, confidence: float
+def seed_band(
+    curves: NDArray[np.int64], smooth: int
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """Per episode: the geometric mean over seeds of the per-seed moving averages, and its confidence band.
+    """Per episode: the arithmetic mean over seeds of the per-seed moving averages, and the spread of those
+    averages across seeds (the :data:`SPREAD` percentiles).
 
-    The band is a Student t interval on ``log(steps)`` (a multiplicative band): it stays positive and
-    symmetric on the log axis, where an arithmetic interval over a few seeds would dive below one step.
+    >>> mean, low, high = seed_band(np.array([[10, 10], [20, 20], [30, 30], [40, 40], [50, 50]]), 1)
+    >>> mean.tolist(), low.tolist(), high.tolist()
+    ([30.0, 30.0], [20.0, 20.0], [40.0, 40.0])
     """
-    averaged = np.log(
-        np.maximum(np.stack([moving_average(row, smooth) for row in np.atleast_2d(curves)]), 1.0)
-    )
-    centre = averaged.mean(axis=0)
-    if averaged.shape[0] < 2:
-        return np.exp(centre), np.exp(centre), np.exp(centre)
-    half = student_t_quantile(0.5 + confidence / 2, averaged.shape[0] - 1) * averaged.std(axis=0, ddof=1)
-    half /= np.sqrt(averaged.shape[0])
-    return np.exp(centre), np.exp(centre - half), np.exp(centre + half)
-
-
-def seed_range(curves: NDArray[np.int64], smooth: int) -> tuple[float, float]:
-    """Lowest and highest per-seed moving average (the steps axis shows this range, not the band's)."""
     averaged = np.stack([moving_average(row, smooth) for row in np.atleast_2d(curves)])
-    return float(np.maximum(averaged.min(), 1.0)), float(np.maximum(averaged.max(), 1.0))
+    low, high = np.percentile(averaged, SPREAD, axis=0)
+    return averaged.mean(axis=0), low, high
+
+
+def robust_limits(series: Sequence[NDArray[np.float64]], start: int) -> tuple[float, float]:
+    """Log-axis limits that fit ``series`` from index ``start`` on (the first full window), with a margin of
+    8 % of the decades shown; at least one step and, for a flat curve, a factor of 1.5 either way."""
+    values = np.concatenate([np.asarray(s, dtype=np.float64)[start:] for s in series])
+    values = values[np.isfinite(values)]
+    low, high = (
+        (float(np.maximum(values.min(), 1.0)), float(np.maximum(values.max(), 1.0)))
+        if values.size
+        else (1, 10)
+    )
+    span = np.log10(high) - np.log10(low)
+    margin = 0.08 * span if span > 0 else np.log10(1.5)
+    return 10 ** (np.log10(low) - margin), 10 ** (np.log10(high) + margin)
+
+
+def _arms(panel: CurvePanel) -> list[str]:
+    return [arm for arm in ("without_transfer", "with_transfer") if arm in panel.curves]
+
+
+def _window(panel: CurvePanel) -> int:
+    episodes = min(panel.curves[arm].shape[-1] for arm in _arms(panel)) if _arms(panel) else 1
+    return max(1, min(panel.smooth, episodes))
 
 
 def draw_panel(axes: Axes, panel: CurvePanel, *, legend: bool = True) -> None:
-    """Draw one condition's two arms into ``axes``.
-
-    The steps axis spans the per-seed moving averages (with a margin): with few seeds the t band is very
-    wide (t = 12.7 for two seeds) and would otherwise squash the curves into a thin line.
-    """
-    ranges = []
-    for arm in ("without_transfer", "with_transfer"):
-        if arm not in panel.curves:
-            continue
-        curves = panel.curves[arm]
-        smooth = max(1, min(panel.smooth, curves.shape[-1]))
-        mean, low, high = smoothed_band(curves, smooth, panel.confidence)
+    """The whole run of one condition's two arms into ``axes`` (means, spread bands, shaded windows)."""
+    window = _window(panel)
+    fitted = []
+    for arm in _arms(panel):
+        mean, low, high = seed_band(panel.curves[arm], window)
         episodes = np.arange(1, mean.size + 1)
         style = ARM_STYLE[arm]
         axes.plot(episodes, mean, color=style["color"], linewidth=1.2, label=style["label"])
         axes.fill_between(episodes, low, high, color=style["color"], alpha=0.2, linewidth=0)
-        ranges.append(seed_range(curves, smooth))
+        fitted += [mean, low, high]
     axes.set_yscale("log")
-    if ranges:
-        axes.set_ylim(min(low for low, _ in ranges) / 1.5, max(high for _, high in ranges) * 1.5)
+    if fitted:
+        total = fitted[0].size
+        axes.axvspan(0.5, window + 0.5, **WINDOW_SHADE)
+        axes.axvspan(total - window + 0.5, total + 0.5, **WINDOW_SHADE)
+        axes.set_ylim(*robust_limits(fitted, window - 1))
+        axes.set_xlim(1, total)
     axes.set_xlabel("episode")
     axes.set_ylabel("steps per episode")
     axes.set_title(panel.title.replace("$", r"\$"), fontsize=10)  # a title is text, never mathtext
@@ -97,42 +123,79 @@ def draw_panel(axes: Axes, panel: CurvePanel, *, legend: bool = True) -> None:
         axes.legend(fontsize=8, loc="upper right")
 
 
+def draw_zoom(axes: Axes, panel: CurvePanel) -> None:
+    """The first :data:`ZOOM_WINDOWS` windows: a light moving average, the first window shaded, and each
+    arm's mean level over that window (the levels whose difference is JS) as a dashed line."""
+    window = _window(panel)
+    fitted = []
+    for arm in _arms(panel):
+        curves = np.atleast_2d(panel.curves[arm])
+        shown = min(curves.shape[-1], ZOOM_WINDOWS * window)
+        mean, low, high = seed_band(curves[:, :shown], max(1, window // 10))
+        episodes = np.arange(1, shown + 1)
+        color = ARM_STYLE[arm]["color"]
+        axes.plot(episodes, mean, color=color, linewidth=1.0)
+        axes.fill_between(episodes, low, high, color=color, alpha=0.2, linewidth=0)
+        level = float(curves[:, :window].mean())
+        axes.hlines(level, 0.5, window + 0.5, colors=color, linestyles="dashed", linewidth=1.0)
+        fitted += [mean, low, high, np.array([level])]
+    axes.set_yscale("log")
+    if fitted:
+        axes.axvspan(0.5, window + 0.5, **WINDOW_SHADE)
+        axes.set_ylim(*robust_limits(fitted, 0))
+        axes.set_xlim(0.5, fitted[0].size + 0.5)
+    axes.set_xlabel("episode (zoom)")
+    axes.set_title(f"first {ZOOM_WINDOWS * window} episodes", fontsize=9)
+    axes.grid(True, which="major", alpha=0.3)
+
+
 def _caption(panels: Sequence[CurvePanel]) -> str:
     seeds = sorted({next(iter(p.curves.values())).shape[0] for p in panels})
     smooth = sorted({p.smooth for p in panels})
-    level = int(round(panels[0].confidence * 100))
     return (
-        f"moving average over {', '.join(map(str, smooth))} episodes; geometric mean over "
-        f"{', '.join(map(str, seeds))} seeds with {level}% confidence band (t interval on log steps)"
+        f"mean over {', '.join(map(str, seeds))} seeds of the per-seed moving averages over "
+        f"{', '.join(map(str, smooth))} episodes (the metric window); band: 25th-75th percentile of the "
+        "seeds\nshaded: the first and last metric windows; right: the first windows, dashed: each arm's mean "
+        "over the first window"
     )
 
 
+def _draw_rows(figure: Figure, panels: Sequence[CurvePanel], grid: NDArray[np.object_]) -> None:
+    for number, panel in enumerate(panels):
+        label = f"({chr(ord('a') + number)}) " if len(panels) > 1 else ""
+        titled = CurvePanel(f"{label}{panel.title}", panel.curves, panel.smooth, panel.confidence)
+        draw_panel(grid[number, 0], titled, legend=number == 0)
+        draw_zoom(grid[number, 1], titled)
+
+
+def _figure(panels: Sequence[CurvePanel], width: float, row_height: float, dpi: int) -> Figure:
+    """One row per condition (whole run | zoom), fixed margins (no re-layout at save time)."""
+    rows = max(1, len(panels))
+    height = row_height * rows + 0.5
+    figure, grid = plt.subplots(
+        rows, 2, figsize=(width, height), dpi=dpi, squeeze=False, gridspec_kw={"width_ratios": [3, 1]}
+    )
+    figure.subplots_adjust(
+        left=0.08,
+        right=0.98,
+        bottom=0.35 / height + 0.45 / height,
+        top=1 - 0.35 / height,
+        wspace=0.18,
+        hspace=0.9 / row_height,
+    )
+    _draw_rows(figure, panels, grid)
+    figure.text(0.5, 0.08 / height, _caption(panels), ha="center", va="bottom", fontsize=7, color="#555555")
+    return figure
+
+
 def save_panel(path: Path, panel: CurvePanel) -> Path:
-    """One condition in its own PNG."""
-    figure, axes = plt.subplots(figsize=(6.4, 4.2), dpi=120)
-    draw_panel(axes, panel)
-    figure.text(0.5, 0.005, _caption([panel]), ha="center", va="bottom", fontsize=7, color="#555555")
-    figure.tight_layout(rect=(0, 0.03, 1, 1))
-    return save_figure(path, figure)
+    """One condition in its own PNG (whole run and zoom)."""
+    return save_figure(path, _figure([panel], 9.0, 3.6, 110))
 
 
 def save_overview(path: Path, panels: Sequence[CurvePanel]) -> Path:
-    """All conditions in a grid of two columns (2 x 2 for the paper's four), labelled (a), (b), ..."""
-    rows = max(1, (len(panels) + 1) // 2)
-    columns = 2 if len(panels) > 1 else 1
-    figure, grid = plt.subplots(rows, columns, figsize=(6.0 * columns, 4.0 * rows), dpi=110, squeeze=False)
-    for number, axes in enumerate(grid.flat):
-        if number >= len(panels):
-            axes.set_visible(False)
-            continue
-        panel = panels[number]
-        titled = CurvePanel(
-            f"({chr(ord('a') + number)}) {panel.title}", panel.curves, panel.smooth, panel.confidence
-        )
-        draw_panel(axes, titled, legend=number == 0)
-    figure.text(0.5, 0.005, _caption(panels), ha="center", va="bottom", fontsize=8, color="#555555")
-    figure.tight_layout(rect=(0, 0.02, 1, 1))
-    return save_figure(path, figure)
+    """All conditions, one row each, labelled (a), (b), ..."""
+    return save_figure(path, _figure(panels, 10.0, 2.9, 100))
 
 
 def save_figure(path: Path, figure: Figure) -> Path:
