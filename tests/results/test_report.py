@@ -10,7 +10,7 @@ import pytest
 
 from kcf.errors import ConfigError
 from kcf.experiment import load_runs
-from kcf.results.plots import smoothed_band
+from kcf.results.plots import seed_band
 from kcf.results.report import implied_levels, write_report
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -34,7 +34,8 @@ def test_report_has_table_ii_with_the_papers_values_beside_ours(finished_runs: P
     written = write_report(load_runs(both), tmp_path)
     text = (tmp_path / "report.md").read_text()
     assert written[0] == tmp_path / "report.md"
-    header = "| Experiment | JS (ours) | JS (paper) | RJS (ours) | RJS (paper) | DCS (ours) | DCS (paper) |"
+    # the fixture's window is 10 episodes, not the paper's 100: every column says which window it is over
+    header = "| Experiment | JS (ours, w=10) | JS (paper, w=100) | RJS (ours, w=10) | RJS (paper, w=100) |"
     assert header in text
     rows = [
         line
@@ -54,6 +55,7 @@ def test_report_has_table_ii_with_the_papers_values_beside_ours(finished_runs: P
     else:  # two seeds: a t interval 12.7 spreads wide says nothing (tests/hostile/test_newcomer.py)
         assert f"| {js['mean']:.1f} (n={js['n']}, no interval) |" in table_ii_rows[0]
     assert "| 371 |" in text  # the paper's implied first-100 level without transfer (self-transfer)
+    assert "first and last 10 episodes" in text and "its first and last 100" in text  # the window note
 
 
 @pytest.mark.slow  # the report's figures
@@ -63,7 +65,7 @@ def test_report_writes_readable_figures_and_html(finished_runs: Path, tmp_path: 
         data = (tmp_path / "figures" / f"{name}.png").read_bytes()
         assert data.startswith(PNG_SIGNATURE) and len(data) > 10_000
     page = (tmp_path / "report.html").read_text()
-    assert page.count("<table>") == 4 and 'src="figures/overview.png"' in page
+    assert page.count("<table>") == 6 and 'src="figures/overview.png"' in page
     assert '<a href="figures/self_transfer.png">Self-transfer</a>' in page  # each condition's own figure
     assert "![overview](figures/overview.png)" in (tmp_path / "report.md").read_text()
 
@@ -79,12 +81,11 @@ def test_unfinished_and_foreign_directories_are_clear_errors(finished_runs: Path
     assert "--resume" in (caught.value.hint or "")
 
 
-def test_band_is_a_geometric_mean_with_a_log_scale_interval() -> None:
-    curves = np.array([[10, 10, 10], [1000, 1000, 1000]])
-    centre, low, high = smoothed_band(curves, smooth=1, confidence=0.95)
-    assert centre == pytest.approx([100.0, 100.0, 100.0])  # sqrt(10 * 1000)
-    assert (low < centre).all() and (high > centre).all() and (low > 0).all()
-    assert (centre / low) == pytest.approx(high / centre)  # symmetric on the log axis
+def test_curves_are_arithmetic_means_with_the_spread_of_the_seeds() -> None:
+    curves = np.array([[10, 10, 10], [20, 20, 20], [1000, 1000, 1000]])
+    centre, low, high = seed_band(curves, smooth=1)
+    assert centre == pytest.approx([343.33333] * 3)  # (10 + 20 + 1000) / 3: the level Table II averages
+    assert low == pytest.approx([15.0] * 3) and high == pytest.approx([510.0] * 3)  # 25th, 75th percentile
 
 
 @pytest.mark.slow  # the report's figures
@@ -115,21 +116,7 @@ def test_two_runs_of_one_condition_keep_their_own_rows_and_figures(
 def test_a_run_named_twice_is_reported_once(finished_runs: Path, tmp_path: Path) -> None:
     write_report(load_runs([finished_runs / "self_transfer", finished_runs / "self_transfer"]), tmp_path)
     text = (tmp_path / "report.md").read_text()
-    assert text.count("| Self-transfer |") == 4  # once in each of the four tables
-
-
-def test_the_steps_axis_spans_the_seeds_not_a_two_seed_band() -> None:
-    import matplotlib.pyplot as plt
-
-    from kcf.results.plots import CurvePanel, draw_panel
-
-    # Two seeds 10x apart: the 95% t band (t = 12.7) reaches far below 1 step and far above 1000.
-    curves = {arm: np.array([[20] * 50, [200] * 50]) for arm in ("with_transfer", "without_transfer")}
-    figure, axes = plt.subplots()
-    draw_panel(axes, CurvePanel("two seeds", curves, smooth=10))
-    low, high = axes.get_ylim()
-    plt.close(figure)
-    assert low == pytest.approx(20 / 1.5) and high == pytest.approx(200 * 1.5)
+    assert text.count("| Self-transfer |") == 6  # once in each of the six tables
 
 
 @pytest.mark.parametrize(
