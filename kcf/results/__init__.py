@@ -11,18 +11,28 @@ from typing import TYPE_CHECKING, Any
 from kcf import lazy_export
 
 if TYPE_CHECKING:
-    from kcf.results.metrics import condition_metrics, mean_interval
+    from kcf.results.intervals import geometric_interval, mean_interval, pooled_interval
+    from kcf.results.metrics import condition_metrics
     from kcf.results.report import RunData, write_report
 
 EXPORTS: dict[str, str] = {
     "condition_metrics": "kcf.results.metrics",
-    "mean_interval": "kcf.results.metrics",
+    "mean_interval": "kcf.results.intervals",
+    "geometric_interval": "kcf.results.intervals",
+    "pooled_interval": "kcf.results.intervals",
     "RunData": "kcf.results.report",
     "write_report": "kcf.results.report",
 }
 """Public name -> the module defining it."""
 
-__all__ = ["RunData", "condition_metrics", "mean_interval", "write_report"]
+__all__ = [
+    "RunData",
+    "condition_metrics",
+    "geometric_interval",
+    "mean_interval",
+    "pooled_interval",
+    "write_report",
+]
 
 
 def __getattr__(name: str) -> Any:

@@ -13,7 +13,7 @@ Every metric is computed per seed (:mod:`kcf.results.metrics`); over the seeds k
 
 The t quantiles are computed here (no scipy at run time) and checked against scipy.stats in the tests.
 
->>> e = prediction_interval([1.0, 2.0, 3.0])
+>>> e = mean_interval([1.0, 2.0, 3.0])
 >>> round(e.pi_low, 4), round(e.pi_high, 4)   # 2 ± 4.3027 · 1 · √(4/3)
 (-2.9683, 6.9683)
 """
@@ -172,10 +172,6 @@ def mean_interval(values: Sequence[float], confidence: float = 0.95) -> Estimate
     half, predicted = spread / math.sqrt(finite.size), spread * math.sqrt(1.0 + 1.0 / finite.size)
     bounds = {"pi_low": mean - predicted, "pi_high": mean + predicted}
     return Estimate(mean, mean - half, mean + half, per_seed, int(finite.size), **bounds, **labels)
-
-
-prediction_interval = mean_interval
-"""The same estimate, named for where its prediction interval is what one reads (``pi_low``, ``pi_high``)."""
 
 
 def geometric_interval(ratios: Sequence[float], confidence: float = 0.95) -> Estimate:
