@@ -23,7 +23,7 @@ def lazy_export(package: str, exports: Mapping[str, str], name: str) -> Any:
     ``exports`` names for it, imported now and kept on the package, so the next lookup is a plain attribute.
 
     >>> import kcf.results
-    >>> lazy_export("kcf.results", {"condition_metrics": "kcf.results.metrics"}, "condition_metrics").__module__
+    >>> lazy_export("kcf.results", {"jumpstart": "kcf.results.metrics"}, "jumpstart").__module__
     'kcf.results.metrics'
 
     Raises:
