@@ -184,9 +184,9 @@ INTRO = (
     f"from {MIN_SEEDS_FOR_INTERVAL} seeds on: with two the t factor is 12.7 and the interval says only that "
     "two seeds are too few (n=2, no interval). Intervals of steps, ratios and episodes, which cannot be "
     "negative, are clipped at 0. Steps per episode: lower is better; "
-    "RJS/RDCS < 1 and JS/DCS > 0 mean transfer helped. The paper reports one run per condition, so its values "
-    "are also set against a 95% t prediction interval for one run of ours (second table), which is wider than "
-    "the interval of our mean by sqrt(n+1)."
+    "RJS/RDCS < 1 and JS/DCS > 0 mean transfer helped. The paper reports one run per condition, so its "
+    "values are also set against a 95% t prediction interval for one run of ours (second table), which is "
+    "wider than the interval of our mean by sqrt(n+1)."
 )
 
 

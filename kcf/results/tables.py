@@ -161,9 +161,9 @@ def outside_summary(runs: Sequence[RunData]) -> str:
         sides = [side for _, _, side in paper_sides(runs, bounds) if side != "–"]
         if not sides:
             return (
-                "No paper value is compared: that needs a paper condition, 3 or more seeds and a metrics.json "
-                "with prediction intervals (an older one is rewritten by `kcf run RUN_DIR/config.yaml --resume "
-                "--out RUN_DIR`)."
+                "No paper value is compared: that needs a paper condition, 3 or more seeds and a "
+                "metrics.json with prediction intervals (an older one is rewritten by "
+                "`kcf run RUN_DIR/config.yaml --resume --out RUN_DIR`)."
             )
         above, below = sides.count("above"), sides.count("below")
         parts.append(
