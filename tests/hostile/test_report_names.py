@@ -71,12 +71,12 @@ def test_a_condition_name_with_markup_is_escaped(run_copy: Path, tmp_path: Path,
     page = (tmp_path / "out" / "report.html").read_text(encoding="utf-8")
     assert not any("<script>" in line or line.startswith("[x]:") for line in lines)
     rows = [line for line in lines if line.startswith(f"| {markdown} |")]
-    assert len(rows) == 4  # once in each table
+    assert len(rows) == 6  # once in each of the six tables
     headers = [line for line in lines if line.startswith("| Experiment |")]
     cells = [len(re.split(r"(?<!\\)\|", line)) for line in rows]
     assert cells == [len(line.split("|")) for line in headers]  # no cell split by the name's "|"
     assert any(line.startswith(f"- [{markdown}](figures/") for line in lines)
-    assert "<script>" not in page and page.count(f"<td>{html}</td>") == 4
+    assert "<script>" not in page and page.count(f"<td>{html}</td>") == 6
 
 
 def half_written(self: Figure, target: object, *args: object, **kwargs: object) -> None:

@@ -142,3 +142,19 @@ def test_a_damaged_run_directory_is_a_clear_error(
     with pytest.raises(ConfigError, match=expected) as caught:
         write_report(load_runs([run]), tmp_path / "out")
     assert "--resume" in (caught.value.hint or "")
+
+
+@pytest.mark.slow  # a finished run
+def test_metrics_json_names_every_intervals_method_and_keeps_the_older_keys(finished_runs: Path) -> None:
+    metrics = json.loads((finished_runs / "self_transfer" / "metrics.json").read_text())["self_transfer"]
+    estimates = {
+        name: entry for name, entry in metrics.items() if isinstance(entry, dict) and "mean" in entry
+    }
+    assert {"JS", "RJS", "RJS_geometric", "RJS_pooled", "RDCS_geometric", "RDCS_pooled"} <= set(estimates)
+    for name, entry in estimates.items():
+        assert {"mean", "ci_low", "ci_high", "per_seed", "n"} <= set(entry), name  # what older readers read
+        assert entry["interval"].endswith(" 95%"), name
+    assert metrics["JS"]["interval"] == "t mean 95%" and metrics["JS"]["prediction"] == "t prediction 95%"
+    assert metrics["RDCS_geometric"]["interval"] == "log-t geometric 95%"
+    assert metrics["RJS_pooled"]["interval"] == "delta-method pooled 95%"
+    assert metrics["RJS_pooled"]["mean"] == pytest.approx(metrics["pooled"]["RJS"])  # the older key agrees
