@@ -3,7 +3,7 @@
 - ``kb``, ``none_kb``, ``hermit_kb``: the shipped ontologies closed under ``owlrl`` (the default), under no
   reasoner, and under HermiT (starts a JVM). Read only and shared by every test: a test that edits the
   ontologies edits a copy and loads it itself. ``kb`` has every mapping resolved when it is made, by the
-  unbound all-pairs queries (``resolve_all``, a few seconds once instead of about a second per pair).
+  unbound all-pairs queries on Oxigraph (``resolve_all``: tens of milliseconds).
 - ``shared_kb_loader``: makes every ``load_knowledge_base`` that the commands and the experiment stage look
   up hand out those session knowledge bases for the shipped folder (any other folder is loaded for real),
   so a test that runs ``main(["query", ...])`` does not reason over the ontologies again. Autouse for the

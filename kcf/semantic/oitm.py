@@ -129,12 +129,9 @@ class KnowledgeBase:
     def resolve_all(self) -> dict[tuple[str, str, str, str], Mapping]:
         """Every mapping: all (source agent, target agent, source task, target task) combinations.
 
-        Runs each mapping query once, unbound, for all pairs (a few seconds in all, instead of about half a
-        second per pair and query), and caches the results, so later :meth:`resolve` calls are free.
+        Each mapping query runs once, unbound, for all pairs (:meth:`_query_rows`), so later
+        :meth:`resolve` calls are free.
         """
-        from kcf.semantic.sparql import rows
-
-        self.use_mapping_rows({name: rows(self.graph, name) for name in ("action_mapping", "state_mapping")})
         return {
             (source, target, source_task, target_task): self.resolve(source, target, source_task, target_task)
             for source in self.agent_types
@@ -156,13 +153,23 @@ class KnowledgeBase:
             for row in found[query]:
                 grouped.setdefault((query, str(row[source_key]), str(row[target_key])), []).append(row)
             self._rows.update(grouped)
+            self._rows[(query, "", "")] = []  # every pair of this base is answered
 
     def _query_rows(
         self, query: str, source_key: str, target_key: str, source: str, target: str
     ) -> list[dict]:
-        """The rows of a mapping query for one (source, target) pair, bound with initBindings, cached."""
+        """The rows of a mapping query for one (source, target) pair, cached.
+
+        A base read from the cache has every pair's rows. Otherwise the first pair asked for runs both queries
+        once, unbound, for every pair on Oxigraph (:func:`kcf.semantic.cache.mapping_rows`: tens of
+        milliseconds where rdflib takes about 3 s, the same rows: tested); a pair still missing then (no
+        agent type or task of this base) is asked of rdflib, bound with initBindings."""
         key = (query, source, target)
-        if key not in self._rows:  # a base read from the cache has every pair's rows: no rdflib, no SPARQL
+        if key not in self._rows and (query, "", "") not in self._rows:
+            from kcf.semantic.cache import mapping_rows
+
+            self.use_mapping_rows(mapping_rows(self.graph))
+        if key not in self._rows:
             from rdflib import URIRef
 
             from kcf.semantic.sparql import rows

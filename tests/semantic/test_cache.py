@@ -48,7 +48,8 @@ def test_cached_bases_answer_as_rdflib_does_for_every_pair(reasoner: str, tmp_pa
     cold = load_knowledge_base(reasoner=reasoner, cache_dir=tmp_path)  # built, mapping rows from Oxigraph
     warm = load_knowledge_base(reasoner=reasoner, cache_dir=tmp_path)  # read back
     parts = (cold.agent_types, cold.tasks, cold.action_hierarchy, cold.state_hierarchy)
-    reference = KnowledgeBase(cold.ontologies, cold.graph, reasoner, *parts)  # rows from rdflib
+    reference = KnowledgeBase(cold.ontologies, cold.graph, reasoner, *parts)
+    reference.use_mapping_rows({query: rows(cold.graph, query) for query in cache.MAPPING_QUERIES})  # rdflib
     everything = reference.resolve_all()
     agents, tasks = sorted(cold.agent_types), sorted(cold.tasks)
     assert set(everything) == set(product(agents, agents, tasks, tasks))

@@ -118,13 +118,27 @@ def test_both_reasoners_give_the_same_mapping_for_every_pair(
         assert mapping_as_dict(mapping) == mapping_as_dict(dl_all[key]), key
 
 
-@pytest.mark.slow  # two pairs resolved by bound queries
-def test_resolving_one_pair_equals_resolving_all(kb: KnowledgeBase, owlrl_kb: KnowledgeBase) -> None:
-    # nothing resolved yet: one bound query per pair, compared with the unbound all-pairs query (owlrl_kb)
-    one = fresh(kb)
-    everything = owlrl_kb.resolve_all()
-    for key in [("hunter2", "hunter3", "2v1", "2v1"), ("prey", "hunter2", "3v1", "2v1")]:
-        assert mapping_as_dict(one.resolve(*key)) == mapping_as_dict(everything[key])
+@pytest.mark.slow  # two pairs asked of rdflib by bound queries
+def test_a_bound_rdflib_query_gives_the_pairs_rows_of_the_unbound_oxigraph_query(kb: KnowledgeBase) -> None:
+    # a base's pairs come from the unbound queries on Oxigraph; rdflib with initBindings, one pair at a time,
+    # is the other way to ask (still used for a pair outside the base): both give the same rows
+    from kcf.semantic.cache import mapping_rows
+    from kcf.semantic.sparql import rows
+
+    unbound = mapping_rows(kb.graph)
+    cases = [
+        ("action_mapping", "sourceAgent", "targetAgent", kb.agent("hunter2").iri, kb.agent("hunter3").iri),
+        ("state_mapping", "sourceTask", "targetTask", kb.task("3v1").iri, kb.task("2v1").iri),
+    ]
+    for query, source_key, target_key, source, target in cases:
+        bound = rows(kb.graph, query, {source_key: URIRef(source), target_key: URIRef(target)})
+        by_rdflib = {tuple(sorted((k, v if v is None else str(v)) for k, v in row.items())) for row in bound}
+        by_oxigraph = {
+            tuple(sorted(row.items()))
+            for row in unbound[query]
+            if (row[source_key], row[target_key]) == (source, target)
+        }
+        assert by_rdflib == by_oxigraph and by_rdflib, query
 
 
 def test_without_reasoning_the_diagonal_moves_find_no_counterpart(none_kb: KnowledgeBase) -> None:
