@@ -8,6 +8,9 @@ apt_packages=()
 command -v java >/dev/null 2>&1 || apt_packages+=(default-jre-headless)
 command -v javac >/dev/null 2>&1 || apt_packages+=(default-jdk-headless)
 dpkg -s libowlapi-java >/dev/null 2>&1 || apt_packages+=(libowlapi-java)
+# headless Chromium and its WebDriver: the browser tests of kcf serve's pages (tests/knowledge/test_browser.py)
+dpkg -s chromium >/dev/null 2>&1 || apt_packages+=(chromium)
+dpkg -s chromium-driver >/dev/null 2>&1 || apt_packages+=(chromium-driver)
 if [ ${#apt_packages[@]} -gt 0 ]; then
   echo "setup: installing Debian packages: ${apt_packages[*]}"
   sudo_cmd=""
@@ -18,5 +21,5 @@ fi
 
 [ -x .venv/bin/python ] || python3 -m venv .venv
 .venv/bin/python -m pip install -q --upgrade pip
-.venv/bin/python -m pip install -q -e ".[dev,pettingzoo,ray,serve,oxigraph,docs]"
+.venv/bin/python -m pip install -q -e ".[dev,pettingzoo,ray,serve,oxigraph,docs,web]"
 echo "setup: done (.venv/bin/kcf --version: $(.venv/bin/kcf --version))"

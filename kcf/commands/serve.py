@@ -1,4 +1,5 @@
-"""``kcf serve --repo PATH [--host 127.0.0.1] [--port 8000] [--token-file FILE]``: the repository over HTTP.
+"""``kcf serve --repo PATH [--host 127.0.0.1] [--port 8000] [--token-file FILE] [--runs DIR]``: the repository
+over HTTP, with read-only web pages for a browser (and the reports of the run directories in DIR).
 
 Reads are open; pushes need the bearer token from ``KCF_TOKEN`` or ``--token-file`` (without one, the server
 accepts no push). ``--description-server URL`` keeps the descriptions in an ``oxigraph serve`` instead of the
@@ -32,6 +33,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     serve.add_argument(
         "--description-server", metavar="URL", help="an oxigraph serve holding the descriptions"
     )
+    serve.add_argument(
+        "--runs", type=Path, metavar="DIR", help="show the reports of the run directories in DIR at /runs"
+    )
     _common(serve)
     serve.set_defaults(handler=serve_command)
 
@@ -51,6 +55,8 @@ def serve_command(args: argparse.Namespace) -> ExitStatus:
         ) from None
     from kcf.knowledge import Repository
 
+    if args.runs is not None and not args.runs.is_dir():
+        raise KnowledgeError("--runs names no folder", file=str(args.runs))
     token = read_token(args.token_file) if args.token_file else os.environ.get("KCF_TOKEN") or None
     if token is None:
         print("kcf serve: no token (KCF_TOKEN or --token-file): pushes are refused", file=sys.stderr)
@@ -63,7 +69,7 @@ def serve_command(args: argparse.Namespace) -> ExitStatus:
         **options,
     )
     try:
-        app = create_app(repo, token, query_timeout=args.query_timeout)
+        app = create_app(repo, token, query_timeout=args.query_timeout, runs=args.runs)
         uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
     finally:
         repo.close()

@@ -107,13 +107,8 @@ def to_dot(lineage: Lineage) -> str:
     return "\n".join([*lines, "}"]) + "\n"
 
 
-def write_png(lineage: Lineage, path: Path) -> None:
-    """Draw the tree with matplotlib: sources on the left, the item on the right, mappings on the edges."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+def layout(lineage: Lineage) -> dict[str, tuple[int, int]]:
+    """Where each item is drawn: (column, row), the sources' columns left of the items derived from them."""
     depth: dict[str, int] = {lineage.item.id: 0}
     for item, source, _ in edges(lineage):
         depth[source.id] = max(depth.get(source.id, 0), depth[item.id] + 1)
@@ -121,12 +116,22 @@ def write_png(lineage: Lineage, path: Path) -> None:
     for item in nodes(lineage):
         columns.setdefault(depth[item.id], []).append(item)
     deepest = max(columns)
-    place = {
-        item.id: (deepest - level, -row) for level, items in columns.items() for row, item in enumerate(items)
+    return {
+        item.id: (deepest - level, row) for level, items in columns.items() for row, item in enumerate(items)
     }
-    figure, axes = plt.subplots(
-        figsize=(3.2 * (deepest + 1), 1.4 * max(len(c) for c in columns.values()) + 1)
-    )
+
+
+def write_png(lineage: Lineage, path: Path) -> None:
+    """Draw the tree with matplotlib: sources on the left, the item on the right, mappings on the edges."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    place = {key: (column, -row) for key, (column, row) in layout(lineage).items()}
+    deepest = max(column for column, _ in place.values())
+    rows = max(-row for _, row in place.values()) + 1
+    figure, axes = plt.subplots(figsize=(3.2 * (deepest + 1), 1.4 * rows + 1))
     for item, source, step in edges(lineage):
         (x0, y0), (x1, y1) = place[source.id], place[item.id]
         axes.annotate("", xy=(x1 - 0.28, y1), xytext=(x0 + 0.28, y0), arrowprops={"arrowstyle": "->"})
@@ -150,7 +155,7 @@ def write_png(lineage: Lineage, path: Path) -> None:
             bbox={"boxstyle": "round", "facecolor": "white"},
         )
     axes.set_xlim(-0.6, deepest + 0.6)
-    axes.set_ylim(-max(len(c) for c in columns.values()) + 0.4, 0.6)
+    axes.set_ylim(-rows + 0.4, 0.6)
     axes.axis("off")
     figure.tight_layout()
     atomic_write(path, lambda stream: figure.savefig(stream, format="png", dpi=120), binary=True)

@@ -10,6 +10,8 @@
   none is 401, a wrong one 403, and a server started without a token accepts no write (403). The body of a
   push is read up to the upload limit (plus room for the description) before anything is parsed: more is 413.
 - Bad content is a 4xx with a JSON body ``{"error": ...}``; nothing is stored or overwritten.
+- A browser (``Accept`` ranking ``text/html`` first) gets read-only HTML pages at ``/``, ``/items/{id}``,
+  ``/select``, ``/sparql`` and ``/runs`` instead (:mod:`kcf.knowledge.pages`); programs get JSON as before.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import asyncio
 import hmac
 import json
 import threading
+from pathlib import Path
 from typing import Any
 from urllib.parse import parse_qs
 
@@ -83,8 +86,12 @@ def authorize(request: Request, token: str | None) -> None:
         raise Refused(403, "the token is not this repository's (or it accepts no pushes)")
 
 
-def create_app(repo: Repository, token: str | None, query_timeout: float = QUERY_TIMEOUT) -> FastAPI:
-    """The service for ``repo``; writes need ``token`` (None: no write is accepted)."""
+def create_app(
+    repo: Repository, token: str | None, query_timeout: float = QUERY_TIMEOUT, runs: Path | None = None
+) -> FastAPI:
+    """The service for ``repo``; writes need ``token`` (None: no write is accepted). A browser gets the web
+    pages (:mod:`kcf.knowledge.pages`), with the reports of the run directories in ``runs`` when given."""
+
     app = FastAPI(title="kcf knowledge repository", version="1", description=__doc__.split("\n\n")[0])
     app.add_exception_handler(KcfError, _kcf_error)  # type: ignore[arg-type]
     app.add_exception_handler(Refused, _refused)  # type: ignore[arg-type]
@@ -125,8 +132,23 @@ def create_app(repo: Repository, token: str | None, query_timeout: float = QUERY
             raise Refused(422, "grid_size must be between 2 and 64, limit between 1 and 1000")
         return [choice.as_json() for choice in repo.select(agent, task, grid_size, limit)]
 
-    _sparql_routes(app, QueryRunner(repo, query_timeout))
+    runner = QueryRunner(repo, query_timeout)
+    _sparql_routes(app, runner)
+    _add_pages(app, repo, runner, runs)
     return app
+
+
+def _add_pages(app: FastAPI, repo: Repository, runner: QueryRunner, runs: Path | None) -> None:
+    """The web pages in front of the API; their SPARQL goes through the endpoint's own ``runner``."""
+    from kcf.knowledge.pages import PageRouter, create_pages
+
+    def ask(query: str) -> tuple[dict[str, Any] | None, str]:
+        try:
+            return json.loads(runner.answer(query, None).body), ""
+        except Refused as error:
+            return None, f"{error.message} (HTTP {error.status})"
+
+    app.add_middleware(PageRouter, pages=create_pages(repo, ask, status_of, runs))
 
 
 class QueryRunner:
