@@ -253,7 +253,9 @@ class PageData:
     def sparql(self, request: Request) -> dict[str, Any]:
         query = request.query_params.get("query", "")
         listing = self.repo.list()
-        derived = next((s.id for s in listing if s.derived_from), listing[0].id if listing else "0" * 64)
+        sources = {source for summary in listing for source in summary.derived_from}
+        leaves = [s.id for s in listing if s.derived_from and s.id not in sources]  # the longest lineages
+        derived = leaves[0] if leaves else listing[0].id if listing else "0" * 64
         context: dict[str, Any] = {"title": "SPARQL", "query": query, "examples": examples(derived)}
         if not query:
             return context
