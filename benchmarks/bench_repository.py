@@ -10,7 +10,9 @@ derivation chains of five (each item derived from the one before, with a mapping
 
 Served: the same folder under ``kcf serve`` on a free port of 127.0.0.1, through ``Repository.open(URL)``
 (pushes over HTTP with the token; lineage through ``/sparql``). Targets (issue 8): select p50 <= 50 ms,
-lineage p50 <= 20 ms. Run: .venv/bin/python benchmarks/bench_repository.py [--items N] [--pushes N] [--json]
+lineage p50 <= 20 ms. Web pages (issue 14), asked for as a browser does: ``/`` (the first page of the
+10 000 items, sorted) and the page of the last item of a chain of :data:`LONG_CHAIN` items (its lineage
+drawn with 50 nodes); targets p50 <= 200 ms each. Run: .venv/bin/python benchmarks/bench_repository.py [--items N] [--pushes N] [--json]
 """
 
 from __future__ import annotations
@@ -30,6 +32,8 @@ sys.path.insert(0, str(ROOT))
 
 AGENTS = ("hunter1", "hunter2", "hunter3")
 CHAIN = 5
+LONG_CHAIN = 50
+BROWSER = "text/html,application/xhtml+xml,application/xml;q=0.9,*/*;q=0.8"
 
 
 def percentile(values: list[float], share: float) -> float:
@@ -78,6 +82,36 @@ def fill(repo: Any, kb: Any, count: int) -> float:
     return time.perf_counter() - start
 
 
+def long_chain(repo: Any, kb: Any) -> str:
+    """Push :data:`LONG_CHAIN` items, each derived from the one before; the id of the last."""
+    from tests.knowledge.conftest import description, table_bytes
+
+    source = None
+    for number in range(LONG_CHAIN):
+        agent = AGENTS[number % len(AGENTS)]
+        extra: dict[str, Any] = {}
+        if source is not None:
+            previous = AGENTS[(number - 1) % len(AGENTS)]
+            step = {"item": source, "mapping": "0" * 64, "source_agent": previous, "target_agent": agent}
+            extra["derived_from"] = [{**step, "source_task": "2v1", "target_task": "2v1"}]
+        blob = table_bytes(kb, agent, "2v1", -1.0 - number, grid=2)
+        source = repo.put(blob, description(agent, "2v1", grid_size=2, seed=10**9 + number, **extra)).id
+    assert source is not None
+    return source
+
+
+def page_timings(url: str, repeats: int = 20) -> list[float]:
+    """Seconds to GET a page as a browser (after one request that warms the server's caches)."""
+    from kcf.knowledge import web
+
+    def fetch(number: int) -> None:
+        answer = web.request(url, headers={"Accept": BROWSER}, limit=2**26)
+        assert answer.status == 200 and answer.content_type.startswith("text/html"), answer.body[:200]
+
+    fetch(0)
+    return timings(fetch, repeats)
+
+
 def lineage_text(item_id: str) -> str:
     from kcf.knowledge.repository import repository_query
 
@@ -124,6 +158,7 @@ def main() -> int:
             repo, kb, args.items, args.pushes, lambda n: repo.graphs.select(query, bound)
         )
         assert len(repo.graphs.select(query, bound)) == CHAIN - 1
+        chain_end = long_chain(repo, kb)
     (folder / "token").write_text("bench-token")
     with kcf_serve(folder / "repo", folder / "serve.log", "--token-file", str(folder / "token")) as url:
         remote = Repository.open(url, token="bench-token", kb=kb)
@@ -131,6 +166,11 @@ def main() -> int:
         report["served"] = measure(
             remote, kb, args.items + 100_000, args.pushes, lambda n: remote.query(text)
         )
+        report["pages"] = {
+            "index_p50_ms": 1000 * statistics.median(page_timings(url + "/")),
+            "item_50_node_lineage_p50_ms": 1000 * statistics.median(page_timings(f"{url}/items/{chain_end}")),
+            "items_listed": len(remote.list()),
+        }
     print(json.dumps(report, indent=2) if args.json else _table(report))
     return 0
 
@@ -148,6 +188,14 @@ def _table(report: dict[str, Any]) -> str:
             f"| {mode} | {row['push_p50_ms']:.0f} ms | {row['push_p99_ms']:.0f} ms | "
             f"{row['pushes_per_s']:.1f} | {row['select_p50_ms']:.1f} ms | {row['lineage_p50_ms']:.1f} ms |"
         )
+    pages = report["pages"]
+    lines += [
+        "",
+        f"| web page ({pages['items_listed']} items) | p50 (target <= 200 ms) |",
+        "|---|---|",
+        f"| `/` (first page, sorted) | {pages['index_p50_ms']:.0f} ms |",
+        f"| `/items/{{id}}` with a {LONG_CHAIN}-node lineage | {pages['item_50_node_lineage_p50_ms']:.0f} ms |",
+    ]
     return "\n".join(lines)
 
 

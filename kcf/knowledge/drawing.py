@@ -24,7 +24,7 @@ from kcf.knowledge.lineage import SHORT, Lineage, edges, layout, nodes
 from kcf.knowledge.select import Summary
 
 BOX_WIDTH, BOX_HEIGHT = 180, 58
-COLUMN_STEP, ROW_STEP = 180 + 150, 58 + 30
+COLUMN_STEP, ROW_STEP = 180 + 190, 58 + 30
 MARGIN = 12
 LABEL_CHARACTERS = 30
 """An arrow's label line is cut to this many characters (the tooltip and the table show it whole)."""

@@ -18,6 +18,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from kcf.errors import KnowledgeError
 from kcf.fileio import atomic_write, atomic_write_text
 from kcf.knowledge.item import Derivation
 from kcf.knowledge.select import Summary
@@ -38,6 +39,36 @@ class Lineage:
             "item": self.item.as_json(),
             "sources": [{"mapping": asdict(step), **source.as_json()} for step, source in self.sources],
         }
+
+
+def tree(
+    item_id: str,
+    by_id: dict[str, Summary],
+    steps: dict[str, dict[str, Derivation]],
+    depth: int = 64,
+    max_nodes: int = 10_000,
+) -> Lineage:
+    """The derivation tree of ``item_id`` from every step of its lineage read at once (``steps``: derived
+    item -> source item -> derivation), as :meth:`~kcf.knowledge.repository.Repository.lineage` builds it
+    item by item: sources in the listing's order, ``depth`` levels at most.
+
+    Raises:
+        KnowledgeError: the tree has more than ``max_nodes`` nodes.
+    """
+    budget = [max_nodes]
+
+    def grow(node: str, left: int) -> Lineage:
+        budget[0] -= 1
+        if budget[0] < 0:
+            raise KnowledgeError("the derivation tree is too large to show", element=item_id)
+        summary = by_id[node]
+        plans = steps.get(node, {})
+        if left <= 0 or not summary.derived_from:
+            return Lineage(summary)
+        sources = [source for source in summary.derived_from if source in by_id and source in plans]
+        return Lineage(summary, tuple((plans[source], grow(source, left - 1)) for source in sources))
+
+    return grow(item_id, depth)
 
 
 def _node_text(item: Summary) -> str:
@@ -72,24 +103,22 @@ def format_tree(lineage: Lineage) -> str:
 
 def edges(lineage: Lineage) -> list[tuple[Summary, Summary, Derivation]]:
     """Every (item, source, derivation) of the tree, each once."""
-    found: list[tuple[Summary, Summary, Derivation]] = []
+    found: dict[tuple[Summary, Summary, Derivation], None] = {}
     todo = [lineage]
     while todo:
         node = todo.pop()
         for step, source in node.sources:
-            if (node.item, source.item, step) not in found:
-                found.append((node.item, source.item, step))
+            found.setdefault((node.item, source.item, step))
             todo.append(source)
-    return found
+    return list(found)
 
 
 def nodes(lineage: Lineage) -> list[Summary]:
     """Every item of the tree, each once, the root first."""
-    found = [lineage.item]
+    found = {lineage.item: None}
     for _, source, _ in edges(lineage):
-        if source not in found:
-            found.append(source)
-    return found
+        found.setdefault(source)
+    return list(found)
 
 
 def to_dot(lineage: Lineage) -> str:

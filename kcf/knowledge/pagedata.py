@@ -17,9 +17,10 @@ from starlette.requests import Request
 from starlette.responses import FileResponse, Response
 
 from kcf.errors import KcfError, KnowledgeError
+from kcf.knowledge.description import item_iri
 from kcf.knowledge.drawing import lineage_drawing
 from kcf.knowledge.item import Derivation, check_id, mapping_hash
-from kcf.knowledge.lineage import edges
+from kcf.knowledge.lineage import Lineage, edges, tree
 from kcf.knowledge.select import Summary
 from kcf.vocabulary import ITEM_PREFIX
 
@@ -187,7 +188,7 @@ class PageData:
         listing = self.repo.list()
         derived = [summary for summary in listing if item_id in summary.derived_from]
         try:
-            lineage = self.repo.lineage(item_id, depth=LINEAGE_DEPTH)
+            lineage = self.lineage(item_id, {summary.id: summary for summary in listing})
             problem = None
         except KnowledgeError as error:
             lineage, problem = None, str(error)
@@ -213,6 +214,25 @@ class PageData:
             "lineage_problem": problem,
             "drawn_derived": min(len(derived), MAX_DERIVED_DRAWN),
         }
+
+    def lineage(self, item_id: str, by_id: dict[str, Summary]) -> Lineage:
+        """The item's derivation tree, every step read by one query (``queries/lineage_steps.rq``)."""
+        from kcf.knowledge.repository import repository_query
+
+        rows = self.repo.graphs.select(repository_query("lineage_steps"), {"item": item_iri(item_id)})
+        steps: dict[str, dict[str, Derivation]] = {}
+        for row in rows:
+            value = {name: term.value for name, term in row.items()}
+            source = value["source"].rpartition(":")[2]
+            steps.setdefault(value["derived"].rpartition(":")[2], {})[source] = Derivation(
+                source,
+                value["mapping"],
+                value["sourceAgent"],
+                value["targetAgent"],
+                value["sourceTask"],
+                value["targetTask"],
+            )
+        return tree(item_id, by_id, steps, LINEAGE_DEPTH)
 
     def _step(self, child_id: str, source_id: str) -> Derivation:
         return next(d for d in self.repo.get(child_id).description.derived_from if d.item == source_id)

@@ -35,12 +35,14 @@ class Site:
 
 def png(width: int = 2, height: int = 2) -> bytes:
     """A small grey PNG (a stand-in figure)."""
+
     def chunk(kind: bytes, data: bytes) -> bytes:
         return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
 
     rows = b"".join(b"\0" + b"\x80\x80\x80" * width for _ in range(height))
     header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
-    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(rows)) + chunk(b"IEND", b"")
+    chunks = chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(rows)) + chunk(b"IEND", b"")
+    return b"\x89PNG\r\n\x1a\n" + chunks
 
 
 def step(kb: Any, source: str, source_agent: str, target_agent: str, source_task: str, target_task: str):
@@ -71,14 +73,21 @@ def fill(folder: Path, kb: Any) -> dict[str, str]:
         middle = repo.put(
             table_bytes(kb, "hunter3", "2v1", 3.0),
             description(
-                "hunter3", "2v1", seed=3, mean_steps_last_100=30.0,
+                "hunter3",
+                "2v1",
+                seed=3,
+                mean_steps_last_100=30.0,
                 derived_from=[step(kb, first, "hunter1", "hunter3", "2v1", "2v1")],
             ),
         ).id
         last = repo.put(
             table_bytes(kb, "hunter3", "3v1", 4.0),
             description(
-                "hunter3", "3v1", seed=4, mean_steps_last_100=50.0, episodes=200,
+                "hunter3",
+                "3v1",
+                seed=4,
+                mean_steps_last_100=50.0,
+                episodes=200,
                 derived_from=[step(kb, middle, "hunter3", "hunter3", "2v1", "3v1")],
             ),
         ).id

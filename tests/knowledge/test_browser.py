@@ -1,0 +1,190 @@
+"""The web pages of ``kcf serve`` in a real browser: Debian's headless Chromium through Selenium and
+Debian's chromium-driver (``scripts/setup.sh`` installs both; nothing is downloaded at run time).
+
+The server is a real ``kcf serve --runs`` on 127.0.0.1 over the small repository of
+``tests/knowledge/website.py`` (made with the repository API). Each test opens pages as a reader would and
+asserts what is on the screen; screenshots go to ``$KCF_TEST_ARTIFACTS/browser`` (else the test's tmp_path).
+One test runs with JavaScript disabled and gets everywhere by links and GET forms alone.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+
+import pytest
+
+from tests.knowledge.website import HOSTILE, site
+
+pytestmark = pytest.mark.slow  # a server process and a browser
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+DRIVER = shutil.which("chromedriver") or "/usr/bin/chromedriver"
+PHONE = (390, 844)
+if not (Path(CHROMIUM).is_file() and Path(DRIVER).is_file()):
+    pytestmark = [
+        pytestmark,
+        pytest.mark.skip(reason="needs Debian's chromium and chromium-driver (scripts/setup.sh)"),
+    ]
+selenium = pytest.importorskip("selenium", reason="needs the PyPI package selenium (pip install 'kcf[web]')")
+
+
+@pytest.fixture(scope="module")
+def served(tmp_path_factory, kb):
+    with site(tmp_path_factory.mktemp("site"), kb) as running:
+        yield running
+
+
+@pytest.fixture
+def artifacts(tmp_path):
+    folder = (
+        Path(os.environ["KCF_TEST_ARTIFACTS"]) / "browser"
+        if os.environ.get("KCF_TEST_ARTIFACTS")
+        else tmp_path
+    )
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
+def browser(javascript: bool, size: tuple[int, int] = (1280, 900)):
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for argument in (
+        "--headless=new",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-dev-shm-usage",
+        f"--window-size={size[0]},{size[1]}",
+        "--no-first-run",
+        "--disable-extensions",
+    ):
+        options.add_argument(argument)
+    if not javascript:
+        options.add_experimental_option("prefs", {"profile.managed_default_content_settings.javascript": 2})
+    driver = webdriver.Chrome(service=Service(DRIVER), options=options)
+    driver.set_page_load_timeout(60)
+    return driver
+
+
+@pytest.fixture
+def chrome():
+    driver = browser(javascript=True)
+    yield driver
+    driver.quit()
+
+
+@pytest.fixture
+def chrome_without_script():
+    driver = browser(javascript=False)
+    yield driver
+    driver.quit()
+
+
+def shot(driver, folder: Path, name: str) -> None:
+    height = driver.execute_script("return document.documentElement.scrollHeight")
+    width = driver.get_window_size()["width"]
+    driver.set_window_size(width, min(max(height + 150, 600), 4000))
+    assert driver.save_screenshot(str(folder / f"{name}.png"))
+
+
+def no_alert(driver) -> bool:
+    from selenium.common.exceptions import NoAlertPresentException
+
+    try:
+        _ = driver.switch_to.alert
+    except NoAlertPresentException:
+        return True
+    return False
+
+
+def css(driver, selector):
+    from selenium.webdriver.common.by import By
+
+    return driver.find_elements(By.CSS_SELECTOR, selector)
+
+
+def test_every_page_in_chromium(served, chrome, artifacts):
+    chrome.get(served.url + "/")
+    assert chrome.title.startswith("Knowledge repository")
+    assert "4 items" in css(chrome, "#count")[0].text and len(css(chrome, "#items tbody tr")) == 4
+    cells = [row.text for row in css(chrome, "#items tbody tr")]
+    assert any(HOSTILE in row for row in cells), cells  # shown as text, not run
+    assert not css(chrome, "script") and no_alert(chrome)
+    shot(chrome, artifacts, "items")
+
+    chrome.get(f"{served.url}/items/{served.middle}")
+    edges = {
+        (g.get_attribute("data-source"), g.get_attribute("data-target"))
+        for g in css(chrome, "#lineage g.edge")
+    }
+    assert edges == {(served.hunter1, served.middle), (served.middle, served.last)}
+    labels = " ".join(t.text for t in css(chrome, "#lineage g.edge text"))
+    assert "hunter1 → hunter3, 2v1 → 2v1" in labels and "meets:" in labels
+    assert css(chrome, "#lineage")[0].size["width"] > 300  # drawn, not an empty box
+    assert served.middle == css(chrome, "#checksum")[0].text
+    assert "MoveRight" in css(chrome, "#derivations")[0].text
+    shot(chrome, artifacts, "item")
+
+    chrome.get(f"{served.url}/select?agent=hunter2&task=3v1&grid_size=3")
+    chosen = css(chrome, "#chosen")[0].text
+    assert "unknown environment" in chosen and "through OITM" in chosen
+    shot(chrome, artifacts, "select")
+
+    chrome.get(f"{served.url}/sparql")
+    css(chrome, "#examples a")[1].click()  # the best item per agent type
+    header = [th.text for th in css(chrome, "#results thead th")]
+    assert header == ["agentName", "item", "meanSteps"] and len(css(chrome, "#results tbody tr")) == 3
+    shot(chrome, artifacts, "sparql")
+
+    chrome.get(f"{served.url}/runs")
+    css(chrome, "#runs a")[0].click()
+    assert "kcf transfer report" in chrome.page_source
+    assert (
+        chrome.execute_script("return document.querySelector('img').naturalWidth") == 2
+    )  # the figure loaded
+    shot(chrome, artifacts, "report")
+
+
+def test_the_pages_fit_a_phone(served, artifacts):
+    driver = browser(javascript=True, size=PHONE)
+    try:
+        pages = (("phone-items", "/"), ("phone-item", f"/items/{served.last}"), ("phone-select", "/select"))
+        for name, path in pages:
+            driver.get(served.url + path)
+            overflow = driver.execute_script(
+                "return document.documentElement.scrollWidth - document.documentElement.clientWidth"
+            )
+            assert overflow <= 1, (path, overflow)  # wide tables and the graph scroll inside their box
+            shot(driver, artifacts, name)
+    finally:
+        driver.quit()
+
+
+def test_the_pages_work_without_javascript(served, chrome_without_script, artifacts):
+    from selenium.webdriver.support.ui import Select
+
+    driver = chrome_without_script
+    driver.get(served.url + "/")
+    Select(css(driver, "select[name=agent]")[0]).select_by_value("hunter3")
+    css(driver, "form button")[0].click()
+    assert "2 items matching the filter" in css(driver, "#count")[0].text
+    css(driver, "#items thead a")[3].click()  # sort by performance
+    first = css(driver, "#items tbody tr")[0].text
+    assert served.middle[:12] in first or served.last[:12] in first
+    css(driver, f"a[href='/items/{served.last}']")[0].click()
+    assert len(css(driver, "#lineage g.edge")) == 2
+    css(driver, "header nav a")[1].click()  # Select
+    Select(css(driver, "select[name=agent]")[0]).select_by_value("hunter1")
+    Select(css(driver, "select[name=task]")[0]).select_by_value("2v1")
+    Select(css(driver, "select[name=grid_size]")[0]).select_by_value("3")
+    css(driver, "form button")[0].click()
+    assert "own knowledge" in css(driver, "#chosen")[0].text
+    shot(driver, artifacts, "no-javascript-select")
+    driver.get(served.url + "/sparql")
+    css(driver, "#examples a")[0].click()
+    css(driver, "form button")[0].click()  # the query is in the form: run it again from there
+    assert len(css(driver, "#results tbody tr")) == 2
+    shot(driver, artifacts, "no-javascript-sparql")
