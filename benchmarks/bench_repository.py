@@ -12,7 +12,8 @@ Served: the same folder under ``kcf serve`` on a free port of 127.0.0.1, through
 (pushes over HTTP with the token; lineage through ``/sparql``). Targets (issue 8): select p50 <= 50 ms,
 lineage p50 <= 20 ms. Web pages (issue 14), asked for as a browser does: ``/`` (the first page of the
 10 000 items, sorted) and the page of the last item of a chain of :data:`LONG_CHAIN` items (its lineage
-drawn with 50 nodes); targets p50 <= 200 ms each. Run: .venv/bin/python benchmarks/bench_repository.py [--items N] [--pushes N] [--json]
+drawn with 50 nodes); targets p50 <= 200 ms each.
+Run: .venv/bin/python benchmarks/bench_repository.py [--items N] [--pushes N] [--json]
 """
 
 from __future__ import annotations
@@ -194,7 +195,8 @@ def _table(report: dict[str, Any]) -> str:
         f"| web page ({pages['items_listed']} items) | p50 (target <= 200 ms) |",
         "|---|---|",
         f"| `/` (first page, sorted) | {pages['index_p50_ms']:.0f} ms |",
-        f"| `/items/{{id}}` with a {LONG_CHAIN}-node lineage | {pages['item_50_node_lineage_p50_ms']:.0f} ms |",
+        f"| `/items/{{id}}` with a {LONG_CHAIN}-node lineage "
+        f"| {pages['item_50_node_lineage_p50_ms']:.0f} ms |",
     ]
     return "\n".join(lines)
 
