@@ -59,13 +59,28 @@ shipped = {
     for path in (source / folder).rglob("*")
     if path.is_file()
 }
+# the package's own data: the repository's queries and the web pages' templates (kcf serve)
+every = set(zipfile.ZipFile(wheel).namelist())
+data = {
+    path.relative_to(source).as_posix()
+    for folder in ("kcf/knowledge/queries", "kcf/knowledge/templates")
+    for path in (source / folder).rglob("*")
+    if path.is_file()
+}
+if not any(name.startswith("kcf/knowledge/templates/") for name in data):
+    print("no web page templates in the source", file=sys.stderr)
+    sys.exit(1)
+for name in sorted(data - every):
+    print(f"missing from the wheel: {name}", file=sys.stderr)
+if data - every:
+    sys.exit(1)
 for name in sorted(shipped - carried):
     print(f"missing from the wheel: {name}", file=sys.stderr)
 for name in sorted(carried - shipped):
     print(f"in the wheel but not in git: {name}", file=sys.stderr)
 if shipped != carried:
     sys.exit(1)
-print(f"wheel-smoke: the wheel carries the {len(shipped)} shipped files")
+print(f"wheel-smoke: the wheel carries the {len(shipped)} shipped files and {len(data)} package data files")
 EOF
 
 # --no-compile: no bytecode for the whole dependency tree up front (it halves the install time); Python
