@@ -13,7 +13,7 @@ Served: the same folder under ``kcf serve`` on a free port of 127.0.0.1, through
 lineage p50 <= 20 ms. Web pages (issue 14), asked for as a browser does: ``/`` (the first page of the
 10 000 items, sorted) and the page of the last item of a chain of :data:`LONG_CHAIN` items (its lineage
 drawn with 50 nodes); targets p50 <= 200 ms each.
-Run: .venv/bin/python benchmarks/bench_repository.py [--items N] [--pushes N] [--json]
+Run: .venv/bin/python benchmarks/bench_repository.py [--items N] [--pushes N] [--json] [--pages-only]
 """
 
 from __future__ import annotations
@@ -139,6 +139,7 @@ def main() -> int:
     parser.add_argument("--items", type=int, default=10_000)
     parser.add_argument("--pushes", type=int, default=100)
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--pages-only", action="store_true", help="measure the web pages only")
     args = parser.parse_args()
     import pyoxigraph
 
@@ -155,18 +156,20 @@ def main() -> int:
         last = next(s.id for s in repo.list() if s.seed == CHAIN - 1)  # the end of the first chain
         query = repository_query("lineage")
         bound = {"item": pyoxigraph.NamedNode(f"urn:kcf:item:{last}")}
-        report["embedded"] = measure(
-            repo, kb, args.items, args.pushes, lambda n: repo.graphs.select(query, bound)
-        )
+        if not args.pages_only:
+            report["embedded"] = measure(
+                repo, kb, args.items, args.pushes, lambda n: repo.graphs.select(query, bound)
+            )
         assert len(repo.graphs.select(query, bound)) == CHAIN - 1
         chain_end = long_chain(repo, kb)
     (folder / "token").write_text("bench-token")
     with kcf_serve(folder / "repo", folder / "serve.log", "--token-file", str(folder / "token")) as url:
         remote = Repository.open(url, token="bench-token", kb=kb)
         text = lineage_text(last)
-        report["served"] = measure(
-            remote, kb, args.items + 100_000, args.pushes, lambda n: remote.query(text)
-        )
+        if not args.pages_only:
+            report["served"] = measure(
+                remote, kb, args.items + 100_000, args.pushes, lambda n: remote.query(text)
+            )
         report["pages"] = {
             "index_p50_ms": 1000 * statistics.median(page_timings(url + "/")),
             "item_50_node_lineage_p50_ms": 1000 * statistics.median(page_timings(f"{url}/items/{chain_end}")),
@@ -177,13 +180,14 @@ def main() -> int:
 
 
 def _table(report: dict[str, Any]) -> str:
-    lines = [
-        f"{report['items']} items (filled in {report['fill_s']:.0f} s)",
-        "",
-        "| | push p50 | push p99 | pushes/s | select p50 (unknown env.) | lineage query p50 |",
-        "|---|---|---|---|---|---|",
-    ]
-    for mode in ("embedded", "served"):
+    lines = [f"{report['items']} items (filled in {report['fill_s']:.0f} s)"]
+    if "embedded" in report:
+        lines += [
+            "",
+            "| | push p50 | push p99 | pushes/s | select p50 (unknown env.) | lineage query p50 |",
+            "|---|---|---|---|---|---|",
+        ]
+    for mode in [mode for mode in ("embedded", "served") if mode in report]:
         row = report[mode]
         lines.append(
             f"| {mode} | {row['push_p50_ms']:.0f} ms | {row['push_p99_ms']:.0f} ms | "

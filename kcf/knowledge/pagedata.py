@@ -294,7 +294,7 @@ class PageData:
         for path in sorted(folder.iterdir()):
             if path.is_dir() and not path.name.startswith("."):
                 found.append({"name": path.name, "report": (path / "report.html").is_file()})
-        return {"title": "Runs", "runs": found, "folder": str(folder)}
+        return {"title": "Runs", "runs": found, "folder": folder.name}
 
     def _runs_folder(self) -> Path:
         if self.run_root is None:
