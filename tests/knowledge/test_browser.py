@@ -100,6 +100,17 @@ def no_alert(driver) -> bool:
     return False
 
 
+def follow(driver, element) -> None:
+    """Click a link or a submit button and wait until the next page has replaced this one."""
+    from selenium.webdriver.support import expected_conditions
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    page = css(driver, "html")[0]
+    element.click()
+    WebDriverWait(driver, 60).until(expected_conditions.staleness_of(page))
+    WebDriverWait(driver, 60).until(lambda d: d.execute_script("return document.readyState") == "complete")
+
+
 def css(driver, selector):
     from selenium.webdriver.common.by import By
 
@@ -134,13 +145,13 @@ def test_every_page_in_chromium(served, chrome, artifacts):
     shot(chrome, artifacts, "select")
 
     chrome.get(f"{served.url}/sparql")
-    css(chrome, "#examples a")[1].click()  # the best item per agent type
+    follow(chrome, css(chrome, "#examples a")[1])  # the best item per agent type
     header = [th.text for th in css(chrome, "#results thead th")]
     assert header == ["agentName", "item", "meanSteps"] and len(css(chrome, "#results tbody tr")) == 3
     shot(chrome, artifacts, "sparql")
 
     chrome.get(f"{served.url}/runs")
-    css(chrome, "#runs a")[0].click()
+    follow(chrome, css(chrome, "#runs a")[0])
     assert "kcf transfer report" in chrome.page_source
     assert (
         chrome.execute_script("return document.querySelector('img').naturalWidth") == 2
@@ -169,22 +180,22 @@ def test_the_pages_work_without_javascript(served, chrome_without_script, artifa
     driver = chrome_without_script
     driver.get(served.url + "/")
     Select(css(driver, "select[name=agent]")[0]).select_by_value("hunter3")
-    css(driver, "form button")[0].click()
+    follow(driver, css(driver, "form button")[0])
     assert "2 items matching the filter" in css(driver, "#count")[0].text
-    css(driver, "#items thead a")[3].click()  # sort by performance
+    follow(driver, css(driver, "#items thead a")[3])  # sort by performance
     first = css(driver, "#items tbody tr")[0].text
     assert served.middle[:12] in first or served.last[:12] in first
-    css(driver, f"a[href='/items/{served.last}']")[0].click()
+    follow(driver, css(driver, f"a[href='/items/{served.last}']")[0])
     assert len(css(driver, "#lineage g.edge")) == 2
-    css(driver, "header nav a")[1].click()  # Select
+    follow(driver, css(driver, "header nav a")[1])  # Select
     Select(css(driver, "select[name=agent]")[0]).select_by_value("hunter1")
     Select(css(driver, "select[name=task]")[0]).select_by_value("2v1")
     Select(css(driver, "select[name=grid_size]")[0]).select_by_value("3")
-    css(driver, "form button")[0].click()
+    follow(driver, css(driver, "form button")[0])
     assert "own knowledge" in css(driver, "#chosen")[0].text
     shot(driver, artifacts, "no-javascript-select")
     driver.get(served.url + "/sparql")
-    css(driver, "#examples a")[0].click()
-    css(driver, "form button")[0].click()  # the query is in the form: run it again from there
+    follow(driver, css(driver, "#examples a")[0])
+    follow(driver, css(driver, "form button")[0])  # the query is in the form: run it again from there
     assert len(css(driver, "#results tbody tr")) == 2
     shot(driver, artifacts, "no-javascript-sparql")
