@@ -48,10 +48,11 @@ def serve_command(args: argparse.Namespace) -> ExitStatus:
     try:
         import uvicorn
 
+        import kcf.knowledge.pages  # noqa: F401  (Jinja2, for the web pages)
         from kcf.knowledge.service import create_app
     except ImportError as error:
         raise KnowledgeError(
-            f"kcf serve needs FastAPI and uvicorn: {error}", hint='pip install "kcf[serve]"'
+            f"kcf serve needs FastAPI, uvicorn and Jinja2: {error}", hint='pip install "kcf[serve]"'
         ) from None
     from kcf.knowledge import Repository
 
