@@ -62,6 +62,9 @@ def browser(javascript: bool, size: tuple[int, int] = (1280, 900)):
         "--disable-extensions",
     ):
         options.add_argument(argument)
+    if size == PHONE:  # a window is at least 500 pixels wide: emulate the phone's screen instead
+        metrics = {"width": size[0], "height": size[1], "pixelRatio": 1}
+        options.add_experimental_option("mobileEmulation", {"deviceMetrics": metrics})
     if not javascript:
         options.add_experimental_option("prefs", {"profile.managed_default_content_settings.javascript": 2})
     driver = webdriver.Chrome(service=Service(DRIVER), options=options)
@@ -162,9 +165,14 @@ def test_every_page_in_chromium(served, chrome, artifacts):
 def test_the_pages_fit_a_phone(served, artifacts):
     driver = browser(javascript=True, size=PHONE)
     try:
-        pages = (("phone-items", "/"), ("phone-item", f"/items/{served.last}"), ("phone-select", "/select"))
+        pages = (
+            ("phone-items", "/"),
+            ("phone-item", f"/items/{served.last}"),
+            ("phone-select", "/select?agent=hunter2&task=3v1&grid_size=3"),
+        )
         for name, path in pages:
             driver.get(served.url + path)
+            assert driver.execute_script("return window.innerWidth") == PHONE[0]
             overflow = driver.execute_script(
                 "return document.documentElement.scrollWidth - document.documentElement.clientWidth"
             )
