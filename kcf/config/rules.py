@@ -27,9 +27,9 @@ from typing import Annotated, Any, Literal, TypeVar
 from pydantic import (
     AfterValidator,
     BaseModel,
-    ConfigDict,
     Field,
     ValidationError,
+    field_validator,
     model_serializer,
     model_validator,
 )
@@ -37,6 +37,8 @@ from pydantic_core import PydanticCustomError
 
 from kcf.config.presets import GAME_PRESETS as GAME_PRESETS  # re-exported: the names, as plain data
 from kcf.config.presets import preset_rules
+from kcf.config.schedule import TauSchedule, parse_schedule
+from kcf.config.strict import StrictModel as StrictModel  # re-exported: the base of every model
 from kcf.errors import ConfigError
 from kcf.vocabulary import SightMetric
 
@@ -88,12 +90,6 @@ def _tau_field(value: float) -> float:
 
 Tau = Annotated[float, AfterValidator(_tau_field)]
 """A config field holding τ of eq. 8, checked by :func:`check_tau`."""
-
-
-class StrictModel(BaseModel):
-    """Base of all config models: unknown keys are errors, instances are immutable."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
 
 class Sight(StrictModel):
@@ -215,10 +211,19 @@ class LearningConfig(StrictModel):
     """Boltzmann temperature T."""
     q0: float = 0.0
     """Default (initial) Q-value."""
-    tau: Tau = 0.5
-    """Weight τ of the transferred knowledge in eq. 8, 0 < τ < 1."""
+    tau: Tau | TauSchedule = 0.5
+    """Weight τ of the transferred knowledge in eq. 8, 0 < τ < 1, or a schedule of it over the episodes
+    (:mod:`kcf.config.schedule`: ``{schedule: linear, start: 0.9, end: 0.0, episodes: 2000}``)."""
     aggregation: Literal["mean", "max"] = "mean"
     """How several matched source actions / state slots are combined into one transferred value."""
+
+    @field_validator("tau", mode="wrap")
+    @classmethod
+    def _check_tau(cls, value: Any, handler: Any) -> Any:
+        """A number checked by :func:`check_tau`, or a schedule mapping (errors name the key inside it)."""
+        if isinstance(value, AnyMapping):
+            return parse_schedule(value)
+        return value if isinstance(value, TauSchedule) else _tau_field(value)
 
 
 def check_names(game: GameConfig, agent_names: Iterable[str], task_names: Iterable[str]) -> None:

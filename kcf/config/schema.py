@@ -34,6 +34,7 @@ from pydantic import Field, StrictInt, field_validator
 from pydantic_core import PydanticCustomError
 
 from kcf.config.rules import GameSection, LearningConfig, StrictModel, Tau, check_tau_sum, validate_model
+from kcf.config.schedule import tau_peak
 from kcf.config.yamlfile import Origin, YamlLocator, parse_yaml, read_yaml, shown, with_line
 from kcf.errors import ConfigError
 from kcf.vocabulary import DEFAULT_REASONER, PaperRow, Reasoner
@@ -339,7 +340,7 @@ def _check_tau_sums(loaded: ExperimentFile) -> None:
     """Eq. 8 needs the τ of one target hunter's sources to sum to less than 1 (:func:`check_tau_sum`)."""
     config, taus = loaded.config, {}
     for number, direction in enumerate(config.transfer):
-        tau = config.learning.tau if direction.tau is None else direction.tau
+        tau = tau_peak(config.learning.tau if direction.tau is None else direction.tau)
         taus.setdefault(direction.target, []).extend([tau] * len(direction.sources))
         try:
             check_tau_sum(taus[direction.target], f"transfer.{number}", f"target hunter {direction.target}'s")

@@ -39,8 +39,8 @@ AGENT_COLUMNS = 3  # of GameArrays.agents
 N_ACTIONS, SIGHT_METRIC, SIGHT_RADIUS = range(AGENT_COLUMNS)
 MOVE_PLANES = 5  # of GameArrays.moves, indexed (plane, agent, action)
 DX, DY, PATH_STEPS, UNIT_DX, UNIT_DY = range(MOVE_PLANES)
-SOURCE_COLUMNS = 5  # of TransferArrays.sources
-TABLE_OFFSET, ROW_LENGTH, N_SOURCE_SLOTS, N_COMBOS, USE_MAX = range(SOURCE_COLUMNS)
+SOURCE_COLUMNS = 6  # of TransferArrays.sources
+TABLE_OFFSET, ROW_LENGTH, N_SOURCE_SLOTS, N_COMBOS, USE_MAX, SCHEDULED = range(SOURCE_COLUMNS)
 CLOCK_FIELDS = 6  # of LearnerState.clock
 EPISODE, ROUND, HUNTER, ROW, TURNS, CAPPED = range(CLOCK_FIELDS)
 
@@ -109,11 +109,14 @@ class TransferArrays(NamedTuple):
     Attributes:
         first_source: ``(n_hunters + 1,)``: hunter ``h`` reads sources ``first_source[h] <= k <
             first_source[h + 1]``.
-        keep: per hunter, ``1 - Σ τ_k`` (:func:`kcf.sim.packing.keep_weight`).
-        tau: per source, τ_k.
+        tau: per source, τ_k (a constant; see ``SCHEDULED``).
+        schedule: τ of every episode of the run for the sources whose ``SCHEDULED`` column is 1
+            (``learning.tau`` as a schedule, :mod:`kcf.config.schedule`); one unused value when none is.
         sources: ``(n_sources, SOURCE_COLUMNS)``: per source ``TABLE_OFFSET`` (where its Q-table starts in
             ``source_q``), ``ROW_LENGTH`` (its number of actions), ``N_SOURCE_SLOTS``, ``N_COMBOS`` (state
-            combos) and ``USE_MAX`` (1: aggregate by the max, 0: by the weighted mean).
+            combos), ``USE_MAX`` (1: aggregate by the max, 0: by the weighted mean) and ``SCHEDULED`` (1: its
+            τ in episode ``e`` is ``schedule[e]``, 0: ``tau[k]``). A hunter's own weight ``1 - Σ τ_k`` is
+            summed in the loop, as :func:`kcf.sim.packing.keep_weight` sums it.
         source_q: every source's Q-table, flat float32 (row-major).
         combos: ``(n_sources, max_combos, max_slots)``: the target slot that fills each source slot (-1:
             "not seen").
@@ -124,8 +127,8 @@ class TransferArrays(NamedTuple):
     """
 
     first_source: Ints
-    keep: Floats
     tau: Floats
+    schedule: Floats
     sources: Ints
     source_q: NDArray[np.float32]
     combos: Ints

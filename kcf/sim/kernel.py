@@ -34,6 +34,7 @@ from kcf.sim.arrays import (
     ROUND,
     ROW,
     ROW_LENGTH,
+    SCHEDULED,
     TABLE_OFFSET,
     TURNS,
     USE_MAX,
@@ -91,20 +92,34 @@ def _source_base(transfer, k, combo, observation, n_cells):
     return transfer.sources[k, TABLE_OFFSET] + code * transfer.sources[k, ROW_LENGTH]
 
 
+@njit(cache=True, inline="always", _nrt=False)
+def _tau(transfer, k, episode):
+    """τ_k in episode ``episode``: the schedule's value for a scheduled source, else its constant."""
+    if transfer.sources[k, SCHEDULED] != 0:
+        return transfer.schedule[episode]
+    return transfer.tau[k]
+
+
 @njit(cache=True, _nrt=False)
-def blend(transfer, hunter, row, count, observation, q, n_cells, out, bases):
+def blend(transfer, hunter, row, count, observation, q, n_cells, out, bases, episode):
     """Eq. 8: ``out[a] = (1 - Σ τ_k) Q_t(s,a) + Σ_k τ_k · T_k(s,a)`` over the hunter's sources ``k``.
 
     ``T_k(s,a)`` aggregates ``Q_k`` over the state combos and the matched source actions: the weighted mean
     (state weight × action weight) or the max; a target action without a source uses ``Q_t(s,a)``.
-    ``transfer`` is packed by :func:`kcf.sim.packing.pack_transfer`; ``bases`` is work space.
+    ``transfer`` is packed by :func:`kcf.sim.packing.pack_transfer`; ``bases`` is work space; τ_k is that
+    of episode ``episode`` (0-based), summed as :func:`kcf.sim.packing.keep_weight` sums it.
     """
     action_sources, source_q = transfer.action_sources, transfer.source_q
+    first, last = transfer.first_source[hunter], transfer.first_source[hunter + 1]
+    total = 0.0
+    for k in range(first, last):
+        total += _tau(transfer, k, episode)
+    keep = 1.0 - total
     for a in range(count):
-        out[a] = transfer.keep[hunter] * np.float64(q[row + a])
-    for k in range(transfer.first_source[hunter], transfer.first_source[hunter + 1]):
+        out[a] = keep * np.float64(q[row + a])
+    for k in range(first, last):
         n_combos = transfer.sources[k, N_COMBOS]
-        tau, use_max = transfer.tau[k], transfer.sources[k, USE_MAX] != 0
+        tau, use_max = _tau(transfer, k, episode), transfer.sources[k, USE_MAX] != 0
         for c in range(n_combos):
             bases[c] = _source_base(transfer, k, c, observation, n_cells)
         for a in range(count):
@@ -149,7 +164,8 @@ def _select(game, learning, transfer, state, scratch, hunter, row, count):
     q, values = state.q, scratch.values
     if transfer.first_source[hunter + 1] > transfer.first_source[hunter]:
         n_cells = game.grid_size * game.grid_size
-        blend(transfer, hunter, row, count, scratch.observation, q, n_cells, values, scratch.bases)
+        episode = state.clock[EPISODE]
+        blend(transfer, hunter, row, count, scratch.observation, q, n_cells, values, scratch.bases, episode)
     else:
         for a in range(count):
             values[a] = np.float64(q[row + a])
@@ -272,7 +288,7 @@ def _lane(group, lane):
     t, s, b, c = group.transfer, group.state, group.board, group.scratch
     first, last = group.source_start[lane], group.source_start[lane + 1]
     transfer = TransferArrays(
-        t.first_source[lane], t.keep[lane], t.tau[lane], t.sources[lane], t.source_q[first:last],
+        t.first_source[lane], t.tau[lane], t.schedule[lane], t.sources[lane], t.source_q[first:last],
         t.combos[lane], t.combo_weights[lane], t.action_sources[lane], t.action_weights[lane],
     )  # fmt: skip
     q = s.q[group.q_start[lane] : group.q_start[lane + 1]]

@@ -102,16 +102,18 @@ class _Checked:
 
     @property
     def n_bytes(self) -> int:
-        """The run's largest allocations: its Q-tables, the packed copy of its sources and its curve."""
+        """The run's largest allocations: its Q-tables, the packed copy of its sources, its curve and its τ
+        schedule (if any)."""
         copied = sum(source.q_table.size for hunter in self.sources for source in hunter)
-        return 4 * (sum(self.sizes) + copied) + 8 * self.run.episodes
+        scheduled = any(source.schedule is not None for hunter in self.sources for source in hunter)
+        return 4 * (sum(self.sizes) + copied) + 8 * self.run.episodes * (1 + scheduled)
 
 
 def _check(run: LearningRun) -> _Checked:
     """Validate one run (see :func:`learn` for what is refused)."""
     check_run(run.learning, run.episodes)
     rules = build_rules(run.task, [setup.agent for setup in run.hunters], run.prey, run.game)
-    sources = check_sources(run.task, run.hunters, run.game, run.learning)
+    sources = check_sources(run.task, run.hunters, run.game, run.learning, run.episodes)
     n_states = run.task.n_states(run.game.grid_size)
     return _Checked(run, rules, sources, [n_states * setup.agent.n_actions for setup in run.hunters])
 

@@ -21,6 +21,7 @@ from kcf.sim.arrays import (
     N_SOURCE_SLOTS,
     PATH_STEPS,
     ROW_LENGTH,
+    SCHEDULED,
     SIGHT_METRIC,
     SIGHT_RADIUS,
     SOURCE_COLUMNS,
@@ -37,7 +38,7 @@ from kcf.sim.arrays import (
     TransferArrays,
 )
 from kcf.sim.game import Rules
-from kcf.sim.transfer import CheckedSource
+from kcf.sim.transfer import CheckedSource, source_tau
 from kcf.vocabulary import SIGHT_METRIC_CODES
 
 
@@ -81,24 +82,28 @@ def pack_learning(learning: LearningConfig) -> LearningParams:
     return LearningParams(alpha, gamma, reward, inverse_temperature=1.0 / float(learning.temperature))
 
 
-def keep_weight(sources: Sequence[CheckedSource]) -> float:
-    """The weight of the target's own value in eq. 8, ``1 - Σ τ_k`` over one hunter's sources (1 with none).
+def keep_weight(sources: Sequence[CheckedSource], episode: int = 0) -> float:
+    """The weight of the target's own value in eq. 8, ``1 - Σ τ_k`` over one hunter's sources (1 with none),
+    in episode ``episode`` (a scheduled τ changes with it).
 
-    The one place the τ are summed (in source order, from 0.0), so the kernel's packed weight and the
-    reference's (:func:`kcf.sim.reference.blend_values`) are the same float.
+    The τ are summed in source order, from 0.0, here for the reference
+    (:func:`kcf.sim.reference.blend_values`) as in the kernel's loop (:func:`kcf.sim.kernel.blend`): the
+    same float.
 
     >>> from types import SimpleNamespace as Source
-    >>> keep_weight([Source(tau=0.3), Source(tau=0.4)]), keep_weight([])
+    >>> keep_weight([Source(tau=0.3, schedule=None), Source(tau=0.4, schedule=None)]), keep_weight([])
     (0.30000000000000004, 1.0)
     """
     total = 0.0
     for source in sources:
-        total += source.tau
+        total += source_tau(source, episode)
     return 1.0 - total
 
 
 def pack_transfer(sources: list[list[CheckedSource]], max_actions: int) -> TransferArrays:
-    """The eq. 8 tables: per hunter its sources and 1 - Σ τ; per source τ, its table, combos and χ_A."""
+    """The eq. 8 tables: per hunter its sources; per source τ (or the schedule), its table, combos and χ_A.
+
+    Every scheduled source of a run takes the same schedule (``learning.tau``): one array is packed."""
     flat = [source for per_hunter in sources for source in per_hunter]
     n_sources = max(len(flat), 1)
     max_combos = max([s.mapping.state_combos.shape[0] for s in flat] or [1])
@@ -115,6 +120,7 @@ def pack_transfer(sources: list[list[CheckedSource]], max_actions: int) -> Trans
         n_combos, n_slots = mapping.state_combos.shape
         table[k, TABLE_OFFSET], table[k, ROW_LENGTH] = offset, source.q_table.shape[1]
         table[k, N_SOURCE_SLOTS], table[k, N_COMBOS], table[k, USE_MAX] = n_slots, n_combos, source.use_max
+        table[k, SCHEDULED] = source.schedule is not None
         combos[k, :n_combos, :n_slots] = mapping.state_combos
         combo_weights[k, :n_combos] = mapping.state_weights
         rows, matches = mapping.action_sources.shape
@@ -123,8 +129,8 @@ def pack_transfer(sources: list[list[CheckedSource]], max_actions: int) -> Trans
         offset += source.q_table.size
     return TransferArrays(
         first_source=np.cumsum([0, *map(len, sources)]).astype(np.int64),
-        keep=np.array([keep_weight(per_hunter) for per_hunter in sources], dtype=np.float64),
         tau=np.array([s.tau for s in flat] or [0.0], dtype=np.float64),
+        schedule=next((s.schedule for s in flat if s.schedule is not None), np.zeros(1, dtype=np.float64)),
         sources=table,
         source_q=np.concatenate([s.q_table.ravel() for s in flat]) if flat else np.zeros(1, dtype=np.float32),
         combos=combos,

@@ -26,7 +26,14 @@ from kcf.sim.game import PursuitGame, build_rules, pack_observation
 from kcf.sim.learner import LearningResult
 from kcf.sim.packing import keep_weight
 from kcf.sim.rng import PySplitMix64
-from kcf.sim.transfer import CheckedSource, HunterSetup, check_run, check_sources, initial_tables
+from kcf.sim.transfer import (
+    CheckedSource,
+    HunterSetup,
+    check_run,
+    check_sources,
+    initial_tables,
+    source_tau,
+)
 
 
 def boltzmann_choice(values: Sequence[float], temperature: float, uniform: float) -> int:
@@ -73,18 +80,22 @@ def q_update(old: float, target: float, alpha: float) -> float:
 
 
 def blend_values(
-    target_row: Sequence[float], observation: Sequence[int], sources: Sequence[CheckedSource], n_cells: int
+    target_row: Sequence[float],
+    observation: Sequence[int],
+    sources: Sequence[CheckedSource],
+    n_cells: int,
+    episode: int = 0,
 ) -> list[float]:
-    """Eq. 8 for one observation: ``(1 - Σ τ_k) Q_t(s,a) + Σ_k τ_k T_k(s,a)``.
+    """Eq. 8 for one observation: ``(1 - Σ τ_k) Q_t(s,a) + Σ_k τ_k T_k(s,a)``, with the τ of ``episode``.
 
     ``T_k(s,a)`` combines the source Q-values over the mapping's state combos (χ_S) and matched source
     actions (χ_A): the weighted mean (combo weight × action weight), or the max; a target action with no
     matched source action uses ``Q_t(s,a)``.
     """
-    keep = keep_weight(sources)
+    keep = keep_weight(sources, episode)
     out = [keep * value for value in target_row]
     for source in sources:
-        mapping = source.mapping
+        mapping, tau = source.mapping, source_tau(source, episode)
         codes = []
         for combo in mapping.state_combos:
             values = [n_cells if slot < 0 else observation[slot] for slot in combo]
@@ -94,7 +105,7 @@ def blend_values(
                 (int(s), float(w)) for s, w in zip(row, mapping.action_weights[action], strict=True) if s >= 0
             ]
             if not matched:
-                out[action] += source.tau * target_row[action]
+                out[action] += tau * target_row[action]
                 continue
             if source.use_max:
                 value = max(float(source.q_table[code, s]) for code in codes for s, _ in matched)
@@ -105,7 +116,7 @@ def blend_values(
                     for s, weight in matched:
                         inner += weight * float(source.q_table[code, s])
                     value += float(combo_weight) * inner
-            out[action] += source.tau * value
+            out[action] += tau * value
     return out
 
 
@@ -121,7 +132,7 @@ def reference_learn(
     """:func:`kcf.sim.learner.learn` in plain Python (slow: for tests and the benchmark's baseline)."""
     check_run(learning, episodes)
     rules = build_rules(task, [setup.agent for setup in hunters], prey, game)
-    sources = check_sources(task, hunters, game, learning)
+    sources = check_sources(task, hunters, game, learning, episodes)
     n_states = task.n_states(game.grid_size)
     counts = [setup.agent.n_actions for setup in hunters]
     tables = [array("f", [learning.q0]) * (n_states * count) for count in counts]
@@ -134,7 +145,7 @@ def reference_learn(
     capped = turns = 0
     started, started_cpu = time.perf_counter(), time.thread_time()
     for episode in range(episodes):
-        steps, captured, episode_turns = _episode(env, tables, counts, sources, learning, rng)
+        steps, captured, episode_turns = _episode(env, tables, counts, sources, learning, rng, episode)
         steps_out[episode] = steps
         turns += episode_turns
         capped += not captured
@@ -146,8 +157,8 @@ def reference_learn(
     return LearningResult(steps_out, capped, q_tables, elapsed, turns, cpu)
 
 
-def _episode(env, tables, counts, sources, learning, rng) -> tuple[int, bool, int]:  # noqa: ANN001
-    """One episode; returns (steps, captured, hunter turns)."""
+def _episode(env, tables, counts, sources, learning, rng, episode) -> tuple[int, bool, int]:  # noqa: ANN001
+    """Episode ``episode`` (0-based: the τ of a schedule); returns (steps, captured, hunter turns)."""
     rules = env.rules
     env.reset()
     previous: list[int | None] = [None] * rules.n_hunters
@@ -157,8 +168,9 @@ def _episode(env, tables, counts, sources, learning, rng) -> tuple[int, bool, in
         steps += 1
         for hunter in range(rules.n_hunters):
             previous[hunter] = _turn(
-                env, hunter, tables[hunter], counts[hunter], sources[hunter], previous[hunter], learning, rng
-            )
+                env, hunter, tables[hunter], counts[hunter], sources[hunter], previous[hunter], learning, rng,
+                episode,
+            )  # fmt: skip
             turns += 1
             if rules.capture_each_move and env.captured():
                 captured = True
@@ -173,7 +185,7 @@ def _episode(env, tables, counts, sources, learning, rng) -> tuple[int, bool, in
     return steps, captured, turns
 
 
-def _turn(env, hunter, table, count, sources, previous, learning, rng) -> int:  # noqa: ANN001
+def _turn(env, hunter, table, count, sources, previous, learning, rng, episode) -> int:  # noqa: ANN001
     """One hunter turn: observe, update the previous pair with reward 0, select on Q_j, move."""
     observation = env.observation(hunter)
     row = pack_observation(observation, env.rules.n_cells) * count
@@ -181,7 +193,8 @@ def _turn(env, hunter, table, count, sources, previous, learning, rng) -> int:  
     if previous is not None:
         table[previous] = q_update(table[previous], learning.gamma * max(target_row), learning.alpha)
         target_row = list(table[row : row + count])
-    values = blend_values(target_row, observation, sources, env.rules.n_cells) if sources else target_row
+    n_cells = env.rules.n_cells
+    values = blend_values(target_row, observation, sources, n_cells, episode) if sources else target_row
     action = boltzmann_choice(values, learning.temperature, rng.uniform())
     env.move(hunter, action)
     return row + action

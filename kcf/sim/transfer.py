@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from kcf.config.rules import GameConfig, LearningConfig, check_tau, check_tau_sum
+from kcf.config.schedule import tau_peak
 from kcf.errors import ConfigError, KnowledgeError, MappingError
 from kcf.model import AgentType, Mapping, TaskSpec
 
@@ -28,7 +29,8 @@ class TransferSource:
     Attributes:
         q_table: the source agent's Q-table, shape (source n_states, source n_actions); read only.
         mapping: χ_S, χ_A from the source agent/task to the target hunter/task.
-        tau: τ of eq. 8 for this source; None uses ``LearningConfig.tau``.
+        tau: τ of eq. 8 for this source, a constant; None uses ``LearningConfig.tau`` (a constant or a
+            schedule).
     """
 
     q_table: NDArray[np.float32]
@@ -53,18 +55,35 @@ class HunterSetup:
 
 @dataclass(frozen=True)
 class CheckedSource:
-    """A transfer source after validation: contiguous float32 table, τ resolved, aggregation chosen."""
+    """A transfer source after validation: contiguous float32 table, τ resolved, aggregation chosen.
+
+    ``schedule`` holds τ of every episode when ``learning.tau`` is a schedule (:mod:`kcf.config.schedule`)
+    and the source takes it; ``tau`` is then the schedule's peak. None: τ is the constant ``tau``.
+    """
 
     q_table: NDArray[np.float32]
     mapping: Mapping
     tau: float
     use_max: bool
+    schedule: NDArray[np.float64] | None = None
+
+
+def source_tau(source: CheckedSource, episode: int) -> float:
+    """τ of ``source`` in episode ``episode`` (0-based) of the run."""
+    return source.tau if source.schedule is None else float(source.schedule[episode])
 
 
 def check_sources(
-    task: TaskSpec, hunters: Sequence[HunterSetup], game: GameConfig, learning: LearningConfig
+    task: TaskSpec,
+    hunters: Sequence[HunterSetup],
+    game: GameConfig,
+    learning: LearningConfig,
+    episodes: int = 0,
 ) -> list[list[CheckedSource]]:
     """Validate every hunter's transfer sources against its agent type, the task and the grid.
+
+    A source without its own τ takes ``learning.tau``; when that is a schedule, its values over the run's
+    ``episodes`` are computed here, once (one array shared by every such source).
 
     Raises:
         ConfigError: a τ outside (0, 1) (or not a number), or Σ τ >= 1 for one hunter.
@@ -72,12 +91,17 @@ def check_sources(
         KnowledgeError: a source Q-table whose shape does not fit the mapping, or holding NaN or infinity.
     """
     n_cells = game.grid_size**2
+    scheduled = not isinstance(learning.tau, numbers.Real)
+    schedule = learning.tau.values(episodes) if scheduled and any(  # type: ignore[union-attr]
+        source.tau is None for setup in hunters for source in setup.sources
+    ) else None
     checked = []
     for number, setup in enumerate(hunters):
         where = f"hunters[{number}] ({setup.agent.name})"
         result = []
         for source in setup.sources:
-            tau = check_tau(learning.tau if source.tau is None else source.tau, f"{where}.tau")
+            own = source.tau is not None or not scheduled
+            tau = check_tau(tau_peak(learning.tau if source.tau is None else source.tau), f"{where}.tau")
             _check_mapping(source.mapping, setup.agent, task, where)
             table = np.ascontiguousarray(source.q_table, dtype=np.float32)
             n_slots = source.mapping.n_source_slots
@@ -96,7 +120,8 @@ def check_sources(
                     element=where,
                 )
             _check_finite(table, f"source Q-table of {source.mapping.source_agent}", where)
-            result.append(CheckedSource(table, source.mapping, tau, learning.aggregation == "max"))
+            use_max = learning.aggregation == "max"
+            result.append(CheckedSource(table, source.mapping, tau, use_max, None if own else schedule))
         check_tau_sum([source.tau for source in result], where)
         checked.append(result)
     return checked

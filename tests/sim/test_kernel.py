@@ -184,7 +184,7 @@ def test_eq8_on_a_toy_table(aggregation, expected):
     packed = pack_transfer([[source]], 5)
     q = np.full(5, 0.1, dtype=np.float32)
     out, bases = np.zeros(5), np.zeros(4, dtype=np.int64)
-    kernel.blend(packed, 0, 0, 5, np.array(observation, dtype=np.int64), q, n_cells, out, bases)
+    kernel.blend(packed, 0, 0, 5, np.array(observation, dtype=np.int64), q, n_cells, out, bases, 0)
     np.testing.assert_allclose(out, expected, rtol=1e-6)
     np.testing.assert_array_equal(out, blend_values([float(v) for v in q], observation, [source], n_cells))
 
@@ -266,3 +266,47 @@ def test_kernel_equals_reference_when_continuing_from_initial_tables(source_2v1)
     assert_same(kernel_result, reference_result)
     assert not np.array_equal(kernel_result.q_tables[0], source_2v1.q_tables[0])  # it went on learning ...
     assert source_2v1.q_tables[0].any()  # ... on a copy
+
+
+def test_eq8_takes_the_tau_of_the_episode():
+    # a schedule 0.9 -> 0.2: episode 1 weighs the toy row by 0.2 and the target's own value by 0.8
+    source, observation, n_cells = toy_transfer()
+    scheduled = CheckedSource(source.q_table, source.mapping, 0.9, False, np.array([0.9, 0.2]))
+    q = np.full(5, 0.1, dtype=np.float32)
+    packed, out, bases = pack_transfer([[scheduled]], 5), np.zeros(5), np.zeros(4, dtype=np.int64)
+    expected = {0: [0.1 * 0.1 + 0.9 * v for v in (0.4, 0.5, 0.6, 0.5, 1.0)],
+                1: [0.8 * 0.1 + 0.2 * v for v in (0.4, 0.5, 0.6, 0.5, 1.0)]}  # fmt: skip
+    for episode, values in expected.items():
+        kernel.blend(packed, 0, 0, 5, np.array(observation, dtype=np.int64), q, n_cells, out, bases, episode)
+        np.testing.assert_allclose(out, values, rtol=1e-6)
+        reference = blend_values([float(v) for v in q], observation, [scheduled], n_cells, episode)
+        np.testing.assert_array_equal(out, reference)
+
+
+@pytest.mark.slow  # the pure-Python reference, 300 episodes twice per schedule
+@pytest.mark.parametrize(
+    "tau",
+    [
+        {"schedule": "linear", "start": 0.9, "end": 0.05, "episodes": 150},
+        {"schedule": "exponential", "start": 0.8, "floor": 0.1, "rate": 0.99},
+    ],
+)
+def test_kernel_equals_reference_with_a_tau_schedule(source_2v1, tau):
+    h1, h2 = source_2v1.q_tables
+    hunters = [
+        HunterSetup(agent("hunter1"), (TransferSource(h1, identity_mapping("hunter1")),)),
+        # a source with its own constant τ beside a scheduled one: 0.05 + peak 0.9 < 1
+        HunterSetup(
+            agent("hunter2"),
+            (
+                TransferSource(h1, mapping("hunter1", "hunter2", H1_TO_H2), 0.05),
+                TransferSource(h2, identity_mapping("hunter2")),
+            ),
+        ),
+    ]
+    learning = LearningConfig.model_validate({"tau": tau})
+    args = (task(2), hunters, agent("prey"), SMALL, learning, 300, 5)
+    scheduled = learn(*args)
+    assert_same(scheduled, reference_learn(*args))
+    constant = learn(*args[:4], LearningConfig(tau=0.5), 300, 5)
+    assert not np.array_equal(scheduled.steps, constant.steps)  # the schedule is used, not the default
