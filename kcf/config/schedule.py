@@ -99,6 +99,6 @@ def parse_schedule(value: Any) -> TauSchedule:
         raise PydanticCustomError("kcf", str(err).replace("{", "(").replace("}", ")")) from None
 
 
-def tau_peak(tau: float | LinearTau | ExponentialTau) -> float:
-    """The largest value τ takes: a constant itself, a schedule its peak."""
-    return tau if isinstance(tau, float | int) else tau.peak
+def tau_peak(tau: Any) -> Any:
+    """The largest value τ takes: a schedule its peak, anything else itself (for :func:`check_tau`)."""
+    return tau.peak if isinstance(tau, LinearTau | ExponentialTau) else tau
