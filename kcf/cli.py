@@ -30,10 +30,10 @@ from collections.abc import Iterator, Sequence
 from typing import Any, TextIO
 
 from kcf import __version__
-from kcf.commands import diff, experiment, explain, knowledge, oitm, protege, serve, sim, validate
+from kcf.commands import diff, experiment, explain, knowledge, oitm, protege, serve, sim, sweep, validate
 from kcf.errors import ExitStatus, KcfError
 
-COMMAND_MODULES = (oitm, sim, experiment, validate, protege, diff, explain, knowledge, serve)
+COMMAND_MODULES = (oitm, sim, experiment, sweep, validate, protege, diff, explain, knowledge, serve)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -111,7 +111,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     try:
-        args = parser.parse_args(argv)
+        args, extra = parser.parse_known_args(argv)
+        if extra and (not hasattr(args, "overrides") or any(item.startswith("-") for item in extra)):
+            parser.error(f"unrecognized arguments: {' '.join(extra)}")
+        if extra:  # ``kcf sweep``: key=value overrides may follow its options, as in Hydra
+            args.overrides = [*args.overrides, *extra]
     except SystemExit as exc:  # argparse already printed the usage error (or the help: status 0)
         return int(ExitStatus.ERROR) if exc.code else int(ExitStatus.OK)
     if args.version:

@@ -37,7 +37,7 @@ from pydantic_core import PydanticCustomError
 
 from kcf.config.presets import GAME_PRESETS as GAME_PRESETS  # re-exported: the names, as plain data
 from kcf.config.presets import preset_rules
-from kcf.config.schedule import TauSchedule, parse_schedule
+from kcf.config.schedule import SCHEDULES, TauSchedule
 from kcf.config.strict import StrictModel as StrictModel  # re-exported: the base of every model
 from kcf.errors import ConfigError
 from kcf.vocabulary import SightMetric
@@ -222,8 +222,23 @@ class LearningConfig(StrictModel):
     def _check_tau(cls, value: Any, handler: Any) -> Any:
         """A number checked by :func:`check_tau`, or a schedule mapping (errors name the key inside it)."""
         if isinstance(value, AnyMapping):
-            return parse_schedule(value)
+            return _parse_schedule(value)
         return value if isinstance(value, TauSchedule) else _tau_field(value)
+
+
+def _parse_schedule(value: Any) -> TauSchedule:
+    """A τ schedule from its YAML mapping; a PydanticCustomError naming the key inside it otherwise (the
+    near match of a misspelt one), so that the error reads ``learning.tau: episode: unknown key; ...``."""
+    name = value.get("schedule")
+    model = SCHEDULES.get(name) if isinstance(name, str) else None
+    if model is None:
+        raise PydanticCustomError(
+            "kcf", f"schedule: expected one of {', '.join(SCHEDULES)}, got {name!r} (or give τ as a number)"
+        )
+    try:
+        return validate_model(model, value)
+    except ConfigError as err:
+        raise PydanticCustomError("kcf", str(err).replace("{", "(").replace("}", ")")) from None
 
 
 def check_names(game: GameConfig, agent_names: Iterable[str], task_names: Iterable[str]) -> None:

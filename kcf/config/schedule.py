@@ -17,10 +17,8 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 from pydantic import Field, StrictInt, model_validator
-from pydantic_core import PydanticCustomError
 
 from kcf.config.strict import StrictModel
-from kcf.errors import ConfigError
 
 
 class LinearTau(StrictModel):
@@ -80,23 +78,6 @@ TauSchedule = LinearTau | ExponentialTau
 """A τ that changes with the episode; ``schedule: linear`` or ``schedule: exponential`` picks the form."""
 SCHEDULES: dict[str, type[TauSchedule]] = {"linear": LinearTau, "exponential": ExponentialTau}
 """The schedules by the name their ``schedule`` key gives."""
-
-
-def parse_schedule(value: Any) -> TauSchedule:
-    """A τ schedule from its YAML mapping; a PydanticCustomError naming the key inside it otherwise (the
-    near match of a misspelt one), so that the error reads ``learning.tau: episode: unknown key; ...``."""
-    from kcf.config.rules import validate_model  # rules imports this module
-
-    name = value.get("schedule")
-    model = SCHEDULES.get(name) if isinstance(name, str) else None
-    if model is None:
-        raise PydanticCustomError(
-            "kcf", f"schedule: expected one of {', '.join(SCHEDULES)}, got {name!r} (or give τ as a number)"
-        )
-    try:
-        return validate_model(model, value)
-    except ConfigError as err:
-        raise PydanticCustomError("kcf", str(err).replace("{", "(").replace("}", ")")) from None
 
 
 def tau_peak(tau: Any) -> Any:

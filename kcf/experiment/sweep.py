@@ -164,7 +164,10 @@ def _load_point(path: Path, text: str, settings: list[tuple[Override, Any]]) -> 
 
 def _label(number: int, values: dict[str, Any]) -> str:
     """A run directory name: the point's number and its values (``03-tau=0.5_preset=calibrated``)."""
-    parts = [f"{key.rsplit('.', 1)[-1]}={json.dumps(value, default=str)}" for key, value in values.items()]
+    def shown(value: Any) -> str:
+        return value if isinstance(value, str) else json.dumps(value, default=str)
+
+    parts = [f"{key.rsplit('.', 1)[-1]}={shown(value)}" for key, value in values.items()]
     readable = re.sub(r"[^A-Za-z0-9_.=-]+", "-", "_".join(parts)).strip("-")
     return f"{number:02d}-{readable}"[:120]
 

@@ -91,10 +91,7 @@ def check_sources(
         KnowledgeError: a source Q-table whose shape does not fit the mapping, or holding NaN or infinity.
     """
     n_cells = game.grid_size**2
-    scheduled = not isinstance(learning.tau, numbers.Real)
-    schedule = learning.tau.values(episodes) if scheduled and any(  # type: ignore[union-attr]
-        source.tau is None for setup in hunters for source in setup.sources
-    ) else None
+    scheduled, schedule = _shared_schedule(hunters, learning, episodes)
     checked = []
     for number, setup in enumerate(hunters):
         where = f"hunters[{number}] ({setup.agent.name})"
@@ -125,6 +122,15 @@ def check_sources(
         check_tau_sum([source.tau for source in result], where)
         checked.append(result)
     return checked
+
+
+def _shared_schedule(
+    hunters: Sequence[HunterSetup], learning: LearningConfig, episodes: int
+) -> tuple[bool, NDArray[np.float64] | None]:
+    """Whether ``learning.tau`` is a schedule, and its values over the run if a source takes it."""
+    scheduled = not isinstance(learning.tau, numbers.Real)
+    takes = any(source.tau is None for setup in hunters for source in setup.sources)
+    return scheduled, learning.tau.values(episodes) if scheduled and takes else None  # type: ignore[union-attr]
 
 
 def initial_tables(

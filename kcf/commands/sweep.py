@@ -1,0 +1,114 @@
+"""``kcf sweep``: an experiment run at every combination of override values (:mod:`kcf.experiment.sweep`).
+
+>>> parser = __import__("argparse").ArgumentParser()
+>>> sub = parser.add_subparsers()
+>>> register(sub)
+>>> args = parser.parse_args(["sweep", "x.yaml", "-m", "learning.tau=0.1,0.9", "episodes=300"])
+>>> args.multi, args.overrides
+(['learning.tau=0.1,0.9'], ['episodes=300'])
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from kcf.commands.experiment import _add_execution, _check_options, _execute
+from kcf.errors import ExitStatus
+
+
+def register(subparsers: Any) -> None:
+    """Add ``sweep`` to the ``kcf`` command."""
+    sweep = subparsers.add_parser(
+        "sweep", help="run an experiment at every combination of override values (Hydra-style)"
+    )
+    sweep.add_argument("file", type=Path, help="experiment file, e.g. experiments/self_transfer.yaml")
+    sweep.add_argument(
+        "overrides", nargs="*", metavar="key=value", help="one value for every point (learning.alpha=0.2)"
+    )
+    sweep.add_argument(
+        "-m", "--multi", action="append", default=[], metavar="key=v1,v2",
+        help="a swept key: several values (comma-separated) or range(a,b,step); repeat for a product",
+    )  # fmt: skip
+    sweep.add_argument("--out", type=Path, help="sweep directory (default: runs/sweep-<experiment name>)")
+    _add_execution(sweep)
+    sweep.set_defaults(handler=sweep_command)
+
+
+def sweep_resume_command(args: argparse.Namespace, out: Path) -> str:
+    """The command line that continues an interrupted sweep into ``out``."""
+    import shlex
+
+    words = ["kcf", "sweep", str(args.file), *args.overrides]
+    for axis in args.multi:
+        words += ["-m", axis]
+    words += ["--out", str(out)]
+    for option in ("seeds", "episodes", "source_episodes", "window", "knowledge", "repo"):
+        if getattr(args, option, None) is not None:
+            words += [f"--{option.replace('_', '-')}", str(getattr(args, option))]
+    return shlex.join([*words, "--resume"])
+
+
+def _run_points(points: list[Any], out: Path, args: argparse.Namespace) -> list[Path] | None:
+    """Run the points one after the other (each one's jobs spread over ``--jobs`` / ``--backend``);
+    None when interrupted."""
+    from kcf.config.schema import with_overrides
+    from kcf.experiment.rundir import RunDirectory
+
+    knowledge = args.knowledge or out / "knowledge"
+    paths = []
+    for number, point in enumerate(points, start=1):
+        loaded = with_overrides(
+            point.loaded, seeds=args.seeds, episodes=args.episodes,
+            source_episodes=args.source_episodes, window=args.window,
+        )  # fmt: skip
+        run_dir = RunDirectory(out / point.label)
+        print(f"point {number}/{len(points)}: {point.label}", file=sys.stderr)
+        point_args = argparse.Namespace(**{**vars(args), "knowledge": knowledge})
+        done = _execute([loaded], [run_dir], point_args, lambda: None)
+        if done is None:
+            hint = sweep_resume_command(args, out)
+            print(f"  hint: the whole sweep continues with `{hint}`", file=sys.stderr)
+            return None
+        paths += done
+    return paths
+
+
+def sweep_command(args: argparse.Namespace) -> ExitStatus | int:
+    """``kcf sweep FILE [key=value ...] -m key=v1,v2 ...``: every point's run, then the sweep's table
+    (``points.csv``, ``sweep.md``) and one sensitivity figure per swept key."""
+    from kcf.experiment.sweep import sweep_points
+
+    _check_options(args)
+    points = sweep_points(args.file, args.overrides, args.multi)  # every point checked before any runs
+    name = points[0].loaded.config.name
+    out = args.out or Path("runs") / f"sweep-{name}"
+    started = time.perf_counter()
+    paths = _run_points(points, out, args)
+    if paths is None:
+        return ExitStatus.INTERRUPTED
+    written = write_sweep(name, points, paths, out)
+    print(f"sweep of {name}: {len(points)} points in {time.perf_counter() - started:.1f} s; table {written}")
+    return ExitStatus.OK
+
+
+def write_sweep(name: str, points: list[Any], paths: list[Path], out: Path) -> Path:
+    """Write ``points.csv``, the figures and ``sweep.md`` into ``out``; returns the path of ``sweep.md``."""
+    from kcf.experiment.sweep import point_row, points_csv, sweep_markdown
+    from kcf.fileio import atomic_write_text
+    from kcf.results.markup import figure_stem
+    from kcf.results.sensitivity import save_sensitivity
+
+    rows = [point_row(point, path) for point, path in zip(points, paths, strict=True)]
+    keys = list(points[0].values)
+    atomic_write_text(out / "points.csv", points_csv(rows))
+    figures = []
+    for key in keys:
+        figure = f"sensitivity-{figure_stem(key)}.png"
+        save_sensitivity(out / figure, key, rows, keys)
+        figures.append(figure)
+    atomic_write_text(out / "sweep.md", sweep_markdown(name, rows, keys, figures))
+    return out / "sweep.md"

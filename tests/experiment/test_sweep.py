@@ -1,0 +1,84 @@
+"""Sweep overrides (:mod:`kcf.experiment.sweep`): Hydra-style parsing, and every point checked by the
+experiment schema with the override named."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from kcf.config.schedule import LinearTau
+from kcf.errors import ConfigError
+from kcf.experiment.sweep import parse_override, range_values, split_values, sweep_points
+from kcf.paths import EXPERIMENT_DIR
+
+SELF = EXPERIMENT_DIR / "self_transfer.yaml"
+
+
+def test_values_split_at_top_level_commas_only():
+    assert split_values("0.1,0.5") == ["0.1", "0.5"]
+    assert split_values("{schedule: linear, start: 0.9},0.5") == ["{schedule: linear, start: 0.9}", "0.5"]
+    assert parse_override("seeds=[1, 2]", multi=False).values == ([1, 2],)
+    assert parse_override("learning.tau=0.1,0.5", multi=True).values == (0.1, 0.5)
+    assert parse_override("game.preset=calibrated", multi=True).values == ("calibrated",)
+
+
+def test_ranges_exclude_their_end_as_python_does():
+    assert range_values("range(1,4)") == [1, 2, 3]
+    assert range_values("range(0.1, 1.0, 0.2)") == [0.1, 0.3, 0.5, 0.7, 0.9]
+    assert range_values("range(5,1,-2)") == [5, 3]
+    assert range_values("0.1,0.2") is None
+    with pytest.raises(ConfigError, match="step that is not 0"):
+        range_values("range(0,1,0)")
+
+
+@pytest.mark.parametrize("text", ["learning.tau", "=0.3", "learning..tau=0.3"])
+def test_an_override_needs_a_dotted_key_and_a_value(text):
+    with pytest.raises(ConfigError, match="expected key=value"):
+        parse_override(text, multi=False)
+
+
+def test_points_are_the_product_of_the_axes_in_order():
+    axes = ["learning.tau=0.1,0.9", "game.preset=closest-levels,calibrated"]
+    points = sweep_points(SELF, ["episodes=300"], axes)
+    assert [p.values for p in points] == [
+        {"learning.tau": 0.1, "game.preset": "closest-levels"},
+        {"learning.tau": 0.1, "game.preset": "calibrated"},
+        {"learning.tau": 0.9, "game.preset": "closest-levels"},
+        {"learning.tau": 0.9, "game.preset": "calibrated"},
+    ]
+    configs = [p.loaded.config for p in points]
+    assert [c.learning.tau for c in configs] == [0.1, 0.1, 0.9, 0.9]
+    assert {c.episodes for c in configs} == {300}
+    assert {c.name for c in configs} == {"self_transfer"}  # the name (and so the seeds) of `kcf run`
+    assert configs[1].game_preset == "calibrated" and configs[1].game.rules.prey_policy == "random"
+    assert len({p.label for p in points}) == 4 and points[0].label == "00-tau=0.1_preset=closest-levels"
+
+
+def test_a_schedule_is_a_value_and_a_list_item_is_a_position():
+    schedule = "learning.tau={schedule: linear, start: 0.9, end: 0.0, episodes: 200}"
+    (point,) = sweep_points(SELF, [schedule, "transfer.1.tau=0.2"], [])
+    assert point.loaded.config.learning.tau == LinearTau(schedule="linear", start=0.9, end=0.0, episodes=200)
+    assert point.loaded.config.transfer[1].tau == 0.2
+
+
+@pytest.mark.parametrize(
+    ("singles", "multis", "message"),
+    [
+        (["learning.tua=0.1"], [], "learning.tua (override learning.tua=0.1): unknown key; did you mean"),
+        ([], ["learning.tau=0.1,1.5"], "learning.tau (override learning.tau=1.5): τ = 1.5 must lie in"),
+        (["episodes=5"], [], "window"),  # the file's window of 100 is longer than 5 episodes
+        (["transfer.7.tau=0.2"], [], "no item 7 in a list of 2"),
+        (["seeds.count=2"], [], "its parent is a single value"),
+        (["seeds=2", "seeds=3"], [], "seeds is overridden twice"),
+    ],
+)
+def test_a_bad_override_names_the_file_and_the_override(singles, multis, message):
+    with pytest.raises(ConfigError) as caught:
+        sweep_points(SELF, singles, multis)
+    assert message in str(caught.value)
+
+
+def test_too_many_points_are_refused_before_any_is_loaded(tmp_path: Path):
+    with pytest.raises(ConfigError, match="a sweep holds at most 1,000"):
+        sweep_points(SELF, [], ["seeds=range(1,40)", "episodes=range(100,140)"])
