@@ -1,0 +1,63 @@
+"""``kcf sweep`` in-process: a 2×2 sweep on a tiny budget, its table and figures, a point equal to the
+single ``kcf run`` bit for bit, resume, and the refusals."""
+
+from __future__ import annotations
+
+import csv
+import shutil
+from pathlib import Path
+
+import pytest
+
+from kcf.cli import main
+from kcf.paths import EXPERIMENT_DIR
+
+SELF = str(EXPERIMENT_DIR / "self_transfer.yaml")
+BUDGET = ["--seeds", "2", "--episodes", "20", "--source-episodes", "20", "--window", "10", "--jobs", "1"]
+AXES = ["-m", "learning.tau=0.5,0.2", "-m", "game.preset=closest-levels,calibrated"]
+
+
+def test_unknown_key_is_a_usage_error_naming_the_near_match(tmp_path: Path, capsys) -> None:
+    assert main(["sweep", SELF, "-m", "learning.tua=0.1,0.5", "--out", str(tmp_path / "s")]) == 2
+    err = capsys.readouterr().err
+    assert "self_transfer.yaml: learning.tua (override learning.tua=0.1): unknown key; did you mean" in err
+    assert "Traceback" not in err and not (tmp_path / "s").exists()
+    assert main(["sweep", SELF, "--bogus", "-m", "learning.tau=0.1"]) == 2
+
+
+@pytest.mark.slow  # five tiny experiments (four points and the single run)
+def test_two_by_two_sweep_table_figures_single_run_and_resume(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "sweep"
+    assert main(["sweep", SELF, *AXES, "--out", str(out), *BUDGET, "--quiet"]) == 0
+    with (out / "points.csv").open() as stream:
+        rows = list(csv.DictReader(stream))
+    assert [(row["learning.tau"], row["game.preset"]) for row in rows] == [
+        ("0.5", "closest-levels"), ("0.5", "calibrated"), ("0.2", "closest-levels"), ("0.2", "calibrated")
+    ]  # fmt: skip
+    for row in rows:
+        for metric in ("JS", "RJS", "DCS", "RDCS"):
+            assert float(row[f"{metric}_low"]) <= float(row[metric]) <= float(row[f"{metric}_high"])
+    assert {p.name for p in out.glob("sensitivity-*.png")} == {
+        "sensitivity-learning.tau.png", "sensitivity-game.preset.png"
+    }  # fmt: skip
+    text = (out / "sweep.md").read_text()
+    assert "| learning.tau | game.preset | JS | RJS | DCS | RDCS |" in text
+    assert "(sensitivity-game.preset.png)" in text
+    # the point at the file's own values is `kcf run` of the file, bit for bit
+    single = tmp_path / "single"
+    assert main(["run", SELF, "--out", str(single / "run"), *BUDGET, "--quiet", "--no-report"]) == 0
+    first = out / rows[0]["point"] / "curves.csv"
+    assert first.read_bytes() == (single / "run" / "curves.csv").read_bytes()
+    other = out / rows[2]["point"] / "curves.csv"  # τ = 0.2: another curve
+    assert other.read_bytes() != first.read_bytes()
+    # a second sweep into the same folder is refused; with --resume the finished points are reused
+    capsys.readouterr()
+    assert main(["sweep", SELF, *AXES, "--out", str(out), *BUDGET, "--quiet"]) == 2
+    assert "already holds a run" in capsys.readouterr().err
+    kept = {path: path.stat().st_mtime_ns for path in out.glob("0[0-2]-*/seeds/*.npz")}
+    shutil.rmtree(out / rows[3]["point"])  # as if interrupted before the last point
+    assert main(["sweep", SELF, *AXES, "--out", str(out), *BUDGET, "--quiet", "--resume"]) == 0
+    assert kept and {path: path.stat().st_mtime_ns for path in kept} == kept
+    assert (out / rows[3]["point"] / "metrics.json").is_file()
+    with (out / "points.csv").open() as stream:
+        assert list(csv.DictReader(stream)) == rows
