@@ -252,7 +252,8 @@ def _terminate_as_interrupt() -> Iterator[None]:
 
 
 def resume_command(args: argparse.Namespace, out: Path) -> str:
-    """The command line that continues an interrupted ``kcf run`` / ``kcf reproduce`` into ``out``.
+    """The command line that continues an interrupted ``kcf run`` / ``kcf reproduce`` into ``out`` (a
+    ``kcf sweep`` into its sweep folder, ``args.sweep_out``).
 
     >>> ns = argparse.Namespace(command="run", file=Path("e.yaml"), seeds=3, episodes=None, window=None,
     ...                         source_episodes=None, knowledge=None, quick=False)
@@ -261,6 +262,9 @@ def resume_command(args: argparse.Namespace, out: Path) -> str:
     """
     if args.command == "run":
         words = ["kcf", "run", str(args.file), "--out", str(out)]
+    elif args.command == "sweep":
+        words = ["kcf", "sweep", str(args.file), *args.overrides]
+        words += [word for axis in args.multi for word in ("-m", axis)] + ["--out", str(args.sweep_out)]
     else:
         words = ["kcf", "reproduce", *(["--quick"] if args.quick else []), "--preset", args.preset]
         words += ["--out", str(out)]

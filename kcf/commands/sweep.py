@@ -3,7 +3,7 @@
 >>> parser = __import__("argparse").ArgumentParser()
 >>> sub = parser.add_subparsers()
 >>> register(sub)
->>> args = parser.parse_args(["sweep", "x.yaml", "-m", "learning.tau=0.1,0.9", "episodes=300"])
+>>> args = parser.parse_args(["sweep", "x.yaml", "episodes=300", "-m", "learning.tau=0.1,0.9"])
 >>> args.multi, args.overrides
 (['learning.tau=0.1,0.9'], ['episodes=300'])
 """
@@ -38,23 +38,9 @@ def register(subparsers: Any) -> None:
     sweep.set_defaults(handler=sweep_command)
 
 
-def sweep_resume_command(args: argparse.Namespace, out: Path) -> str:
-    """The command line that continues an interrupted sweep into ``out``."""
-    import shlex
-
-    words = ["kcf", "sweep", str(args.file), *args.overrides]
-    for axis in args.multi:
-        words += ["-m", axis]
-    words += ["--out", str(out)]
-    for option in ("seeds", "episodes", "source_episodes", "window", "knowledge", "repo"):
-        if getattr(args, option, None) is not None:
-            words += [f"--{option.replace('_', '-')}", str(getattr(args, option))]
-    return shlex.join([*words, "--resume"])
-
-
 def _run_points(points: list[Any], out: Path, args: argparse.Namespace) -> list[Path] | None:
-    """Run the points one after the other (each one's jobs spread over ``--jobs`` / ``--backend``);
-    None when interrupted."""
+    """Run the points one after the other (each one's jobs spread over ``--jobs`` / ``--backend``; the
+    sources learned once into ``OUT/knowledge``); None when interrupted."""
     from kcf.config.schema import with_overrides
     from kcf.experiment.rundir import RunDirectory
 
@@ -67,11 +53,9 @@ def _run_points(points: list[Any], out: Path, args: argparse.Namespace) -> list[
         )  # fmt: skip
         run_dir = RunDirectory(out / point.label)
         print(f"point {number}/{len(points)}: {point.label}", file=sys.stderr)
-        point_args = argparse.Namespace(**{**vars(args), "knowledge": knowledge})
-        done = _execute([loaded], [run_dir], point_args, lambda: None)
+        point_args = argparse.Namespace(**{**vars(args), "knowledge": knowledge, "sweep_out": out})
+        done = _execute([loaded], [run_dir], point_args, lambda: None)  # Ctrl-C: says how to resume
         if done is None:
-            hint = sweep_resume_command(args, out)
-            print(f"  hint: the whole sweep continues with `{hint}`", file=sys.stderr)
             return None
         paths += done
     return paths

@@ -4,8 +4,8 @@
 evaluated once per learning run into one float64 per episode (:meth:`LinearTau.values`), which the
 kernel and the pure-Python reference both read at the start of each selection (episode 0 first).
 
->>> LinearTau(start=0.9, end=0.0, episodes=4).values(6).tolist()
-[0.9, 0.675, 0.45, 0.225, 0.0, 0.0]
+>>> LinearTau(start=0.5, end=0.0, episodes=4).values(6).tolist()
+[0.5, 0.375, 0.25, 0.125, 0.0, 0.0]
 >>> ExponentialTau(start=0.8, floor=0.2, rate=0.5).values(4).tolist()
 [0.8, 0.4, 0.2, 0.2]
 """
@@ -25,7 +25,7 @@ class LinearTau(StrictModel):
     """``τ(e) = start + (end - start) · min(e, episodes) / episodes``: from ``start`` at episode 0 to
     ``end`` at episode ``episodes``, then ``end``."""
 
-    schedule: Literal["linear"]
+    schedule: Literal["linear"] = "linear"
     """The schedule's name."""
     start: float = Field(gt=0.0, lt=1.0)
     """τ at episode 0, 0 < start < 1."""
@@ -48,7 +48,7 @@ class LinearTau(StrictModel):
 class ExponentialTau(StrictModel):
     """``τ(e) = max(floor, start · rate^e)``: decay by ``rate`` each episode down to ``floor``."""
 
-    schedule: Literal["exponential"]
+    schedule: Literal["exponential"] = "exponential"
     """The schedule's name."""
     start: float = Field(gt=0.0, lt=1.0)
     """τ at episode 0, 0 < start < 1."""

@@ -98,7 +98,7 @@ def _join(context: tuple[Any, ...], agent_name: str, task_name: str, run_seed: i
     result, derived = alone, ()
     if chosen is not None:
         mapping = chosen.mapping or kb.resolve(agent_name, agent_name, task_name, task_name)
-        source = TransferSource(repo.load(chosen.item.id), mapping, learning.tau)
+        source = TransferSource(repo.load(chosen.item.id), mapping)  # τ: learning.tau
         team = [HunterSetup(agent, (source,))] * task.n_hunters
         result = learn(task, team, prey, game, learning, episodes, run_seed)
         ends = (mapping.source_agent, mapping.target_agent, mapping.source_task, mapping.target_task)

@@ -61,3 +61,32 @@ def test_two_by_two_sweep_table_figures_single_run_and_resume(tmp_path: Path, ca
     assert (out / rows[3]["point"] / "metrics.json").is_file()
     with (out / "points.csv").open() as stream:
         assert list(csv.DictReader(stream)) == rows
+
+
+@pytest.mark.slow  # two tiny points, interrupted, then continued
+def test_ctrl_c_in_a_sweep_prints_the_command_that_continues(tmp_path: Path, capsys, monkeypatch) -> None:
+    import shlex
+
+    from kcf.experiment import rundir
+
+    original, written = rundir.RunDirectory.write_seed, []
+
+    def interrupt_in_the_second_point(self, result):
+        if len(written) == 5:  # point 0 holds 2 arms x 2 seeds
+            raise KeyboardInterrupt
+        written.append(result)
+        original(self, result)
+
+    monkeypatch.setattr(rundir.RunDirectory, "write_seed", interrupt_in_the_second_point)
+    out = tmp_path / "sweep"
+    args = ["sweep", SELF, "-m", "learning.tau=0.5,0.2", "--out", str(out), *BUDGET, "--quiet"]
+    assert main(args) == 130
+    err = capsys.readouterr().err
+    assert "interrupted" in err and "Traceback" not in err and not (out / "points.csv").exists()
+    monkeypatch.setattr(rundir.RunDirectory, "write_seed", original)
+    command = shlex.split(err.split("continue with `")[1].split("`")[0])
+    assert command[:2] == ["kcf", "sweep"] and command[-1] == "--resume" and str(out) in command
+    assert "learning.tau=0.5,0.2" in command
+    assert main([*command[1:], "--quiet", "--jobs", "1"]) == 0
+    with (out / "points.csv").open() as stream:
+        assert [row["learning.tau"] for row in csv.DictReader(stream)] == ["0.5", "0.2"]

@@ -82,3 +82,18 @@ def test_a_bad_override_names_the_file_and_the_override(singles, multis, message
 def test_too_many_points_are_refused_before_any_is_loaded(tmp_path: Path):
     with pytest.raises(ConfigError, match="a sweep holds at most 1,000"):
         sweep_points(SELF, [], ["seeds=range(1,40)", "episodes=range(100,140)"])
+
+
+def test_a_schedule_changes_the_run_identity_and_survives_the_snapshot(tmp_path: Path, kb):
+    from kcf.config.schema import load_experiment
+    from kcf.experiment.plan import build_plan
+    from kcf.experiment.rundir import RunDirectory, run_identity
+
+    linear = "learning.tau={schedule: linear, start: 0.9, end: 0.0, episodes: 200}"
+    slower = "learning.tau={schedule: linear, start: 0.9, end: 0.0, episodes: 400}"
+    plans = [build_plan(sweep_points(SELF, [o, "episodes=300"], [])[0].loaded, kb) for o in (linear, slower)]
+    constant = build_plan(sweep_points(SELF, ["learning.tau=0.9", "episodes=300"], [])[0].loaded, kb)
+    assert len({run_identity(plan) for plan in [*plans, constant]}) == 3
+    RunDirectory(tmp_path / "run").prepare(plans[0])  # config.yaml holds the schedule: same identity again
+    again = build_plan(load_experiment(tmp_path / "run" / "config.yaml"), kb)
+    assert run_identity(again) == run_identity(plans[0]) and again.config.learning.tau.episodes == 200
