@@ -115,3 +115,13 @@ def test_lanes_that_do_not_fit_together_are_refused_before_allocating(monkeypatc
     alone(runs[0])  # one run fits ...
     with pytest.raises(ConfigError, match=r"2 runs interleaved\) need"):
         learn_lanes(runs)  # ... two do not
+
+
+def test_lanes_with_a_tau_schedule_equal_the_runs_alone(source_2v1):
+    # lanes of different lengths (the schedule arrays padded to the longest) and arms (with and without)
+    tau = {"schedule": "linear", "start": 0.9, "end": 0.1, "episodes": 20}
+    schedule = LearningConfig.model_validate({"tau": tau})
+    runs = [dataclasses.replace(run, learning=schedule) for run in runs_2v1(4, source_2v1)]
+    for lane, run in zip(learn_lanes(runs), runs, strict=True):
+        alone = learn(run.task, run.hunters, run.prey, run.game, run.learning, run.episodes, run.seed)
+        assert_same(lane, alone)
