@@ -163,13 +163,17 @@ def _load_point(path: Path, text: str, settings: list[tuple[Override, Any]]) -> 
 
 
 def _label(number: int, values: dict[str, Any]) -> str:
-    """A run directory name: the point's number and its values (``03-tau=0.5_preset=calibrated``)."""
+    """A run directory name: the point's number and its values (``03-tau=0.5_preset=calibrated``; a mapping
+    by its values: ``tau=linear-0.9-0.0-2000``). The number keeps names distinct when values are cut."""
+
     def shown(value: Any) -> str:
-        return value if isinstance(value, str) else json.dumps(value, default=str)
+        if isinstance(value, dict):
+            return "-".join(shown(item) for item in value.values())
+        text = value if isinstance(value, str) else json.dumps(value, default=str)
+        return re.sub(r"[^A-Za-z0-9_.-]+", "-", text).strip("-")
 
     parts = [f"{key.rsplit('.', 1)[-1]}={shown(value)}" for key, value in values.items()]
-    readable = re.sub(r"[^A-Za-z0-9_.=-]+", "-", "_".join(parts)).strip("-")
-    return f"{number:02d}-{readable}"[:120]
+    return f"{number:02d}-{'_'.join(parts)}"[:120]
 
 
 def sweep_points(path: Path, singles: list[str], multis: list[str]) -> list[SweepPoint]:

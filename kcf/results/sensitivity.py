@@ -28,6 +28,11 @@ def _value(value: float | None) -> float:
     return math.nan if value is None else float(value)
 
 
+def _tick(value: Any) -> str:
+    """A short tick label: a mapping (a τ schedule) by its values, ``linear 0.9 0.0 2000``."""
+    return " ".join(_tick(item) for item in value.values()) if isinstance(value, dict) else str(value)
+
+
 def save_sensitivity(path: Path, key: str, rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> Path:
     """Write the figure of ``key`` from the sweep table ``rows`` (each: the swept ``keys`` and, per metric,
     ``NAME``, ``NAME_low``, ``NAME_high``; a missing bound leaves the band out there)."""
@@ -49,7 +54,8 @@ def save_sensitivity(path: Path, key: str, rows: Sequence[dict[str, Any]], keys:
             (line,) = axis.plot(x, mean, marker="o", label=label or None)
             axis.fill_between(x, low, high, color=line.get_color(), alpha=0.2, linewidth=0)
         if not numeric:
-            axis.set_xticks(range(len(values)), [json.loads(v) for v in values], rotation=20)
+            ticks = [_tick(json.loads(v)) for v in values]
+            axis.set_xticks(range(len(values)), ticks, rotation=20, fontsize=7)
         axis.set_title(metric)
         axis.set_xlabel(key)
         axis.axhline(1.0 if metric.startswith("R") else 0.0, color="grey", linewidth=0.8, linestyle=":")
