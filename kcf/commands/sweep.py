@@ -37,6 +37,21 @@ def register(subparsers: Any) -> None:
     _add_execution(sweep)
     sweep.set_defaults(handler=sweep_command)
 
+    evaluate = subparsers.add_parser(
+        "evaluate", help="rank ontology designs by the transfer an experiment gets from each"
+    )
+    evaluate.add_argument("file", type=Path, help="experiment file run on every ontology folder")
+    evaluate.add_argument(
+        "overrides", nargs="*", metavar="key=value", help="one value for every variant (episodes=2000)"
+    )
+    evaluate.add_argument(
+        "--ontology", action="append", type=Path, required=True, metavar="FOLDER",
+        help="an ontology folder (repeat: two or more)",
+    )  # fmt: skip
+    evaluate.add_argument("--out", type=Path, help="output folder (default: runs/evaluate-<experiment name>)")
+    _add_execution(evaluate)
+    evaluate.set_defaults(handler=evaluate_command, multi=[])
+
 
 def _run_points(points: list[Any], out: Path, args: argparse.Namespace) -> list[Path] | None:
     """Run the points one after the other (each one's jobs spread over ``--jobs`` / ``--backend``; the
@@ -76,6 +91,29 @@ def sweep_command(args: argparse.Namespace) -> ExitStatus | int:
         return ExitStatus.INTERRUPTED
     written = write_sweep(name, points, paths, out)
     print(f"sweep of {name}: {len(points)} points in {time.perf_counter() - started:.1f} s; table {written}")
+    return ExitStatus.OK
+
+
+def evaluate_command(args: argparse.Namespace) -> ExitStatus | int:
+    """``kcf evaluate FILE --ontology A --ontology B ...``: the experiment on every folder, then
+    ``evaluate.md`` (ranking and the mapping entries that differ) and ``points.csv``."""
+    from kcf.experiment.evaluate import evaluate_markdown, mapping_differences, ranking, variant_points
+    from kcf.experiment.sweep import points_csv
+    from kcf.fileio import atomic_write_text
+
+    _check_options(args)
+    points = variant_points(args.file, args.ontology, args.overrides)
+    name = points[0].loaded.config.name
+    out = args.out or Path("runs") / f"evaluate-{name}"
+    paths = _run_points(points, out, args)
+    if paths is None:
+        return ExitStatus.INTERRUPTED
+    rows = ranking(points, paths)
+    names = [point.label.split("-", 1)[1] for point in points]
+    atomic_write_text(out / "points.csv", points_csv(rows))
+    text = evaluate_markdown(name, rows, mapping_differences(names, paths))
+    atomic_write_text(out / "evaluate.md", text)
+    print(text)
     return ExitStatus.OK
 
 

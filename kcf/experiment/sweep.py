@@ -180,7 +180,14 @@ def sweep_points(path: Path, singles: list[str], multis: list[str]) -> list[Swee
     """Every point of the sweep of ``path`` (the product of the ``-m`` axes, in their order), each
     experiment loaded and checked before any is run."""
     single = [parse_override(text, multi=False) for text in singles]
-    axes = [parse_override(text, multi=True) for text in multis]
+    return build_points(path, single, [parse_override(text, multi=True) for text in multis])
+
+
+def build_points(
+    path: Path, single: list[Override], axes: list[Override], names: list[str] | None = None
+) -> list[SweepPoint]:
+    """The points of parsed overrides (see :func:`sweep_points`); ``names``: the run directory name of each
+    point instead of its values."""
     keys = [override.key for override in [*single, *axes]]
     twice = sorted({key for key in keys if keys.count(key) > 1})
     if twice:
@@ -193,17 +200,17 @@ def sweep_points(path: Path, singles: list[str], multis: list[str]) -> list[Swee
     for number, combination in enumerate(itertools.product(*(axis.values for axis in axes))):
         settings = [(o, o.values[0]) for o in single] + list(zip(axes, combination, strict=True))
         values = {axis.key: value for axis, value in zip(axes, combination, strict=True)}
-        points.append(SweepPoint(_label(number, values), values, _load_point(path, text, settings)))
+        label = f"{number:02d}-{names[number]}" if names else _label(number, values)
+        points.append(SweepPoint(label, values, _load_point(path, text, settings)))
     return points
 
 
-def point_row(point: SweepPoint, run_dir: Path) -> dict[str, Any]:
+def point_row(point: SweepPoint, run_dir: Path, metrics: tuple[str, ...] = METRICS) -> dict[str, Any]:
     """One row of the sweep table: the point's values and, from its ``metrics.json`` (written by the
     runner with :mod:`kcf.results.metrics`), each metric's mean and interval bounds."""
-    metrics = json.loads((run_dir / "metrics.json").read_text(encoding="utf-8"))
-    (entry,) = metrics.values()
+    (entry,) = json.loads((run_dir / "metrics.json").read_text(encoding="utf-8")).values()
     row: dict[str, Any] = {"point": point.label, **point.values}
-    for name in METRICS:
+    for name in metrics:
         estimate = entry[name]
         row |= {name: estimate["mean"], f"{name}_low": estimate["ci_low"]}
         row[f"{name}_high"] = estimate["ci_high"]
@@ -211,12 +218,18 @@ def point_row(point: SweepPoint, run_dir: Path) -> dict[str, Any]:
     return row
 
 
-def _cell(value: Any) -> str:
+def format_cell(value: Any) -> str:
     if value is None:
         return ""
     if isinstance(value, float):
         return f"{value:.6g}"
     return value if isinstance(value, str) else json.dumps(value, default=str)
+
+
+def interval_cell(row: dict[str, Any], metric: str) -> str:
+    """``mean [low, high]`` of ``metric`` in a table row."""
+    low, high = format_cell(row[f"{metric}_low"]), format_cell(row[f"{metric}_high"])
+    return f"{format_cell(row[metric])} [{low}, {high}]"
 
 
 def points_csv(rows: list[dict[str, Any]]) -> str:
@@ -225,7 +238,7 @@ def points_csv(rows: list[dict[str, Any]]) -> str:
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(list(rows[0]))
     for row in rows:
-        writer.writerow([_cell(value) for value in row.values()])
+        writer.writerow([format_cell(value) for value in row.values()])
     return buffer.getvalue()
 
 
@@ -235,8 +248,8 @@ def sweep_markdown(name: str, rows: list[dict[str, Any]], keys: list[str], figur
 
     header = ["point", *keys, *METRICS]
     body = [
-        [row["point"], *(_cell(row[key]) for key in keys)]
-        + [f"{_cell(row[m])} [{_cell(row[m + '_low'])}, {_cell(row[m + '_high'])}]" for m in METRICS]
+        [row["point"], *(format_cell(row[key]) for key in keys)]
+        + [interval_cell(row, metric) for metric in METRICS]
         for row in rows
     ]
     seeds = "/".join(str(n) for n in sorted({row["seeds"] for row in rows}))

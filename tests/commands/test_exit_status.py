@@ -14,7 +14,7 @@ from kcf.errors import ExitStatus
 
 PACKAGE = Path(__file__).resolve().parents[2] / "kcf"
 COMMANDS = {"agents", "resolve", "query", "simulate", "bench", "run", "report", "reproduce", "validate",
-            "roundtrip", "knowledge", "serve", "cocreate", "diff", "docs", "explain", "sweep"}
+            "roundtrip", "knowledge", "serve", "cocreate", "diff", "docs", "explain", "sweep", "evaluate"}
 
 
 def test_every_command_is_registered():

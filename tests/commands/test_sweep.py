@@ -90,3 +90,21 @@ def test_ctrl_c_in_a_sweep_prints_the_command_that_continues(tmp_path: Path, cap
     assert main([*command[1:], "--quiet", "--jobs", "1"]) == 0
     with (out / "points.csv").open() as stream:
         assert [row["learning.tau"] for row in csv.DictReader(stream)] == ["0.5", "0.2"]
+
+
+@pytest.mark.slow  # two tiny experiments
+def test_evaluate_two_ontology_folders(tmp_path: Path, capsys) -> None:
+    from kcf.paths import ONTOLOGY_DIR
+
+    copy = Path(shutil.copytree(ONTOLOGY_DIR, tmp_path / "copy"))
+    out = tmp_path / "evaluate"
+    args = ["evaluate", SELF, "--ontology", str(ONTOLOGY_DIR), "--ontology", str(copy), "--out", str(out)]
+    assert main([*args, *BUDGET, "--quiet"]) == 0
+    text = (out / "evaluate.md").read_text()
+    assert "| rank | ontology | JS | total_steps_ratio |" in text
+    assert "No mapping entry differs between the variants." in text  # the same ontologies, copied
+    # only the folder changes between the variants: the same seeds give the same curves
+    shipped, copied = sorted(path for path in out.iterdir() if path.name[:2] in {"00", "01"})
+    assert (shipped / "curves.csv").read_bytes() == (copied / "curves.csv").read_bytes()
+    assert main(["evaluate", SELF, "--ontology", str(copy)]) == 2
+    assert "two or more ontology folders" in capsys.readouterr().err

@@ -1,0 +1,106 @@
+"""Ontology designs ranked by the transfer they give: one experiment run on each ontology folder.
+
+Each variant is a point of a sweep over the ``ontology`` key (:mod:`kcf.experiment.sweep`): the same
+experiment, the same seeds, another ontology folder. The variants are ranked by jumpstart (JS, higher
+first), ties broken by the total-steps ratio (with ÷ without transfer, lower first), and the report shows
+beside the ranking the mapping entries that differ between the variants, read from each run's
+``plan.json``: "flat maps hunter2's hunter2_upper_right to {hunter1_front, hunter1_back, ...}".
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from kcf.errors import ConfigError
+from kcf.experiment.sweep import (
+    METRICS,
+    Override,
+    SweepPoint,
+    build_points,
+    interval_cell,
+    parse_override,
+    point_row,
+)
+
+RANKED = ("JS", "total_steps_ratio", *METRICS[1:])
+"""The figures of the ranking table (JS first: the ranking key)."""
+
+
+def variant_points(path: Path, variants: list[Path], singles: list[str]) -> list[SweepPoint]:
+    """One point per ontology folder (named by the folder), every experiment checked before any runs."""
+    if len(variants) < 2:
+        raise ConfigError("give two or more ontology folders to compare", element="--ontology")
+    for folder in variants:
+        if not folder.is_dir():
+            raise ConfigError(f"no ontology folder {folder}", element="--ontology")
+    names = [folder.resolve().name for folder in variants]
+    if len(set(names)) != len(names):
+        names = [f"{name}-{number}" for number, name in enumerate(names)]
+    axis = Override("ontology", tuple(str(folder.resolve()) for folder in variants), "--ontology")
+    single = [parse_override(text, multi=False) for text in singles]
+    return build_points(path, single, [axis], names)
+
+
+def ranking(points: list[SweepPoint], paths: list[Path]) -> list[dict[str, Any]]:
+    """The variants' rows (:func:`point_row` with the total-steps ratio), best first."""
+    rows = [point_row(p, path, RANKED) for p, path in zip(points, paths, strict=True)]
+    for row, point in zip(rows, points, strict=True):
+        row["variant"] = point.label.split("-", 1)[1]
+
+    def key(row: dict[str, Any]) -> tuple[float, float]:
+        js, total = row["JS"], row["total_steps_ratio"]
+        return (-js if js is not None else math.inf, total if total is not None else math.inf)
+
+    return sorted(rows, key=key)
+
+
+def _entries(plan: dict[str, Any]) -> dict[tuple[str, str, str], tuple[str, ...]]:
+    """Every mapping row of a run's plan: (direction, kind, target element) -> its source elements."""
+    entries = {}
+    for direction in plan["directions"]:
+        mapping = direction["mapping"]
+        where = f"{mapping['target_agent']} <- {mapping['source_agent']}"
+        for kind in ("actions", "slots"):
+            for row in mapping[kind]:
+                entries[(where, kind, row["target"])] = tuple(row["sources"])
+    return entries
+
+
+def mapping_differences(names: list[str], paths: list[Path]) -> list[str]:
+    """One sentence per mapping entry whose sources differ between the variants (empty: none differ)."""
+    plans = [json.loads((path / "plan.json").read_text(encoding="utf-8")) for path in paths]
+    tables = [_entries(plan) for plan in plans]
+    lines = []
+    for entry in sorted(set().union(*tables)):
+        seen = [table.get(entry) for table in tables]
+        if len(set(seen)) < 2:
+            continue
+        where, _, target = entry
+        parts = [
+            f"{name} maps it to {{{', '.join(sources)}}}" if sources else f"{name} leaves it unmapped"
+            if sources is not None else f"{name} has no such entry"
+            for name, sources in zip(names, seen, strict=True)
+        ]
+        lines.append(f"{where}, {target}: " + "; ".join(parts))
+    return lines
+
+
+def evaluate_markdown(name: str, rows: list[dict[str, Any]], differences: list[str]) -> str:
+    """``evaluate.md``: the ranking (mean [interval] per figure) and the differing mapping entries."""
+    from kcf.results.report import markdown_table
+
+    header = ["rank", "ontology", *RANKED]
+    body = [
+        [str(rank), row["variant"]]
+        + [interval_cell(row, metric) for metric in RANKED]
+        for rank, row in enumerate(rows, start=1)
+    ]
+    lines = [f"# Ontology designs ranked by transfer: {name}", ""]
+    lines += ["Ranked by jumpstart (JS, higher first), then the total-steps ratio (lower first); mean over "
+              f"{rows[0]['seeds']} seeds [confidence interval of the mean].", ""]  # fmt: skip
+    lines += [markdown_table(header, body), "", "## Mapping entries that differ", ""]
+    lines += [f"- {line}" for line in differences] or ["No mapping entry differs between the variants."]
+    return "\n".join(lines) + "\n"
