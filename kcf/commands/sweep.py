@@ -20,35 +20,33 @@ from kcf.commands.experiment import _add_execution, _check_options, _execute
 from kcf.errors import ExitStatus
 
 
+def _subcommand(subparsers: Any, name: str, summary: str, what: str) -> argparse.ArgumentParser:
+    """A parser taking an experiment file, ``key=value`` overrides for every ``what`` and ``--out``."""
+    parser = subparsers.add_parser(name, help=summary)
+    parser.add_argument("file", type=Path, help="experiment file, e.g. experiments/self_transfer.yaml")
+    parser.add_argument(
+        "overrides", nargs="*", metavar="key=value", help=f"one value for every {what} (learning.alpha=0.2)"
+    )
+    parser.add_argument("--out", type=Path, help=f"output folder (default: runs/{name}-<experiment name>)")
+    return parser
+
+
 def register(subparsers: Any) -> None:
-    """Add ``sweep`` to the ``kcf`` command."""
-    sweep = subparsers.add_parser(
-        "sweep", help="run an experiment at every combination of override values (Hydra-style)"
-    )
-    sweep.add_argument("file", type=Path, help="experiment file, e.g. experiments/self_transfer.yaml")
-    sweep.add_argument(
-        "overrides", nargs="*", metavar="key=value", help="one value for every point (learning.alpha=0.2)"
-    )
+    """Add ``sweep`` and ``evaluate`` to the ``kcf`` command."""
+    summary = "run an experiment at every combination of override values (Hydra-style)"
+    sweep = _subcommand(subparsers, "sweep", summary, "point")
     sweep.add_argument(
         "-m", "--multi", action="append", default=[], metavar="key=v1,v2",
         help="a swept key: several values (comma-separated) or range(a,b,step); repeat for a product",
     )  # fmt: skip
-    sweep.add_argument("--out", type=Path, help="sweep directory (default: runs/sweep-<experiment name>)")
     _add_execution(sweep)
     sweep.set_defaults(handler=sweep_command)
-
-    evaluate = subparsers.add_parser(
-        "evaluate", help="rank ontology designs by the transfer an experiment gets from each"
-    )
-    evaluate.add_argument("file", type=Path, help="experiment file run on every ontology folder")
-    evaluate.add_argument(
-        "overrides", nargs="*", metavar="key=value", help="one value for every variant (episodes=2000)"
-    )
+    summary = "rank ontology designs by the transfer an experiment gets from each"
+    evaluate = _subcommand(subparsers, "evaluate", summary, "variant")
     evaluate.add_argument(
         "--ontology", action="append", type=Path, required=True, metavar="FOLDER",
         help="an ontology folder (repeat: two or more)",
     )  # fmt: skip
-    evaluate.add_argument("--out", type=Path, help="output folder (default: runs/evaluate-<experiment name>)")
     _add_execution(evaluate)
     evaluate.set_defaults(handler=evaluate_command, multi=[])
 
