@@ -63,7 +63,10 @@ class SourcePlan:
     episodes: int
 
     def description(self, run_seed: int) -> dict[str, Any]:
-        """Everything the learned knowledge depends on (the knowledge store's key is its hash)."""
+        """Everything the learned knowledge depends on (the knowledge store's key is its hash).
+
+        τ and the aggregation weigh transferred knowledge, which a source run has none of: they are left out,
+        so that experiments (or sweep points) differing only in them share their sources."""
         from kcf.experiment.fingerprint import code_fingerprint
 
         return {
@@ -74,7 +77,7 @@ class SourcePlan:
             "hunters": [asdict(agent) for agent in self.team.hunters],
             "prey": asdict(self.team.prey),
             "game": self.game.model_dump(mode="json"),
-            "learning": self.learning.model_dump(mode="json"),
+            "learning": self.learning.model_dump(mode="json", exclude={"tau", "aggregation"}),
             "episodes": self.episodes,
             "seed": run_seed,
         }

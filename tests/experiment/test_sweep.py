@@ -3,6 +3,7 @@ experiment schema with the override named."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
@@ -94,6 +95,8 @@ def test_a_schedule_changes_the_run_identity_and_survives_the_snapshot(tmp_path:
     plans = [build_plan(sweep_points(SELF, [o, "episodes=300"], [])[0].loaded, kb) for o in (linear, slower)]
     constant = build_plan(sweep_points(SELF, ["learning.tau=0.9", "episodes=300"], [])[0].loaded, kb)
     assert len({run_identity(plan) for plan in [*plans, constant]}) == 3
+    # the sources learn without transfer: τ does not enter their key, the points share them
+    assert len({json.dumps(plan.source.description(7)) for plan in [*plans, constant]}) == 1
     RunDirectory(tmp_path / "run").prepare(plans[0])  # config.yaml holds the schedule: same identity again
     again = build_plan(load_experiment(tmp_path / "run" / "config.yaml"), kb)
     assert run_identity(again) == run_identity(plans[0]) and again.config.learning.tau.episodes == 200
