@@ -63,7 +63,8 @@ class PlanNeeds:
         source_grid, grid = source.game.grid_size, config.game.rules.grid_size
         per_hunter = [4 * source.team.task.n_states(source_grid) * a.n_actions for a in source.team.hunters]
         transferred = sum(per_hunter[d.source_position] for d in plan.directions)
-        target_job = table_bytes(plan.team, grid) + 2 * transferred + STEP_BYTES * config.episodes
+        per_episode = STEP_BYTES * (1 if isinstance(config.learning.tau, float) else 2)  # a schedule: τ too
+        target_job = table_bytes(plan.team, grid) + 2 * transferred + per_episode * config.episodes
         source_job = table_bytes(source.team, source_grid) + STEP_BYTES * source.episodes
         task, size = (plan.team.task, grid) if target_job >= source_job else (source.team.task, source_grid)
         return PlanNeeds(
