@@ -75,6 +75,7 @@ BREAKAGES = {  # one fault each, in the experiment (or, for "source ...", in its
     "seed twice": ("seeds: 20", "seeds: [1, 1]"),
     "target out of range": ("{target: 1, source: 1}", "{target: 2, source: 1}"),
     "tau too large": ("tau: 0.5}", "tau: 1.5}"),
+    "tau schedule typo": ("tau: 0.5}", "tau: {schedule: linear, start: 0.9, ende: 0.0, episodes: 10}}"),
     "game typo": ("preset: closest-levels", "preset: closest-levels\n  step_capp: 5"),
     "unknown preset": ("preset: closest-levels", "preset: closest"),
     "window too long": ("episodes: 10000", "episodes: 50"),
