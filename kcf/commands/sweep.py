@@ -28,6 +28,7 @@ def _subcommand(subparsers: Any, name: str, summary: str, what: str) -> argparse
         "overrides", nargs="*", metavar="key=value", help=f"one value for every {what} (learning.alpha=0.2)"
     )
     parser.add_argument("--out", type=Path, help=f"output folder (default: runs/{name}-<experiment name>)")
+    parser.add_argument("--dry-run", action="store_true", help=f"check and list every {what}, run nothing")
     return parser
 
 
@@ -83,6 +84,11 @@ def sweep_command(args: argparse.Namespace) -> ExitStatus | int:
     points = sweep_points(args.file, args.overrides, args.multi)  # every point checked before any runs
     name = points[0].loaded.config.name
     out = args.out or Path("runs") / f"sweep-{name}"
+    if args.dry_run:
+        print(f"sweep of {name}: {len(points)} points into {out}")
+        for point in points:
+            print(f"  {point.label}")
+        return ExitStatus.OK
     started = time.perf_counter()
     paths = _run_points(points, out, args)
     if paths is None:

@@ -25,6 +25,18 @@ def test_unknown_key_is_a_usage_error_naming_the_near_match(tmp_path: Path, caps
     assert main(["sweep", SELF, "--bogus", "-m", "learning.tau=0.1"]) == 2
 
 
+def test_dry_run_lists_the_points_and_runs_nothing(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "s"
+    assert main(["sweep", SELF, *AXES, "episodes=300", "--out", str(out), "--dry-run"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == f"sweep of self_transfer: 4 points into {out}"
+    assert lines[1:] == [
+        "  00-tau=0.5_preset=closest-levels", "  01-tau=0.5_preset=calibrated",
+        "  02-tau=0.2_preset=closest-levels", "  03-tau=0.2_preset=calibrated",
+    ]  # fmt: skip
+    assert not out.exists()
+
+
 @pytest.mark.slow  # five tiny experiments (four points and the single run)
 def test_two_by_two_sweep_table_figures_single_run_and_resume(tmp_path: Path, capsys) -> None:
     out = tmp_path / "sweep"
