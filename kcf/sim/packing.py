@@ -105,6 +105,9 @@ def pack_transfer(sources: list[list[CheckedSource]], max_actions: int) -> Trans
 
     Every scheduled source of a run takes the same schedule (``learning.tau``): one array is packed."""
     flat = [source for per_hunter in sources for source in per_hunter]
+    schedules = [source.schedule for source in flat if source.schedule is not None]
+    if any(schedule is not schedules[0] for schedule in schedules):
+        raise ValueError("the scheduled sources of one run share one schedule (check_sources makes it)")
     n_sources = max(len(flat), 1)
     max_combos = max([s.mapping.state_combos.shape[0] for s in flat] or [1])
     max_slots = max([s.mapping.n_source_slots for s in flat] or [1])
@@ -130,7 +133,7 @@ def pack_transfer(sources: list[list[CheckedSource]], max_actions: int) -> Trans
     return TransferArrays(
         first_source=np.cumsum([0, *map(len, sources)]).astype(np.int64),
         tau=np.array([s.tau for s in flat] or [0.0], dtype=np.float64),
-        schedule=next((s.schedule for s in flat if s.schedule is not None), np.zeros(1, dtype=np.float64)),
+        schedule=schedules[0] if schedules else np.zeros(1, dtype=np.float64),
         sources=table,
         source_q=np.concatenate([s.q_table.ravel() for s in flat]) if flat else np.zeros(1, dtype=np.float32),
         combos=combos,
