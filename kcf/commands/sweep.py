@@ -53,26 +53,23 @@ def register(subparsers: Any) -> None:
 
 
 def _run_points(points: list[Any], out: Path, args: argparse.Namespace) -> list[Path] | None:
-    """Run the points one after the other (each one's jobs spread over ``--jobs`` / ``--backend``; the
-    sources learned once into ``OUT/knowledge``); None when interrupted."""
+    """Run every point in one go with the runner of ``kcf run``: their jobs together over ``--jobs`` or
+    ``--backend ray``, each source learned once (into ``OUT/knowledge``) for every point that uses it; None
+    when interrupted (after saying how to continue)."""
     from kcf.config.schema import with_overrides
     from kcf.experiment.rundir import RunDirectory
 
-    knowledge = args.knowledge or out / "knowledge"
-    paths = []
-    for number, point in enumerate(points, start=1):
-        loaded = with_overrides(
+    loaded = [
+        with_overrides(
             point.loaded, seeds=args.seeds, episodes=args.episodes,
             source_episodes=args.source_episodes, window=args.window,
         )  # fmt: skip
-        run_dir = RunDirectory(out / point.label)
-        print(f"point {number}/{len(points)}: {point.label}", file=sys.stderr)
-        point_args = argparse.Namespace(**{**vars(args), "knowledge": knowledge, "sweep_out": out})
-        done = _execute([loaded], [run_dir], point_args, lambda: None)  # Ctrl-C: says how to resume
-        if done is None:
-            return None
-        paths += done
-    return paths
+        for point in points
+    ]
+    run_dirs = [RunDirectory(out / point.label) for point in points]
+    print(f"{len(points)} points into {out}", file=sys.stderr)
+    options = {**vars(args), "knowledge": args.knowledge or out / "knowledge", "sweep_out": out}
+    return _execute(loaded, run_dirs, argparse.Namespace(**options), lambda: None)
 
 
 def sweep_command(args: argparse.Namespace) -> ExitStatus | int:

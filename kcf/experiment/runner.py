@@ -110,8 +110,21 @@ def _outcome(job: Job, result: LearningResult) -> Outcome:
 
 
 def lane_key(job: Job) -> str:
-    """Jobs with the same key share task, agents, rules and learning parameters: they may share a group."""
-    return f"source {job.label.rsplit(' seed ', 1)[0]}" if isinstance(job, SourceJob) else job.condition
+    """Jobs with the same key share task, agents, rules and learning parameters: they may share a group.
+
+    A source's key is its description without the seed: two experiments (sweep points) whose sources
+    have the same name but other rules or learning parameters never share a group."""
+    if isinstance(job, SourceJob):
+        return f"source {content_key({**job.description, 'seed': None})}"
+    return job.condition
+
+
+def condition_keys(plans: Sequence[ExperimentPlan]) -> list[str]:
+    """What names each plan's target jobs and run directory in one :func:`run_plans` call: its name, or, when
+    plans share a name (the points of a sweep: the name gives the seeds), the name and the plan's number."""
+    names = [plan.name for plan in plans]
+    unique = len(set(names)) == len(names)
+    return names if unique else [f"{name} [{number}]" for number, name in enumerate(names)]
 
 
 def lane_groups(jobs: Sequence[Job], most: dict[str, int]) -> list[tuple[Job, ...]]:
@@ -153,7 +166,7 @@ def _with_setups(plan: ExperimentPlan, tables: Sequence[NDArray[np.float32]]) ->
 
 
 def _target_job(
-    plan: ExperimentPlan, seed: int, arm: Arm, tables: Sequence[Any] = (), keep: bool = False
+    plan: ExperimentPlan, seed: int, arm: Arm, tables: Sequence[Any] = (), keep: bool = False, key: str = ""
 ) -> TargetJob:
     setups = (
         _with_setups(plan, tables)
@@ -162,7 +175,7 @@ def _target_job(
     )
     config = plan.config
     return TargetJob(
-        plan.name,
+        key or plan.name,
         arm,
         seed,
         plan.target_seed(seed, arm),
@@ -195,12 +208,12 @@ def _plan_jobs(
 ) -> _Schedule:
     """The jobs to run: sources first, then without-transfer arms; with-transfer arms wait for sources."""
     schedule = _Schedule(store)
-    keep = isinstance(store, RepositoryStore)
+    keep, keys = isinstance(store, RepositoryStore), condition_keys(plans)
     targets: list[Job] = []
     for number, (plan, run_dir) in enumerate(zip(plans, run_dirs, strict=True)):
         for seed in plan.seeds:
             if not run_dir.has_seed("without_transfer", seed):
-                targets.append(_target_job(plan, seed, "without_transfer", keep=keep))
+                targets.append(_target_job(plan, seed, "without_transfer", keep=keep, key=keys[number]))
             if run_dir.has_seed("with_transfer", seed):
                 continue
             job = _source_job(plan, seed)
@@ -214,7 +227,8 @@ def _plan_jobs(
                     schedule.waiting[job.key] = []
                     schedule.jobs.append(job)
             if job.key in schedule.sources:
-                targets.append(_target_job(plan, seed, "with_transfer", schedule.sources[job.key], keep))
+                tables = schedule.sources[job.key]
+                targets.append(_target_job(plan, seed, "with_transfer", tables, keep, keys[number]))
             else:
                 schedule.waiting[job.key].append((number, seed))
     schedule.jobs.extend(targets)
@@ -248,7 +262,7 @@ def run_plans(
             running[backend.submit(execute_lanes, group)] = group
 
     submit(schedule.jobs)
-    by_name = {plan.name: run_dir for plan, run_dir in zip(plans, run_dirs, strict=True)}
+    by_key = dict(zip(keys := condition_keys(plans), run_dirs, strict=True))
     try:
         while running:
             for handle in backend.wait_any(list(running)):
@@ -259,11 +273,11 @@ def run_plans(
                         _source_done(job, outcome, schedule, on_source)
                         keep = isinstance(store, RepositoryStore)
                         for number, seed in schedule.waiting.pop(job.key, []):
-                            plan = plans[number]
-                            follow.append(_target_job(plan, seed, "with_transfer", outcome.q_tables, keep))
+                            plan, tables, key = plans[number], outcome.q_tables, keys[number]
+                            follow.append(_target_job(plan, seed, "with_transfer", tables, keep, key))
                     else:
-                        by_name[job.condition].write_seed(_seed_result(job, outcome))
-                        _publish_target(job, outcome, plans, store)
+                        by_key[job.condition].write_seed(_seed_result(job, outcome))
+                        _publish_target(job, outcome, plans[keys.index(job.condition)], store)
                     if progress:
                         progress.advance(job.label, job.episodes, seeds_done(plans, run_dirs))
                 submit(follow)
@@ -288,16 +302,15 @@ def _start_progress(
 def _lane_limits(plans: Sequence[ExperimentPlan], lanes: Sequence[int]) -> dict[str, int]:
     """The most lanes per :func:`lane_key`: a plan's for its targets and, first come, its source's seeds."""
     most: dict[str, int] = {}
-    for plan, count in zip(plans, lanes, strict=True):
-        most[plan.name] = count
+    for plan, key, count in zip(plans, condition_keys(plans), lanes, strict=True):
+        most[key] = count
         most.setdefault(lane_key(_source_job(plan, 0)), count)
     return most
 
 
-def _publish_target(job: TargetJob, outcome: Outcome, plans: Sequence[ExperimentPlan], store: Any) -> None:
+def _publish_target(job: TargetJob, outcome: Outcome, plan: ExperimentPlan, store: Any) -> None:
     """With ``kcf run --repo``: push the target run's tables, with the lineage of the reused knowledge."""
     if isinstance(store, RepositoryStore) and outcome.q_tables:
-        plan = next(plan for plan in plans if plan.name == job.condition)
         source_key = _source_job(plan, job.seed).key
         store.publish_target(job, outcome.q_tables, plan.directions, source_key, outcome.steps)
 
@@ -352,7 +365,7 @@ def run_experiments(
     :func:`kcf.results.write_report`, as ``kcf run`` does (holding the run directories' locks throughout).
 
     Args:
-        plans: resolved experiments (:func:`kcf.experiment.plan.load_plans`), distinct names.
+        plans: resolved experiments (:func:`kcf.experiment.plan.load_plans`); sweep points share a name.
         run_paths: one run directory per plan (a path, or a :class:`RunDirectory` the caller may hold).
         knowledge_root: the knowledge store (default: ``knowledge/`` beside the first run directory).
         backend, jobs, address: where the jobs run (:func:`make_backend`).
@@ -361,9 +374,9 @@ def run_experiments(
         repository: a knowledge repository (``kcf.knowledge.Repository.open``) to pull source knowledge
             from and publish every learned table to, with its lineage, instead of the knowledge store.
     """
-    names = [plan.name for plan in plans]
-    if len(set(names)) != len(names):
-        raise ConfigError(f"two experiments share a name: {names}", element="name")
+    paths = [str(Path(path.path if isinstance(path, RunDirectory) else path).resolve()) for path in run_paths]
+    if len(set(paths)) != len(paths):
+        raise ConfigError(f"two experiments share a run directory: {paths}", element="--out")
     if backend == "ray" and address:
         check_reachable(address)  # before anything is written
     check_plans(plans, backend=backend, jobs=jobs)  # the runs fit in memory: before anything is written
