@@ -28,12 +28,13 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, StrictInt, field_validator
 from pydantic_core import PydanticCustomError
 
-from kcf.config.rules import GameSection, LearningConfig, StrictModel, Tau, check_tau_sum, validate_model
+from kcf.config.checks import check_experiment
+from kcf.config.rules import GameSection, LearningConfig, StrictModel, Tau, validate_model
 from kcf.config.yamlfile import Origin, YamlLocator, parse_yaml, read_yaml, shown, with_line
 from kcf.errors import ConfigError
 from kcf.vocabulary import DEFAULT_REASONER, PaperRow, Reasoner
@@ -76,8 +77,19 @@ class TeamConfig(StrictModel):
 
 
 class SourceConfig(TeamConfig):
-    """The source task whose learned Q-tables are transferred. Unset options inherit the experiment's."""
+    """The source task whose learned Q-tables are transferred. Unset options inherit the experiment's.
 
+    Or, with ``select: repository``, no task at all: each target hunter reuses the knowledge that the
+    knowledge repository selects for its type in the target task (``kcf run --repo``, or ``repo``).
+    """
+
+    task: str = ""
+    hunters: list[str] = Field(default_factory=list)
+    select: Literal["repository"] | None = None
+    """``repository``: choose the source knowledge from the repository (Repository.select) at run time."""
+    repo: str | None = None
+    """With ``select``: the repository (a folder relative to this file, or a ``kcf serve`` URL); ``kcf run
+    --repo`` takes precedence."""
     name: str | None = None
     """A label for the source (e.g. ``source_2v1``); defaults to the file name or ``source``."""
     episodes: StrictInt | None = Field(None, ge=1, le=MAX_EPISODES)
@@ -93,8 +105,9 @@ class Direction(StrictModel):
 
     target: StrictInt = Field(ge=0)
     """Position of the target hunter in ``target.hunters`` (0-based)."""
-    source: int | list[int]
-    """Position(s) of the source hunter(s) in ``source.hunters`` (several: each is a transfer source)."""
+    source: int | list[int] | None = None
+    """Position(s) of the source hunter(s) in ``source.hunters`` (several: each is a transfer source);
+    required with a source task, not given with ``source: {select: repository}``."""
     tau: Tau | None = None
     """Weight of this source's knowledge (default: ``learning.tau``)."""
 
@@ -106,6 +119,8 @@ class Direction(StrictModel):
 
     @property
     def sources(self) -> tuple[int, ...]:
+        if self.source is None:
+            return ()
         return (self.source,) if isinstance(self.source, int) else tuple(self.source)
 
 
@@ -183,6 +198,11 @@ class ExperimentConfig(StrictModel):
         return tuple(range(self.seeds)) if isinstance(self.seeds, int) else tuple(self.seeds)
 
     @property
+    def selects(self) -> bool:
+        """The source is chosen from the knowledge repository (``source: {select: repository}``)."""
+        return self.source.select is not None
+
+    @property
     def source_episodes(self) -> int:
         return self.source.episodes or self.episodes
 
@@ -203,8 +223,11 @@ class ExperimentConfig(StrictModel):
     def resolved_data(self) -> dict[str, Any]:
         """The experiment as YAML data with every inherited value written out: loading it gives the same
         experiment (the run directory's ``config.yaml``)."""
+        if self.selects:
+            selected = self.source.model_dump(mode="json", include={"name", "select", "repo"})
+            return {**self.model_dump(mode="json", exclude={"source"}), "source": selected}
         source = {
-            **self.source.model_dump(mode="json"),
+            **self.source.model_dump(mode="json", exclude={"select", "repo"}),
             "episodes": self.source_episodes,
             "learning": self.source_learning.model_dump(mode="json"),
             "game": self.source_game.model_dump(mode="json"),
@@ -281,6 +304,9 @@ def prepared_data(text: str, file: str | None, base_dir: Path | None) -> tuple[d
     source_locator = YamlLocator(source_text) if source_path else None
     if isinstance(source, dict):
         data["source"] = source if source_path else {"name": "source", **source}
+    repo = source.get("repo") if isinstance(source, dict) else None
+    if base_dir is not None and isinstance(repo, str) and "://" not in repo:
+        data["source"] = {**data["source"], "repo": str((base_dir / repo).resolve())}
     if base_dir is not None and isinstance(data.get("ontology"), str):
         data["ontology"] = str((base_dir / data["ontology"]).resolve())
     if isinstance(data.get("ontology"), str) and not Path(data["ontology"]).is_dir():
@@ -299,52 +325,6 @@ def parse_experiment(text: str, *, file: str | None = None, base_dir: Path | Non
     loaded = ExperimentFile(config, origin)
     check_experiment(loaded)
     return loaded
-
-
-def check_experiment(loaded: ExperimentFile) -> None:
-    """Checks across keys: seeds, the window against the episodes, the directions' positions."""
-    config, seen = loaded.config, set()
-    if isinstance(config.seeds, int) and config.seeds < 1:
-        raise loaded.error("seeds", f"need at least one seed, got {config.seeds}")
-    if isinstance(config.seeds, list) and (not config.seeds or len(set(config.seeds)) != len(config.seeds)):
-        raise loaded.error("seeds", "need a non-empty list of distinct seeds")
-    if config.window > config.episodes:
-        raise loaded.error(
-            "window",
-            f"the window ({config.window} episodes) is longer than the curve ({config.episodes} episodes)",
-            hint="lower `window` or raise `episodes`",
-        )
-    for number, direction in enumerate(config.transfer):
-        if direction.target >= len(config.target.hunters):
-            raise loaded.error(
-                f"transfer.{number}.target",
-                f"target position {direction.target} is out of range: target.hunters has "
-                f"{len(config.target.hunters)} hunters (positions 0..{len(config.target.hunters) - 1})",
-            )
-        for source in direction.sources:
-            if source >= len(config.source.hunters):
-                raise loaded.error(
-                    f"transfer.{number}.source",
-                    f"source position {source} is out of range: source.hunters has "
-                    f"{len(config.source.hunters)} hunters (positions 0..{len(config.source.hunters) - 1})",
-                )
-            if (direction.target, source) in seen:
-                message = f"direction {source} -> {direction.target} is given twice"
-                raise loaded.error(f"transfer.{number}", message)
-            seen.add((direction.target, source))
-    _check_tau_sums(loaded)
-
-
-def _check_tau_sums(loaded: ExperimentFile) -> None:
-    """Eq. 8 needs the τ of one target hunter's sources to sum to less than 1 (:func:`check_tau_sum`)."""
-    config, taus = loaded.config, {}
-    for number, direction in enumerate(config.transfer):
-        tau = config.learning.tau if direction.tau is None else direction.tau
-        taus.setdefault(direction.target, []).extend([tau] * len(direction.sources))
-        try:
-            check_tau_sum(taus[direction.target], f"transfer.{number}", f"target hunter {direction.target}'s")
-        except ConfigError as err:
-            raise loaded.error(err.element or "", err.message, err.hint) from None
 
 
 def load_experiment(path: str | Path) -> ExperimentFile:

@@ -60,7 +60,10 @@ class PlanNeeds:
     @staticmethod
     def of(plan: ExperimentPlan) -> PlanNeeds:
         source, config = plan.source, plan.config
-        source_grid, grid = source.game.grid_size, config.game.rules.grid_size
+        grid = config.game.rules.grid_size
+        if source is None:  # selected from the repository: the pulled tables, held once for every seed
+            return PlanNeeds.selected(plan)
+        source_grid = source.game.grid_size
         per_hunter = [4 * source.team.task.n_states(source_grid) * a.n_actions for a in source.team.hunters]
         transferred = sum(per_hunter[d.source_position] for d in plan.directions)
         target_job = table_bytes(plan.team, grid) + 2 * transferred + STEP_BYTES * config.episodes
@@ -70,6 +73,20 @@ class PlanNeeds:
             max(target_job, source_job),
             f"task {task.name} on a {size}x{size} grid",
             len(plan.seeds) * table_bytes(source.team, source_grid),
+            2 * len(plan.seeds) * config.episodes * CURVE_ROW_BYTES,
+        )
+
+    @staticmethod
+    def selected(plan: ExperimentPlan) -> PlanNeeds:
+        """A plan whose source knowledge is selected from the repository (no source task to learn)."""
+        config, grid = plan.config, plan.config.game.rules.grid_size
+        tables = plan.selected.tables if plan.selected else ()
+        held = sum(int(table.nbytes) for table in tables)
+        transferred = sum(int(tables[d.source_position].nbytes) for d in plan.directions)
+        return PlanNeeds(
+            table_bytes(plan.team, grid) + 2 * transferred + STEP_BYTES * config.episodes,
+            f"task {plan.team.task.name} on a {grid}x{grid} grid",
+            held,
             2 * len(plan.seeds) * config.episodes * CURVE_ROW_BYTES,
         )
 

@@ -91,13 +91,48 @@ class DirectionPlan:
 
 
 @dataclass(frozen=True)
+class Pick:
+    """The repository item chosen for the target hunters of one agent type, and why (plain data)."""
+
+    agent: str
+    """The target hunters' agent type."""
+    positions: tuple[int, ...]
+    """The target positions of that type that reuse the item."""
+    item: dict[str, Any]
+    """The chosen item's summary (``Summary.as_json``: id, agent, task, mean steps...)."""
+    reason: str
+    ranking: tuple[dict[str, Any], ...]
+    """The best choices (``Choice.as_json``), the chosen one first."""
+
+
+@dataclass(frozen=True)
+class SelectedSource:
+    """The source knowledge chosen from the repository: one pick and its pulled Q-table per agent type."""
+
+    repository: str
+    picks: tuple[Pick, ...]
+    tables: tuple[Any, ...]
+    """Per pick, its Q-table (decoded and checked as every pull); a direction's source position indexes it."""
+
+    def as_json(self) -> dict[str, Any]:
+        """``selected_source.json``: the repository and, per agent type, the item, the reason, the ranking."""
+        return {"repository": self.repository, "picks": [pick.__dict__ for pick in self.picks]}
+
+
+@dataclass(frozen=True)
 class ExperimentPlan:
-    """A resolved experiment: teams, mappings, seeds. Holds only plain data and numpy arrays."""
+    """A resolved experiment: teams, mappings, seeds. Holds only plain data and numpy arrays.
+
+    With ``source: {select: repository}`` there is no source task (``source`` is None): the runner selects
+    the knowledge (:func:`kcf.experiment.selection.select_sources`), which sets ``selected`` and the
+    directions (each direction's source position is a pick of ``selected``).
+    """
 
     config: ExperimentConfig
-    source: SourcePlan
+    source: SourcePlan | None
     team: Team
     directions: tuple[DirectionPlan, ...]
+    selected: SelectedSource | None = None
 
     @property
     def name(self) -> str:
@@ -187,8 +222,14 @@ def build_plan(loaded: ExperimentFile, kb: Any) -> ExperimentPlan:
     """
     config = loaded.config
     src = config.source
-    source_team = _team(loaded, kb, "source", src.task, src.hunters, src.prey)
     team = _team(loaded, kb, "target", config.target.task, config.target.hunters, config.target.prey)
+    if config.selects:
+        try:
+            check_names(config.game.rules, kb.agent_types, kb.tasks)
+        except KcfError as err:
+            raise loaded.error(str(err.element), err.message) from None
+        return ExperimentPlan(config, None, team, ())
+    source_team = _team(loaded, kb, "source", src.task, src.hunters, src.prey)
     for prefix, game in (("", config.game.rules), ("source.", config.source_game.rules)):
         try:
             check_names(game, kb.agent_types, kb.tasks)
@@ -228,13 +269,14 @@ def mapping_table(mapping: Mapping) -> dict[str, Any]:
 
 def plan_summary(plan: ExperimentPlan) -> dict[str, Any]:
     """The resolved plan as JSON-ready data (written to the run directory as ``plan.json``)."""
+    source: dict[str, Any] = (
+        {"name": plan.source.name, "team": plan.source.team.describe(), "episodes": plan.source.episodes}
+        if plan.source is not None
+        else {"select": "repository", **({"selected": selected_items(plan)} if plan.selected else {})}
+    )
     return {
         "name": plan.name,
-        "source": {
-            "name": plan.source.name,
-            "team": plan.source.team.describe(),
-            "episodes": plan.source.episodes,
-        },
+        "source": source,
         "target": plan.team.describe(),
         "episodes": plan.config.episodes,
         "seeds": [
@@ -257,6 +299,24 @@ def plan_summary(plan: ExperimentPlan) -> dict[str, Any]:
     }
 
 
+def selected_items(plan: ExperimentPlan) -> list[dict[str, Any]]:
+    """Per pick of a selected source: the agent type, its target positions, the chosen item's id."""
+    picks = plan.selected.picks if plan.selected else ()
+    return [{"agent": p.agent, "positions": list(p.positions), "item": p.item["id"]} for p in picks]
+
+
+def source_line(plan: ExperimentPlan) -> str:
+    """The plan's source in one line (``kcf run --dry-run``)."""
+    if plan.source is not None:
+        source = plan.source
+        return f"  source  {source.name}: {source.team.describe()}, {source.episodes} episodes"
+    picks = plan.selected.picks if plan.selected else ()
+    chosen = "; ".join(
+        f"{p.agent} <- item {p.item['id'][:12]} ({p.item['agent']}, {p.item['task']})" for p in picks
+    )
+    return "  source  selected from the repository" + (f": {chosen}" if chosen else " when the run starts")
+
+
 def _format_matches(title: str, matches: list[dict[str, Any]]) -> list[str]:
     lines = [f"      {title}:"]
     width = max((len(m["target"]) for m in matches), default=0)
@@ -273,7 +333,7 @@ def format_plan(plan: ExperimentPlan) -> str:
     config = plan.config
     lines = [
         f"experiment {plan.name}: {config.description}".rstrip(": "),
-        f"  source  {plan.source.name}: {plan.source.team.describe()}, {plan.source.episodes} episodes",
+        source_line(plan),
         f"  target  {plan.team.describe()}, {config.episodes} episodes per arm",
         f"  seeds   {list(plan.seeds)} (runs: {len(plan.seeds)} source, {2 * len(plan.seeds)} target)",
         f"  window  {config.window}; reasoner {config.reasoner}; "

@@ -6,6 +6,8 @@ Layout (see docs/experiments.md)::
     RUN_DIR/config.yaml       the resolved experiment config (source included)
     RUN_DIR/plan.json         teams, seeds and derived run seeds, every direction's mapping tables
     RUN_DIR/mappings.json     the mapping tables alone
+    RUN_DIR/selected_source.json   with ``source: {select: repository}``: per target hunter type, the item
+                              chosen from the repository, the reason and the ranking
     RUN_DIR/versions.json     Python and package versions
     RUN_DIR/seeds/<arm>-<seed>.npz   one learning run's curve, written atomically when it finishes
     RUN_DIR/curves.csv        long format: condition, arm, seed, episode, steps (episodes from 1)
@@ -206,6 +208,8 @@ class RunDirectory:
         self._write_json("plan.json", summary)
         self._write_json("mappings.json", [d["mapping"] for d in summary["directions"]])
         self._write_json("versions.json", package_versions())
+        if plan.selected is not None:
+            self._write_json("selected_source.json", plan.selected.as_json())
         self._write_json("run.json", {"kcf": __version__, "identity": identity, "name": plan.name})
 
     def _write_text(self, name: str, text: str) -> None:

@@ -30,6 +30,7 @@ from kcf.experiment.plan import Arm, ExperimentPlan, Team
 from kcf.experiment.progress import Progress, seeds_done
 from kcf.experiment.publish import RepositoryStore
 from kcf.experiment.rundir import RunDirectory, SeedResult, locked
+from kcf.experiment.selection import select_sources, selection_key
 from kcf.experiment.store import KnowledgeStore, content_key
 from kcf.sim.learner import HunterSetup, LearningResult, LearningRun, TransferSource, learn, learn_lanes
 
@@ -203,6 +204,9 @@ def _plan_jobs(
                 targets.append(_target_job(plan, seed, "without_transfer", keep=keep))
             if run_dir.has_seed("with_transfer", seed):
                 continue
+            if plan.selected is not None:  # source: {select: repository}: the pulled tables, every seed
+                targets.append(_target_job(plan, seed, "with_transfer", plan.selected.tables, keep))
+                continue
             job = _source_job(plan, seed)
             if job.key not in schedule.sources and job.key not in schedule.waiting:
                 stored = store.get(
@@ -290,7 +294,8 @@ def _lane_limits(plans: Sequence[ExperimentPlan], lanes: Sequence[int]) -> dict[
     most: dict[str, int] = {}
     for plan, count in zip(plans, lanes, strict=True):
         most[plan.name] = count
-        most.setdefault(lane_key(_source_job(plan, 0)), count)
+        if plan.source is not None:
+            most.setdefault(lane_key(_source_job(plan, 0)), count)
     return most
 
 
@@ -298,7 +303,7 @@ def _publish_target(job: TargetJob, outcome: Outcome, plans: Sequence[Experiment
     """With ``kcf run --repo``: push the target run's tables, with the lineage of the reused knowledge."""
     if isinstance(store, RepositoryStore) and outcome.q_tables:
         plan = next(plan for plan in plans if plan.name == job.condition)
-        source_key = _source_job(plan, job.seed).key
+        source_key = selection_key(plan) if plan.selected else _source_job(plan, job.seed).key
         store.publish_target(job, outcome.q_tables, plan.directions, source_key, outcome.steps)
 
 
@@ -359,13 +364,15 @@ def run_experiments(
         resume, force: what to do with existing run directories (:meth:`RunDirectory.prepare`).
         lanes: the most runs a worker interleaves (default: :func:`choose_lanes` decides, by table size).
         repository: a knowledge repository (``kcf.knowledge.Repository.open``) to pull source knowledge
-            from and publish every learned table to, with its lineage, instead of the knowledge store.
+            from and publish every learned table to, with its lineage, instead of the knowledge store; an
+            experiment with ``source: {select: repository}`` selects from it (else from its ``source.repo``).
     """
     names = [plan.name for plan in plans]
     if len(set(names)) != len(names):
         raise ConfigError(f"two experiments share a name: {names}", element="name")
     if backend == "ray" and address:
         check_reachable(address)  # before anything is written
+    plans = select_sources(plans, repository)  # before anything is written: nothing to select stops here
     check_plans(plans, backend=backend, jobs=jobs)  # the runs fit in memory: before anything is written
     choices = choose_lanes(plans, backend=backend, jobs=jobs, most=lanes)
     run_dirs = [path if isinstance(path, RunDirectory) else RunDirectory(path) for path in run_paths]
@@ -375,6 +382,9 @@ def run_experiments(
         store = RepositoryStore(repository) if repository is not None else KnowledgeStore(
             knowledge_root or default_knowledge_root(run_dirs[0].path)
         )
+        for plan in plans if isinstance(store, RepositoryStore) else ():
+            picks = plan.selected.picks if plan.selected else ()
+            store.items[selection_key(plan)] = {number: pick.item["id"] for number, pick in enumerate(picks)}
         chosen = make_backend(backend, jobs, address)
         counts = [choice.lanes for choice in choices]
         run_plans(plans, run_dirs, store=store, backend=chosen, progress=progress, lanes=counts)

@@ -82,7 +82,23 @@ def load_run(path: Path) -> RunData:
         message = "metrics.json's episodes or seeds are not what kcf run writes"
         raise ConfigError(message, file=str(metrics_path), hint=rewrite)
     curves = load_curves(path, seeds, episodes)
-    return RunData(path, next(iter(metrics)), entry, config, curves)
+    return RunData(path, next(iter(metrics)), entry, config, curves, selected=_selected(path, rewrite))
+
+
+def _selected(path: Path, rewrite: str) -> dict[str, Any] | None:
+    """``selected_source.json`` (a source selected from the repository), None when the run has none."""
+    file = path / "selected_source.json"
+    if not file.is_file():
+        return None
+    try:
+        selected = json.loads(file.read_text(encoding="utf-8"))
+    except (OSError, ValueError, RecursionError):
+        selected = None
+    picks = selected.get("picks") if isinstance(selected, dict) else None
+    well_formed = isinstance(picks, list) and all(isinstance(p, dict) for p in picks)
+    if not well_formed or not all(isinstance(pick.get("item"), dict) for pick in picks):
+        raise ConfigError("selected_source.json is not what kcf run writes", file=str(file), hint=rewrite)
+    return selected
 
 
 def _count(value: Any, most: int) -> bool:

@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 
 from kcf.errors import ConfigError
 from kcf.fileio import atomic_write_text
+from kcf.results import selection
 from kcf.results.markup import OVERVIEW, figure_stem, html_text, markdown_text, plain_text
 from kcf.results.metrics import MIN_SEEDS_FOR_INTERVAL, NON_NEGATIVE
 from kcf.results.plots import CurvePanel, save_overview, save_panel
@@ -65,6 +66,8 @@ class RunData:
 
     tag: str = ""
     """Set when several runs of one condition are reported together (their directories' parent)."""
+    selected: dict[str, Any] | None = None
+    """``selected_source.json``: the source knowledge chosen from the repository, and why."""
 
     @property
     def title(self) -> str:
@@ -334,7 +337,8 @@ def report_pages(runs: Sequence[RunData], figures: Sequence[str]) -> tuple[str, 
     """The Markdown and the HTML report; ``figures`` are the figures' paths relative to the report."""
     markdown = ["# kcf transfer report", "", INTRO, ""]
     body = [f"<h1>kcf transfer report</h1><p>{html.escape(INTRO)}</p>"]
-    for title, build in SECTIONS:
+    chosen = ((selection.TITLE, selection.selection_table),) if any(run.selected for run in runs) else ()
+    for title, build in (*SECTIONS, *chosen):
         header, rows = build(runs)
         markdown += [f"## {title}", "", markdown_table(header, rows), ""]
         body.append(f"<h2>{html.escape(title)}</h2>{html_table(header, rows)}")
