@@ -184,6 +184,7 @@ def _execute(
     from kcf.experiment.plan import load_plans
     from kcf.experiment.rundir import locked
     from kcf.experiment.runner import run_experiments
+    from kcf.experiment.selection import select_sources
 
     for run_dir in run_dirs:
         run_dir.check()  # before the ontologies are loaded: a refusal comes at once
@@ -192,6 +193,7 @@ def _execute(
     run_paths = [run_dir.path for run_dir in run_dirs]
     repository = _open_repository(args.repo, plans) if getattr(args, "repo", None) else None
     try:
+        plans = select_sources(plans, repository)  # nothing to select from: before the run directory exists
         with (
             RichProgress(enabled=not args.quiet and sys.stderr.isatty()) as progress,
             _terminate_as_interrupt(),

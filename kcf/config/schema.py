@@ -114,6 +114,8 @@ class Direction(StrictModel):
     @field_validator("source", mode="before")
     @classmethod
     def _check_source(cls, value: Any) -> Any:
+        if value is None:  # no source position: a source selected from the repository
+            return None
         example = "a position in source.hunters (0, 1, ...) or a list of positions"
         return _positions(value, what="a source position", example=example)
 

@@ -15,10 +15,12 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from kcf.errors import ConfigError, KnowledgeError
 from kcf.experiment.plan import DirectionPlan, ExperimentPlan, Pick, SelectedSource, mapping_gaps
+from kcf.paths import ONTOLOGY_DIR
 
 RANKING = 5
 """How many of the best choices the run directory keeps beside the chosen one."""
@@ -52,13 +54,16 @@ def select_sources(plans: Sequence[ExperimentPlan], repository: Any = None) -> l
     from kcf.semantic.oitm import load_knowledge_base
 
     bases: dict[tuple[str, str], Any] = {}
+    known = getattr(repository, "kb", None) or getattr(repository, "_kb", None)
+    if known is not None:  # the repository's own knowledge base (kcf run --repo loads the first plan's)
+        bases[(str(Path(known.directory).resolve()), known.reasoner)] = known
     chosen = []
     for plan in plans:
         config = plan.config
         if not config.selects or plan.selected is not None:
             chosen.append(plan)
             continue
-        where = (str(config.ontology or ""), config.reasoner)
+        where = (str(Path(config.ontology or ONTOLOGY_DIR).resolve()), config.reasoner)
         if where not in bases:
             bases[where] = load_knowledge_base(config.ontology, reasoner=config.reasoner)
         chosen.append(_selected(plan, repository, bases[where]))

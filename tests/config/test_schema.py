@@ -291,3 +291,44 @@ def test_a_sight_override_for_a_misspelled_agent_type_is_an_error_at_its_line(tm
     error = error_of(tmp_path, text, kb)
     assert error.element == "game.sight.huntr3" and error.line == 15
     assert "unknown agent type; did you mean 'hunter3'?" in error.message
+
+
+SELECTING = "name: picks\nsource: {select: repository}\ntarget: {task: 2v1, hunters: [hunter1, hunter2]}\n"
+
+
+def test_a_source_selected_from_the_repository_has_no_task_and_its_repo_is_relative_to_the_file(tmp_path):
+    text = SELECTING.replace("{select: repository}", "{select: repository, repo: shared/knowledge}")
+    loaded = load_experiment(write(tmp_path, text + "transfer: [{target: 1, tau: 0.2}]\n"))
+    config = loaded.config
+    assert config.selects and config.source.repo == str(tmp_path / "shared" / "knowledge")
+    assert [(d.target, d.sources, d.tau) for d in config.transfer] == [(1, (), 0.2)]
+    expected = {"name": "source", "select": "repository", "repo": config.source.repo}
+    assert config.resolved_data()["source"] == expected
+    url = SELECTING.replace("{select: repository}", "{select: repository, repo: 'http://127.0.0.1:8000'}")
+    assert load_experiment(write(tmp_path, url)).config.source.repo == "http://127.0.0.1:8000"
+    again = with_overrides(loaded, seeds=3, episodes=500)  # the command line's overrides keep the selection
+    assert again.config.selects and again.config.transfer == config.transfer
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (("select: repository", "select: repo"), "2: source.select: Input should be 'repository'"),
+        (("select: repository", "selct: repository"), "2: source.selct: unknown key; did you mean 'select'?"),
+        (("select: repository", "select: repository, task: 2v1"),
+         "2: source.task: a source selected from the repository takes no task"),
+        (("select: repository", "select: repository, episodes: 10"),
+         "2: source.episodes: a source selected from the repository takes no episodes"),
+        (("}\ntarget", "}\ntransfer: [{target: 0, source: 0}]\ntarget"),
+         "3: transfer.0.source: a source selected from the repository has no positions"),
+        (("select: repository", "hunters: [hunter1]"), "2: source.task: Field required"),
+        (("select: repository", "task: 2v1, hunters: [hunter1, hunter2], repo: x"),
+         "2: source.repo: a repository is named only with `select: repository`"),
+        (("select: repository}", "task: 2v1, hunters: [hunter1, hunter2]}\ntransfer: [{target: 0}]"),
+         "3: transfer.0.source: Field required"),
+    ],
+)
+def test_a_malformed_selected_source_names_its_key_and_line(tmp_path, change, message):
+    with pytest.raises(ConfigError) as caught:
+        load_experiment(write(tmp_path, SELECTING.replace(*change)))
+    assert str(caught.value).startswith(f"{tmp_path / 'demo.yaml'}:{message}")
