@@ -8,13 +8,13 @@ error is a :class:`~kcf.errors.ConfigError` at the key path, with its file and l
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Any
 
 from kcf.config.rules import check_tau_sum
 from kcf.errors import ConfigError
 
-if TYPE_CHECKING:
-    from kcf.config.schema import ExperimentFile
+ExperimentFile = Any
+"""A :class:`kcf.config.schema.ExperimentFile` (named here without importing it: schema imports this)."""
 
 
 def check_experiment(loaded: ExperimentFile) -> None:

@@ -335,7 +335,8 @@ def format_plan(plan: ExperimentPlan) -> str:
         f"experiment {plan.name}: {config.description}".rstrip(": "),
         source_line(plan),
         f"  target  {plan.team.describe()}, {config.episodes} episodes per arm",
-        f"  seeds   {list(plan.seeds)} (runs: {len(plan.seeds)} source, {2 * len(plan.seeds)} target)",
+        f"  seeds   {list(plan.seeds)} (runs: {len(plan.seeds) if plan.source else 0} source, "
+        f"{2 * len(plan.seeds)} target)",
         f"  window  {config.window}; reasoner {config.reasoner}; "
         f"game preset {config.game_preset or '(none)'}",
         f"  game    {config.game.rules.model_dump(mode='json')}",

@@ -336,6 +336,17 @@ def default_knowledge_root(run_dir: Path) -> Path:
     return Path(run_dir).resolve().parent / "knowledge"
 
 
+def _store(plans: Sequence[ExperimentPlan], repository: Any, root: Path) -> KnowledgeStore | RepositoryStore:
+    """The repository's store (knowing the items each selecting plan picked), or the folder's."""
+    if repository is None:
+        return KnowledgeStore(root)
+    store = RepositoryStore(repository)
+    for plan in plans:
+        picks = plan.selected.picks if plan.selected else ()
+        store.items[selection_key(plan)] = {number: pick.item["id"] for number, pick in enumerate(picks)}
+    return store
+
+
 def run_experiments(
     plans: Sequence[ExperimentPlan],
     run_paths: Sequence[Path | RunDirectory],
@@ -379,12 +390,7 @@ def run_experiments(
     with locked(run_dirs):  # every directory, before any is prepared: a second writer changes nothing
         for plan, run_dir in zip(plans, run_dirs, strict=True):
             run_dir.prepare(plan, resume=resume, force=force)
-        store = RepositoryStore(repository) if repository is not None else KnowledgeStore(
-            knowledge_root or default_knowledge_root(run_dirs[0].path)
-        )
-        for plan in plans if isinstance(store, RepositoryStore) else ():
-            picks = plan.selected.picks if plan.selected else ()
-            store.items[selection_key(plan)] = {number: pick.item["id"] for number, pick in enumerate(picks)}
+        store = _store(plans, repository, knowledge_root or default_knowledge_root(run_dirs[0].path))
         chosen = make_backend(backend, jobs, address)
         counts = [choice.lanes for choice in choices]
         run_plans(plans, run_dirs, store=store, backend=chosen, progress=progress, lanes=counts)

@@ -123,3 +123,48 @@ def test_reproduce_runs_the_four_conditions_with_the_preset_and_writes_the_compa
     # one source learning per seed, shared by the four conditions
     assert len(list((tmp_path / "knowledge").glob("*/*/meta.json"))) == 1
     assert (tmp_path / "figures" / "overview.png").is_file()
+
+
+TINY_SOURCE = """\
+name: tiny_repo
+source: {task: 2v1, hunters: [hunter1, hunter2], episodes: 20}
+target: {task: 2v1, hunters: [hunter2, hunter3]}
+transfer: [{target: 0, source: 0}, {target: 1, source: 1}]
+episodes: 20
+seeds: 1
+window: 10
+game: {preset: closest-levels, grid_size: 3, step_cap: 200}
+"""
+
+
+@pytest.mark.slow  # two tiny runs and their pushes
+def test_kcf_run_repo_publishes_and_a_second_run_reuses_the_stored_source(tmp_path, kb, monkeypatch) -> None:
+    from kcf.experiment import runner
+    from kcf.knowledge import Repository
+
+    path = tmp_path / "tiny_repo.yaml"
+    path.write_text(TINY_SOURCE, encoding="utf-8")
+    executed: list[str] = []
+    real = runner.execute
+    monkeypatch.setattr(runner, "execute", lambda job: executed.append(type(job).__name__) or real(job))
+    command = ["run", str(path), "--repo", str(tmp_path / "repo"), "--jobs", "1", "--lanes", "1", "--quiet"]
+    assert main([*command, "--no-report", "--out", str(tmp_path / "first")]) == 0
+    assert sorted(executed) == ["SourceJob", "TargetJob", "TargetJob"]
+    with Repository(tmp_path / "repo", kb=kb) as repo:
+        first = {item.id: item for item in repo.list()}
+    sources = sorted((i for i in first.values() if i.label.startswith("source")), key=lambda i: i.position)
+    assert [(i.agent, i.task, i.episodes) for i in sources] == [
+        ("hunter1", "2v1", 20),
+        ("hunter2", "2v1", 20),
+    ]
+    reused = sorted((i for i in first.values() if "with_transfer" in i.label), key=lambda i: i.position)
+    expected = [("hunter2", (sources[0].id,)), ("hunter3", (sources[1].id,))]
+    assert [(i.agent, i.derived_from) for i in reused] == expected
+    assert len(first) == 6  # 2 source tables, 2 target hunters x 2 arms
+
+    executed.clear()
+    assert main([*command, "--no-report", "--out", str(tmp_path / "second")]) == 0
+    assert executed == ["TargetJob", "TargetJob"]  # the source is pulled from the repository, not relearned
+    with Repository(tmp_path / "repo", kb=kb) as repo:
+        assert {item.id for item in repo.list()} == set(first)  # the same seeds learn the same tables
+    assert curves(tmp_path / "first") == curves(tmp_path / "second")
