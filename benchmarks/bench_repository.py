@@ -8,6 +8,10 @@ derivation chains of five (each item derived from the one before, with a mapping
 - select: ``select("hunter3", "3v1")`` for an environment nobody knows (every item ranked through OITM);
 - lineage: the SPARQL lineage query (``kcf/knowledge/queries/lineage.rq``, item bound) of a chain's last item.
 
+Embedded pushes are measured twice on the same folder: as they are (each push stages its description as a
+file, imported into the store by the next read: ``kcf.knowledge.staged``) and as they were before
+(``staged_writes=False``: each push opens the RocksDB store for writing, 0.1-0.5 s), ratio first.
+
 Served: the same folder under ``kcf serve`` on a free port of 127.0.0.1, through ``Repository.open(URL)``
 (pushes over HTTP with the token; lineage through ``/sparql``). Targets (issue 8): select p50 <= 50 ms,
 lineage p50 <= 20 ms. Run: .venv/bin/python benchmarks/bench_repository.py [--items N] [--pushes N] [--json]
@@ -124,6 +128,10 @@ def main() -> int:
             repo, kb, args.items, args.pushes, lambda n: repo.graphs.select(query, bound)
         )
         assert len(repo.graphs.select(query, bound)) == CHAIN - 1
+    with Repository(folder / "repo", kb=kb, staged_writes=False) as before:
+        report["embedded_before"] = measure(
+            before, kb, args.items + 50_000, args.pushes, lambda n: before.graphs.select(query, bound)
+        )
     (folder / "token").write_text("bench-token")
     with kcf_serve(folder / "repo", folder / "serve.log", "--token-file", str(folder / "token")) as url:
         remote = Repository.open(url, token="bench-token", kb=kb)
@@ -142,12 +150,21 @@ def _table(report: dict[str, Any]) -> str:
         "| | push p50 | push p99 | pushes/s | select p50 (unknown env.) | lineage query p50 |",
         "|---|---|---|---|---|---|",
     ]
-    for mode in ("embedded", "served"):
+    names = {"embedded_before": "embedded, before (a writer opened per push)"}
+    for mode in ("embedded", "embedded_before", "served"):
         row = report[mode]
         lines.append(
-            f"| {mode} | {row['push_p50_ms']:.0f} ms | {row['push_p99_ms']:.0f} ms | "
+            f"| {names.get(mode, mode)} | {row['push_p50_ms']:.0f} ms | {row['push_p99_ms']:.0f} ms | "
             f"{row['pushes_per_s']:.1f} | {row['select_p50_ms']:.1f} ms | {row['lineage_p50_ms']:.1f} ms |"
         )
+    now, then = report["embedded"], report["embedded_before"]
+    lines += [
+        "",
+        "embedded push, staged / before: "
+        f"p50 {now['push_p50_ms'] / then['push_p50_ms']:.3f} ({now['push_p50_ms']:.1f} ms / "
+        f"{then['push_p50_ms']:.0f} ms), p99 {now['push_p99_ms'] / then['push_p99_ms']:.3f} "
+        f"({now['push_p99_ms']:.1f} ms / {then['push_p99_ms']:.0f} ms)",
+    ]
     return "\n".join(lines)
 
 

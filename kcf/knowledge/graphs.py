@@ -2,12 +2,13 @@
 
 :class:`EmbeddedGraphs` is a pyoxigraph ``Store`` in ``ROOT/descriptions``. RocksDB lets one process open a
 store for writing and says a read-only open beside a writer is undefined, so every access holds an ``flock``
-on ``ROOT/lock``: shared to read (a read-only handle, reopened when a writer has changed the store since),
-exclusive to write (the store opened for writing, then closed, so the next process can write). A write is a
-transaction in RocksDB's write-ahead log, which survives a killed process; memtables are not flushed per write
-(a flush costs ~0.1 s), RocksDB does it in the background and on close. Several
-processes on one machine may push at once; they take turns. A ``resident`` store (``kcf serve``) opens it once
-for writing and holds the exclusive lock for its lifetime; its requests take turns on a thread lock.
+on ``ROOT/lock`` (:mod:`kcf.knowledge.locks`): shared to read (a read-only handle, reopened when a writer has
+changed the store since), exclusive to write. Opening the store for writing costs 0.1-0.5 s, so a push does
+not: it stages its graph as a file (:mod:`kcf.knowledge.staged`), and the next read imports every staged graph
+in one writer session (opened, then closed, so the next process can write). A write is a transaction in
+RocksDB's write-ahead log, which survives a killed process. Several processes on one machine may push at
+once; they take turns. A ``resident`` store (``kcf serve``) opens it once for writing and holds the exclusive
+lock for its lifetime; its requests take turns on a thread lock.
 
 :class:`ServerGraphs` keeps them in an ``oxigraph serve`` process, over the SPARQL 1.1 Protocol and the Graph
 Store Protocol: one graph is added with one request (one transaction on the server). Several machines
@@ -21,7 +22,6 @@ limit and a deadline checked between solutions.
 from __future__ import annotations
 
 import contextlib
-import fcntl
 import os
 import threading
 import time
@@ -33,13 +33,11 @@ import pyoxigraph
 
 from kcf.errors import KnowledgeError, QueryError
 from kcf.knowledge import web
+from kcf.knowledge.locks import SERVED_FILE, file_lock
+from kcf.knowledge.staged import StagedDescriptions
 from kcf.vocabulary import REPOSITORY_NAMESPACES
 
-LOCK_WAIT = 120.0
-"""Seconds a process waits for the repository lock before it gives up (another writer, or a ``kcf serve``)."""
 ANSWER_LIMIT = 512 * 2**20
-SERVED_FILE = "served"
-"""Holds the process id of the ``kcf serve`` that keeps the repository open, so that others fail at once."""
 
 
 def prefix_block() -> str:
@@ -61,55 +59,6 @@ def bound_query(text: str, bindings: dict[str, Any]) -> str:
     return f"{prefix_block()}{text}\nVALUES ({names}) {{ ({values}) }}"
 
 
-@contextlib.contextmanager
-def file_lock(path: Path, exclusive: bool, wait: float = LOCK_WAIT) -> Iterator[None]:
-    """Hold an ``flock`` on ``path`` (created if absent), shared or exclusive, waiting up to ``wait`` s."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
-    try:
-        deadline = time.monotonic() + wait
-        mode = (fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH) | fcntl.LOCK_NB
-        while True:
-            try:
-                fcntl.flock(handle, mode)
-                break
-            except BlockingIOError:
-                server = _serving_process(path.parent / SERVED_FILE)
-                if server is not None:
-                    raise KnowledgeError(
-                        f"the repository is served by kcf serve (process {server})",
-                        file=str(path.parent),
-                        hint="use the server's URL as --repo, or stop the server",
-                    ) from None
-                if time.monotonic() > deadline:
-                    raise KnowledgeError(
-                        f"the repository stayed locked for {wait:.0f} s",
-                        file=str(path),
-                        hint="another process holds it: a push, or a `kcf serve` (push through its URL)",
-                    ) from None
-                time.sleep(0.01)
-        yield
-    finally:
-        os.close(handle)  # releases the lock
-
-
-def _serving_process(path: Path) -> int | None:
-    """The id of the live ``kcf serve`` process that holds the repository (its ``served`` file), if any."""
-    try:
-        text = path.read_text(encoding="utf-8")[:32].strip()
-    except OSError:
-        return None
-    if not text.isdigit():
-        return None
-    try:
-        os.kill(int(text), 0)
-    except ProcessLookupError:
-        return None
-    except PermissionError:
-        pass
-    return int(text)
-
-
 def solutions(results: Any, limit: int, deadline: float) -> list[dict[str, Any]]:
     """The rows of pyoxigraph's solutions (variable -> term), at most ``limit``, before ``deadline``."""
     names = [variable.value for variable in results.variables]
@@ -124,10 +73,12 @@ def solutions(results: Any, limit: int, deadline: float) -> list[dict[str, Any]]
 
 
 class Handle:
-    """The store a write uses, dropped when the write ends (so that a writer never outlives its lock)."""
+    """The store a write uses, dropped when the write ends (so that a writer never outlives its lock): the
+    resident store, or (staged writes) a read-only handle opened on first use, or the writer if needed."""
 
-    def __init__(self, store: Any) -> None:
+    def __init__(self, store: Any, writable: bool = True) -> None:
         self.store = store
+        self.writable = writable
 
 
 class EmbeddedGraphs:
@@ -136,12 +87,16 @@ class EmbeddedGraphs:
     Args:
         root: the repository folder.
         resident: open the store once for writing and hold the lock until :meth:`close` (``kcf serve``).
+        staged: a push stages its graph as a file, imported into the store by the next read
+            (:mod:`kcf.knowledge.staged`); False: a push opens the store for writing (0.1-0.5 s each).
     """
 
-    def __init__(self, root: Path, *, resident: bool = False) -> None:
+    def __init__(self, root: Path, *, resident: bool = False, staged: bool = True) -> None:
         self.path = root / "descriptions"
         self.lock_path = root / "lock"
         self.generation_path = root / "generation"
+        self.store_generation_path = root / "store-generation"
+        self.staged = StagedDescriptions(root) if staged else None
         self._thread_lock = threading.RLock()
         self._reader: tuple[str, Any] | None = None
         self._writes = 0
@@ -151,6 +106,7 @@ class EmbeddedGraphs:
             self._resident_lock = contextlib.ExitStack()
             self._resident_lock.enter_context(file_lock(self.lock_path, exclusive=True))
             self._resident = self._open_writer()
+            StagedDescriptions(root).import_into(self._resident)
             (root / SERVED_FILE).write_text(str(os.getpid()), encoding="utf-8")
 
     def close(self) -> None:
@@ -163,34 +119,49 @@ class EmbeddedGraphs:
             self._resident_lock = None
 
     def _open_writer(self) -> Any:
+        self._reader = None
+        self._bump(self.store_generation_path)  # before the store changes: a killed writer still tells
         try:
             return pyoxigraph.Store(str(self.path))
         except OSError as error:
             raise KnowledgeError(f"cannot open the description store: {error}", file=str(self.path)) from None
 
+    def _import_staged(self) -> None:
+        """Move the staged graphs into the store (one writer session for all), under the exclusive lock."""
+        with self._thread_lock, file_lock(self.lock_path, exclusive=True):
+            if self.staged is not None and self.staged.pending():
+                store = self._open_writer()
+                self.staged.import_into(store)
+                del store  # the only reference: the store closes here, before the lock is released
+                self._bump(self.store_generation_path)
+
     @contextlib.contextmanager
     def reading(self) -> Iterator[Any]:
-        """A store to read, consistent for the duration of the block."""
+        """A store to read, consistent for the duration of the block (staged graphs imported first)."""
         if self._resident is not None:
             yield self._resident
             return
+        if self.staged is not None and self.staged.pending():
+            self._import_staged()
         with self._thread_lock, file_lock(self.lock_path, exclusive=False):
-            if not self.path.is_dir():
-                yield pyoxigraph.Store()
-                return
-            generation = self._generation()
-            if self._reader is None or self._reader[0] != generation:
-                try:
-                    self._reader = (generation, pyoxigraph.Store.read_only(str(self.path)))
-                except OSError as error:
-                    raise KnowledgeError(
-                        f"cannot read the description store: {error}", file=str(self.path)
-                    ) from None
-            yield self._reader[1]
+            yield self._read_store()
+
+    def _read_store(self) -> Any:
+        """The cached read-only store, reopened when a writer has changed the store since (call locked)."""
+        if not self.path.is_dir():
+            return pyoxigraph.Store()
+        generation = self._generation(self.store_generation_path)
+        if self._reader is None or self._reader[0] != generation:
+            try:
+                self._reader = (generation, pyoxigraph.Store.read_only(str(self.path)))
+            except OSError as error:
+                message = f"cannot read the description store: {error}"
+                raise KnowledgeError(message, file=str(self.path)) from None
+        return self._reader[1]
 
     @contextlib.contextmanager
     def writing(self) -> Iterator[Handle]:
-        """The store opened for writing, under the exclusive lock (the caller's blob write happens inside)."""
+        """A handle to write with, under the exclusive lock (the caller's blob write happens inside)."""
         if self._resident is not None:
             with self._thread_lock:
                 try:
@@ -199,56 +170,74 @@ class EmbeddedGraphs:
                     self._writes += 1
             return
         with self._thread_lock, file_lock(self.lock_path, exclusive=True):
-            self._reader = None
-            self._bump()  # before the store changes: a writer killed midway still tells readers to reopen
-            handle = Handle(self._open_writer())
+            self._bump()  # before anything changes: a writer killed midway still tells readers to reload
+            if self.staged is not None:
+                self.staged.discard_partial()
+            handle = Handle(None, writable=False) if self.staged else Handle(self._open_writer())
             try:
                 yield handle
             finally:
-                handle.store = None  # the only reference: the store closes here, before the lock is released
+                if handle.writable:
+                    handle.store = None  # the only reference: the store closes here, before the lock goes
+                    self._bump(self.store_generation_path)
                 self._bump()
 
-    def _bump(self) -> None:
-        self.generation_path.write_text(f"{os.getpid()} {time.time_ns()}")
+    def _store(self, handle: Handle, writable: bool = False) -> Any:
+        """The handle's store: read-only (the cached one) unless ``writable`` is asked for."""
+        if writable and not handle.writable:
+            handle.store = None  # the read-only handle goes before the writer opens
+            handle.store, handle.writable = self._open_writer(), True
+        if handle.store is None:
+            handle.store = self._read_store()
+        return handle.store
+
+    def _bump(self, path: Path | None = None) -> None:
+        (path or self.generation_path).write_text(f"{os.getpid()} {time.time_ns()}")
 
     def generation(self) -> str | None:
         """What changes with every write to the store (a resident store: its own count of writes)."""
         return f"resident {self._writes}" if self._resident is not None else self._generation()
 
-    def _generation(self) -> str:
+    def _generation(self, path: Path | None = None) -> str:
         try:
-            return self.generation_path.read_text()
+            return (path or self.generation_path).read_text()
         except OSError:
             return ""
 
     def add_graph(self, handle: Handle, name: str, quads: list[Any]) -> bool:
-        """Add the graph ``name`` (inside :meth:`writing`) in one transaction; False if it already exists."""
-        graph = pyoxigraph.NamedNode(name)
-        if handle.store.contains_named_graph(graph):
+        """Add the graph ``name`` (inside :meth:`writing`): staged, or in one transaction; False if there."""
+        if self.contains(handle, name):
             return False
-        handle.store.extend(quads)
+        if self.staged is not None and not handle.writable:
+            self.staged.add(name, quads)
+        else:
+            self._store(handle, writable=True).extend(quads)
         return True
 
     def contains(self, handle: Handle, name: str) -> bool:
-        """True when the graph ``name`` is in the store (inside :meth:`writing`)."""
-        return bool(handle.store.contains_named_graph(pyoxigraph.NamedNode(name)))
+        """True when the graph ``name`` is in the store or staged (inside :meth:`writing`)."""
+        if self.staged is not None and self.staged.has(name):
+            return True
+        return bool(self._store(handle).contains_named_graph(pyoxigraph.NamedNode(name)))
 
     def has_quad(self, handle: Handle, quad: Any) -> bool:
-        """True when ``quad`` is in the store (inside :meth:`writing`)."""
-        found = handle.store.quads_for_pattern(quad.subject, quad.predicate, quad.object, quad.graph_name)
-        return bool(list(found))
+        """True when ``quad`` is in the store (inside :meth:`writing`; never a staged item's quad)."""
+        pattern = (quad.subject, quad.predicate, quad.object, quad.graph_name)
+        return bool(list(self._store(handle).quads_for_pattern(*pattern)))
 
     def replace_graph(self, handle: Handle, name: str, quads: list[Any]) -> None:
-        graph = pyoxigraph.NamedNode(name)
-        if handle.store.contains_named_graph(graph):
-            handle.store.remove_graph(graph)
-        handle.store.extend(quads)
+        store, graph = self._store(handle, writable=True), pyoxigraph.NamedNode(name)
+        if store.contains_named_graph(graph):
+            store.remove_graph(graph)
+        store.extend(quads)
 
     def triples(self, name: str) -> list[Any]:
         with self.reading() as store:
             return list(store.quads_for_pattern(None, None, None, pyoxigraph.NamedNode(name)))
 
     def has_graph(self, name: str) -> bool:
+        if self.staged is not None and self.staged.has(name):
+            return True
         with self.reading() as store:
             return bool(store.contains_named_graph(pyoxigraph.NamedNode(name)))
 

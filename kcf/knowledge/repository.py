@@ -9,8 +9,9 @@ at once.
 
 A push (:meth:`Repository.put`) checks the description, resolves the agent type and the task on the
 repository's ontologies, checks the blob against their spaces in a staged file, then, under the lock, renames
-the blob into place and adds the description's graph in one transaction: a push killed at any point leaves no
-item half there (a blob without description is no item; a description is only ever added after its blob).
+the blob into place and adds the description's graph (staged as one file, renamed into place; the next read
+imports it into the store in one transaction): a push killed at any point leaves no item half there (a blob
+without description is no item; a description is only ever added after its blob).
 """
 
 from __future__ import annotations
@@ -57,6 +58,8 @@ class Repository:
         max_upload_bytes: the largest blob accepted.
         description_server: the URL of an ``oxigraph serve`` holding the descriptions (default: embedded).
         resident: hold the store open and locked for this object's lifetime (``kcf serve``).
+        staged_writes: a push stages its description, imported by the next read (fast; the default); False:
+            each push opens the store for writing (:class:`kcf.knowledge.graphs.EmbeddedGraphs`).
     """
 
     def __init__(
@@ -67,6 +70,7 @@ class Repository:
         max_upload_bytes: int = KNOWLEDGE_UPLOAD_LIMIT,
         description_server: str | None = None,
         resident: bool = False,
+        staged_writes: bool = True,
     ) -> None:
         if kb is None:
             from kcf.semantic.oitm import load_knowledge_base
@@ -78,7 +82,7 @@ class Repository:
         self.graphs: EmbeddedGraphs | ServerGraphs = (
             ServerGraphs(description_server)
             if description_server
-            else EmbeddedGraphs(self.root, resident=resident)
+            else EmbeddedGraphs(self.root, resident=resident, staged=staged_writes)
         )
         self._listing: tuple[str | None, list[Summary]] | None = None
         self._agent_names = {agent.iri: name for name, agent in kb.agent_types.items()}
