@@ -33,6 +33,7 @@ from kcf.knowledge.description import item_quads
 from kcf.knowledge.graphs import EmbeddedGraphs, ServerGraphs, prefix_block, solutions
 from kcf.knowledge.item import Item, ItemDescription, ItemNotFound, check_id, description_from_json
 from kcf.knowledge.lineage import Lineage
+from kcf.knowledge.locks import within
 from kcf.knowledge.select import Choice, Summary, rank
 from kcf.sim.qtable import describe
 from kcf.vocabulary import ITEM_PREFIX, KCF, KNOWLEDGE_UPLOAD_LIMIT, ONTOLOGY_GRAPH
@@ -41,7 +42,7 @@ QUERY_DIR = Path(__file__).resolve().parent / "queries"
 RESULT_LIMIT = 10_000
 """Most solutions a user query returns (``kcf knowledge query``, ``/sparql``)."""
 QUERY_TIMEOUT = 10.0
-"""Seconds a user query may run (checked between solutions)."""
+"""Seconds a user query may run (the caller stops waiting then; :meth:`Repository.query`)."""
 
 
 def repository_query(name: str) -> str:
@@ -300,9 +301,13 @@ class Repository:
         )
 
     def query(
-        self, text: str, *, limit: int = RESULT_LIMIT, timeout: float = QUERY_TIMEOUT
+        self, text: str, *, limit: int = RESULT_LIMIT, timeout: float = QUERY_TIMEOUT, bounded: bool = True
     ) -> dict[str, Any]:
         """A read-only SPARQL query over the descriptions and the ontologies, as SPARQL 1.1 JSON results.
+
+        pyoxigraph cannot cancel a query: with ``bounded``, an embedded query runs in a worker thread and the
+        caller stops waiting at ``timeout`` (:func:`kcf.knowledge.locks.within`); False: the deadline is only
+        checked between solutions (``kcf serve`` bounds its queries itself).
 
         Raises:
             QueryError: an update, a SERVICE, a FROM naming no graph of the repository, a syntax error, more
@@ -317,12 +322,16 @@ class Repository:
         deadline = time.monotonic() + timeout
         if isinstance(self.graphs, ServerGraphs):
             return results_json(self.graphs.raw_query(text, union=not named), limit, deadline)
-        with self.graphs.reading() as store:
-            try:
-                results = store.query(prefix_block() + text, use_default_graph_as_union=not named)
-            except (SyntaxError, OSError, ValueError) as error:
-                raise QueryError(f"query failed: {' '.join(str(error).split())[:300]}") from None
-            return results_json(results, limit, deadline)
+
+        def evaluate() -> dict[str, Any]:
+            with self.graphs.reading() as store:
+                try:
+                    results = store.query(prefix_block() + text, use_default_graph_as_union=not named)
+                except (SyntaxError, OSError, ValueError) as error:
+                    raise QueryError(f"query failed: {' '.join(str(error).split())[:300]}") from None
+                return results_json(results, limit, deadline)
+
+        return within(evaluate, timeout) if bounded else evaluate()
 
     def verify(self) -> list[str]:
         """Recheck every item: its description reads, its blob is there, hashes to its id and fits its spaces.

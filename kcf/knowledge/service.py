@@ -164,7 +164,7 @@ class QueryRunner:
 
     def _run(self, query: str, outcome: dict[str, Any]) -> None:
         try:
-            outcome["results"] = self.repo.query(query, timeout=self.timeout)
+            outcome["results"] = self.repo.query(query, timeout=self.timeout, bounded=False)
         except QueryError as error:
             outcome["error"] = error
         finally:

@@ -79,6 +79,29 @@ def test_queries_see_the_ontologies_too(make_repo, tables):
     assert rows and all("3" in row["label"]["value"] for row in rows)
 
 
+@pytest.mark.slow  # the slow query runs twice (~2 s each)
+def test_a_query_slow_before_its_first_solution_fails_at_its_timeout_while_it_runs_on(make_repo, tables):
+    import threading
+
+    from kcf.errors import QueryError
+
+    repo = make_repo()
+    item = repo.put(tables("hunter1", "2v1"), description("hunter1", "2v1"))
+    # one solution, after a COUNT over the cube of the item's ~60 triples, eight times: ~1.6 million rows
+    graph = f"GRAPH <urn:kcf:item:{item.id}>"
+    patterns = " . ".join(f"?s{n} ?p{n} ?o{n}" for n in range(3))
+    slow = f"SELECT (COUNT(*) AS ?n) {{ VALUES ?k {{ 1 2 3 4 5 6 7 8 }} {graph} {{ {patterns} }} }}"
+    with pytest.raises(QueryError, match=r"ran over its time limit \(0.05 s\); it was abandoned"):
+        repo.query(slow, timeout=0.05)
+    running = [thread for thread in threading.enumerate() if thread.name == "kcf-query"]
+    assert running and running[0].is_alive()  # the caller was answered before the query ended
+    running[0].join(600)
+    count = f"SELECT (COUNT(*) AS ?n) {{ {graph} {{ ?s ?p ?o }} }}"
+    triples = int(repo.query(count)["results"]["bindings"][0]["n"]["value"])
+    rows = repo.query(slow, timeout=600)["results"]["bindings"]  # waited for, the same query completes
+    assert int(rows[0]["n"]["value"]) == 8 * triples**3
+
+
 def test_lineage_of_an_item_learned_with_transfer(make_repo, tables, kb):
     repo = make_repo()
     source = repo.put(tables("hunter1", "2v1", 1.0), description("hunter1", "2v1"))
