@@ -78,7 +78,11 @@ def _check_source_kind(loaded: ExperimentFile) -> None:
                 "a source selected from the repository takes no " + key,
                 hint="the item brings its own task, agent type and learning; keep select, repo, name",
             )
+    targets: set[int] = set()
     for number, direction in enumerate(config.transfer):
+        if direction.target in targets:
+            raise loaded.error(f"transfer.{number}", f"target {direction.target} is given twice")
+        targets.add(direction.target)
         if direction.source is not None:
             raise loaded.error(
                 f"transfer.{number}.source",

@@ -321,6 +321,8 @@ def test_a_source_selected_from_the_repository_has_no_task_and_its_repo_is_relat
          "2: source.episodes: a source selected from the repository takes no episodes"),
         (("}\ntarget", "}\ntransfer: [{target: 0, source: 0}]\ntarget"),
          "3: transfer.0.source: a source selected from the repository has no positions"),
+        (("}\ntarget", "}\ntransfer: [{target: 1}, {target: 1, tau: 0.1}]\ntarget"),
+         "3: transfer.1: target 1 is given twice"),
         (("select: repository", "hunters: [hunter1]"), "2: source.task: Field required"),
         (("select: repository", "task: 2v1, hunters: [hunter1, hunter2], repo: x"),
          "2: source.repo: a repository is named only with `select: repository`"),
