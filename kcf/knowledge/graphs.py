@@ -126,10 +126,12 @@ class EmbeddedGraphs:
         except OSError as error:
             raise KnowledgeError(f"cannot open the description store: {error}", file=str(self.path)) from None
 
-    def _import_staged(self) -> None:
+    def import_staged(self) -> None:
         """Move the staged graphs into the store (one writer session for all), under the exclusive lock."""
+        if self._resident is not None or self.staged is None or not self.staged.pending():
+            return  # a resident store has imported them when it opened, and is never staged to
         with self._thread_lock, file_lock(self.lock_path, exclusive=True):
-            if self.staged is not None and self.staged.pending():
+            if self.staged.pending():
                 store = self._open_writer()
                 self.staged.import_into(store)
                 del store  # the only reference: the store closes here, before the lock is released
@@ -141,8 +143,7 @@ class EmbeddedGraphs:
         if self._resident is not None:
             yield self._resident
             return
-        if self.staged is not None and self.staged.pending():
-            self._import_staged()
+        self.import_staged()
         with self._thread_lock, file_lock(self.lock_path, exclusive=False):
             yield self._read_store()
 
@@ -245,8 +246,8 @@ class EmbeddedGraphs:
         self, text: str, bindings: dict[str, Any] | None = None, *, limit: int = 10**7, timeout: float = 30.0
     ) -> list[dict[str, Any]]:
         """The rows of a SELECT query (variable -> pyoxigraph term) over every graph (union default graph)."""
-        deadline = time.monotonic() + timeout
-        with self.reading() as store:
+        with self.reading() as store:  # staged graphs are imported first: not the query's time
+            deadline = time.monotonic() + timeout
             try:
                 results = store.query(bound_query(text, bindings or {}), use_default_graph_as_union=True)
                 return solutions(results, limit, deadline)

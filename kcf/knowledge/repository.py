@@ -41,8 +41,7 @@ from kcf.vocabulary import ITEM_PREFIX, KCF, KNOWLEDGE_UPLOAD_LIMIT, ONTOLOGY_GR
 QUERY_DIR = Path(__file__).resolve().parent / "queries"
 RESULT_LIMIT = 10_000
 """Most solutions a user query returns (``kcf knowledge query``, ``/sparql``)."""
-QUERY_TIMEOUT = 10.0
-"""Seconds a user query may run (the caller stops waiting then; :meth:`Repository.query`)."""
+QUERY_TIMEOUT = 10.0  # seconds a user query may run (the caller stops waiting then; Repository.query)
 
 
 def repository_query(name: str) -> str:
@@ -305,9 +304,8 @@ class Repository:
     ) -> dict[str, Any]:
         """A read-only SPARQL query over the descriptions and the ontologies, as SPARQL 1.1 JSON results.
 
-        pyoxigraph cannot cancel a query: with ``bounded``, an embedded query runs in a worker thread and the
-        caller stops waiting at ``timeout`` (:func:`kcf.knowledge.locks.within`); False: the deadline is only
-        checked between solutions (``kcf serve`` bounds its queries itself).
+        pyoxigraph cannot cancel a query: ``bounded``, an embedded query runs in a worker thread given up at
+        ``timeout`` (:func:`kcf.knowledge.locks.within`); else checked between solutions (``kcf serve``).
 
         Raises:
             QueryError: an update, a SERVICE, a FROM naming no graph of the repository, a syntax error, more
@@ -319,18 +317,20 @@ class Repository:
         named = [*reach.from_graphs, *reach.from_named]
         loaded = {name for name in named if self.graphs.has_graph(name)}
         enforce(reach, loaded=loaded, text=text)
-        deadline = time.monotonic() + timeout
         if isinstance(self.graphs, ServerGraphs):
+            deadline = time.monotonic() + timeout
             return results_json(self.graphs.raw_query(text, union=not named), limit, deadline)
 
         def evaluate() -> dict[str, Any]:
             with self.graphs.reading() as store:
+                deadline = time.monotonic() + timeout
                 try:
                     results = store.query(prefix_block() + text, use_default_graph_as_union=not named)
                 except (SyntaxError, OSError, ValueError) as error:
                     raise QueryError(f"query failed: {' '.join(str(error).split())[:300]}") from None
                 return results_json(results, limit, deadline)
 
+        self.graphs.import_staged()  # staged pushes are imported first: not the query's time
         return within(evaluate, timeout) if bounded else evaluate()
 
     def verify(self) -> list[str]:

@@ -4,10 +4,11 @@ Opening the pyoxigraph store for writing costs 0.1 to 0.5 s (RocksDB opens every
 process may hold it open, so a push that opened it for one description was slow. A push instead writes the
 item's graph as one N-Quads file here (:meth:`StagedDescriptions.add`, atomically: a temporary file, fsync,
 rename), under the repository's exclusive lock, and never opens the writer. The next read imports every staged
-file into the store in one writer session (:meth:`StagedDescriptions.import_into`): each graph in its own
-transaction, then its file removed. A graph already in the store is not added twice, so an import killed
-between a transaction and the file's removal is finished by the next one; a push killed before its rename
-leaves only a temporary file, which the next writer removes (:meth:`StagedDescriptions.discard_partial`).
+file into the store in one writer session (:meth:`StagedDescriptions.import_into`): up to
+:data:`IMPORT_BATCH` graphs per transaction, then their files removed. A graph already in the store is not
+added twice, so an import killed between a transaction and the files' removal is finished by the next one;
+a push killed before its rename leaves only a temporary file, which the next writer removes
+(:meth:`StagedDescriptions.discard_partial`).
 """
 
 from __future__ import annotations
@@ -21,6 +22,8 @@ import pyoxigraph
 from kcf.fileio import atomic_write
 
 STAGED_FOLDER = "staged"
+IMPORT_BATCH = 1000
+"""Staged graphs imported per transaction."""
 
 
 class StagedDescriptions:
@@ -45,19 +48,25 @@ class StagedDescriptions:
         """The staged files, oldest name first."""
         return sorted(self.path.glob("*.nq")) if self.path.is_dir() else []
 
-    def import_into(self, store: Any) -> int:
-        """Add each staged graph the writable ``store`` lacks, each in one transaction; remove the files.
+    def import_into(self, store: Any, batch: int = IMPORT_BATCH) -> int:
+        """Add the staged graphs the writable ``store`` lacks, ``batch`` files per transaction; remove them.
 
         Returns:
             how many graphs were added.
         """
-        added = 0
-        for file in self.pending():
-            quads = list(pyoxigraph.parse(file.read_bytes(), format=pyoxigraph.RdfFormat.N_QUADS))
-            if quads and not store.contains_named_graph(quads[0].graph_name):
-                store.extend(quads)
-                added += 1
-            file.unlink()
+        files, added = self.pending(), 0
+        for first in range(0, len(files), batch):
+            chosen, quads, seen = files[first : first + batch], [], set()
+            for file in chosen:
+                graph = list(pyoxigraph.parse(file.read_bytes(), format=pyoxigraph.RdfFormat.N_QUADS))
+                name = graph[0].graph_name if graph else None
+                if name is not None and name not in seen and not store.contains_named_graph(name):
+                    quads += graph
+                    seen.add(name)
+            store.extend(quads)  # one transaction: all of the batch or, killed midway, none
+            added += len(seen)
+            for file in chosen:
+                file.unlink()
         return added
 
     def discard_partial(self) -> None:
