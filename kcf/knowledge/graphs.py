@@ -38,6 +38,8 @@ from kcf.knowledge.staged import StagedDescriptions
 from kcf.vocabulary import REPOSITORY_NAMESPACES
 
 ANSWER_LIMIT = 512 * 2**20
+BULK_WRITE = 10
+"""From this many graphs in one write (``put_many``) the store is opened for writing, not staged to."""
 
 
 def prefix_block() -> str:
@@ -161,8 +163,9 @@ class EmbeddedGraphs:
         return self._reader[1]
 
     @contextlib.contextmanager
-    def writing(self) -> Iterator[Handle]:
-        """A handle to write with, under the exclusive lock (the caller's blob write happens inside)."""
+    def writing(self, count: int = 1) -> Iterator[Handle]:
+        """A handle to write ``count`` graphs with, under the exclusive lock (the caller's blob writes happen
+        inside): staged, or with :data:`BULK_WRITE` graphs or more, straight into the store opened once."""
         if self._resident is not None:
             with self._thread_lock:
                 try:
@@ -174,7 +177,8 @@ class EmbeddedGraphs:
             self._bump()  # before anything changes: a writer killed midway still tells readers to reload
             if self.staged is not None:
                 self.staged.discard_partial()
-            handle = Handle(None, writable=False) if self.staged else Handle(self._open_writer())
+            staging = self.staged is not None and count < BULK_WRITE
+            handle = Handle(None, writable=False) if staging else Handle(self._open_writer())
             try:
                 yield handle
             finally:
@@ -274,7 +278,7 @@ class ServerGraphs:
         return None
 
     @contextlib.contextmanager
-    def writing(self) -> Iterator[Handle]:
+    def writing(self, count: int = 1) -> Iterator[Handle]:
         with self._thread_lock:
             yield Handle(None)
 

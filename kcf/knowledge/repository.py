@@ -133,7 +133,7 @@ class Repository:
             for blob, description in pushes:
                 batch = {item.id for item, _, _ in prepared}
                 prepared.append(self._prepare(blob, description, batch))
-            with self.graphs.writing() as handle:
+            with self.graphs.writing(len(prepared)) as handle:
                 self._recover(handle)
                 self._ensure_ontologies(handle)
                 added = []

@@ -79,6 +79,23 @@ def test_queries_see_the_ontologies_too(make_repo, tables):
     assert rows and all("3" in row["label"]["value"] for row in rows)
 
 
+def test_a_push_is_staged_and_the_next_read_from_any_process_imports_it_once(make_repo, tables, tmp_path):
+    repo = make_repo()
+    first = repo.put(tables("hunter1", "2v1", 1.0), description("hunter1", "2v1", seed=1))  # + the ontologies
+    second = repo.put(tables("hunter1", "2v1", 2.0), description("hunter1", "2v1", seed=2))
+    (staged,) = (tmp_path / "repo" / "staged").glob("*.nq")  # the second push did not open the store
+    text = staged.read_bytes()
+    other = make_repo()  # another repository object on the folder: what another process sees
+    assert sorted(summary.id for summary in other.list()) == sorted([first.id, second.id])
+    assert not staged.exists()
+    triples = len(other.graphs.triples(f"urn:kcf:item:{second.id}"))
+    staged.write_bytes(text)  # an import killed after its transaction, before it removed the file
+    repo.put(tables("hunter1", "2v1", 3.0), description("hunter1", "2v1", seed=3))
+    assert len(repo.list()) == 3 and not list(staged.parent.glob("*.nq"))
+    assert len(repo.graphs.triples(f"urn:kcf:item:{second.id}")) == triples  # not added twice
+    assert repo.verify() == []
+
+
 @pytest.mark.slow  # the slow query runs twice (~2 s each)
 def test_a_query_slow_before_its_first_solution_fails_at_its_timeout_while_it_runs_on(make_repo, tables):
     import threading
