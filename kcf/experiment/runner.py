@@ -30,6 +30,7 @@ from kcf.experiment.plan import Arm, ExperimentPlan, Team
 from kcf.experiment.progress import Progress, seeds_done
 from kcf.experiment.publish import RepositoryStore
 from kcf.experiment.rundir import RunDirectory, SeedResult, locked
+from kcf.experiment.selection import select_sources, selection_key
 from kcf.experiment.store import KnowledgeStore, content_key
 from kcf.sim.learner import HunterSetup, LearningResult, LearningRun, TransferSource, learn, learn_lanes
 
@@ -216,6 +217,10 @@ def _plan_jobs(
                 targets.append(_target_job(plan, seed, "without_transfer", keep=keep, key=keys[number]))
             if run_dir.has_seed("with_transfer", seed):
                 continue
+            if plan.selected is not None:  # source: {select: repository}: the pulled tables, every seed
+                tables = plan.selected.tables
+                targets.append(_target_job(plan, seed, "with_transfer", tables, keep, keys[number]))
+                continue
             job = _source_job(plan, seed)
             if job.key not in schedule.sources and job.key not in schedule.waiting:
                 stored = store.get(
@@ -304,14 +309,15 @@ def _lane_limits(plans: Sequence[ExperimentPlan], lanes: Sequence[int]) -> dict[
     most: dict[str, int] = {}
     for plan, key, count in zip(plans, condition_keys(plans), lanes, strict=True):
         most[key] = count
-        most.setdefault(lane_key(_source_job(plan, 0)), count)
+        if plan.source is not None:
+            most.setdefault(lane_key(_source_job(plan, 0)), count)
     return most
 
 
 def _publish_target(job: TargetJob, outcome: Outcome, plan: ExperimentPlan, store: Any) -> None:
     """With ``kcf run --repo``: push the target run's tables, with the lineage of the reused knowledge."""
     if isinstance(store, RepositoryStore) and outcome.q_tables:
-        source_key = _source_job(plan, job.seed).key
+        source_key = selection_key(plan) if plan.selected else _source_job(plan, job.seed).key
         store.publish_target(job, outcome.q_tables, plan.directions, source_key, outcome.steps)
 
 
@@ -344,6 +350,17 @@ def default_knowledge_root(run_dir: Path) -> Path:
     return Path(run_dir).resolve().parent / "knowledge"
 
 
+def _store(plans: Sequence[ExperimentPlan], repository: Any, root: Path) -> KnowledgeStore | RepositoryStore:
+    """The repository's store (knowing the items each selecting plan picked), or the folder's."""
+    if repository is None:
+        return KnowledgeStore(root)
+    store = RepositoryStore(repository)
+    for plan in plans:
+        picks = plan.selected.picks if plan.selected else ()
+        store.items[selection_key(plan)] = {number: pick.item["id"] for number, pick in enumerate(picks)}
+    return store
+
+
 def run_experiments(
     plans: Sequence[ExperimentPlan],
     run_paths: Sequence[Path | RunDirectory],
@@ -372,22 +389,22 @@ def run_experiments(
         resume, force: what to do with existing run directories (:meth:`RunDirectory.prepare`).
         lanes: the most runs a worker interleaves (default: :func:`choose_lanes` decides, by table size).
         repository: a knowledge repository (``kcf.knowledge.Repository.open``) to pull source knowledge
-            from and publish every learned table to, with its lineage, instead of the knowledge store.
+            from and publish every learned table to, with its lineage, instead of the knowledge store; an
+            experiment with ``source: {select: repository}`` selects from it (else from its ``source.repo``).
     """
     paths = [str(Path(path.path if isinstance(path, RunDirectory) else path).resolve()) for path in run_paths]
     if len(set(paths)) != len(paths):
         raise ConfigError(f"two experiments share a run directory: {paths}", element="--out")
     if backend == "ray" and address:
         check_reachable(address)  # before anything is written
+    plans = select_sources(plans, repository)  # before anything is written: nothing to select stops here
     check_plans(plans, backend=backend, jobs=jobs)  # the runs fit in memory: before anything is written
     choices = choose_lanes(plans, backend=backend, jobs=jobs, most=lanes)
     run_dirs = [path if isinstance(path, RunDirectory) else RunDirectory(path) for path in run_paths]
     with locked(run_dirs):  # every directory, before any is prepared: a second writer changes nothing
         for plan, run_dir in zip(plans, run_dirs, strict=True):
             run_dir.prepare(plan, resume=resume, force=force)
-        store = RepositoryStore(repository) if repository is not None else KnowledgeStore(
-            knowledge_root or default_knowledge_root(run_dirs[0].path)
-        )
+        store = _store(plans, repository, knowledge_root or default_knowledge_root(run_dirs[0].path))
         chosen = make_backend(backend, jobs, address)
         counts = [choice.lanes for choice in choices]
         run_plans(plans, run_dirs, store=store, backend=chosen, progress=progress, lanes=counts)

@@ -9,8 +9,9 @@ at once.
 
 A push (:meth:`Repository.put`) checks the description, resolves the agent type and the task on the
 repository's ontologies, checks the blob against their spaces in a staged file, then, under the lock, renames
-the blob into place and adds the description's graph in one transaction: a push killed at any point leaves no
-item half there (a blob without description is no item; a description is only ever added after its blob).
+the blob into place and adds the description's graph (staged as one file, renamed into place; the next read
+imports it into the store in one transaction): a push killed at any point leaves no item half there (a blob
+without description is no item; a description is only ever added after its blob).
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from kcf.knowledge.description import item_quads
 from kcf.knowledge.graphs import EmbeddedGraphs, ServerGraphs, prefix_block, solutions
 from kcf.knowledge.item import Item, ItemDescription, ItemNotFound, check_id, description_from_json
 from kcf.knowledge.lineage import Lineage
+from kcf.knowledge.locks import within
 from kcf.knowledge.select import Choice, Summary, rank
 from kcf.sim.qtable import describe
 from kcf.vocabulary import ITEM_PREFIX, KCF, KNOWLEDGE_UPLOAD_LIMIT, ONTOLOGY_GRAPH
@@ -39,8 +41,7 @@ from kcf.vocabulary import ITEM_PREFIX, KCF, KNOWLEDGE_UPLOAD_LIMIT, ONTOLOGY_GR
 QUERY_DIR = Path(__file__).resolve().parent / "queries"
 RESULT_LIMIT = 10_000
 """Most solutions a user query returns (``kcf knowledge query``, ``/sparql``)."""
-QUERY_TIMEOUT = 10.0
-"""Seconds a user query may run (checked between solutions)."""
+QUERY_TIMEOUT = 10.0  # seconds a user query may run (the caller stops waiting then; Repository.query)
 
 
 def repository_query(name: str) -> str:
@@ -57,6 +58,8 @@ class Repository:
         max_upload_bytes: the largest blob accepted.
         description_server: the URL of an ``oxigraph serve`` holding the descriptions (default: embedded).
         resident: hold the store open and locked for this object's lifetime (``kcf serve``).
+        staged_writes: a push stages its description, imported by the next read (fast; the default); False:
+            each push opens the store for writing (:class:`kcf.knowledge.graphs.EmbeddedGraphs`).
     """
 
     def __init__(
@@ -67,6 +70,7 @@ class Repository:
         max_upload_bytes: int = KNOWLEDGE_UPLOAD_LIMIT,
         description_server: str | None = None,
         resident: bool = False,
+        staged_writes: bool = True,
     ) -> None:
         if kb is None:
             from kcf.semantic.oitm import load_knowledge_base
@@ -78,7 +82,7 @@ class Repository:
         self.graphs: EmbeddedGraphs | ServerGraphs = (
             ServerGraphs(description_server)
             if description_server
-            else EmbeddedGraphs(self.root, resident=resident)
+            else EmbeddedGraphs(self.root, resident=resident, staged=staged_writes)
         )
         self._listing: tuple[str | None, list[Summary]] | None = None
         self._agent_names = {agent.iri: name for name, agent in kb.agent_types.items()}
@@ -129,7 +133,7 @@ class Repository:
             for blob, description in pushes:
                 batch = {item.id for item, _, _ in prepared}
                 prepared.append(self._prepare(blob, description, batch))
-            with self.graphs.writing() as handle:
+            with self.graphs.writing(len(prepared)) as handle:
                 self._recover(handle)
                 self._ensure_ontologies(handle)
                 added = []
@@ -296,9 +300,12 @@ class Repository:
         )
 
     def query(
-        self, text: str, *, limit: int = RESULT_LIMIT, timeout: float = QUERY_TIMEOUT
+        self, text: str, *, limit: int = RESULT_LIMIT, timeout: float = QUERY_TIMEOUT, bounded: bool = True
     ) -> dict[str, Any]:
         """A read-only SPARQL query over the descriptions and the ontologies, as SPARQL 1.1 JSON results.
+
+        pyoxigraph cannot cancel a query: ``bounded``, an embedded query runs in a worker thread given up at
+        ``timeout`` (:func:`kcf.knowledge.locks.within`); else checked between solutions (``kcf serve``).
 
         Raises:
             QueryError: an update, a SERVICE, a FROM naming no graph of the repository, a syntax error, more
@@ -310,15 +317,21 @@ class Repository:
         named = [*reach.from_graphs, *reach.from_named]
         loaded = {name for name in named if self.graphs.has_graph(name)}
         enforce(reach, loaded=loaded, text=text)
-        deadline = time.monotonic() + timeout
         if isinstance(self.graphs, ServerGraphs):
+            deadline = time.monotonic() + timeout
             return results_json(self.graphs.raw_query(text, union=not named), limit, deadline)
-        with self.graphs.reading() as store:
-            try:
-                results = store.query(prefix_block() + text, use_default_graph_as_union=not named)
-            except (SyntaxError, OSError, ValueError) as error:
-                raise QueryError(f"query failed: {' '.join(str(error).split())[:300]}") from None
-            return results_json(results, limit, deadline)
+
+        def evaluate() -> dict[str, Any]:
+            with self.graphs.reading() as store:
+                deadline = time.monotonic() + timeout
+                try:
+                    results = store.query(prefix_block() + text, use_default_graph_as_union=not named)
+                except (SyntaxError, OSError, ValueError) as error:
+                    raise QueryError(f"query failed: {' '.join(str(error).split())[:300]}") from None
+                return results_json(results, limit, deadline)
+
+        self.graphs.import_staged()  # staged pushes are imported first: not the query's time
+        return within(evaluate, timeout) if bounded else evaluate()
 
     def verify(self) -> list[str]:
         """Recheck every item: its description reads, its blob is there, hashes to its id and fits its spaces.

@@ -22,6 +22,7 @@ from pathlib import Path
 
 from kcf.errors import ConfigError
 from kcf.fileio import atomic_write_text
+from kcf.results import selection
 from kcf.results.markup import OVERVIEW, html_text, markdown_text
 from kcf.results.metrics import MIN_SEEDS_FOR_INTERVAL
 from kcf.results.plots import CurvePanel, save_overview, save_panel
@@ -198,7 +199,9 @@ def report_pages(runs: Sequence[RunData], figures: Sequence[str]) -> tuple[str, 
     if note:
         markdown += [f"**{note}**", ""]
         body.append(f"<p><strong>{html.escape(note)}</strong></p>")
-    for title, build, lead in SECTIONS:
+    selected = any(run.selected for run in runs)
+    chosen = [(selection.TITLE, selection.selection_table, _no_lead)] if selected else []
+    for title, build, lead in (*SECTIONS, *chosen):
         header, rows = build(runs)
         text = lead(runs)
         markdown += [f"## {title}", "", *([text, ""] if text else []), markdown_table(header, rows), ""]

@@ -33,6 +33,8 @@ class RunData:
 
     tag: str = ""
     """Set when several runs of one condition are reported together (their directories' parent)."""
+    selected: dict[str, Any] | None = None
+    """``selected_source.json``: the source knowledge chosen from the repository, and why."""
 
     @property
     def title(self) -> str:
