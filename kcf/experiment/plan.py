@@ -18,7 +18,7 @@ True
 from __future__ import annotations
 
 import zlib
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any, Literal
 
@@ -380,3 +380,12 @@ def load_plans(
                 on_load(bases[where])
         plans.append(build_plan(experiment, bases[where]))
     return plans
+
+
+def condition_keys(plans: Sequence[ExperimentPlan]) -> list[str]:
+    """What names each plan's target jobs and run directory in one :func:`kcf.experiment.runner.run_plans`
+    call: its name, or, when plans share a name (the points of a sweep: the name gives the seeds), the name
+    and the plan's number."""
+    names = [plan.name for plan in plans]
+    unique = len(set(names)) == len(names)
+    return names if unique else [f"{name} [{number}]" for number, name in enumerate(names)]

@@ -26,11 +26,11 @@ from kcf.config.rules import GameConfig, LearningConfig
 from kcf.errors import ConfigError
 from kcf.experiment.backends import Backend, BackendName, check_reachable, make_backend
 from kcf.experiment.budget import check_plans, choose_lanes
-from kcf.experiment.plan import Arm, ExperimentPlan, Team
+from kcf.experiment.plan import Arm, ExperimentPlan, Team, condition_keys
 from kcf.experiment.progress import Progress, seeds_done
 from kcf.experiment.publish import RepositoryStore
 from kcf.experiment.rundir import RunDirectory, SeedResult, locked
-from kcf.experiment.selection import select_sources, selection_key
+from kcf.experiment.selection import select_sources, selection_key, store_for
 from kcf.experiment.store import KnowledgeStore, content_key
 from kcf.sim.learner import HunterSetup, LearningResult, LearningRun, TransferSource, learn, learn_lanes
 
@@ -118,14 +118,6 @@ def lane_key(job: Job) -> str:
     if isinstance(job, SourceJob):
         return f"source {content_key({**job.description, 'seed': None})}"
     return job.condition
-
-
-def condition_keys(plans: Sequence[ExperimentPlan]) -> list[str]:
-    """What names each plan's target jobs and run directory in one :func:`run_plans` call: its name, or, when
-    plans share a name (the points of a sweep: the name gives the seeds), the name and the plan's number."""
-    names = [plan.name for plan in plans]
-    unique = len(set(names)) == len(names)
-    return names if unique else [f"{name} [{number}]" for number, name in enumerate(names)]
 
 
 def lane_groups(jobs: Sequence[Job], most: dict[str, int]) -> list[tuple[Job, ...]]:
@@ -350,17 +342,6 @@ def default_knowledge_root(run_dir: Path) -> Path:
     return Path(run_dir).resolve().parent / "knowledge"
 
 
-def _store(plans: Sequence[ExperimentPlan], repository: Any, root: Path) -> KnowledgeStore | RepositoryStore:
-    """The repository's store (knowing the items each selecting plan picked), or the folder's."""
-    if repository is None:
-        return KnowledgeStore(root)
-    store = RepositoryStore(repository)
-    for plan in plans:
-        picks = plan.selected.picks if plan.selected else ()
-        store.items[selection_key(plan)] = {number: pick.item["id"] for number, pick in enumerate(picks)}
-    return store
-
-
 def run_experiments(
     plans: Sequence[ExperimentPlan],
     run_paths: Sequence[Path | RunDirectory],
@@ -404,7 +385,7 @@ def run_experiments(
     with locked(run_dirs):  # every directory, before any is prepared: a second writer changes nothing
         for plan, run_dir in zip(plans, run_dirs, strict=True):
             run_dir.prepare(plan, resume=resume, force=force)
-        store = _store(plans, repository, knowledge_root or default_knowledge_root(run_dirs[0].path))
+        store = store_for(plans, repository, knowledge_root or default_knowledge_root(run_dirs[0].path))
         chosen = make_backend(backend, jobs, address)
         counts = [choice.lanes for choice in choices]
         run_plans(plans, run_dirs, store=store, backend=chosen, progress=progress, lanes=counts)

@@ -20,6 +20,8 @@ from typing import Any
 
 from kcf.errors import ConfigError, KnowledgeError
 from kcf.experiment.plan import DirectionPlan, ExperimentPlan, Pick, SelectedSource, mapping_gaps
+from kcf.experiment.publish import RepositoryStore
+from kcf.experiment.store import KnowledgeStore
 from kcf.paths import ONTOLOGY_DIR
 
 RANKING = 5
@@ -132,3 +134,16 @@ def _best(plan: ExperimentPlan, repo: Any, kb: Any, agent: str, location: str) -
         element="source.select",
         hint="push knowledge first (`kcf run --repo` of a source experiment, or `kcf knowledge push`)",
     )
+
+
+def store_for(
+    plans: Sequence[ExperimentPlan], repository: Any, root: Path
+) -> KnowledgeStore | RepositoryStore:
+    """The repository's store (knowing the items each selecting plan picked), or the folder's."""
+    if repository is None:
+        return KnowledgeStore(root)
+    store = RepositoryStore(repository)
+    for plan in plans:
+        picks = plan.selected.picks if plan.selected else ()
+        store.items[selection_key(plan)] = {number: pick.item["id"] for number, pick in enumerate(picks)}
+    return store

@@ -266,4 +266,5 @@ def test_one_ontology_parser_and_one_catalog_reader_in_the_package() -> None:
         "experiment/fingerprint.py": ["ast.parse"],
         "knowledge/graphs.py": ["pyoxigraph.parse", "pyoxigraph.parse"],
         "knowledge/repository.py": ["pyoxigraph.parse"],
+        "knowledge/staged.py": ["pyoxigraph.parse"],
     }
