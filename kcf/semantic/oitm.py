@@ -82,6 +82,7 @@ class KnowledgeBase:
         self.notes: tuple[str, ...] = ()
         self._mappings: dict[tuple[str, str, str, str], Mapping] = {}
         self._rows: dict[tuple[str, str, str], list[dict]] = {}
+        self._unbound: set[str] = set()  # the mapping queries whose rows of every pair are in _rows
 
     @functools.cached_property
     def ontologies(self) -> OntologySet:
@@ -153,7 +154,7 @@ class KnowledgeBase:
             for row in found[query]:
                 grouped.setdefault((query, str(row[source_key]), str(row[target_key])), []).append(row)
             self._rows.update(grouped)
-            self._rows[(query, "", "")] = []  # every pair of this base is answered
+            self._unbound.add(query)
 
     def _query_rows(
         self, query: str, source_key: str, target_key: str, source: str, target: str
@@ -165,7 +166,7 @@ class KnowledgeBase:
         milliseconds where rdflib takes about 3 s, the same rows: tested); a pair still missing then (no
         agent type or task of this base) is asked of rdflib, bound with initBindings."""
         key = (query, source, target)
-        if key not in self._rows and (query, "", "") not in self._rows:
+        if key not in self._rows and query not in self._unbound:
             from kcf.semantic.cache import mapping_rows
 
             self.use_mapping_rows(mapping_rows(self.graph))

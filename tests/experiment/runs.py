@@ -25,3 +25,18 @@ def curves(run_dir: Path) -> str:
 def mode(path: Path) -> int:
     """The permission bits of ``path``."""
     return stat.S_IMODE(path.stat().st_mode)
+
+
+def planned_jobs(plans) -> list:
+    """The jobs the runner plans for ``plans`` with no seed written yet and nothing stored."""
+    from kcf.experiment.runner import _plan_jobs
+
+    class Empty:
+        def has_seed(self, arm, seed):
+            return False
+
+    class NoStore:
+        def get(self, *args, **kwargs):
+            return None
+
+    return _plan_jobs(plans, [Empty() for _ in plans], NoStore()).jobs

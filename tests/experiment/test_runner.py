@@ -13,7 +13,7 @@ from kcf.errors import ConfigError
 from kcf.experiment.rundir import RunDirectory
 from kcf.experiment.runner import run_experiments
 from kcf.paths import EXPERIMENT_DIR
-from tests.experiment.runs import curves, plan_of
+from tests.experiment.runs import curves, plan_of, planned_jobs
 
 
 def run_self_transfer(tmp_path: Path, kb, source_episodes: int) -> dict:
@@ -117,19 +117,11 @@ def test_lanes_give_the_metrics_of_single_runs(tmp_path: Path, kb) -> None:
 
 
 def test_lane_groups_keep_keys_apart_and_sizes_even(kb) -> None:
-    from kcf.experiment.runner import _plan_jobs, lane_groups, lane_key
+    from kcf.experiment.runner import lane_groups, lane_key
 
     plan = plan_of(kb, EXPERIMENT_DIR / "self_transfer.yaml", seeds=7)
 
-    class Empty:
-        def has_seed(self, arm, seed):
-            return False
-
-    class NoStore:
-        def get(self, *args, **kwargs):
-            return None
-
-    jobs = _plan_jobs([plan], [Empty()], NoStore()).jobs  # 7 sources, then 7 without-transfer targets
+    jobs = planned_jobs([plan])  # 7 sources, then 7 without-transfer targets
     groups = lane_groups(jobs, {plan.name: 3, lane_key(jobs[0]): 8})
     assert [len(group) for group in groups] == [7, 3, 2, 2]
     assert all(len({lane_key(job) for job in group}) == 1 for group in groups)

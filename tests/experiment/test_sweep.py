@@ -12,6 +12,7 @@ from kcf.config.schedule import LinearTau
 from kcf.errors import ConfigError
 from kcf.experiment.sweep import parse_override, range_values, split_values, sweep_points
 from kcf.paths import EXPERIMENT_DIR
+from tests.experiment.runs import planned_jobs
 
 SELF = EXPERIMENT_DIR / "self_transfer.yaml"
 
@@ -104,21 +105,13 @@ def test_a_schedule_changes_the_run_identity_and_survives_the_snapshot(tmp_path:
 
 def test_points_sharing_a_name_never_share_a_lane_group(kb):
     from kcf.experiment.plan import build_plan
-    from kcf.experiment.runner import _plan_jobs, condition_keys, lane_groups, lane_key
+    from kcf.experiment.runner import condition_keys, lane_groups, lane_key
 
     points = sweep_points(SELF, ["seeds=3", "episodes=300"], ["learning.alpha=0.1,0.2"])
     plans = [build_plan(point.loaded, kb) for point in points]
     assert condition_keys(plans) == ["self_transfer [0]", "self_transfer [1]"]
 
-    class Empty:
-        def has_seed(self, arm, seed):
-            return False
-
-    class NoStore:
-        def get(self, *args, **kwargs):
-            return None
-
-    jobs = _plan_jobs(plans, [Empty(), Empty()], NoStore()).jobs  # α enters the sources: 2 x 3 of them
+    jobs = planned_jobs(plans)  # α enters the sources: 2 x 3 of them
     groups = lane_groups(jobs, {lane_key(job): 8 for job in jobs})
     for group in groups:
         assert len({job.learning for job in group}) == 1  # one learning rule per compiled group
