@@ -69,6 +69,8 @@ KNOWLEDGE_UPLOAD_LIMIT = 256 * 2**20
 """Largest blob a repository accepts by default (hunter 3's float32 table in 3-vs-1 on 7x7 is 147 MB)."""
 LAST_EPISODES = 100
 """The evaluation window of an item: mean steps of the last 100 episodes (the paper's window)."""
+CURVE_POINTS = 2000
+"""Most points of an item's stored learning curve (:mod:`kcf.knowledge.curve`): a longer run is binned."""
 
 # --- what the ontologies describe ---
 SightMetric = Literal["chebyshev", "manhattan", "euclidean"]

@@ -116,7 +116,7 @@ def _join(context: tuple[Any, ...], agent_name: str, task_name: str, run_seed: i
         label=f"cocreate robot {number + 1}",
         **evaluation(result.steps),
     )
-    item = repo.put(table_blob(result.q_tables[0], agent, task, game.grid_size), description)
+    item = repo.put(table_blob(result.q_tables[0], agent, task, game.grid_size, result.steps), description)
     return Joined(
         agent_name,
         task_name,

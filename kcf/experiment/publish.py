@@ -5,7 +5,8 @@ and ``put`` by the content key of a source run's description), but keeps each hu
 of a :class:`kcf.knowledge.Repository` (a folder or a ``kcf serve``): the key is the item's ``run_key``, so a
 second run of the same source configuration finds and reuses the stored tables, checked against the
 ontologies' spaces. :meth:`RepositoryStore.publish_target` pushes what a target run learned, each hunter
-that reused knowledge with its lineage: the source items and the mapping (its hash) that carried them.
+that reused knowledge with its lineage: the source items and the mapping (its hash) that carried them. Every
+blob carries the learning curve of the run that learned it (:mod:`kcf.knowledge.curve`).
 """
 
 from __future__ import annotations
@@ -19,17 +20,26 @@ import numpy as np
 from numpy.typing import NDArray
 
 from kcf.experiment.store import StoredKnowledge, content_key
+from kcf.knowledge.curve import curve_members
 from kcf.knowledge.item import Derivation, ItemDescription, mapping_hash
 from kcf.model import AgentType, TaskSpec
 from kcf.sim.qtable import save_q_table
 from kcf.vocabulary import LAST_EPISODES
 
 
-def table_blob(table: NDArray[np.float32], agent: AgentType, task: TaskSpec, grid_size: int) -> bytes:
-    """A Q-table as :func:`kcf.sim.qtable.save_q_table` writes it (shape and values checked), as bytes."""
+def table_blob(
+    table: NDArray[np.float32],
+    agent: AgentType,
+    task: TaskSpec,
+    grid_size: int,
+    steps: NDArray[np.int64] | None = None,
+) -> bytes:
+    """A Q-table as :func:`kcf.sim.qtable.save_q_table` writes it (shape and values checked), as bytes, with
+    the learning curve of the run's ``steps`` per episode (binned: :mod:`kcf.knowledge.curve`) when given."""
+    meta, members = curve_members(steps)
     with tempfile.TemporaryDirectory(prefix="kcf-push-") as folder:
         path = Path(folder) / "table.npz"
-        save_q_table(path, table, agent=agent, task=task, grid_size=grid_size)
+        save_q_table(path, table, agent=agent, task=task, grid_size=grid_size, meta=meta, members=members)
         return path.read_bytes()
 
 
@@ -95,7 +105,7 @@ class RepositoryStore:
         self.items[key] = {}
         for position, (agent, table) in enumerate(zip(hunters, q_tables, strict=True)):
             item = self.repo.put(
-                table_blob(table, agent, task, grid_size),
+                table_blob(table, agent, task, grid_size, steps),
                 ItemDescription(agent=agent.name, position=position, **common),
             )
             self.items[key][position] = item.id
@@ -138,7 +148,7 @@ class RepositoryStore:
                 position=position,
                 **evaluation(steps),
             )
-            self.repo.put(table_blob(table, agent, job.team.task, job.game.grid_size), description)
+            self.repo.put(table_blob(table, agent, job.team.task, job.game.grid_size, steps), description)
 
 
 def _derivations(directions: Sequence[Any], position: int, sources: dict[int, str]) -> tuple[Derivation, ...]:

@@ -2,11 +2,12 @@
 
 ``ROOT/blobs/<id[:2]>/<id>.npz``. A new blob is staged in a temporary file in that folder, checked there
 (:func:`kcf.sim.qtable.load_q_table`: member names, each member's size in the zip directory before anything is
-inflated, dtype float32, the shape of the agent's action space and the task's state space, finite values) and
-only then renamed into place, so a blob in place is always a checked one. A blob is staged in
-``ROOT/staging/<pid>-*.npz`` and, while its description is being added, marked in ``ROOT/pending/<id>``:
-what a killed push leaves is removed by the next push or ``verify`` (:meth:`BlobStore.recover`), so the
-repository is as it was. Every read checks the SHA-256 again.
+inflated, dtype float32, the shape of the agent's action space and the task's state space, finite values; a
+learning curve, when the file holds one, :func:`kcf.knowledge.curve.read_curve`) and only then renamed into
+place, so a blob in place is always a checked one. A blob is staged in ``ROOT/staging/<pid>-*.npz`` and,
+while its description is being added, marked in ``ROOT/pending/<id>``: what a killed push leaves is removed
+by the next push or ``verify`` (:meth:`BlobStore.recover`), so the repository is as it was. Every read
+checks the SHA-256 again.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from numpy.typing import NDArray
 
 from kcf.errors import KnowledgeError
 from kcf.fileio import new_file_mode
+from kcf.knowledge.curve import read_curve
 from kcf.knowledge.item import UploadTooLarge
 from kcf.model import AgentType, TaskSpec
 from kcf.sim.qtable import load_q_table
@@ -79,6 +81,7 @@ class BlobStore:
         staged = Path(name)
         try:
             load_q_table(staged, agent=agent, task=task, grid_size=grid_size)
+            read_curve(staged)
         except KnowledgeError as error:
             staged.unlink(missing_ok=True)
             raise KnowledgeError(error.message, file="blob", element=error.element) from None

@@ -1,10 +1,12 @@
-"""The lineage of an item laid out for an SVG picture (``templates/lineage.svg`` draws it).
+"""The lineage of an item, and its learning curve, laid out for SVG pictures (``templates/lineage.svg`` and
+``templates/curve.svg`` draw them).
 
 Columns run left to right in the direction knowledge flowed: the sources an item was derived from (and theirs)
 on the left, the item, then the items derived from it on the right. Each box is an item (agent type, task,
 seed, mean steps), each arrow a derivation, labelled with the mapping (its hash and its ends) and the classes
 where the two agents' elements met in the ontologies. Only plain data comes out: the template escapes every
-text, so nothing a pusher wrote becomes markup.
+text, so nothing a pusher wrote becomes markup. The learning curve is a polyline, one vertex per stored
+point (at the middle episode of its bin), episodes across and steps to capture up from 0, with round ticks.
 
 >>> from kcf.knowledge.lineage import Lineage
 >>> from kcf.knowledge.select import Summary
@@ -16,9 +18,12 @@ text, so nothing a pusher wrote becomes markup.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
+from kcf.knowledge.curve import Curve
 from kcf.knowledge.item import Derivation
 from kcf.knowledge.lineage import SHORT, Lineage, edges, layout, nodes
 from kcf.knowledge.select import Summary
@@ -135,4 +140,77 @@ def lineage_drawing(
         2 * MARGIN + (rows - 1) * ROW_STEP + BOX_HEIGHT,
         tuple(boxes),
         tuple(arrows),
+    )
+
+
+CURVE_WIDTH, CURVE_HEIGHT = 640, 300
+CURVE_LEFT, CURVE_RIGHT, CURVE_TOP, CURVE_BOTTOM = 62, 14, 34, 46
+"""The learning curve's picture (``templates/curve.svg``), in viewBox units; it scales to the page's width."""
+
+
+@dataclass(frozen=True)
+class Tick:
+    """An axis mark: its position along the axis (viewBox units) and its label."""
+
+    at: float
+    label: str
+
+
+@dataclass(frozen=True)
+class CurveDrawing:
+    """A learning curve as an SVG polyline (``points``: ``x,y`` pairs) in its plot box, with axis ticks."""
+
+    points: str
+    x_ticks: tuple[Tick, ...]
+    y_ticks: tuple[Tick, ...]
+    title: str
+    width, height = CURVE_WIDTH, CURVE_HEIGHT  # the picture and its plot box (class constants, not fields)
+    left, top = CURVE_LEFT, CURVE_TOP
+    right, bottom = CURVE_WIDTH - CURVE_RIGHT, CURVE_HEIGHT - CURVE_BOTTOM
+
+
+def ticks(high: float, most: int = 6) -> list[float]:
+    """Round axis marks from 0 to at least ``high``: steps of 1, 2 or 5 times a power of ten.
+
+    >>> ticks(47), ticks(300)
+    ([0, 10, 20, 30, 40, 50], [0, 50, 100, 150, 200, 250, 300])
+    >>> ticks(1), ticks(0) == ticks(1)
+    ([0.0, 0.2, 0.4, 0.6, 0.8, 1.0], True)
+    """
+    high = max(high, 1)
+    power = 10 ** math.floor(math.log10(high / most))
+    step = next(n * power for n in (1, 2, 5, 10) if high / (n * power) <= most)
+    count = math.ceil(high / step - 1e-9)
+    return [n * step if isinstance(step, int) else round(n * step, 12) for n in range(count + 1)]
+
+
+def _mark(value: float) -> str:
+    return f"{value:,.0f}" if value == int(value) else f"{value:g}"
+
+
+def curve_drawing(curve: Curve, item_id: str) -> CurveDrawing:
+    """The picture of an item's learning curve: episodes across, steps to capture up (from 0)."""
+    x_marks = ticks(curve.episodes)
+    y_marks = ticks(float(curve.steps.max()) if len(curve.steps) else 1.0)
+    box_right, box_bottom = CURVE_WIDTH - CURVE_RIGHT, CURVE_HEIGHT - CURVE_BOTTOM
+
+    def x(episode: Any) -> Any:  # a number or an array of them
+        return CURVE_LEFT + (box_right - CURVE_LEFT) * episode / x_marks[-1]
+
+    def y(steps: Any) -> Any:
+        return box_bottom - (box_bottom - CURVE_TOP) * steps / y_marks[-1]
+
+    pairs = zip(x(curve.episodes_at()).tolist(), y(curve.steps).tolist(), strict=True)
+    points = " ".join(f"{across:.1f},{up:.1f}" for across, up in pairs)
+    per_point = "each episode" if curve.bin == 1 else f"the mean of each {curve.bin} episodes"
+    title = (
+        f"Learning curve of item {item_id[:SHORT]}: steps to capture per episode over {curve.episodes} "
+        f"episodes ({len(curve.steps)} points, {per_point}), from {curve.steps[0]:.1f} steps at first "
+        f"to {curve.steps[-1]:.1f} at the end"
+    )
+    return CurveDrawing(
+        points,
+        tuple(Tick(x(mark), _mark(mark)) for mark in x_marks),
+        tuple(Tick(y(mark), _mark(mark)) for mark in y_marks),
+        title,
     )

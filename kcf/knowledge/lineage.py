@@ -14,6 +14,7 @@ aaaaaaaaaaaa hunter1 in 2v1 (seed 1, mean 40.0 steps over the last 100 episodes)
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -41,6 +42,23 @@ class Lineage:
         }
 
 
+def lineage_steps(rows: Iterable[dict[str, Any]]) -> dict[str, dict[str, Derivation]]:
+    """The rows of ``queries/lineage_steps.rq`` (variable -> term) as derived item -> source item -> step."""
+    steps: dict[str, dict[str, Derivation]] = {}
+    for row in rows:
+        value = {name: term.value for name, term in row.items()}
+        source = value["source"].rpartition(":")[2]
+        steps.setdefault(value["derived"].rpartition(":")[2], {})[source] = Derivation(
+            source,
+            value["mapping"],
+            value["sourceAgent"],
+            value["targetAgent"],
+            value["sourceTask"],
+            value["targetTask"],
+        )
+    return steps
+
+
 def tree(
     item_id: str,
     by_id: dict[str, Summary],
@@ -49,8 +67,8 @@ def tree(
     max_nodes: int = 10_000,
 ) -> Lineage:
     """The derivation tree of ``item_id`` from every step of its lineage read at once (``steps``: derived
-    item -> source item -> derivation), as :meth:`~kcf.knowledge.repository.Repository.lineage` builds it
-    item by item: sources in the listing's order, ``depth`` levels at most.
+    item -> source item -> derivation, :func:`lineage_steps`): each item's sources in the listing's order
+    (``by_id``), ``depth`` levels at most.
 
     Raises:
         KnowledgeError: the tree has more than ``max_nodes`` nodes.

@@ -17,10 +17,10 @@ from starlette.requests import Request
 from starlette.responses import FileResponse, Response
 
 from kcf.errors import KcfError, KnowledgeError
-from kcf.knowledge.description import item_iri
-from kcf.knowledge.drawing import lineage_drawing
+from kcf.knowledge.curve import Curve, read_curve
+from kcf.knowledge.drawing import curve_drawing, lineage_drawing
 from kcf.knowledge.item import Derivation, check_id, mapping_hash
-from kcf.knowledge.lineage import Lineage, edges, tree
+from kcf.knowledge.lineage import edges
 from kcf.knowledge.select import Summary
 from kcf.vocabulary import ITEM_PREFIX
 
@@ -188,7 +188,7 @@ class PageData:
         listing = self.repo.list()
         derived = [summary for summary in listing if item_id in summary.derived_from]
         try:
-            lineage = self.lineage(item_id, {summary.id: summary for summary in listing})
+            lineage = self.repo.lineage(item_id, LINEAGE_DEPTH)
             problem = None
         except KnowledgeError as error:
             lineage, problem = None, str(error)
@@ -200,6 +200,7 @@ class PageData:
             links = [(source.id, item.id, step) for item, source, step in edges(lineage)]
             links += [(item_id, child.id, step) for child, step in children]
             steps = [(source, target, step, self.meets(step)) for source, target, step in links]
+        curve, curve_problem = self.curve(item_id)
         return {
             "title": f"Item {item_id[:12]}",
             "item": item,
@@ -213,26 +214,30 @@ class PageData:
             "steps": steps,
             "lineage_problem": problem,
             "drawn_derived": min(len(derived), MAX_DERIVED_DRAWN),
+            "curve": curve_drawing(curve, item_id) if curve is not None else None,
+            "curve_bin": curve.bin if curve is not None else 1,
+            "curve_problem": curve_problem,
         }
 
-    def lineage(self, item_id: str, by_id: dict[str, Summary]) -> Lineage:
-        """The item's derivation tree, every step read by one query (``queries/lineage_steps.rq``)."""
-        from kcf.knowledge.repository import repository_query
+    def curve_picture(self, request: Request) -> dict[str, Any]:
+        """``/items/{id}/curve.svg``: the learning curve alone (404 when the item has none to show)."""
+        item_id = check_id(request.path_params["item_id"])
+        self.repo.get(item_id)
+        curve, problem = self.curve(item_id)
+        if curve is None:
+            because = f" ({problem})" if problem else ""
+            raise PageError(404, f"this item has no recorded learning curve{because}")
+        return {"curve": curve_drawing(curve, item_id)}
 
-        rows = self.repo.graphs.select(repository_query("lineage_steps"), {"item": item_iri(item_id)})
-        steps: dict[str, dict[str, Derivation]] = {}
-        for row in rows:
-            value = {name: term.value for name, term in row.items()}
-            source = value["source"].rpartition(":")[2]
-            steps.setdefault(value["derived"].rpartition(":")[2], {})[source] = Derivation(
-                source,
-                value["mapping"],
-                value["sourceAgent"],
-                value["targetAgent"],
-                value["sourceTask"],
-                value["targetTask"],
-            )
-        return tree(item_id, by_id, steps, LINEAGE_DEPTH)
+    def curve(self, item_id: str) -> tuple[Curve | None, str | None]:
+        """The item's stored learning curve (None: none stored) or, when it cannot be read, why not.
+
+        Read from the blob in place (checked when it was pushed) by the bounded reader, without hashing it:
+        a 147 MB table would cost a page 0.1 s. A bad curve is the page's message, never an error page."""
+        try:
+            return read_curve(self.repo.blobs.path(item_id)), None
+        except KnowledgeError as error:
+            return None, f"{error.element + ': ' if error.element else ''}{error.message}"
 
     def _step(self, child_id: str, source_id: str) -> Derivation:
         return next(d for d in self.repo.get(child_id).description.derived_from if d.item == source_id)

@@ -3,8 +3,9 @@
 - ``/``: the items (agent type, task, episodes, measured performance, source items, date, size), filtered by
   ``agent`` and ``task``, sorted by any column (``sort``, ``order``), a page at a time (``page``,
   ``per_page`` up to :data:`MAX_PAGE_SIZE`).
-- ``/items/{id}``: the description as a table, the blob's link and checksum, and the lineage drawn as an
-  SVG graph (:mod:`kcf.knowledge.drawing`).
+- ``/items/{id}``: the description as a table, the blob's link and checksum, its learning curve drawn as an
+  inline SVG (:mod:`kcf.knowledge.curve`; ``/items/{id}/curve.svg`` alone) and the lineage drawn as an SVG
+  graph (:mod:`kcf.knowledge.drawing`).
 - ``/select``: a GET form (agent type, task, grid); the item :meth:`Repository.select` returns and the ranked
   alternatives, each with its reason.
 - ``/sparql``: a query form with examples; the results as a table, through the protocol endpoint's own
@@ -14,7 +15,8 @@
 
 :class:`PageRouter` sends a GET to a page when the client asks for HTML (``Accept`` ranks ``text/html``
 above JSON, as browsers do); programs that ask for JSON, or for anything (``*/*``), get the API as before.
-``/`` and ``/runs`` are pages for every client. No page writes: there is no POST form.
+``/``, ``/runs`` and ``/items/{id}/curve.svg`` are pages for every client. No page writes: there is no POST
+form.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from typing import Any
 import jinja2
 from starlette.applications import Starlette
 from starlette.requests import Request
-from starlette.responses import HTMLResponse, Response
+from starlette.responses import Response
 from starlette.routing import Route
 
 from kcf.errors import KcfError
@@ -35,6 +37,7 @@ from kcf.knowledge.pagedata import PAGE_POLICY, Asker, PageData, PageError
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 ITEM_PAGE = re.compile(r"/items/[^/]+")
+CURVE_PICTURE = re.compile(r"/items/[^/]+/curve\.svg")
 NEGOTIATED = ("/items", "/select", "/sparql")
 
 
@@ -78,7 +81,7 @@ class PageRouter:
     @staticmethod
     def _is_page(scope: dict[str, Any]) -> bool:
         path = scope["path"]
-        if path == "/" or path == "/runs" or path.startswith("/runs/"):
+        if path == "/" or path == "/runs" or path.startswith("/runs/") or CURVE_PICTURE.fullmatch(path):
             return True
         if path not in NEGOTIATED and not ITEM_PAGE.fullmatch(path):
             return False
@@ -105,7 +108,9 @@ def create_pages(
     templates = environment()
     data = PageData(repo, ask, runs)
 
-    def page(name: str, build: Callable[[Request], dict[str, Any]]) -> Callable[[Request], Response]:
+    def page(
+        name: str, build: Callable[[Request], dict[str, Any]], media: str = "text/html"
+    ) -> Callable[[Request], Response]:
         def endpoint(request: Request) -> Response:
             try:
                 context = build(request)
@@ -115,13 +120,14 @@ def create_pages(
                 return render("error.html", {"title": "Error", "message": str(error)}, status_of(error))
             if isinstance(context, Response):
                 return context
-            return render(name, context, 200)
+            return render(name, context, 200, media)
 
         return endpoint
 
-    def render(name: str, context: dict[str, Any], status: int) -> HTMLResponse:
+    def render(name: str, context: dict[str, Any], status: int, media: str = "text/html") -> Response:
         text = templates.get_template(name).render(runs_enabled=runs is not None, **context)
-        return HTMLResponse(text, status_code=status, headers={"Content-Security-Policy": PAGE_POLICY})
+        headers = {"Content-Security-Policy": PAGE_POLICY}
+        return Response(text, status_code=status, media_type=media, headers=headers)
 
     def missing(request: Request) -> Response:
         return render("error.html", {"title": "Not found", "message": "no such page"}, 404)
@@ -130,6 +136,7 @@ def create_pages(
         Route("/", page("index.html", data.index)),
         Route("/items", page("index.html", data.index)),
         Route("/items/{item_id}", page("item.html", data.item)),
+        Route("/items/{item_id}/curve.svg", page("curve.svg", data.curve_picture, "image/svg+xml")),
         Route("/select", page("select.html", data.select)),
         Route("/sparql", page("sparql.html", data.sparql)),
         Route("/runs", page("runs.html", data.runs)),

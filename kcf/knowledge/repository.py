@@ -32,7 +32,7 @@ from kcf.knowledge.decode import item_from_triples
 from kcf.knowledge.description import item_quads
 from kcf.knowledge.graphs import EmbeddedGraphs, ServerGraphs, prefix_block, solutions
 from kcf.knowledge.item import Item, ItemDescription, ItemNotFound, check_id, description_from_json
-from kcf.knowledge.lineage import Lineage
+from kcf.knowledge.lineage import Lineage, lineage_steps, tree
 from kcf.knowledge.locks import within
 from kcf.knowledge.select import Choice, Summary, rank
 from kcf.sim.qtable import describe
@@ -271,7 +271,8 @@ class Repository:
         return rank(self.list(), agent, task, grid_size, self.kb.resolve, deepest, limit)
 
     def lineage(self, item_id: str, depth: int = 64, max_nodes: int = 10_000) -> Lineage:
-        """The derivation tree of ``item_id`` (sources, their sources...), ``depth`` levels at most.
+        """The derivation tree of ``item_id`` (sources, their sources...), ``depth`` levels at most, every
+        step read by one query (``queries/lineage_steps.rq``).
 
         Raises:
             KnowledgeError: the tree has more than ``max_nodes`` nodes (items derived from many items, each
@@ -280,24 +281,9 @@ class Repository:
         by_id = {summary.id: summary for summary in self.list()}
         if check_id(item_id) not in by_id:
             raise ItemNotFound("no such item in the repository", element=item_id)
-        return self._lineage(item_id, by_id, depth, [max_nodes])
-
-    def _lineage(self, item_id: str, by_id: dict[str, Summary], depth: int, budget: list[int]) -> Lineage:
-        budget[0] -= 1
-        if budget[0] < 0:
-            raise KnowledgeError("the derivation tree is too large to show", element=item_id)
-        summary = by_id[item_id]
-        if depth <= 0 or not summary.derived_from:
-            return Lineage(summary)
-        plans = {d.item: d for d in self.get(item_id).description.derived_from}
-        return Lineage(
-            summary,
-            tuple(
-                (plans[source], self._lineage(source, by_id, depth - 1, budget))
-                for source in summary.derived_from
-                if source in by_id
-            ),
-        )
+        bound = {"item": pyoxigraph.NamedNode(ITEM_PREFIX + item_id)}
+        rows = self.graphs.select(repository_query("lineage_steps"), bound)
+        return tree(item_id, by_id, lineage_steps(rows), depth, max_nodes)
 
     def query(
         self, text: str, *, limit: int = RESULT_LIMIT, timeout: float = QUERY_TIMEOUT, bounded: bool = True

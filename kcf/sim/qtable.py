@@ -2,11 +2,12 @@
 
 A file is a NumPy ``.npz`` archive with two entries: ``q_table`` (float32, ``(n_states, n_actions)``) and
 ``metadata`` (a JSON string) naming what the table belongs to: the agent type and its action IRIs in column
-order, the task and its slot IRIs, the grid size and the shape. Loading checks every one of them against
-the agent and task it is loaded for, so a table can never be silently reused with the wrong spaces.
-Writes are atomic (:func:`kcf.fileio.atomic_write`: a temporary file in the same directory, then
-``os.replace``); no pickle is involved. Only finite values are knowledge: a table holding NaN or infinity is
-refused on saving and on loading.
+order, the task and its slot IRIs, the grid size and the shape. It may also hold the members of
+:data:`OPTIONAL_MEMBERS` (``curve``: the learning curve of the run, read by :mod:`kcf.knowledge.curve`).
+Loading checks every one of them against the agent and task it is loaded for, so a table can never be
+silently reused with the wrong spaces. Writes are atomic (:func:`kcf.fileio.atomic_write`: a temporary file
+in the same directory, then ``os.replace``); no pickle is involved. Only finite values are knowledge: a
+table holding NaN or infinity is refused on saving and on loading.
 
 Reading is bounded by what the reader expects, not by what the file claims (:func:`read_npz` and
 :func:`read_npy`, also used for seed results and stored curves): only the expected members, each member's size
@@ -53,6 +54,8 @@ FORMAT = "kcf-q-table"
 VERSION = 1
 HEADER_BYTES = 65_536
 """Room for an ``.npy`` header beyond the data (numpy writes about 128 bytes and reads at most 10,000)."""
+OPTIONAL_MEMBERS = ("curve",)
+"""Members a Q-table file may hold beside ``q_table`` and ``metadata`` (a table's loading skips them)."""
 READ_ERRORS = (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, zlib.error, NotImplementedError)
 
 
@@ -102,8 +105,9 @@ def save_q_table(
     task: TaskSpec,
     grid_size: int,
     meta: dict[str, Any] | None = None,
+    members: Mapping[str, NDArray[Any]] | None = None,
 ) -> None:
-    """Write ``table`` with its metadata to ``path`` atomically.
+    """Write ``table`` with its metadata (and the :data:`OPTIONAL_MEMBERS` in ``members``) atomically.
 
     Raises:
         KnowledgeError: the table's shape does not match the agent's and task's spaces, it holds a value that
@@ -127,8 +131,12 @@ def save_q_table(
     except (TypeError, ValueError) as err:
         raise KnowledgeError(f"metadata is not JSON-serialisable: {err}", file=str(path)) from None
 
+    extra = dict(members or {})
+    if set(extra) - set(OPTIONAL_MEMBERS):
+        raise KnowledgeError(f"a Q-table file holds no member {sorted(extra)}", file=str(path))
+
     def write(stream: IO[bytes]) -> None:
-        np.savez(stream, q_table=values, metadata=np.array(text))
+        np.savez(stream, q_table=values, metadata=np.array(text), **extra)
 
     try:
         atomic_write(path, write, binary=True)
@@ -147,7 +155,9 @@ def _open_metadata(path: Path) -> dict[str, Any]:
     """The metadata of a Q-table file, its member names checked (the table itself is not read)."""
     if not path.is_file():
         raise KnowledgeError("no such Q-table file", file=str(path))
-    text = read_npz(path, {"metadata": METADATA}, what="kcf Q-table", allowed=("q_table",))["metadata"]
+    text = read_npz(
+        path, {"metadata": METADATA}, what="kcf Q-table", allowed=("q_table",), optional=OPTIONAL_MEMBERS
+    )["metadata"]
     try:
         metadata = json.loads(str(text))
     except (ValueError, RecursionError) as err:
@@ -164,10 +174,13 @@ def read_npz(
     what: str,
     allowed: Iterable[str] = (),
     error: type[KcfError] = KnowledgeError,
+    optional: Iterable[str] = (),
 ) -> dict[str, NDArray[Any]]:
     """The arrays ``specs`` names from the ``.npz`` file ``path``, each checked against its spec first.
 
-    The archive must hold exactly the members ``specs`` and ``allowed`` name (``allowed``: present, not read).
+    The archive must hold exactly the members ``specs`` and ``allowed`` name (``allowed``: present, not read),
+    and may hold those ``optional`` names (read when ``specs`` names them too; absent from the result if not
+    in the file).
     A member's uncompressed size (from the zip directory) and its ``.npy`` header are checked before its data
     is inflated; pickled objects are never loaded.
 
@@ -179,8 +192,10 @@ def read_npz(
         with zipfile.ZipFile(path) as archive:
             infos = archive.infolist()
             names = [info.filename for info in infos]
-            expected = sorted(f"{name}.npy" for name in [*specs, *allowed])
-            if sorted(names) != expected:
+            maybe = {f"{name}.npy" for name in optional}
+            expected = sorted({f"{name}.npy" for name in [*specs, *allowed]} - maybe)
+            required = sorted(name for name in names if name not in maybe)
+            if required != expected or len(set(names)) < len(names):
                 found = ", ".join(repr(name[:60]) for name in names[:8]) + (", ..." if len(names) > 8 else "")
                 message = f"not a {what} (needs entries {', '.join(n[:-4] for n in expected)}; found {found})"
                 raise error(message, file=str(path))
@@ -293,6 +308,8 @@ def load_q_table(
                 element=key,
             )
     spec = ArraySpec(("f4",), tuple(expected["shape"]))
-    table = read_npz(path, {"q_table": spec}, what="kcf Q-table", allowed=("metadata",))["q_table"]
+    table = read_npz(
+        path, {"q_table": spec}, what="kcf Q-table", allowed=("metadata",), optional=OPTIONAL_MEMBERS
+    )["q_table"]
     _check_finite(table, path)
     return table

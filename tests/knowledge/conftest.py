@@ -27,6 +27,17 @@ def table_bytes(kb: Any, agent: str, task: str, value: float = 0.0, grid: int = 
     return stream.getvalue()
 
 
+def table_with_curve(
+    kb: Any, agent: str, task: str, steps: Any, value: float = 0.0, grid: int = GRID
+) -> bytes:
+    """A table as ``kcf run --repo`` publishes it: with the learning curve of ``steps`` per episode."""
+    from kcf.experiment.publish import table_blob
+
+    agent_type, task_spec = kb.agent(agent), kb.task(task)
+    table = np.full((task_spec.n_states(grid), agent_type.n_actions), value, np.float32)
+    return table_blob(table, agent_type, task_spec, grid, np.asarray(steps, np.int64))
+
+
 def description(agent: str, task: str, **fields: Any) -> dict[str, Any]:
     """A description as a pusher sends it (JSON data)."""
     return {

@@ -140,7 +140,21 @@ def test_every_page_in_chromium(served, chrome, artifacts):
     assert css(chrome, "#lineage")[0].size["width"] > 300  # drawn, not an empty box
     assert served.middle == css(chrome, "#checksum")[0].text
     assert "MoveRight" in css(chrome, "#derivations")[0].text
+    assert "no recorded learning curve" in css(chrome, "#no-curve")[0].text  # an older item
     shot(chrome, artifacts, "item")
+
+    chrome.get(f"{served.url}/items/{served.last}")
+    (curve,) = css(chrome, "#curve")
+    assert curve.is_displayed() and curve.size["width"] >= 600 and curve.size["height"] > 200
+    assert curve.get_attribute("role") == "img"
+    assert "Learning curve of item" in css(chrome, "#curve-title")[0].get_attribute("textContent")
+    assert len(css(chrome, "#curve polyline")[0].get_attribute("points").split()) == 200
+    axis = {t.text for t in css(chrome, "#curve text.axis-label")}
+    assert axis == {"episode", "steps to capture"}
+    assert chrome.execute_script(  # the line is drawn across the plot, not collapsed to a point
+        "return document.querySelector('#curve polyline').getBBox().width"
+    ) > 400
+    shot(chrome, artifacts, "item-curve")
 
     chrome.get(f"{served.url}/select?agent=hunter2&task=3v1&grid_size=3")
     chosen = css(chrome, "#chosen")[0].text
@@ -177,6 +191,9 @@ def test_the_pages_fit_a_phone(served, artifacts):
                 "return document.documentElement.scrollWidth - document.documentElement.clientWidth"
             )
             assert overflow <= 1, (path, overflow)  # wide tables and the graph scroll inside their box
+            if name == "phone-item":  # the learning curve scales down to the screen
+                (curve,) = css(driver, "#curve")
+                assert curve.is_displayed() and 300 <= curve.size["width"] <= PHONE[0]
             shot(driver, artifacts, name)
     finally:
         driver.quit()

@@ -1,5 +1,5 @@
-"""The item page's lineage: read in one query (``queries/lineage_steps.rq``), it is the tree
-``Repository.lineage`` builds item by item; and its picture has a box per item and an arrow per derivation."""
+"""The lineage of ``Repository.lineage`` and the item page: read in one query (``queries/lineage_steps.rq``),
+it is the tree the descriptions say; and its picture has a box per item and an arrow per derivation."""
 
 from __future__ import annotations
 
@@ -7,7 +7,8 @@ import pytest
 
 from kcf.errors import KnowledgeError
 from kcf.knowledge.drawing import lineage_drawing
-from kcf.knowledge.pagedata import PageData
+from kcf.knowledge.item import Derivation
+from kcf.knowledge.lineage import Lineage
 from tests.knowledge.conftest import description
 from tests.knowledge.website import step
 
@@ -29,18 +30,23 @@ def diamond(make_repo, tables, kb):
     return repo, one, two, middle, last
 
 
-def page_data(repo):
-    return PageData(repo, lambda query: (None, "no queries here"), None)
-
-
-def test_the_one_query_lineage_is_the_repositorys(diamond):
+def test_the_one_query_lineage_is_the_tree_of_the_descriptions(diamond, kb):
+    # Repository.lineage (and so /items/{id}/lineage and the item page) reads every step in one query; the
+    # tree is what the descriptions say, written out by hand: last <- middle <- (one, two), three levels.
     repo, one, two, middle, last = diamond
-    by_id = {summary.id: summary for summary in repo.list()}
-    for item in (one, middle, last):
-        assert page_data(repo).lineage(item, by_id) == repo.lineage(item)
-    ((edge, parent),) = page_data(repo).lineage(last, by_id).sources
-    assert parent.item.id == middle and (edge.source_agent, edge.target_task) == ("hunter3", "2v1")
-    assert {source.item.id for _, source in parent.sources} == {one, two}
+    summary = {s.id: s for s in repo.list()}
+    from_one, from_two = (
+        Derivation(**step(kb, source, agent, "hunter3", "2v1", "3v1"))
+        for source, agent in ((one, "hunter1"), (two, "hunter2"))
+    )
+    shared = Derivation(middle, from_one.mapping, "hunter3", "hunter3", "3v1", "2v1")
+    sources = sorted(
+        [(from_one, Lineage(summary[one])), (from_two, Lineage(summary[two]))], key=lambda pair: pair[0].item
+    )
+    expected_middle = Lineage(summary[middle], tuple(sources))
+    assert repo.lineage(last) == Lineage(summary[last], ((shared, expected_middle),))
+    assert repo.lineage(middle) == expected_middle and repo.lineage(one) == Lineage(summary[one])
+    assert repo.lineage(last, depth=1) == Lineage(summary[last], ((shared, Lineage(summary[middle])),))
 
 
 def test_a_lineage_over_the_node_limit_is_refused(diamond):

@@ -11,7 +11,7 @@ import urllib.parse
 import pytest
 
 from kcf.knowledge import web
-from tests.knowledge.website import HOSTILE, site
+from tests.knowledge.website import HOSTILE, LAST_CURVE, site
 
 pytestmark = pytest.mark.slow  # a server process per module (it loads the ontologies)
 BROWSER = "text/html,application/xhtml+xml,application/xml;q=0.9,*/*;q=0.8"
@@ -96,7 +96,7 @@ def test_the_item_page_shows_the_description_blob_and_lineage(served):
     middle = page(served.url, f"/items/{served.middle}")
     text = middle.text
     assert "alpha" in text and "0.1" in text and "c0de" in text and "30.00 mean steps" in text
-    assert "has no learning curve" in text
+    assert "no recorded learning curve" in text and not middle.all("polyline")  # an older item
     (link,) = [a["href"] for a in middle.all("a") if a.get("href", "").endswith("/blob")]
     blob = web.request(served.url + link, limit=10**7).body
     assert hashlib.sha256(blob).hexdigest() == served.middle and served.middle in text
@@ -106,6 +106,11 @@ def test_the_item_page_shows_the_description_blob_and_lineage(served):
     chain = page(served.url, f"/items/{served.last}")
     drawn = [g for g in chain.all("g") if g.get("class") == "edge"]
     assert len(drawn) == 2 and {a.get("data-item") for a in chain.all("a")} >= {served.hunter1, served.middle}
+    (curve,) = [svg for svg in chain.all("svg") if svg.get("id") == "curve"]
+    assert curve["role"] == "img" and "episode" in chain.text and "steps to capture" in chain.text
+    (line,) = chain.all("polyline")
+    assert len((line["points"] or "").split()) == len(LAST_CURVE) == 200  # 200 episodes: kept whole
+    assert "over 200 episodes" in chain.text and "from 60.0 steps at first to 21.0" in chain.text
     assert "learned from scratch" in page(served.url, f"/items/{served.hunter2}").text
     assert "no such item" in page(served.url, "/items/" + "e" * 64, status=404).text
 

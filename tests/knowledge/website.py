@@ -4,6 +4,8 @@ minute of CPU here), and a runs folder holding one report: served by a real ``kc
 Four items on a 3x3 grid: hunter 1 and hunter 2 learned 2-vs-1 from scratch (hunter 1's label is hostile
 markup); hunter 3 learned 2-vs-1 from hunter 1's table, then 3-vs-1 from its own 2-vs-1 table. So the
 lineage of the last is a chain of three with two mappings, and the middle item has a source and a child.
+The last was published as ``kcf run --repo`` does, with its learning curve (:data:`LAST_CURVE`, 200
+episodes); the others as older items, without one.
 """
 
 from __future__ import annotations
@@ -16,10 +18,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from tests.knowledge.conftest import description, table_bytes
+from tests.knowledge.conftest import description, table_bytes, table_with_curve
 from tests.knowledge.servers import kcf_serve
 
 HOSTILE = "<script>alert('kcf')</script>"
+LAST_CURVE = [60 - episode // 5 for episode in range(200)]
+"""The last item's steps per episode: 60 falling by one every 5 episodes."""
 
 
 @dataclass(frozen=True)
@@ -81,7 +85,7 @@ def fill(folder: Path, kb: Any) -> dict[str, str]:
             ),
         ).id
         last = repo.put(
-            table_bytes(kb, "hunter3", "3v1", 4.0),
+            table_with_curve(kb, "hunter3", "3v1", LAST_CURVE, 4.0),
             description(
                 "hunter3",
                 "3v1",
