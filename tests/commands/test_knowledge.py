@@ -198,5 +198,12 @@ def test_cocreate_runs_the_cycle_and_draws_the_lineage(tmp_path, capsys, kb):
         while node.sources:
             depth, node = depth + 1, node.sources[0][1]
         assert depth == 4 and node.item.id == joined[0]["pushed"]
+        from kcf.knowledge.curve import read_curve
+
+        for step in joined:  # each item keeps the curve it was learned with: 30 episodes, whole
+            curve = read_curve(repo.blobs.path(step["pushed"]))
+            assert curve is not None and (curve.episodes, curve.bin, len(curve.steps)) == (30, 1, 30)
+            # the last 30 episodes (the window, cut to the run) are the whole curve
+            assert curve.steps.mean() == pytest.approx(step["mean_steps_with"])
     assert (tmp_path / "out" / "lineage.png").read_bytes()[:4] == b"\x89PNG"
     assert "| hunter2 | 2v1 |" in (tmp_path / "out" / "cocreate.md").read_text()

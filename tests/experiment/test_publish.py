@@ -3,6 +3,8 @@ configuration reuses the stored knowledge instead of learning it again."""
 
 from __future__ import annotations
 
+import csv
+import io
 from pathlib import Path
 
 import pytest
@@ -10,8 +12,9 @@ import pytest
 from kcf.experiment import runner
 from kcf.experiment.runner import run_experiments
 from kcf.knowledge import Repository, mapping_hash
+from kcf.knowledge.curve import read_curve
 from kcf.paths import EXPERIMENT_DIR
-from tests.experiment.runs import plan_of
+from tests.experiment.runs import curves, plan_of
 
 
 @pytest.mark.slow  # two tiny runs and six pushes of 2.4 MB tables
@@ -37,6 +40,18 @@ def test_a_run_publishes_sources_and_targets_with_lineage_and_a_second_run_reuse
         assert step.mapping == mapping_hash(kb.resolve("hunter2", "hunter3", "2v1", "2v1"))
         assert repo.get(sources[0].id).description.episodes == plan.source.episodes
         assert repo.verify() == []
+        # every item carries the curve of the run that learned it: a target's is its arm's in curves.csv
+        rows = list(csv.DictReader(io.StringIO(curves(tmp_path / "first"))))
+        for arm, published in (("with_transfer", with_transfer), ("without_transfer", alone)):
+            expected = [float(row["steps"]) for row in rows if row["arm"] == arm]
+            assert len(expected) == 20  # one seed of 20 episodes: at most 2,000 points, so kept whole
+            for item in published:
+                curve = read_curve(repo.blobs.path(item.id))
+                assert curve is not None and (curve.episodes, curve.bin) == (20, 1), item.label
+                assert curve.steps.tolist() == expected, item.label
+        for item in sources:
+            curve = read_curve(repo.blobs.path(item.id))
+            assert curve is not None and curve.episodes == plan.source.episodes == len(curve.steps)
 
         executed: list[str] = []
         real = runner.execute

@@ -120,7 +120,7 @@ def test_a_curve_claiming_a_billion_points_is_refused_before_reading(make_repo, 
 def pages(make_repo, kb):
     """A repository's pages (no SPARQL): an item with a curve, an older one without, one altered on disk."""
     with warnings.catch_warnings():  # this starlette would rather have httpx2; httpx serves the same
-        warnings.simplefilter("ignore", DeprecationWarning)
+        warnings.simplefilter("ignore")
         from starlette.testclient import TestClient
 
     from kcf.knowledge.pages import create_pages
