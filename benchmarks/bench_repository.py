@@ -16,7 +16,8 @@ Served: the same folder under ``kcf serve`` on a free port of 127.0.0.1, through
 (pushes over HTTP with the token; lineage through ``/sparql``). Targets (issue 8): select p50 <= 50 ms,
 lineage p50 <= 20 ms. Web pages (issue 14), asked for as a browser does: ``/`` (the first page of the
 10 000 items, sorted) and the page of the last item of a chain of :data:`LONG_CHAIN` items (its lineage
-drawn with 50 nodes); targets p50 <= 200 ms each.
+drawn with 50 nodes, its learning curve of 100,000 episodes drawn with 2,000 points); targets p50 <= 200 ms
+each.
 Run: .venv/bin/python benchmarks/bench_repository.py [--items N] [--pushes N] [--json] [--pages-only]
 """
 
@@ -32,12 +33,15 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 AGENTS = ("hunter1", "hunter2", "hunter3")
 CHAIN = 5
 LONG_CHAIN = 50
+CURVE_EPISODES = 100_000
 BROWSER = "text/html,application/xhtml+xml,application/xml;q=0.9,*/*;q=0.8"
 
 
@@ -88,8 +92,9 @@ def fill(repo: Any, kb: Any, count: int) -> float:
 
 
 def long_chain(repo: Any, kb: Any) -> str:
-    """Push :data:`LONG_CHAIN` items, each derived from the one before; the id of the last."""
-    from tests.knowledge.conftest import description, table_bytes
+    """Push :data:`LONG_CHAIN` items, each derived from the one before; the id of the last, which carries a
+    learning curve at its bound (:data:`CURVE_EPISODES` episodes binned to 2,000 points)."""
+    from tests.knowledge.conftest import description, table_bytes, table_with_curve
 
     source = None
     for number in range(LONG_CHAIN):
@@ -100,6 +105,9 @@ def long_chain(repo: Any, kb: Any) -> str:
             step = {"item": source, "mapping": "0" * 64, "source_agent": previous, "target_agent": agent}
             extra["derived_from"] = [{**step, "source_task": "2v1", "target_task": "2v1"}]
         blob = table_bytes(kb, agent, "2v1", -1.0 - number, grid=2)
+        if number == LONG_CHAIN - 1:
+            steps = 200 - 150 * (1 - np.exp(-np.arange(CURVE_EPISODES) / 5000))
+            blob = table_with_curve(kb, agent, "2v1", steps.astype(np.int64), -1.0 - number, grid=2)
         source = repo.put(blob, description(agent, "2v1", grid_size=2, seed=10**9 + number, **extra)).id
     assert source is not None
     return source
@@ -115,6 +123,17 @@ def page_timings(url: str, repeats: int = 20) -> list[float]:
 
     fetch(0)
     return timings(fetch, repeats)
+
+
+def curve_points(url: str) -> int:
+    """The points of the learning curve an item page draws (0: none)."""
+    import re
+
+    from kcf.knowledge import web
+
+    body = web.request(url, headers={"Accept": BROWSER}, limit=2**26).body.decode()
+    found = re.search(r'<polyline class="curve" points="([^"]*)"', body)
+    return len(found.group(1).split()) if found else 0
 
 
 def lineage_text(item_id: str) -> str:
@@ -183,6 +202,7 @@ def main() -> int:
             "index_p50_ms": 1000 * statistics.median(page_timings(url + "/")),
             "item_50_node_lineage_p50_ms": 1000 * statistics.median(page_timings(f"{url}/items/{chain_end}")),
             "items_listed": len(remote.list()),
+            "item_curve_points": curve_points(f"{url}/items/{chain_end}"),
         }
     print(json.dumps(report, indent=2) if args.json else _table(report))
     return 0
@@ -218,7 +238,7 @@ def _table(report: dict[str, Any]) -> str:
         f"| web page ({pages['items_listed']} items) | p50 (target <= 200 ms) |",
         "|---|---|",
         f"| `/` (first page, sorted) | {pages['index_p50_ms']:.0f} ms |",
-        f"| `/items/{{id}}` with a {LONG_CHAIN}-node lineage "
+        f"| `/items/{{id}}` with a {LONG_CHAIN}-node lineage and a {pages['item_curve_points']}-point curve "
         f"| {pages['item_50_node_lineage_p50_ms']:.0f} ms |",
     ]
     return "\n".join(lines)

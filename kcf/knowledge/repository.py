@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 
 from kcf.errors import KnowledgeError, QueryError
 from kcf.knowledge.blobs import BlobStore
+from kcf.knowledge.curve import read_curve
 from kcf.knowledge.decode import item_from_triples
 from kcf.knowledge.description import item_quads
 from kcf.knowledge.graphs import EmbeddedGraphs, ServerGraphs, prefix_block, solutions
@@ -320,7 +321,8 @@ class Repository:
         return within(evaluate, timeout) if bounded else evaluate()
 
     def verify(self) -> list[str]:
-        """Recheck every item: its description reads, its blob is there, hashes to its id and fits its spaces.
+        """Recheck every item: its description reads, its blob is there, hashes to its id and fits its spaces
+        (and its learning curve, if it holds one, is sound).
 
         Returns:
             one line per problem (empty: all is well).
@@ -331,6 +333,7 @@ class Repository:
         for summary in summaries:
             try:
                 self.load(summary.id)
+                read_curve(self.blobs.path(summary.id))
                 for source in summary.derived_from:
                     self.get(source)
             except KnowledgeError as error:
