@@ -143,8 +143,8 @@ def lineage_drawing(
     )
 
 
-CURVE_WIDTH, CURVE_HEIGHT = 640, 300
-CURVE_LEFT, CURVE_RIGHT, CURVE_TOP, CURVE_BOTTOM = 62, 14, 34, 46
+CURVE_WIDTH, CURVE_HEIGHT = 520, 280
+CURVE_LEFT, CURVE_RIGHT, CURVE_TOP, CURVE_BOTTOM = 66, 16, 34, 48
 """The learning curve's picture (``templates/curve.svg``), in viewBox units; it scales to the page's width."""
 
 

@@ -145,7 +145,7 @@ def test_every_page_in_chromium(served, chrome, artifacts):
 
     chrome.get(f"{served.url}/items/{served.last}")
     (curve,) = css(chrome, "#curve")
-    assert curve.is_displayed() and curve.size["width"] >= 600 and curve.size["height"] > 200
+    assert curve.is_displayed() and curve.size["width"] == 520 and curve.size["height"] == 280  # full size
     assert curve.get_attribute("role") == "img"
     assert "Learning curve of item" in css(chrome, "#curve-title")[0].get_attribute("textContent")
     assert len(css(chrome, "#curve polyline")[0].get_attribute("points").split()) == 200
@@ -153,7 +153,7 @@ def test_every_page_in_chromium(served, chrome, artifacts):
     assert axis == {"episode", "steps to capture"}
     assert chrome.execute_script(  # the line is drawn across the plot, not collapsed to a point
         "return document.querySelector('#curve polyline').getBBox().width"
-    ) > 400
+    ) > 300
     shot(chrome, artifacts, "item-curve")
 
     chrome.get(f"{served.url}/select?agent=hunter2&task=3v1&grid_size=3")
@@ -194,6 +194,8 @@ def test_the_pages_fit_a_phone(served, artifacts):
             if name == "phone-item":  # the learning curve scales down to the screen
                 (curve,) = css(driver, "#curve")
                 assert curve.is_displayed() and 300 <= curve.size["width"] <= PHONE[0]
+                driver.execute_script("arguments[0].scrollIntoView()", curve)
+                assert curve.screenshot(str(artifacts / "phone-curve.png"))
             shot(driver, artifacts, name)
     finally:
         driver.quit()
