@@ -111,6 +111,10 @@ def test_the_item_page_shows_the_description_blob_and_lineage(served):
     (line,) = chain.all("polyline")
     assert len((line["points"] or "").split()) == len(LAST_CURVE) == 200  # 200 episodes: kept whole
     assert "over 200 episodes" in chain.text and "from 60.0 steps at first to 21.0" in chain.text
+    picture = get(served.url, f"/items/{served.last}/curve.svg", "*/*")  # for every client, not negotiated
+    assert picture.status == 200 and picture.content_type.startswith("image/svg+xml")
+    assert (line["points"] or "") in picture.body.decode()
+    assert get(served.url, f"/items/{served.middle}/curve.svg", "*/*").status == 404  # an older item: none
     assert "learned from scratch" in page(served.url, f"/items/{served.hunter2}").text
     assert "no such item" in page(served.url, "/items/" + "e" * 64, status=404).text
 
