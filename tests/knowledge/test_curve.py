@@ -67,6 +67,7 @@ def test_a_long_run_is_stored_binned_to_at_most_2000_points(make_repo, kb):
     assert curve.episodes_at()[:2].tolist() == [2.0, 5.0] and curve.episodes_at()[-1] == 4000.5
     table_only = 900 * 5 * 4  # hunter 1 in 2-vs-1 on 3x3: 900 states, 5 actions, float32
     assert repo.get(item).byte_size - table_only < 20 * 1024  # the curve and metadata: under 20 KiB
+    assert repo.verify() == [] and repo.load(item).shape == (900, 5)  # the table reads as before
 
 
 def test_a_short_run_is_stored_whole(make_repo, kb):
