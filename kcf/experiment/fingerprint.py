@@ -16,6 +16,7 @@ False
 from __future__ import annotations
 
 import ast
+import functools
 import hashlib
 from collections.abc import Iterable
 from pathlib import Path
@@ -44,24 +45,36 @@ def module_imports(path: Path, module: str) -> set[str]:
     ``from kcf.sim import kernel`` counts as the module ``kcf.sim.kernel`` when that is a module, else as the
     package ``kcf.sim``; relative imports are resolved against ``module``.
     """
-    tree = ast.parse(path.read_text(encoding="utf-8"))
     package = module if path.name == "__init__.py" else module.rpartition(".")[0]
     found: set[str] = set()
-    for node in ast.walk(tree):
+    for base, names in _import_statements(path.read_text(encoding="utf-8"), package):
+        if names is None:
+            found.add(base)
+            continue
+        for name in names:
+            candidate = f"{base}.{name}"
+            found.add(candidate if source_path(candidate) is not None else base)
+    found.discard(module)
+    return found
+
+
+@functools.lru_cache(maxsize=1024)
+def _import_statements(text: str, package: str) -> tuple[tuple[str, tuple[str, ...] | None], ...]:
+    """The kcf imports of the source ``text`` (of a module in ``package``): ``(module, None)`` for
+    ``import module``, ``(base, names)`` for ``from base import names``. Keyed by the text itself, so an
+    edited file is parsed again and an unchanged one once a process (the fingerprint is taken per run)."""
+    found: list[tuple[str, tuple[str, ...] | None]] = []
+    for node in ast.walk(ast.parse(text)):
         if isinstance(node, ast.Import):
-            found |= {alias.name for alias in node.names if alias.name.split(".")[0] == "kcf"}
+            found += [(alias.name, None) for alias in node.names if alias.name.split(".")[0] == "kcf"]
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
             if node.level:
                 parts = package.split(".")
                 base = ".".join(parts[: len(parts) - node.level + 1] + ([node.module] if node.module else []))
-            if base.split(".")[0] != "kcf":
-                continue
-            for alias in node.names:
-                candidate = f"{base}.{alias.name}"
-                found.add(candidate if source_path(candidate) is not None else base)
-    found.discard(module)
-    return found
+            if base.split(".")[0] == "kcf":
+                found.append((base, tuple(alias.name for alias in node.names)))
+    return tuple(found)
 
 
 def import_closure(roots: Iterable[str]) -> list[str]:
