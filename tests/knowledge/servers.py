@@ -38,7 +38,9 @@ def wait_until_up(url: str, process: subprocess.Popen, seconds: float = 120.0) -
 
 
 @contextlib.contextmanager
-def running(command: list[str], probe: str, log: Path) -> Iterator[subprocess.Popen]:
+def running(command: list[str], probe: str, log: Path, grace: float = 20.0) -> Iterator[subprocess.Popen]:
+    """``command`` started, up (``probe`` answers), stopped afterwards: SIGTERM, SIGKILL after ``grace``
+    seconds (at once when 0: a server whose threads still compute a runaway query)."""
     environment = {**os.environ, "PYTHONPATH": str(ROOT)}
     with open(log, "wb") as output:
         process = subprocess.Popen(command, stdout=output, stderr=subprocess.STDOUT, env=environment)
@@ -46,17 +48,17 @@ def running(command: list[str], probe: str, log: Path) -> Iterator[subprocess.Po
             wait_until_up(probe, process)
             yield process
         finally:
-            process.terminate()
+            process.terminate() if grace else process.kill()
             try:
-                process.wait(timeout=20)
+                process.wait(timeout=grace or None)
             except subprocess.TimeoutExpired:
                 process.kill()
                 process.wait()
 
 
 @contextlib.contextmanager
-def kcf_serve(repo: Path, log: Path, *options: str) -> Iterator[str]:
-    """``kcf serve --repo REPO`` on a free port; yields its URL."""
+def kcf_serve(repo: Path, log: Path, *options: str, grace: float = 20.0) -> Iterator[str]:
+    """``kcf serve --repo REPO`` on a free port; yields its URL (stopped as :func:`running` says)."""
     port = free_port()
     command = [
         sys.executable,
@@ -72,7 +74,7 @@ def kcf_serve(repo: Path, log: Path, *options: str) -> Iterator[str]:
         *options,
     ]
     url = f"http://{HOST}:{port}"
-    with running(command, f"{url}/openapi.json", log):
+    with running(command, f"{url}/openapi.json", log, grace):
         yield url
 
 

@@ -185,8 +185,10 @@ def test_a_runaway_query_is_answered_503_at_its_deadline_and_the_rest_keeps_work
     # A COUNT over a cube of the ontology graph computes for minutes before its one solution.
     runaway = "SELECT (COUNT(*) AS ?n) { ?a ?b ?c . ?d ?e ?f . ?g ?h ?i }"
     (tmp_path / "token").write_text(TOKEN)
+    # a short deadline, and the server killed at the end: its threads compute the runaway queries until then
     with kcf_serve(
-        tmp_path / "repo", tmp_path / "log", "--token-file", str(tmp_path / "token"), "--query-timeout", "1"
+        tmp_path / "repo", tmp_path / "log", "--token-file", str(tmp_path / "token"), "--query-timeout",
+        "0.3", grace=0,
     ) as url:
         Repository.open(url, token=TOKEN).put(tables("hunter1", "2v1"), description("hunter1", "2v1"))
         for _ in range(2):  # both query slots end up held by a runaway query
