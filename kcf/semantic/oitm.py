@@ -372,6 +372,7 @@ def load_knowledge_base(
 
 def build_knowledge_base(directory: Path, reasoner: Reasoner, root: str | None = None) -> KnowledgeBase:
     """Load, check, reason and read, without a cache (see :func:`load_knowledge_base`)."""
+    from kcf.semantic.answers import QueryAnswers
     from kcf.semantic.ontology import load_ontologies
     from kcf.semantic.readers import read_agent_types, read_tasks
     from kcf.semantic.reasoning import close_graph, read_hierarchy
@@ -380,14 +381,15 @@ def build_knowledge_base(directory: Path, reasoner: Reasoner, root: str | None =
     ontologies = load_ontologies(directory, root)
     check_meaning(ontologies)  # the rules of queries/checks/ marked `# enforce: load`, as validate runs
     graph = close_graph(ontologies.merged, reasoner)
-    action_hierarchy = read_hierarchy(graph, ACTION_TOP)
-    state_hierarchy = read_hierarchy(graph, STATE_TOP)
+    answers = QueryAnswers(graph)  # the readers' queries on Oxigraph: milliseconds, where rdflib takes ~0.3 s
+    action_hierarchy = read_hierarchy(answers, ACTION_TOP)
+    state_hierarchy = read_hierarchy(answers, STATE_TOP)
     kb = KnowledgeBase(
         ontologies=ontologies,
         graph=graph,
         reasoner=reasoner,
-        agent_types=read_agent_types(ontologies, graph, action_hierarchy),
-        tasks=read_tasks(ontologies, graph, state_hierarchy),
+        agent_types=read_agent_types(ontologies, answers, action_hierarchy),
+        tasks=read_tasks(ontologies, answers, state_hierarchy),
         action_hierarchy=action_hierarchy,
         state_hierarchy=state_hierarchy,
     )

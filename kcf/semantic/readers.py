@@ -23,9 +23,9 @@ from rdflib import Graph, Literal, URIRef
 
 from kcf.errors import OntologyError
 from kcf.model import ActionSpec, AgentType, StateSlot, TaskSpec, numbering_problem, slot_layout_problem
+from kcf.semantic.answers import QueryAnswers, select_rows
 from kcf.semantic.hierarchy import ClassHierarchy, local_name
 from kcf.semantic.ontology import OntologySet
-from kcf.semantic.sparql import rows
 from kcf.vocabulary import SIGHT_METRICS, SLOT_KINDS
 
 
@@ -77,10 +77,10 @@ def _first_per(
     return {group_key: group[0] for group_key, group in groups.items()}
 
 
-def element_classes(graph: Graph, hierarchy: ClassHierarchy) -> dict[str, tuple[str, ...]]:
+def element_classes(graph: Graph | QueryAnswers, hierarchy: ClassHierarchy) -> dict[str, tuple[str, ...]]:
     """IRI of each action/slot -> the classes below the hierarchy's top typing it, most specific first."""
     found: dict[str, set[str]] = {}
-    for row in rows(graph, "element_classes", {"top": URIRef(hierarchy.top)}):
+    for row in select_rows(graph, "element_classes", {"top": URIRef(hierarchy.top)}):
         if hierarchy.level(str(row["class"])) is not None:
             found.setdefault(str(row["element"]), set()).add(str(row["class"]))
     return {
@@ -90,7 +90,7 @@ def element_classes(graph: Graph, hierarchy: ClassHierarchy) -> dict[str, tuple[
 
 
 def read_agent_types(
-    ontologies: OntologySet, graph: Graph, hierarchy: ClassHierarchy
+    ontologies: OntologySet, graph: Graph | QueryAnswers, hierarchy: ClassHierarchy
 ) -> dict[str, AgentType]:
     """The agent types of the closed ``graph``, keyed by ``kcf:agentName``, validated for the simulator.
 
@@ -101,7 +101,7 @@ def read_agent_types(
     actions_by_agent = _read_actions(ontologies, graph, hierarchy)
     agent_types: dict[str, AgentType] = {}
     single = ("agentName", "sightMetric", "sightRadius")
-    for (iri,), row in _first_per(rows(graph, "agent_types"), ("agent",), ontologies, single).items():
+    for (iri,), row in _first_per(select_rows(graph, "agent_types"), ("agent",), ontologies, single).items():
         agent = _agent_type(ontologies, iri, row, actions_by_agent.get(iri, []))
         if agent.name in agent_types:
             raise OntologyError(
@@ -114,12 +114,12 @@ def read_agent_types(
 
 
 def _read_actions(
-    ontologies: OntologySet, graph: Graph, hierarchy: ClassHierarchy
+    ontologies: OntologySet, graph: Graph | QueryAnswers, hierarchy: ClassHierarchy
 ) -> dict[str, list[ActionSpec]]:
     """Agent type IRI -> its actions (``queries/agent_actions.rq``), unsorted."""
     classes = element_classes(graph, hierarchy)
     actions_by_agent: dict[str, list[ActionSpec]] = {}
-    found = rows(graph, "agent_actions")
+    found = select_rows(graph, "agent_actions")
     for (agent, iri), row in _first_per(
         found, ("agent", "action"), ontologies, ("actionIndex", "dx", "dy")
     ).items():
@@ -184,7 +184,9 @@ def _check_indices(
         )
 
 
-def read_tasks(ontologies: OntologySet, graph: Graph, hierarchy: ClassHierarchy) -> dict[str, TaskSpec]:
+def read_tasks(
+    ontologies: OntologySet, graph: Graph | QueryAnswers, hierarchy: ClassHierarchy
+) -> dict[str, TaskSpec]:
     """The tasks of the closed ``graph``, keyed by ``kcf:taskName``, validated for the simulator.
 
     Raises:
@@ -192,7 +194,7 @@ def read_tasks(ontologies: OntologySet, graph: Graph, hierarchy: ClassHierarchy)
             or slots that do not match the task's hunter and prey counts — naming the element and its file.
     """
     classes = element_classes(graph, hierarchy)
-    results = rows(graph, "task_slots")
+    results = select_rows(graph, "task_slots")
     tasks: dict[str, TaskSpec] = {}
     task_rows = _first_per(results, ("task",), ontologies, ("taskName", "hunterCount", "preyCount"))
     slot_rows = _first_per(

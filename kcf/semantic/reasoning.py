@@ -33,8 +33,8 @@ from rdflib import Graph, Namespace, URIRef
 from rdflib.namespace import OWL, RDF, RDFS
 
 from kcf.errors import OntologyError
+from kcf.semantic.answers import QueryAnswers, select_rows
 from kcf.semantic.hierarchy import ClassHierarchy
-from kcf.semantic.sparql import rows
 from kcf.vocabulary import CLOSURE_REASONERS
 
 #: owlrl's vocabulary for the inconsistencies it finds.
@@ -135,7 +135,7 @@ def _close_hermit(graph: Graph) -> Graph:
     return closed
 
 
-def read_hierarchy(graph: Graph, top: str) -> ClassHierarchy:
+def read_hierarchy(graph: Graph | QueryAnswers, top: str) -> ClassHierarchy:
     """The hierarchy below ``top`` of ``graph`` (through ``queries/class_hierarchy.rq``)."""
-    pairs = [(str(row["class"]), str(row["superClass"])) for row in rows(graph, "class_hierarchy")]
+    pairs = [(str(row["class"]), str(row["superClass"])) for row in select_rows(graph, "class_hierarchy")]
     return ClassHierarchy.from_pairs(top, pairs)

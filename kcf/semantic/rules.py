@@ -139,7 +139,7 @@ def _evaluate(path: Path, text: str, store: Any, prefixes: str) -> bool | Rows:
         message = "a check query is a SELECT (a finding per row) or an ASK, not a CONSTRUCT or DESCRIBE"
         raise QueryError(message, file=str(path))
     names = [variable.value for variable in answer.variables]
-    return [{name: _rdflib_term(solution[name]) for name in names} for solution in answer]
+    return [{name: rdflib_term(solution[name]) for name in names} for solution in answer]
 
 
 def _evaluate_rdflib(path: Path, text: str, graph: Graph, prefixes: str) -> bool | Rows:
@@ -174,7 +174,7 @@ def rule_store(graph: Graph) -> Any:
     return store
 
 
-def _rdflib_term(term: Any) -> Node | None:
+def rdflib_term(term: Any) -> Node | None:
     """An Oxigraph term as the rdflib term it stands for."""
     import pyoxigraph
 
