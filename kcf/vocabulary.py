@@ -126,6 +126,9 @@ REASONERS: tuple[str, ...] = ("owlrl", "hermit", "pellet", "none")
 OWL_PROFILES: tuple[str, ...] = ("DL", "EL", "QL", "RL")
 """The OWL 2 profiles ``kcf validate --profile`` checks (the OWL API's OWL2DLProfile, OWL2ELProfile...)."""
 DEFAULT_REASONER: Reasoner = "owlrl"
+SHORT_JVM_OPTIONS: tuple[str, ...] = ("-XX:TieredStopAtLevel=1", "-XX:+UseSerialGC", "-Xshare:auto")
+"""The options of a JVM that runs for a second or two (kcf's Java tools, HermiT under owlready2): the JIT's
+client compiler only (C1) and the serial collector cost about half the CPU of the defaults."""
 
 # --- what the commands write (the command line lists them without loading the stage that writes them) ---
 REPORT_FORMATS: tuple[str, ...] = ("text", "json", "junit", "github")

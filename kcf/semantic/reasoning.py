@@ -27,6 +27,9 @@ False
 
 from __future__ import annotations
 
+import contextlib
+import os
+from collections.abc import Iterator
 from io import BytesIO
 
 from rdflib import Graph, Namespace, URIRef
@@ -35,13 +38,16 @@ from rdflib.namespace import OWL, RDF, RDFS
 from kcf.errors import OntologyError
 from kcf.semantic.answers import QueryAnswers, select_rows
 from kcf.semantic.hierarchy import ClassHierarchy
-from kcf.vocabulary import CLOSURE_REASONERS
+from kcf.vocabulary import CLOSURE_REASONERS, SHORT_JVM_OPTIONS
 
 #: owlrl's vocabulary for the inconsistencies it finds.
 OWLRL_ERRORS = Namespace("http://www.daml.org/2002/03/agents/agent-ont#")
 
 #: The predicates taken back from HermiT's output.
 INFERRED_PREDICATES = frozenset({RDF.type, RDFS.subClassOf, OWL.equivalentClass})
+
+#: The environment variable the ``java`` launcher (JDK 9 on) reads options from.
+JAVA_OPTIONS = "JDK_JAVA_OPTIONS"
 
 #: The IRI under which the merged graph is handed to owlready2 (never fetched).
 MERGED_IRI = "http://kcf/merged"
@@ -109,7 +115,8 @@ def _close_hermit(graph: Graph) -> Graph:
     world = owlready2.World()
     try:
         world.get_ontology(MERGED_IRI).load(fileobj=BytesIO(data), format="ntriples")
-        owlready2.sync_reasoner(world, infer_property_values=False, debug=0)
+        with short_jvm():
+            owlready2.sync_reasoner(world, infer_property_values=False, debug=0)
     except owlready2.OwlReadyInconsistentOntologyError as err:
         raise OntologyError(
             "the ontology is inconsistent (HermiT)",
@@ -133,6 +140,22 @@ def _close_hermit(graph: Graph) -> Graph:
             closed.add((obj, RDFS.subClassOf, subject))
     world.close()
     return closed
+
+
+@contextlib.contextmanager
+def short_jvm() -> Iterator[None]:
+    """Within the block, a ``java`` started by another library (owlready2 runs HermiT, and takes no JVM
+    options) gets :data:`~kcf.vocabulary.SHORT_JVM_OPTIONS` through ``JDK_JAVA_OPTIONS``, which the launcher
+    reads (about 1 s of CPU less a HermiT run); the user's own options come after them, so they win."""
+    before = os.environ.get(JAVA_OPTIONS)
+    os.environ[JAVA_OPTIONS] = " ".join([*SHORT_JVM_OPTIONS, *([before] if before else [])])
+    try:
+        yield
+    finally:
+        if before is None:
+            os.environ.pop(JAVA_OPTIONS, None)
+        else:
+            os.environ[JAVA_OPTIONS] = before
 
 
 def read_hierarchy(graph: Graph | QueryAnswers, top: str) -> ClassHierarchy:

@@ -26,6 +26,7 @@ from pathlib import Path
 
 from kcf.errors import KcfError
 from kcf.paths import TOOLS_DIR
+from kcf.vocabulary import SHORT_JVM_OPTIONS
 
 DEBIAN_JAVA_DIR = Path("/usr/share/java")
 #: The one-run and serve modes and the JSON helpers every kcf tool is compiled with.
@@ -60,9 +61,8 @@ class JavaTool:
     classpath: tuple[str, ...]
 
     def command(self, arguments: list[str], memory_mb: int = 1024) -> list[str]:
-        """The ``java`` command line. The tools run for a second or two, so the JIT's client compiler only
-        (C1) and the serial collector start faster than the defaults (about 2x here)."""
-        options = [f"-Xmx{memory_mb}m", "-XX:TieredStopAtLevel=1", "-XX:+UseSerialGC", "-Xshare:auto"]
+        """The ``java`` command line, with the options of a short run (``SHORT_JVM_OPTIONS``)."""
+        options = [f"-Xmx{memory_mb}m", *SHORT_JVM_OPTIONS]
         return ["java", *options, "-cp", os.pathsep.join(self.classpath), self.main_class, *arguments]
 
 
