@@ -52,9 +52,8 @@ def test_an_experiment_named_dot_dot_touches_nothing(tmp_path: Path, monkeypatch
 
 
 @pytest.mark.slow  # over 2 s: a run, a subprocess or a server
-def test_force_deletes_only_the_files_kcf_wrote(tmp_path: Path) -> None:
-    out = tmp_path / "run"
-    assert run_kcf("run", SELF_TRANSFER, "--out", out) == 0
+def test_force_deletes_only_the_files_kcf_wrote(run_copy: Path) -> None:
+    out = run_copy  # a finished run with its report: kcf wrote every file in it
     assert (out / "figures" / "self_transfer.png").is_file() and (out / "report.md").is_file()
     mine = {"notes.txt": b"notes", "figures/holiday.png": b"photo", "seeds/README": b"readme"}
     for name, data in mine.items():

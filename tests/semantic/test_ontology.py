@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from io import BytesIO
 from pathlib import Path
 
@@ -14,7 +15,7 @@ from kcf.errors import OntologyError, QueryError
 from kcf.paths import ONTOLOGY_DIR
 from kcf.semantic.oitm import load_knowledge_base
 from kcf.semantic.ontology import load_ontologies, read_catalog
-from kcf.semantic.reasoning import ClassHierarchy, close_graph
+from kcf.semantic.reasoning import ClassHierarchy, close_graph, short_jvm
 from kcf.semantic.sparql import load_query
 from tests.semantic.conftest import edit_turtle
 
@@ -94,18 +95,34 @@ def test_owlready2_loads_it_and_hermit_finds_it_consistent(merged: Graph) -> Non
         fileobj=BytesIO(without_imports.serialize(format="nt", encoding="utf-8")), format="ntriples"
     )
     assert ontology.search_one(iri=str(AGT.hunter3)) is not None
-    owlready2.sync_reasoner(world, infer_property_values=False, debug=0)  # raises if inconsistent
+    with short_jvm():  # the JVM options kcf's own HermiT runs get
+        owlready2.sync_reasoner(world, infer_property_values=False, debug=0)  # raises if inconsistent
     assert set(world.inconsistent_classes()) == set()
     front_right = world[str(ACT.MoveFrontRight)]
     assert {world[str(ACT.MoveFront)], world[str(ACT.MoveRight)]} <= set(front_right.is_a)
     world.close()
 
 
-@pytest.mark.slow  # two closures of the shipped ontologies
+@pytest.mark.slow  # a closure of the shipped ontologies
 def test_owlrl_closure_places_the_diagonals_and_none_does_not(merged: Graph) -> None:
-    assert (ACT.MoveFrontRight, RDFS.subClassOf, ACT.MoveRight) in close_graph(merged, "owlrl")
-    assert (ACT.hunter2_upper_right, RDF.type, ACT.MoveFront) in close_graph(merged, "owlrl")
+    closed = close_graph(merged, "owlrl")
+    assert (ACT.MoveFrontRight, RDFS.subClassOf, ACT.MoveRight) in closed
+    assert (ACT.hunter2_upper_right, RDF.type, ACT.MoveFront) in closed
     assert (ACT.hunter2_upper_right, RDF.type, ACT.MoveFront) not in close_graph(merged, "none")
+
+
+@pytest.mark.parametrize("user", [None, "-Xmx900m"])
+def test_hermit_s_jvm_gets_the_short_run_options_and_the_user_s_win(monkeypatch, user: str | None) -> None:
+    from kcf.semantic.reasoning import JAVA_OPTIONS
+    from kcf.vocabulary import SHORT_JVM_OPTIONS
+
+    if user is None:
+        monkeypatch.delenv(JAVA_OPTIONS, raising=False)
+    else:
+        monkeypatch.setenv(JAVA_OPTIONS, user)
+    with short_jvm():
+        assert os.environ[JAVA_OPTIONS].split() == [*SHORT_JVM_OPTIONS, *([user] if user else [])]
+    assert os.environ.get(JAVA_OPTIONS) == user
 
 
 def test_class_hierarchy_levels_on_an_equivalence_cycle() -> None:
