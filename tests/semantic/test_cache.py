@@ -49,18 +49,19 @@ def test_cached_bases_answer_as_rdflib_does_for_every_pair(reasoner: str, tmp_pa
     warm = load_knowledge_base(reasoner=reasoner, cache_dir=tmp_path)  # read back
     parts = (cold.agent_types, cold.tasks, cold.action_hierarchy, cold.state_hierarchy)
     reference = KnowledgeBase(cold.ontologies, cold.graph, reasoner, *parts)
-    reference.use_mapping_rows({query: rows(cold.graph, query) for query in cache.MAPPING_QUERIES})  # rdflib
+    by_rdflib = {query: rows(cold.graph, query) for query in cache.MAPPING_QUERIES}  # ~1 s each: once
+    reference.use_mapping_rows(by_rdflib)
     everything = reference.resolve_all()
     agents, tasks = sorted(cold.agent_types), sorted(cold.tasks)
     assert set(everything) == set(product(agents, agents, tasks, tasks))
     for key, mapping in everything.items():
         assert mapping_as_dict(cold.resolve(*key)) == mapping_as_dict(mapping), key
         assert mapping_as_dict(warm.resolve(*key)) == mapping_as_dict(mapping), key
+    by_oxigraph = cache.mapping_rows(cold.graph)
     for query in cache.MAPPING_QUERIES:  # and the rows themselves, as plain strings
-        by_rdflib = {tuple(sorted((k, None if v is None else str(v)) for k, v in row.items()))
-                     for row in rows(cold.graph, query)}
-        by_oxigraph = {tuple(sorted(row.items())) for row in cache.mapping_rows(cold.graph)[query]}
-        assert by_rdflib == by_oxigraph, query
+        found = [{k: None if v is None else str(v) for k, v in row.items()} for row in by_rdflib[query]]
+        plain = {tuple(sorted(row.items())) for row in found}
+        assert plain == {tuple(sorted(row.items())) for row in by_oxigraph[query]}, query
 
 
 @pytest.mark.slow  # fresh loads and every pair resolved
