@@ -19,6 +19,8 @@ SELECTING = (
     f"episodes: 20\nseeds: 1\nwindow: 10\ngame: {GAME}\n"
 )
 BUDGET = ["--jobs", "1", "--lanes", "1", "--quiet"]
+#: kcf run loads the shipped ontologies: the session's base stands in (tests/conftest.py, shared_kb_loader).
+pytestmark = pytest.mark.usefixtures("shared_kb_loader")
 
 
 def hunter1_items(kb, root: Path) -> tuple[str, str]:

@@ -22,6 +22,9 @@ from kcf.config.schema import load_experiment
 from kcf.errors import ConfigError
 from tests.hostile.conftest import SELF_TRANSFER, experiment_named, folder_view, run_kcf
 
+#: kcf run loads the shipped ontologies: the session's base stands in (tests/conftest.py, shared_kb_loader).
+pytestmark = pytest.mark.usefixtures("shared_kb_loader")
+
 
 @pytest.mark.parametrize("name", [".", "..", "a/b", "../x", "a\\b", ""])
 def test_a_name_is_one_path_component_and_not_dot_or_dot_dot(tmp_path: Path, name: str) -> None:

@@ -26,6 +26,9 @@ from kcf.experiment.rundir import RunDirectory
 from kcf.paths import EXPERIMENT_DIR
 from tests.hostile.conftest import BUDGET, SELF_TRANSFER, experiment_named, folder_view, run_kcf
 
+#: kcf run loads the shipped ontologies: the session's base stands in (tests/conftest.py, shared_kb_loader).
+pytestmark = pytest.mark.usefixtures("shared_kb_loader")
+
 NESTED = "".join(f"{' ' * level}k:\n" for level in range(1, 1000)) + " " * 1000 + "k: 1\n"
 """A mapping nested 1,000 deep: PyYAML's composer recurses once per level (a RecursionError)."""
 
