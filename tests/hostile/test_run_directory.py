@@ -22,6 +22,9 @@ from kcf.config.schema import load_experiment
 from kcf.errors import ConfigError
 from tests.hostile.conftest import SELF_TRANSFER, experiment_named, folder_view, run_kcf
 
+#: kcf run loads the shipped ontologies: the session's base stands in (tests/conftest.py, shared_kb_loader).
+pytestmark = pytest.mark.usefixtures("shared_kb_loader")
+
 
 @pytest.mark.parametrize("name", [".", "..", "a/b", "../x", "a\\b", ""])
 def test_a_name_is_one_path_component_and_not_dot_or_dot_dot(tmp_path: Path, name: str) -> None:
@@ -52,9 +55,8 @@ def test_an_experiment_named_dot_dot_touches_nothing(tmp_path: Path, monkeypatch
 
 
 @pytest.mark.slow  # over 2 s: a run, a subprocess or a server
-def test_force_deletes_only_the_files_kcf_wrote(tmp_path: Path) -> None:
-    out = tmp_path / "run"
-    assert run_kcf("run", SELF_TRANSFER, "--out", out) == 0
+def test_force_deletes_only_the_files_kcf_wrote(run_copy: Path) -> None:
+    out = run_copy  # a finished run with its report: kcf wrote every file in it
     assert (out / "figures" / "self_transfer.png").is_file() and (out / "report.md").is_file()
     mine = {"notes.txt": b"notes", "figures/holiday.png": b"photo", "seeds/README": b"readme"}
     for name, data in mine.items():
