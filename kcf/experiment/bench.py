@@ -34,8 +34,11 @@ REFERENCE_EPISODES = (30, 8)
 REPEATS = {"2v1": (3, 3), "2v1_transfer": (3, 3), "3v1": (3, 1), "3v1_transfer": (3, 1)}
 LANES = (1, 2, 4, 8)
 """Numbers of interleaved runs measured (:func:`kcf.sim.learner.learn_lanes`)."""
-LANE_EPISODES = {"2v1": (10_000, 1_000), "3v1": (600, 30)}
-"""Episodes per lane (full, quick); the single-run kernel runs as many beside them, as the baseline."""
+LANE_EPISODES = {"2v1": (10_000, 1_000), "3v1": (600, 100)}
+"""Episodes per lane (full, quick); the single-run kernel runs as many beside them, as the baseline. The
+tables are filled (every page touched, numpy's huge pages) before the clock starts, so no figure counts
+page faults; 100 3v1 episodes (0.5 s a lane) leave the first, cheapest episodes behind and the shared
+machine's noise smaller than 30 did (0.1 s)."""
 
 
 def run_benchmark(quick: bool = False, game: GameConfig | None = None) -> dict[str, Any]:
@@ -122,18 +125,25 @@ def _lanes_benchmark(
     kb: KnowledgeBase, name: str, game: GameConfig, learning: LearningConfig, episodes: int
 ) -> dict[str, Any]:
     """``NAME_single`` (the single-run kernel, seed 0) and ``NAME_kK`` for K in :data:`LANES` (seeds 0 to
-    K - 1), each lane ``episodes`` long; ``speedup`` is the rate over the single run's."""
+    K - 1), each lane ``episodes`` long; ``speedup`` is the rate over the single run's. The single run is
+    measured before and after the lanes (A B ... A) and the faster kept, so that a slower moment of a
+    shared machine does not pass for a gain of the lanes."""
     task, hunters = _scenario(kb, name, None)
-    single = learn(kb.task(task), hunters, kb.agent("prey"), game, learning, episodes, 0)
-    figures = {f"{name}_single": _lanes_figures([single])}
-    del single
+
+    def single() -> dict[str, Any]:
+        return _lanes_figures([learn(kb.task(task), hunters, kb.agent("prey"), game, learning, episodes, 0)])
+
+    first, figures = single(), {}
     for lanes in LANES:
         runs = [LearningRun(kb.task(task), hunters, kb.agent("prey"), game, learning, episodes, seed)
                 for seed in range(lanes)]  # fmt: skip
-        row = _lanes_figures(learn_lanes(runs))
-        row["speedup"] = row["agent_steps_per_s"] / figures[f"{name}_single"]["agent_steps_per_s"]
-        figures[f"{name}_k{lanes}"] = row
-    return figures
+        figures[f"{name}_k{lanes}"] = _lanes_figures(learn_lanes(runs))
+    faster = max(first, single(), key=lambda row: row["agent_steps_per_s"])
+    baseline = {**faster, "peak_rss_mib": first["peak_rss_mib"]}  # the RSS of one run's tables, not K's
+    for lanes in LANES:
+        row = figures[f"{name}_k{lanes}"]
+        row["speedup"] = row["agent_steps_per_s"] / baseline["agent_steps_per_s"]
+    return {f"{name}_single": baseline, **figures}
 
 
 def _lanes_figures(results: list[LearningResult]) -> dict[str, Any]:

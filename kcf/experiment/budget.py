@@ -35,9 +35,10 @@ CURVE_ROW_BYTES = 160
 STEP_BYTES = 8
 """One episode of a curve (int64) while it is learned."""
 MAX_LANES = 2
-"""Most runs one worker interleaves by default. Measured here (``kcf bench --quick``, three runs on a loaded
-2-core machine), 3 vs. 1 over the single run: 2 lanes 0.94-1.49x, 4 lanes 0.88-1.35x, 8 lanes 0.86-0.95x
-(3.2 GB of tables): no more than 2 pays for its memory."""
+"""Most runs one worker interleaves by default. Measured here (``kcf bench --quick`` and side-by-side scripts
+on a loaded 2-core machine, README "Benchmarks"), 3 vs. 1 over the single run: 2 lanes 0.95-1.35x, 4 lanes
+0.9-1.3x, 8 lanes 0.85-1.05x (3.2 GB of tables), with transfer about 1.0x at any K: 2 is the best or tied,
+and more do not pay for their memory."""
 LANE_MIN_TABLE_BYTES = 64 * 2**20
 """Smaller Q-tables than this (2 vs. 1: 14 MiB) stay in the caches, and interleaving does not pay: 2 vs. 1
 ran at 0.6-0.75x the single run. Their runs go alone unless ``--lanes`` asks otherwise."""
