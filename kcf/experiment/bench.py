@@ -39,6 +39,11 @@ LANE_EPISODES = {"2v1": (10_000, 1_000), "3v1": (600, 100)}
 tables are filled (every page touched, numpy's huge pages) before the clock starts, so no figure counts
 page faults; 100 3v1 episodes (0.5 s a lane) leave the first, cheapest episodes behind and the shared
 machine's noise smaller than 30 did (0.1 s)."""
+LANES_METHOD = (
+    "tables filled before the clock starts (no page faults timed); per CPU second of the loop; "
+    "the single run timed before and after the lanes, the faster kept"
+)
+"""How the lane figures are measured, as ``kcf bench --json`` states it (``lanes_method``)."""
 
 
 def run_benchmark(quick: bool = False, game: GameConfig | None = None) -> dict[str, Any]:
@@ -75,6 +80,8 @@ def run_benchmark(quick: bool = False, game: GameConfig | None = None) -> dict[s
         del hunters
     for name, episodes in LANE_EPISODES.items():
         figures.update(_lanes_benchmark(kb, name, game, learning, episodes[pick]))
+    figures["lanes_method"] = LANES_METHOD
+    figures["lanes_episodes"] = {name: episodes[pick] for name, episodes in LANE_EPISODES.items()}
     pair = _setups(kb, ("hunter1", "hunter2"))
     reference = reference_learn(kb.task("2v1"), pair, prey, game, learning, REFERENCE_EPISODES[pick], 0)
     figures["reference_agent_steps_per_s"] = _per_cpu_second(reference)
