@@ -120,3 +120,21 @@ def test_evaluate_two_ontology_folders(tmp_path: Path, capsys) -> None:
     assert (shipped / "curves.csv").read_bytes() == (copied / "curves.csv").read_bytes()
     assert main(["evaluate", SELF, "--ontology", str(copy)]) == 2
     assert "two or more ontology folders" in capsys.readouterr().err
+
+
+@pytest.mark.slow  # starts a local Ray instance (about 10 s of CPU)
+def test_a_sweep_on_ray_gives_the_points_of_a_local_sweep(tmp_path: Path) -> None:
+    pytest.importorskip("ray")
+    axis = ["-m", "learning.tau=0.5,0.2"]
+    on_ray = [*BUDGET[:-1], "2", "--backend", "ray"]  # --jobs 2: the two points spread over two workers
+    assert main(["sweep", SELF, *axis, "--out", str(tmp_path / "local"), *BUDGET, "--quiet"]) == 0
+    ray_out = tmp_path / "ray"
+    assert main(["sweep", SELF, *axis, "--out", str(ray_out), *on_ray, "--quiet"]) == 0
+    points = sorted(path.name for path in ray_out.glob("0*-tau=*"))
+    assert points == ["00-tau=0.5", "01-tau=0.2"]
+    for point in points:
+        local = (tmp_path / "local" / point / "curves.csv").read_bytes()
+        assert (ray_out / point / "curves.csv").read_bytes() == local
+    assert (ray_out / "points.csv").read_text() == (tmp_path / "local" / "points.csv").read_text().replace(
+        str(tmp_path / "local"), str(ray_out)
+    )
