@@ -128,6 +128,7 @@ def bench_command(args: argparse.Namespace) -> ExitStatus:
         rate, wall = row["agent_steps_per_s"] / 1e6, row["wall_agent_steps_per_s"] / 1e6
         print(f"  {name:<13} {rate:7.2f} M agent-steps/s (wall {wall:.2f})  {row['agent_steps']:,} steps")
     print("K interleaved runs (learn_lanes; all lanes per CPU second; x = over the single run beside them):")
+    print(f"  ({figures['lanes_method']})")
     for name, episodes in LANE_EPISODES.items():
         single = figures[f"{name}_single"]
         print(

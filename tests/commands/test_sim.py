@@ -58,6 +58,12 @@ def test_kcf_bench_json_reports_every_figure(monkeypatch, capsys):
     assert figures["ratio"] == figures["2v1"]["agent_steps_per_s"] / figures["reference_agent_steps_per_s"]
     assert figures["compile_s"] > 0 and 0 < figures["peak_rss_mib"] < 2048
     assert figures["game"]["adjacency"] == 4  # the calibrated preset
+    # the plain-text table prints the same figures and says how the lane figures were measured
+    monkeypatch.setattr(bench, "run_benchmark", lambda quick, game: figures)
+    assert main(["bench", "--quick"]) == 0
+    text = capsys.readouterr().out
+    assert f"  ({figures['lanes_method']})" in text.splitlines()
+    assert f"x{figures['3v1_k2']['speedup']:4.2f}" in text
 
 
 
