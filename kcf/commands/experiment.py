@@ -169,18 +169,17 @@ def register(subparsers: Any) -> None:
         default="closest-levels",
         help="game rules: a preset of kcf.config.presets.GAME_PRESETS (default: closest-levels)",
     )
-    reproduce.add_argument(
-        "--out", type=Path, help="root directory (default: runs/reproduce-<preset>[-quick])"
-    )
+    reproduce.add_argument("--out", type=Path, help="root folder (default: runs/reproduce-<preset>[-quick])")
     _add_execution(reproduce)
     reproduce.set_defaults(handler=reproduce_command)
 
 
 def _execute(
-    loaded: list[Any], run_dirs: list[RunDirectory], args: argparse.Namespace, report: Callable[[], None]
-) -> list[Path] | None:
-    """Run the experiments, then ``report()``, holding the run directories' locks throughout; None when
-    interrupted (Ctrl-C), after saying how to continue."""
+    loaded: list[Any], run_dirs: list[RunDirectory], args: argparse.Namespace, report: Callable[[], None],
+    prepare: Callable[[list[Any]], list[Any]] = lambda plans: plans,
+) -> list[Path] | None:  # fmt: skip
+    """Run the experiments (their plans changed by ``prepare``), then ``report()``, holding the run
+    directories' locks throughout; None when interrupted (Ctrl-C), after saying how to continue."""
     from kcf.experiment.budget import check_plans
     from kcf.experiment.plan import load_plans
     from kcf.experiment.rundir import locked
@@ -189,7 +188,7 @@ def _execute(
 
     for run_dir in run_dirs:
         run_dir.check()  # before the ontologies are loaded: a refusal comes at once
-    plans = load_plans(loaded, on_load=print_notes)
+    plans = prepare(load_plans(loaded, on_load=print_notes))
     check_plans(plans, backend=args.backend, jobs=args.jobs)  # before the lock creates the run directory
     run_paths = [run_dir.path for run_dir in run_dirs]
     repository = _open_repository(args.repo, plans) if getattr(args, "repo", None) else None

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from kcf.commands.experiment import _add_execution, _check_options, _execute
-from kcf.errors import ExitStatus
+from kcf.errors import ConfigError, ExitStatus
 
 
 def _subcommand(subparsers: Any, name: str, summary: str, what: str) -> argparse.ArgumentParser:
@@ -48,11 +48,21 @@ def register(subparsers: Any) -> None:
         "--ontology", action="append", type=Path, required=True, metavar="FOLDER",
         help="an ontology folder (repeat: two or more)",
     )  # fmt: skip
+    evaluate.add_argument(
+        "--data-mapping", action="store_true",
+        help="one more variant: the first folder with its action mappings found from learned values (MASTER)",
+    )  # fmt: skip
+    evaluate.add_argument(
+        "--data-episodes", type=int, metavar="N",
+        help="episodes of the target's short run that --data-mapping compares (default: a tenth of episodes)",
+    )  # fmt: skip
     _add_execution(evaluate)
     evaluate.set_defaults(handler=evaluate_command, multi=[])
 
 
-def _run_points(points: list[Any], out: Path, args: argparse.Namespace) -> list[Path] | None:
+def _run_points(
+    points: list[Any], out: Path, args: argparse.Namespace, prepare: Any = lambda plans: plans
+) -> list[Path] | None:
     """Run every point in one go with the runner of ``kcf run``: their jobs together over ``--jobs`` or
     ``--backend ray``, each source learned once (into ``OUT/knowledge``) for every point that uses it; None
     when interrupted (after saying how to continue)."""
@@ -69,7 +79,7 @@ def _run_points(points: list[Any], out: Path, args: argparse.Namespace) -> list[
     run_dirs = [RunDirectory(out / point.label) for point in points]
     print(f"{len(points)} points into {out}", file=sys.stderr)
     options = {**vars(args), "knowledge": args.knowledge or out / "knowledge", "sweep_out": out}
-    return _execute(loaded, run_dirs, argparse.Namespace(**options), lambda: None)
+    return _execute(loaded, run_dirs, argparse.Namespace(**options), lambda: None, prepare)
 
 
 def sweep_command(args: argparse.Namespace) -> ExitStatus | int:
@@ -96,26 +106,50 @@ def sweep_command(args: argparse.Namespace) -> ExitStatus | int:
 
 
 def evaluate_command(args: argparse.Namespace) -> ExitStatus | int:
-    """``kcf evaluate FILE --ontology A --ontology B ...``: the experiment on every folder, then
-    ``evaluate.md`` (ranking and the mapping entries that differ) and ``points.csv``."""
-    from kcf.experiment.evaluate import evaluate_markdown, mapping_differences, ranking, variant_points
+    """``kcf evaluate FILE --ontology A --ontology B ... [--data-mapping]``: the experiment on every folder
+    (and with the data-found mapping), then ``evaluate.md`` and ``evaluate.html`` (ranking and the mapping
+    entries that differ) and ``points.csv``."""
+    from kcf.experiment import evaluate as ev
     from kcf.experiment.sweep import points_csv
     from kcf.fileio import atomic_write_text
 
     _check_options(args)
-    points = variant_points(args.file, args.ontology, args.overrides)
+    if args.data_episodes is not None and args.data_episodes < 1:
+        raise ConfigError("give a whole number of episodes >= 1", element="--data-episodes")
+    points = ev.variant_points(args.file, args.ontology, args.overrides)
     name = points[0].loaded.config.name
     out = args.out or Path("runs") / f"evaluate-{name}"
     paths = _run_points(points, out, args)
+    if paths is not None and args.data_mapping:
+        point, more = _run_data_point(points, out, args)
+        points, paths = [*points, point], None if more is None else [*paths, *more]
     if paths is None:
         return ExitStatus.INTERRUPTED
-    rows = ranking(points, paths)
+    rows = ev.ranking(points, paths)
     names = [point.label.split("-", 1)[1] for point in points]
+    differences = ev.mapping_differences(names, paths)
     atomic_write_text(out / "points.csv", points_csv(rows))
-    text = evaluate_markdown(name, rows, mapping_differences(names, paths))
+    atomic_write_text(out / "evaluate.html", ev.evaluate_html(name, rows, differences))
+    text = ev.evaluate_markdown(name, rows, differences)
     atomic_write_text(out / "evaluate.md", text)
     print(text)
     return ExitStatus.OK
+
+
+def _run_data_point(points: list[Any], out: Path, args: argparse.Namespace) -> tuple[Any, list[Path] | None]:
+    """The data-mapping variant: the first folder's experiment, its action mappings found from data
+    (:func:`kcf.experiment.datamapping.data_plan`), run into ``OUT/NN-data-mapping``."""
+    from kcf.experiment.datamapping import LABEL, data_plan
+    from kcf.experiment.sweep import SweepPoint
+
+    first = points[0]
+    point = SweepPoint(f"{len(points):02d}-{LABEL}", {"ontology": f"{LABEL} ({first.label})"}, first.loaded)
+    knowledge = args.knowledge or out / "knowledge"
+
+    def prepare(plans: list[Any]) -> list[Any]:
+        return [data_plan(plan, knowledge, args.data_episodes) for plan in plans]
+
+    return point, _run_points([point], out, args, prepare)
 
 
 def write_sweep(name: str, points: list[Any], paths: list[Path], out: Path) -> Path:

@@ -88,19 +88,47 @@ def mapping_differences(names: list[str], paths: list[Path]) -> list[str]:
     return lines
 
 
-def evaluate_markdown(name: str, rows: list[dict[str, Any]], differences: list[str]) -> str:
-    """``evaluate.md``: the ranking (mean [interval] per figure) and the differing mapping entries."""
-    from kcf.results.report import markdown_table
-
+def ranking_table(rows: list[dict[str, Any]]) -> tuple[list[str], list[list[str]]]:
+    """The ranking's header and rows (rank, ontology, then mean [low, high] per figure), plain text."""
     header = ["rank", "ontology", *RANKED]
     body = [
-        [str(rank), row["variant"]]
-        + [interval_cell(row, metric) for metric in RANKED]
+        [str(rank), row["variant"]] + [interval_cell(row, metric) for metric in RANKED]
         for rank, row in enumerate(rows, start=1)
     ]
-    lines = [f"# Ontology designs ranked by transfer: {name}", ""]
-    lines += ["Ranked by jumpstart (JS, higher first), then the total-steps ratio (lower first); mean over "
-              f"{rows[0]['seeds']} seeds [confidence interval of the mean].", ""]  # fmt: skip
-    lines += [markdown_table(header, body), "", "## Mapping entries that differ", ""]
-    lines += [f"- {line}" for line in differences] or ["No mapping entry differs between the variants."]
+    return header, body
+
+
+def ranking_note(rows: list[dict[str, Any]]) -> str:
+    """How the variants are ranked, and over how many seeds."""
+    return (
+        "Ranked by jumpstart (JS, higher first), then the total-steps ratio (lower first); mean over "
+        f"{rows[0]['seeds']} seeds [confidence interval of the mean]."
+    )
+
+
+NO_DIFFERENCE = "No mapping entry differs between the variants."
+
+
+def evaluate_markdown(name: str, rows: list[dict[str, Any]], differences: list[str]) -> str:
+    """``evaluate.md``: the ranking (mean [interval] per figure) and the differing mapping entries."""
+    from kcf.results.markup import markdown_text
+    from kcf.results.report import markdown_table
+
+    lines = [f"# Ontology designs ranked by transfer: {markdown_text(name)}", "", ranking_note(rows), ""]
+    lines += [markdown_table(*ranking_table(rows)), "", "## Mapping entries that differ", ""]
+    lines += [f"- {markdown_text(line)}" for line in differences] or [NO_DIFFERENCE]
     return "\n".join(lines) + "\n"
+
+
+def evaluate_html(name: str, rows: list[dict[str, Any]], differences: list[str]) -> str:
+    """``evaluate.html``: the same ranking and differing entries as :func:`evaluate_markdown`, every text
+    escaped for HTML (the report's page and table helpers)."""
+    from kcf.results.markup import html_text
+    from kcf.results.report import html_page, html_table
+
+    title = f"Ontology designs ranked by transfer: {name}"
+    body = [f"<h1>{html_text(title)}</h1>", f"<p>{html_text(ranking_note(rows))}</p>"]
+    body += [html_table(*ranking_table(rows)), "<h2>Mapping entries that differ</h2>"]
+    items = "".join(f"<li>{html_text(line)}</li>" for line in differences)
+    body.append(f"<ul>{items}</ul>" if differences else f"<p>{html_text(NO_DIFFERENCE)}</p>")
+    return html_page(title, body)

@@ -181,7 +181,7 @@ def _target_job(
     )
 
 
-def _source_job(plan: ExperimentPlan, seed: int) -> SourceJob:
+def source_job(plan: ExperimentPlan, seed: int) -> SourceJob:
     source, run_seed = plan.source, plan.source_seed(seed)
     description = source.description(run_seed)
     return SourceJob(
@@ -213,7 +213,7 @@ def _plan_jobs(
                 tables = plan.selected.tables
                 targets.append(_target_job(plan, seed, "with_transfer", tables, keep, keys[number]))
                 continue
-            job = _source_job(plan, seed)
+            job = source_job(plan, seed)
             if job.key not in schedule.sources and job.key not in schedule.waiting:
                 stored = store.get(
                     job.key, hunters=job.team.hunters, task=job.team.task, grid_size=job.game.grid_size
@@ -302,14 +302,14 @@ def _lane_limits(plans: Sequence[ExperimentPlan], lanes: Sequence[int]) -> dict[
     for plan, key, count in zip(plans, condition_keys(plans), lanes, strict=True):
         most[key] = count
         if plan.source is not None:
-            most.setdefault(lane_key(_source_job(plan, 0)), count)
+            most.setdefault(lane_key(source_job(plan, 0)), count)
     return most
 
 
 def _publish_target(job: TargetJob, outcome: Outcome, plan: ExperimentPlan, store: Any) -> None:
     """With ``kcf run --repo``: push the target run's tables, with the lineage of the reused knowledge."""
     if isinstance(store, RepositoryStore) and outcome.q_tables:
-        source_key = selection_key(plan) if plan.selected else _source_job(plan, job.seed).key
+        source_key = selection_key(plan) if plan.selected else source_job(plan, job.seed).key
         store.publish_target(job, outcome.q_tables, plan.directions, source_key, outcome.steps)
 
 

@@ -218,10 +218,14 @@ def report_pages(runs: Sequence[RunData], figures: Sequence[str]) -> tuple[str, 
         )
         + "</ul>"
     )
+    return "\n".join(markdown) + "\n", html_page("kcf report", body)
+
+
+def html_page(title: str, body: Sequence[str]) -> str:
+    """A whole HTML page: ``title`` (escaped here) and the ``body`` fragments (already escaped)."""
     style = "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 6px;font-size:13px}"
-    page = f"<!doctype html><html><head><meta charset='utf-8'><title>kcf report</title><style>{style}</style>"
-    page += "</head><body>" + "".join(body) + "</body></html>\n"
-    return "\n".join(markdown) + "\n", page
+    page = f"<!doctype html><html><head><meta charset='utf-8'><title>{html_text(title)}</title>"
+    return page + f"<style>{style}</style></head><body>" + "".join(body) + "</body></html>\n"
 
 
 def write_report(

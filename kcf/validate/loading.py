@@ -27,8 +27,16 @@ from kcf.validate.sources import (
 from kcf.vocabulary import CATALOG_NAME, ONTOLOGY_FORMATS, VALIDATE_MAX_FILE_SIZE
 
 
+def is_design_folder(folder: Path) -> bool:
+    """An ontology folder of its own inside an ``experiments`` folder (it holds a catalog), such as
+    ``experiments/ontology_variants/flat``: another design of the same ontologies, which declares their IRIs
+    again, so it is validated on its own (``kcf validate experiments/ontology_variants/flat``)."""
+    return "experiments" in folder.parts[:-1] and (folder / CATALOG_NAME).is_file()
+
+
 def collect_files(paths: Sequence[Path]) -> list[Path]:
-    """Every file under ``paths`` (recursively, hidden folders skipped); a missing path is a KcfError."""
+    """Every file under ``paths`` (recursively, hidden folders and :func:`is_design_folder` folders below
+    a given one skipped); a missing path is a KcfError."""
     files: list[Path] = []
     for path in paths:
         if not path.exists():
@@ -38,7 +46,10 @@ def collect_files(paths: Sequence[Path]) -> list[Path]:
             continue
         for child in sorted(path.rglob("*")):
             relative = child.relative_to(path).parts
-            if child.is_file() and not any(part.startswith(".") for part in relative):
+            if any(part.startswith(".") for part in relative) or not child.is_file():
+                continue
+            folders = [path.joinpath(*relative[:depth]) for depth in range(1, len(relative))]
+            if not any(is_design_folder(folder) for folder in folders):
                 files.append(child)
     seen: set[Path] = set()
     unique = []

@@ -4,6 +4,7 @@ single ``kcf run`` bit for bit, resume, and the refusals."""
 from __future__ import annotations
 
 import csv
+import json
 import shutil
 from pathlib import Path
 
@@ -120,3 +121,29 @@ def test_evaluate_two_ontology_folders(tmp_path: Path, capsys) -> None:
     assert (shipped / "curves.csv").read_bytes() == (copied / "curves.csv").read_bytes()
     assert main(["evaluate", SELF, "--ontology", str(copy)]) == 2
     assert "two or more ontology folders" in capsys.readouterr().err
+
+
+@pytest.mark.slow  # three tiny experiments and the short run of the data mapping
+def test_evaluate_with_a_variant_and_the_data_mapping(tmp_path: Path) -> None:
+    from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR
+
+    out = tmp_path / "evaluate"
+    experiment = str(EXPERIMENT_DIR / "different_action_space.yaml")
+    variant = EXPERIMENT_DIR / "ontology_variants" / "extra_level"
+    folders = ["--ontology", str(ONTOLOGY_DIR), "--ontology", str(variant)]
+    args = ["evaluate", experiment, *folders, "--out", str(out)]
+    budget = ["--seeds", "2", "--episodes", "30", "--source-episodes", "300", "--jobs", "1", "--window", "10"]
+    assert main([*args, *budget, "--data-mapping", "--data-episodes", "150", "--quiet"]) == 0
+    with (out / "points.csv").open() as stream:
+        variants = {row["variant"] for row in csv.DictReader(stream)}
+    assert variants == {"ontologies", "extra_level", "data-mapping"}
+    text = (out / "evaluate.md").read_text()
+    # the variant's changed entry beside the shipped one; the data mapping has one source per action
+    assert "extra\\_level maps it to {hunter1\\_front}; data-mapping maps it to {hunter1\\_" in text
+    page = (out / "evaluate.html").read_text()
+    assert page.count("<tr>") == 1 + 3  # the header and the three variants
+    assert "hunter2 &lt;- hunter1, hunter2_upper_right: ontologies maps" in page
+    plan = json.loads((out / "02-data-mapping" / "plan.json").read_text())
+    rows = plan["directions"][0]["mapping"]["actions"]
+    assert [len(row["sources"]) for row in rows] == [1] * 5
+    assert main([*args, "--data-mapping", "--data-episodes", "0"]) == 2

@@ -8,7 +8,13 @@ from pathlib import Path
 import pytest
 
 from kcf.errors import ConfigError
-from kcf.experiment.evaluate import mapping_differences, ranking, variant_points
+from kcf.experiment.evaluate import (
+    evaluate_html,
+    evaluate_markdown,
+    mapping_differences,
+    ranking,
+    variant_points,
+)
 from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR
 
 SELF = EXPERIMENT_DIR / "self_transfer.yaml"
@@ -68,3 +74,17 @@ def test_variants_are_ranked_by_jumpstart_then_total_steps(tmp_path: Path):
 def test_variants_need_two_existing_folders(tmp_path: Path, variants, message):
     with pytest.raises(ConfigError, match=message):
         variant_points(SELF, [tmp_path / v for v in variants], [])
+
+
+def test_the_html_page_escapes_names_and_entries_and_keeps_the_intervals():
+    row = {"variant": "<script>x</script>", "seeds": 3}
+    for metric in ("JS", "total_steps_ratio", "RJS", "DCS", "RDCS"):
+        row |= {metric: 1.5, f"{metric}_low": 0.5, f"{metric}_high": 2.5}
+    page = evaluate_html("a&b", [row], ["hunter2 <- hunter1, x: <b>maps</b> it to {front}"])
+    assert "<script>" not in page and "&lt;script&gt;x&lt;/script&gt;" in page
+    assert "<title>Ontology designs ranked by transfer: a&amp;b</title>" in page
+    assert "<li>hunter2 &lt;- hunter1, x: &lt;b&gt;maps&lt;/b&gt; it to {front}</li>" in page
+    assert "<td>1.5 [0.5, 2.5]</td>" in page and "<th>total_steps_ratio</th>" in page
+    assert "No mapping entry differs" in evaluate_html("n", [row], [])
+    markdown = evaluate_markdown("n", [row], ["a <b> entry"])
+    assert "&lt;script&gt;" in markdown and "- a &lt;b&gt; entry" in markdown
