@@ -27,6 +27,9 @@ from kcf.experiment.sweep import (
 
 RANKED = ("JS", "total_steps_ratio", *METRICS[1:])
 """The figures of the ranking table (JS first: the ranking key)."""
+PAIRED = "JS_vs_first"
+"""The column of each variant's jumpstart minus the first variant's, seed by seed (the seeds are shared)."""
+SHOWN = (*RANKED, PAIRED)
 
 
 def variant_points(path: Path, variants: list[Path], singles: list[str]) -> list[SweepPoint]:
@@ -47,14 +50,37 @@ def variant_points(path: Path, variants: list[Path], singles: list[str]) -> list
 def ranking(points: list[SweepPoint], paths: list[Path]) -> list[dict[str, Any]]:
     """The variants' rows (:func:`point_row` with the total-steps ratio), best first."""
     rows = [point_row(p, path, RANKED) for p, path in zip(points, paths, strict=True)]
-    for row, point in zip(rows, points, strict=True):
+    first = _per_seed_jumpstart(paths[0])
+    for row, point, path in zip(rows, points, paths, strict=True):
         row["variant"] = point.label.split("-", 1)[1]
+        row |= paired_difference(_per_seed_jumpstart(path), first, row["confidence"])
 
     def key(row: dict[str, Any]) -> tuple[float, float]:
         js, total = row["JS"], row["total_steps_ratio"]
         return (-js if js is not None else math.inf, total if total is not None else math.inf)
 
     return sorted(rows, key=key)
+
+
+def _per_seed_jumpstart(run_dir: Path) -> list[float]:
+    (entry,) = json.loads((run_dir / "metrics.json").read_text(encoding="utf-8")).values()
+    return [math.nan if value is None else value for value in entry["JS"].get("per_seed", [])]
+
+
+def paired_difference(values: list[float], first: list[float], confidence: float) -> dict[str, Any]:
+    """:data:`PAIRED` and its interval: the mean of the seed-by-seed differences (Student t; the variants
+    share their seeds, so this is tighter than comparing two intervals). None without per-seed values.
+
+    >>> paired_difference([3.0, 5.0, 7.0], [1.0, 2.0, 3.0], 0.95)["JS_vs_first"]
+    3.0
+    """
+    from kcf.results.intervals import mean_interval
+
+    if not values or len(values) != len(first):
+        return {PAIRED: None, f"{PAIRED}_low": None, f"{PAIRED}_high": None}
+    estimate = mean_interval([a - b for a, b in zip(values, first, strict=True)], confidence)
+    bounds = [None if math.isnan(v) else v for v in (estimate.mean, estimate.ci_low, estimate.ci_high)]
+    return dict(zip((PAIRED, f"{PAIRED}_low", f"{PAIRED}_high"), bounds, strict=True))
 
 
 def _entries(plan: dict[str, Any]) -> dict[tuple[str, str, str], tuple[str, ...]]:
@@ -90,9 +116,9 @@ def mapping_differences(names: list[str], paths: list[Path]) -> list[str]:
 
 def ranking_table(rows: list[dict[str, Any]]) -> tuple[list[str], list[list[str]]]:
     """The ranking's header and rows (rank, ontology, then mean [low, high] per figure), plain text."""
-    header = ["rank", "ontology", *RANKED]
+    header = ["rank", "ontology", *SHOWN]
     body = [
-        [str(rank), row["variant"]] + [interval_cell(row, metric) for metric in RANKED]
+        [str(rank), row["variant"]] + [interval_cell(row, metric) for metric in SHOWN]
         for rank, row in enumerate(rows, start=1)
     ]
     return header, body
@@ -102,7 +128,8 @@ def ranking_note(rows: list[dict[str, Any]]) -> str:
     """How the variants are ranked, and over how many seeds."""
     return (
         "Ranked by jumpstart (JS, higher first), then the total-steps ratio (lower first); mean over "
-        f"{rows[0]['seeds']} seeds [confidence interval of the mean]."
+        f"{rows[0]['seeds']} seeds [confidence interval of the mean]. {PAIRED}: JS minus the first "
+        "variant's JS, seed by seed (the variants share their seeds), with the interval of that mean."
     )
 
 

@@ -12,6 +12,7 @@ from kcf.experiment.evaluate import (
     evaluate_html,
     evaluate_markdown,
     mapping_differences,
+    paired_difference,
     ranking,
     variant_points,
 )
@@ -66,6 +67,15 @@ def test_variants_are_ranked_by_jumpstart_then_total_steps(tmp_path: Path):
     paths = [metrics(tmp_path, *figure) for figure in figures]
     rows = ranking(points, paths)
     assert [row["variant"] for row in rows] == ["copy-1", "ontologies-2", "ontologies-0"]
+    assert rows[0]["JS_vs_first"] is None  # these metrics.json hold no per-seed values
+
+
+def test_the_paired_difference_is_taken_seed_by_seed():
+    """Two variants whose seeds spread widely but differ by exactly 2 on every seed: the paired interval is
+    [2, 2], where the two intervals of the means overlap."""
+    difference = paired_difference([12.0, 2.0, 32.0], [10.0, 0.0, 30.0], 0.95)
+    assert difference == {"JS_vs_first": 2.0, "JS_vs_first_low": 2.0, "JS_vs_first_high": 2.0}
+    assert paired_difference([1.0], [1.0, 2.0], 0.95)["JS_vs_first"] is None
 
 
 @pytest.mark.parametrize(
@@ -78,7 +88,7 @@ def test_variants_need_two_existing_folders(tmp_path: Path, variants, message):
 
 def test_the_html_page_escapes_names_and_entries_and_keeps_the_intervals():
     row = {"variant": "<script>x</script>", "seeds": 3}
-    for metric in ("JS", "total_steps_ratio", "RJS", "DCS", "RDCS"):
+    for metric in ("JS", "total_steps_ratio", "RJS", "DCS", "RDCS", "JS_vs_first"):
         row |= {metric: 1.5, f"{metric}_low": 0.5, f"{metric}_high": 2.5}
     page = evaluate_html("a&b", [row], ["hunter2 <- hunter1, x: <b>maps</b> it to {front}"])
     assert "<script>" not in page and "&lt;script&gt;x&lt;/script&gt;" in page
