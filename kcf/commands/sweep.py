@@ -119,6 +119,11 @@ def evaluate_command(args: argparse.Namespace) -> ExitStatus | int:
     points = ev.variant_points(args.file, args.ontology, args.overrides)
     name = points[0].loaded.config.name
     out = args.out or Path("runs") / f"evaluate-{name}"
+    if args.dry_run:
+        print(f"evaluation of {name}: {len(points) + args.data_mapping} variants into {out}")
+        labels = [point.label for point in points] + [f"{len(points):02d}-data-mapping"] * args.data_mapping
+        print("\n".join(f"  {label}" for label in labels))
+        return ExitStatus.OK
     paths = _run_points(points, out, args)
     if paths is not None and args.data_mapping:
         point, more = _run_data_point(points, out, args)

@@ -147,3 +147,15 @@ def test_evaluate_with_a_variant_and_the_data_mapping(tmp_path: Path) -> None:
     rows = plan["directions"][0]["mapping"]["actions"]
     assert [len(row["sources"]) for row in rows] == [1] * 5
     assert main([*args, "--data-mapping", "--data-episodes", "0"]) == 2
+
+
+def test_evaluate_dry_run_lists_the_variants_and_runs_nothing(tmp_path: Path, capsys) -> None:
+    from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR
+
+    out, flat = tmp_path / "e", EXPERIMENT_DIR / "ontology_variants" / "flat"
+    folders = ["--ontology", str(ONTOLOGY_DIR), "--ontology", str(flat)]
+    assert main(["evaluate", SELF, *folders, "--data-mapping", "--out", str(out), "--dry-run"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == f"evaluation of self_transfer: 3 variants into {out}"
+    assert lines[1:] == ["  00-ontologies", "  01-flat", "  02-data-mapping"]
+    assert not out.exists()
