@@ -1,19 +1,24 @@
-"""Search for game rules that reproduce the curve levels of Table II (all four conditions, both arms).
+"""Search for game rules and learner details that reproduce the curve levels of Table II: a ``kcf sweep``.
 
-``python benchmarks/calibrate.py --candidate calibrated --episodes 10000 --seeds 3``
+``python benchmarks/calibrate.py -m learning.alpha=0.05,0.1,0.2 game.step_cap=5000 --episodes 100 --seeds 2``
 
-For a candidate :class:`kcf.config.rules.GameConfig` and every seed it learns the 2-vs-1 source (hunter1 +
-hunter2) with :func:`kcf.sim.learner.learn`, then each condition's target (Table I) once without and once with
-transfer (eq. 8, the source Q-tables through ``kb.resolve`` mappings), and prints the mean steps of the first
-and last 100 episodes per arm beside the levels implied by Table II, the ratio measured / paper and the worst
-ratio (``max(m/p, p/m)`` over the rows compared). With fewer than 10 000 target episodes only the first-100
-levels are compared (the last-100 level of a shorter run is printed, not scored).
+A search is a sweep (:mod:`kcf.experiment.sweep`) of the four shipped Table I experiments
+(``self_transfer``, ``different_action_space``, ``different_state_space``, ``heterogeneous``) with the same
+Hydra-style overrides as ``kcf sweep``: ``key=value`` for every point, ``-m key=v1,v2`` (or
+``range(a,b,step)``) for a swept key, over the experiment schema's keys (``game.*``, ``learning.*``; an
+unknown key names its near match). The points of all four files run together with the runner of ``kcf run``
+(each source learned once per point and seed, shared by the four conditions) into ``--work``. A *point* of
+the search is one combination of
+the swept values: its four run directories give, per condition and arm, the mean steps of the first and last
+100 episodes (``early_*`` and ``asymptotic_*`` of ``metrics.json``), printed beside the levels implied by
+Table II, with the ratio ours / paper and the worst ratio (``max(m/p, p/m)`` over the rows scored). With
+fewer than 10 000 target episodes only the first-100 levels are scored (the last-100 level of a shorter run is
+printed, not scored).
 
-A candidate is a name from :data:`CANDIDATES` (or from ``GAME_PRESETS``), optionally with ``--set key=json``
-overrides (``--set adjacency=8 --set prey_flee_probability=0.5``). ``--out FILE`` appends one JSON line per
-candidate (all per-seed figures); ``--table FILE...`` prints recorded runs as a markdown table (the search
-recorded in ``benchmarks/calibration_runs.jsonl`` is discussed in docs/calibration.md). Run it alone under
-``nice``: it is CPU-bound and the 3-vs-1 tables take 392 MB per run.
+``--out FILE`` appends one JSON line per point (all per-seed figures); ``--table FILE...`` prints recorded
+points as a markdown table (the search recorded in ``benchmarks/calibration_runs.jsonl`` is discussed in
+docs/calibration.md; its first lines came from the earlier tool that called the learner directly, with the
+same record format). Run it alone under ``nice``: it is CPU-bound and a 3-vs-1 run's tables take 392 MB.
 """
 
 from __future__ import annotations
@@ -21,115 +26,60 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import tempfile
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from kcf.config.rules import GAME_PRESETS, GameConfig, LearningConfig
-from kcf.sim.learner import HunterSetup, TransferSource, learn
-
-WINDOW = 100
 PAPER_EPISODES = 10_000
-
-# Table II: JS, RJS, DCS, RDCS. Levels: without = JS / (1 - RJS), with = RJS * without (likewise DCS, RDCS).
-TABLE_II = {
-    "self": (297.16, 0.20, 42.84, 0.64),
-    "action": (108.35, 0.42, -3.64, 1.06),
-    "state": (4433.01, 0.06, 1095.25, 0.19),
-    "hetero": (3059.12, 0.28, 602.67, 0.51),
+WINDOW = 100
+CONDITIONS = {  # short name (the records' ``condition``) -> the shipped experiment (its Table II row)
+    "self": "self_transfer",
+    "action": "different_action_space",
+    "state": "different_state_space",
+    "hetero": "heterogeneous",
 }
-
-
-@dataclass(frozen=True)
-class Condition:
-    """One row of Table I: the target task, its hunters and, per hunter, the source hunter it reuses."""
-
-    name: str
-    task: str
-    hunters: tuple[str, ...]
-    sources: tuple[str, ...]
-
-
-# Source task: 2v1 with hunter1, hunter2 (Table I, every row). Directions as in Table I.
-CONDITIONS = (
-    Condition("self", "2v1", ("hunter1", "hunter2"), ("hunter1", "hunter2")),
-    Condition("action", "2v1", ("hunter2", "hunter3"), ("hunter1", "hunter2")),
-    Condition("state", "3v1", ("hunter1", "hunter1", "hunter2"), ("hunter1", "hunter1", "hunter2")),
-    Condition("hetero", "3v1", ("hunter1", "hunter2", "hunter3"), ("hunter2", "hunter1", "hunter1")),
-)
-SOURCE_HUNTERS = ("hunter1", "hunter2")
-
-# Candidate rule sets tried by the search (docs/calibration.md tabulates what they gave).
-FULL = {"metric": "chebyshev", "radius": 6}  # the whole 7 x 7 grid from any cell
-HUNTERS_SEE_ALL = {"sight": {"hunter1": FULL, "hunter2": FULL, "hunter3": FULL}}
-CALIBRATED = dict(GAME_PRESETS["calibrated"])
-CANDIDATES: dict[str, dict[str, Any]] = {
-    "text": dict(GAME_PRESETS["text"]),
-    "calibrated": CALIBRATED,
-    "calibrated-see-all": {**CALIBRATED, **HUNTERS_SEE_ALL},
-    "calibrated-each-move": {**CALIBRATED, "capture_check": "after_each_move"},
-    "calibrated-each-move-see-all": {**CALIBRATED, "capture_check": "after_each_move", **HUNTERS_SEE_ALL},
-    "calibrated-sight2": {**CALIBRATED, "sight_all": {"metric": "chebyshev", "radius": 2}},
-    "flee8-p05": {**CALIBRATED, "adjacency": 8, "prey_policy": "flee", "prey_flee_probability": 0.5},
-    "flee8-p05-see-all": {**CALIBRATED, "adjacency": 8, "prey_policy": "flee", "prey_flee_probability": 0.5,
-                          **HUNTERS_SEE_ALL},
-    "flee8-p03-see-all": {**CALIBRATED, "adjacency": 8, "prey_policy": "flee", "prey_flee_probability": 0.3,
-                          **HUNTERS_SEE_ALL},
-    "text-see-all": {**GAME_PRESETS["text"], "sight_all": None, "sight": {**HUNTERS_SEE_ALL["sight"],
-                     "prey": {"metric": "chebyshev", "radius": 1}}},
-    "flee4-blocked-sight1": {**CALIBRATED, "prey_policy": "flee", "prey_flee_blocked": "stay",
-                             "sight_all": {"metric": "chebyshev", "radius": 1}},
+ARMS = {"without": "without_transfer", "with": "with_transfer"}
+LEVEL_KEYS = {  # (arm, window) -> the metrics.json estimate holding its per-seed level
+    ("without", "first"): "early_without",
+    ("with", "first"): "early_with",
+    ("without", "last"): "asymptotic_without",
+    ("with", "last"): "asymptotic_with",
 }
+BUDGET_KEYS = ("seeds", "episodes", "source.episodes", "window")
 
 
 def paper_levels(condition: str) -> dict[tuple[str, str], float]:
-    """The (arm, window) -> mean steps implied by Table II for one condition.
+    """The (arm, window) -> mean steps implied by Table II for one condition (``self``, ``action``, ...).
 
-    >>> round(paper_levels("self")[("without", "first")], 1), round(paper_levels("self")[("with", "last")], 1)
-    (371.4, 76.2)
+    >>> paper_levels("self")[("without", "first")], paper_levels("self")[("with", "last")]
+    (371.45, 76.16)
     """
-    js, rjs, dcs, rdcs = TABLE_II[condition]
-    without_first, without_last = js / (1 - rjs), dcs / (1 - rdcs)
-    return {
-        ("without", "first"): without_first,
-        ("with", "first"): rjs * without_first,
-        ("without", "last"): without_last,
-        ("with", "last"): rdcs * without_last,
-    }
+    from kcf.results.tables import implied_levels
+    from kcf.vocabulary import PAPER_TABLE_II
+
+    implied = implied_levels(PAPER_TABLE_II[CONDITIONS[condition]])
+    return {place: implied[key] for place, key in LEVEL_KEYS.items()}
 
 
-def levels(steps: np.ndarray) -> tuple[float, float]:
-    """Mean steps of the first and of the last :data:`WINDOW` episodes."""
-    return float(steps[:WINDOW].mean()), float(steps[-WINDOW:].mean())
-
-
-def run_seed(kb: Any, game: GameConfig, episodes: int, source_episodes: int, seed: int) -> dict[str, Any]:
-    """One seed: the source, then every condition without and with transfer. Per condition and arm, levels."""
-    learning = LearningConfig()
-    prey = kb.agent("prey")
-    source = learn(
-        kb.task("2v1"), [HunterSetup(kb.agent(name)) for name in SOURCE_HUNTERS], prey, game, learning,
-        source_episodes, 10_000 + seed,
-    )
-    tables = dict(zip(SOURCE_HUNTERS, source.q_tables, strict=True))
-    result: dict[str, Any] = {"source": {"levels": levels(source.steps), "capped": source.capped}}
-    for condition in CONDITIONS:
-        task = kb.task(condition.task)
-        for arm in ("without", "with"):
-            setups = []
-            for hunter, origin in zip(condition.hunters, condition.sources, strict=True):
-                sources: tuple[TransferSource, ...] = ()
-                if arm == "with":
-                    mapping = kb.resolve(origin, hunter, "2v1", condition.task)
-                    sources = (TransferSource(tables[origin], mapping),)
-                setups.append(HunterSetup(kb.agent(hunter), sources))
-            run = learn(task, setups, prey, game, learning, episodes, seed)
-            result[f"{condition.name}/{arm}"] = {"levels": levels(run.steps), "capped": run.capped,
-                                                 "cpu_s": round(run.cpu_s, 1)}
-    return result
+def seed_levels(metrics: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per seed, ``{"<condition>/<arm>": {"levels": [first, last], "capped": n}}`` from the four conditions'
+    ``metrics.json`` entries (``metrics[condition]``)."""
+    first = next(iter(metrics.values()))
+    per_seed: list[dict[str, Any]] = [{} for _ in first["seeds"]]
+    for condition, entry in metrics.items():
+        for arm, stored in ARMS.items():
+            firsts = entry[LEVEL_KEYS[(arm, "first")]]["per_seed"]
+            lasts = entry[LEVEL_KEYS[(arm, "last")]]["per_seed"]
+            capped = entry["capped"][stored]
+            for index, seed in enumerate(per_seed):
+                seed[f"{condition}/{arm}"] = {
+                    "levels": [firsts[index], lasts[index]],
+                    "capped": capped[index],
+                }
+    return per_seed
 
 
 def spread(rows: list[dict[str, Any]]) -> float:
@@ -143,9 +93,9 @@ def summarise(per_seed: list[dict[str, Any]], episodes: int) -> tuple[list[dict[
     rows, worst = [], 1.0
     windows = ("first", "last") if episodes >= PAPER_EPISODES else ("first",)
     for condition in CONDITIONS:
-        paper = paper_levels(condition.name)
-        for arm in ("without", "with"):
-            key = f"{condition.name}/{arm}"
+        paper = paper_levels(condition)
+        for arm in ARMS:
+            key = f"{condition}/{arm}"
             for position, window in enumerate(("first", "last")):
                 values = [seed[key]["levels"][position] for seed in per_seed]
                 mean = float(np.mean(values))
@@ -153,19 +103,42 @@ def summarise(per_seed: list[dict[str, Any]], episodes: int) -> tuple[list[dict[
                 scored = window in windows
                 if scored:
                     worst = max(worst, ratio, 1 / ratio)
-                rows.append({"condition": condition.name, "arm": arm, "window": window, "mean": mean,
-                             "seeds": values, "paper": paper[(arm, window)], "ratio": ratio,
-                             "scored": scored, "capped": sum(seed[key]["capped"] for seed in per_seed)})
+                rows.append(
+                    {
+                        "condition": condition,
+                        "arm": arm,
+                        "window": window,
+                        "mean": mean,
+                        "seeds": values,
+                        "paper": paper[(arm, window)],
+                        "ratio": ratio,
+                        "scored": scored,
+                        "capped": sum(seed[key]["capped"] for seed in per_seed),
+                    }
+                )
     return rows, worst
+
+
+def record_line(path: Path, record: dict[str, Any]) -> None:
+    """Append ``record`` to ``path`` as one JSON line (one write call: a line is whole or absent)."""
+    line = json.dumps(record, separators=(", ", ": ")) + "\n"
+    if "\n" in line[:-1]:
+        raise ValueError("a record must fit on one line")
+    with path.open("a", encoding="utf-8") as handle:
+        handle.write(line)
 
 
 def print_rows(name: str, rows: list[dict[str, Any]], worst: float, episodes: int, seeds: int) -> None:
     """A plain text table: one line per condition and arm, first-100 and last-100 side by side."""
-    print(f"\n== {name}: {episodes} episodes, {seeds} seed(s); worst ratio {worst:.2f}, "
-          f"rms log2 ratio {spread(rows):.2f}"
-          f"{'' if episodes >= PAPER_EPISODES else ' (first-100 only)'}")
-    print(f"{'condition':<8} {'arm':<8} {'first (seeds)':>28} {'paper':>6} {'ratio':>6}   "
-          f"{'last (seeds)':>28} {'paper':>6} {'ratio':>6} capped")
+    print(
+        f"\n== {name}: {episodes} episodes, {seeds} seed(s); worst ratio {worst:.2f}, "
+        f"rms log2 ratio {spread(rows):.2f}"
+        f"{'' if episodes >= PAPER_EPISODES else ' (first-100 only)'}"
+    )
+    print(
+        f"{'condition':<8} {'arm':<8} {'first (seeds)':>28} {'paper':>6} {'ratio':>6}   "
+        f"{'last (seeds)':>28} {'paper':>6} {'ratio':>6} capped"
+    )
     for first, last in zip(rows[0::2], rows[1::2], strict=True):
         cells = []
         for row in (first, last):
@@ -174,76 +147,164 @@ def print_rows(name: str, rows: list[dict[str, Any]], worst: float, episodes: in
         print(f"{first['condition']:<8} {first['arm']:<8} {cells[0]}   {cells[1]} {last['capped']}")
 
 
-def markdown_table(paths: list[Path]) -> str:
-    """One markdown row per recorded candidate: per condition, without / with, first-100 and last-100."""
-    names = [condition.name for condition in CONDITIONS]
-    lines = ["| candidate | episodes, seeds | " + " | ".join(names) + " | worst | rms log2 |",
-             "|---" * (len(names) + 4) + "|"]
+def markdown_table(paths: list[Path], stages: set[str] | None = None) -> str:
+    """One markdown row per recorded point: per condition, without → with, first-100 (and last-100 for
+    full-length runs); ``stages``: only the records of these stages."""
+    names = list(CONDITIONS)
+    lines = [
+        "| candidate | stage | episodes, seeds | " + " | ".join(names) + " | worst | rms log2 |",
+        "|---" * (len(names) + 5) + "|",
+    ]
     for path in paths:
-        for line in path.read_text(encoding="utf-8").splitlines():
-            record = json.loads(line)
-            cells = {}
-            for row in record["rows"]:
-                cells.setdefault(row["condition"], {})[(row["arm"], row["window"])] = row["mean"]
-            scored = [row for row in record["rows"] if row["scored"]]
-            texts = []
-            for name in names:
-                level = cells[name]
-                first = f"{level[('without', 'first')]:.0f}→{level[('with', 'first')]:.0f}"
-                last = f"{level[('without', 'last')]:.0f}→{level[('with', 'last')]:.0f}"
-                texts.append(first + (f" / {last}" if record["episodes"] >= PAPER_EPISODES else ""))
-            seeds = ",".join(str(seed) for seed in record["seeds"])
-            lines.append(f"| {record['candidate']} | {record['episodes']}, {seeds} | " + " | ".join(texts)
-                         + f" | {record['worst']:.2f} | {spread(scored):.2f} |")
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            try:
+                record = json.loads(line)
+                if stages and record.get("stage") not in stages:
+                    continue
+                lines.append(_markdown_row(record, names))
+            except (ValueError, KeyError, TypeError) as err:
+                problem = f"{type(err).__name__}: {err}"
+                raise SystemExit(f"{path}:{number}: not a calibration record ({problem})") from None
     return "\n".join(lines)
 
 
-def candidate_config(name: str, overrides: list[str]) -> tuple[str, dict[str, Any], GameConfig]:
-    """The candidate's options (named set plus ``key=json`` overrides), its label and the GameConfig."""
-    if name not in CANDIDATES and name not in GAME_PRESETS:
-        known = ", ".join(sorted({*CANDIDATES, *GAME_PRESETS}))
-        raise SystemExit(f"unknown candidate {name!r}; known: {known}")
-    options = dict(CANDIDATES.get(name, GAME_PRESETS.get(name, {})))
-    for item in overrides:
-        key, _, value = item.partition("=")
-        options[key] = json.loads(value)
-    label = name + "".join(f" {item}" for item in overrides)
-    return label, options, GameConfig(**options)
+def _markdown_row(record: dict[str, Any], names: list[str]) -> str:
+    cells: dict[str, dict[tuple[str, str], float]] = {}
+    for row in record["rows"]:
+        cells.setdefault(row["condition"], {})[(row["arm"], row["window"])] = row["mean"]
+    full = record["episodes"] >= PAPER_EPISODES
+    texts = []
+    for name in names:
+        level = cells[name]
+        first = f"{level[('without', 'first')]:.0f}→{level[('with', 'first')]:.0f}"
+        last = f"{level[('without', 'last')]:.0f}→{level[('with', 'last')]:.0f}"
+        texts.append(first + (f" / {last}" if full else ""))
+    scored = [row for row in record["rows"] if row["scored"]]
+    seeds = ",".join(str(seed) for seed in record["seeds"])
+    label = " ".join(record["candidate"].split()).replace("|", "\\|")  # one table cell
+    return (
+        f"| {label} | {record.get('stage', '')} | {record['episodes']}, {seeds} | "
+        + " | ".join(texts)
+        + f" | {record['worst']:.2f} | {spread(scored):.2f} |"
+    )
+
+
+def search_points(singles: list[str], multis: list[str]) -> list[tuple[str, dict[str, Any]]]:
+    """The search's points: per combination of the ``-m`` values, a label and, per condition, the sweep
+    point of its experiment (every point of all four files checked by the schema before any runs)."""
+    from kcf.experiment.sweep import sweep_points
+    from kcf.paths import EXPERIMENT_DIR
+
+    per_file = {
+        name: sweep_points(EXPERIMENT_DIR / f"{file}.yaml", singles, multis)
+        for name, file in CONDITIONS.items()
+    }
+    shown = [text for text in singles if text.partition("=")[0] not in BUDGET_KEYS]
+    groups = []
+    for points in zip(*per_file.values(), strict=True):
+        first = points[0]
+        values = [f"{key}={json.dumps(value, default=str)}" for key, value in first.values.items()]
+        label = " ".join([first.loaded.config.game_preset or "defaults", *shown, *values])
+        groups.append((label, dict(zip(CONDITIONS, points, strict=True))))
+    return groups
+
+
+def run_search(groups: list[tuple[str, dict[str, Any]]], work: Path, jobs: int) -> list[dict[str, Any]]:
+    """Run every point's four experiments together (``kcf run``'s runner; sources learned once per point and
+    seed into ``work/knowledge``); per point, its conditions' ``metrics.json`` entries."""
+    from kcf.experiment.plan import load_plans
+    from kcf.experiment.runner import run_experiments
+
+    loaded, dirs = [], []
+    for number, (_, points) in enumerate(groups):
+        for condition, point in points.items():
+            loaded.append(point.loaded)
+            dirs.append(work / f"{number:03d}" / CONDITIONS[condition])
+    run_experiments(load_plans(loaded), dirs, knowledge_root=work / "knowledge", jobs=jobs, resume=True)
+    found = []
+    for number in range(len(groups)):
+        found.append({condition: next(iter(json.loads(
+            (work / f"{number:03d}" / file / "metrics.json").read_text(encoding="utf-8")).values()))
+            for condition, file in CONDITIONS.items()})  # fmt: skip
+    return found
+
+
+def point_record(
+    label: str, points: dict[str, Any], metrics: dict[str, Any], stage: str, overrides: list[str]
+) -> dict[str, Any]:
+    """The JSON record of one point: its options, budget, 16 rows, worst ratio and per-seed levels."""
+    config = points["self"].loaded.config
+    per_seed = seed_levels(metrics)
+    episodes = metrics["self"]["episodes"]
+    rows, worst = summarise(per_seed, episodes)
+    return {
+        "stage": stage, "candidate": label, "overrides": overrides,
+        "options": config.game.rules.model_dump(mode="json"), "preset": config.game_preset,
+        "learning": config.learning.model_dump(mode="json"), "episodes": episodes,
+        "seeds": metrics["self"]["seeds"], "source_episodes": config.source.episodes or config.episodes,
+        "worst": worst, "rms_log2": spread(rows), "rows": rows, "per_seed": per_seed,
+        "elapsed_s": round(sum(sum(entry["elapsed_s"].values()) for entry in metrics.values()), 1),
+        "tool": "kcf sweep",
+    }  # fmt: skip
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("overrides", nargs="*", metavar="key=value", help="one value for every point")
+    parser.add_argument(
+        "-m",
+        "--multi",
+        action="append",
+        default=[],
+        metavar="key=v1,v2",
+        help="a swept key (as kcf sweep -m); repeat for a product",
+    )
+    parser.add_argument("--episodes", type=int, default=PAPER_EPISODES, help="target episodes per arm")
+    parser.add_argument("--source-episodes", type=int, default=PAPER_EPISODES)
+    parser.add_argument("--seeds", type=int, default=2, help="seeds FIRST..FIRST+n-1")
+    parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument("--jobs", type=int, default=1, help="worker processes")
+    parser.add_argument("--stage", default="screen", help="recorded with each point (screen, full, confirm)")
+    parser.add_argument("--work", type=Path, help="run directories (default: a temporary folder)")
+    parser.add_argument("--out", type=Path, help="append one JSON line per point")
+    parser.add_argument(
+        "--table", type=Path, nargs="+", help="print a markdown table of recorded points, exit"
+    )
+    parser.add_argument("--only", action="append", help="with --table: only these stages")
+    return parser.parse_args(argv)
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--candidate", default="calibrated", help="a name from CANDIDATES or GAME_PRESETS")
-    parser.add_argument("--set", action="append", default=[], metavar="KEY=JSON", help="option override")
-    parser.add_argument("--episodes", type=int, default=PAPER_EPISODES, help="target episodes per arm")
-    parser.add_argument("--source-episodes", type=int, default=PAPER_EPISODES)
-    parser.add_argument("--seeds", type=int, default=2, help="seeds 0..n-1")
-    parser.add_argument("--first-seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, help="append one JSON line with every figure")
-    parser.add_argument("--table", type=Path, nargs="+", help="print a markdown table of recorded runs, exit")
-    args = parser.parse_args(argv)
+    args = parse_args(argv)
     if args.table:
-        print(markdown_table(args.table))
+        print(markdown_table(args.table, set(args.only or ())))
         return 0
-    from kcf.semantic.oitm import load_knowledge_base
+    from kcf.errors import ConfigError
 
-    label, options, game = candidate_config(args.candidate, args.set)
-    kb = load_knowledge_base()
-    kb.resolve_all()
+    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
+    budget = [
+        f"seeds={json.dumps(seeds)}",
+        f"episodes={args.episodes}",
+        f"source.episodes={args.source_episodes}",
+        f"window={min(WINDOW, args.episodes)}",
+    ]
+    try:
+        groups = search_points([*budget, *args.overrides], args.multi)
+    except ConfigError as err:
+        raise SystemExit(f"calibrate: {err}") from None
     started = time.perf_counter()
-    seeds = range(args.first_seed, args.first_seed + args.seeds)
-    per_seed = [run_seed(kb, game, args.episodes, args.source_episodes, seed) for seed in seeds]
-    rows, worst = summarise(per_seed, args.episodes)
-    elapsed = time.perf_counter() - started
-    if args.out:
-        record = {"candidate": label, "options": options, "episodes": args.episodes, "seeds": list(seeds),
-                  "source_episodes": args.source_episodes, "worst": worst, "rms_log2": spread(rows),
-                  "rows": rows, "per_seed": per_seed, "elapsed_s": round(elapsed, 1)}
-        with args.out.open("a", encoding="utf-8") as handle:
-            handle.write(json.dumps(record) + "\n")
-    print_rows(label, rows, worst, args.episodes, args.seeds)
-    sources = [tuple(round(value) for value in seed["source"]["levels"]) for seed in per_seed]
-    print(f"source first/last per seed: {sources}; {elapsed:.0f} s")
+    with tempfile.TemporaryDirectory(prefix="kcf-calibrate-") as scratch:
+        found = run_search(groups, args.work or Path(scratch), args.jobs)
+    print(f"{len(groups)} points, {len(seeds)} seed(s): {time.perf_counter() - started:.0f} s")
+    for (label, points), metrics in zip(groups, found, strict=True):
+        overrides = [
+            *args.overrides,
+            *(f"{k}={json.dumps(v, default=str)}" for k, v in points["self"].values.items()),
+        ]
+        record = point_record(label, points, metrics, args.stage, overrides)
+        if args.out:
+            record_line(args.out, record)
+        print_rows(label, record["rows"], record["worst"], record["episodes"], len(seeds))
     return 0
 
 
