@@ -142,7 +142,10 @@ def print_rows(name: str, rows: list[dict[str, Any]], worst: float, episodes: in
     for first, last in zip(rows[0::2], rows[1::2], strict=True):
         cells = []
         for row in (first, last):
-            per_seed = "/".join(f"{value:.0f}" for value in row["seeds"])
+            values = row["seeds"]
+            per_seed = "/".join(f"{value:.0f}" for value in values)
+            if len(values) > 4:  # too many to list: their range
+                per_seed = f"{min(values):.0f}-{max(values):.0f}"
             cells.append(f"{row['mean']:>7.0f} ({per_seed:>18}) {row['paper']:>6.0f} {row['ratio']:>6.2f}")
         print(f"{first['condition']:<8} {first['arm']:<8} {cells[0]}   {cells[1]} {last['capped']}")
 
@@ -221,11 +224,19 @@ def run_search(groups: list[tuple[str, dict[str, Any]]], work: Path, jobs: int) 
             loaded.append(point.loaded)
             dirs.append(work / f"{number:03d}" / CONDITIONS[condition])
     run_experiments(load_plans(loaded), dirs, knowledge_root=work / "knowledge", jobs=jobs, resume=True)
-    found = []
-    for number in range(len(groups)):
-        found.append({condition: next(iter(json.loads(
-            (work / f"{number:03d}" / file / "metrics.json").read_text(encoding="utf-8")).values()))
-            for condition, file in CONDITIONS.items()})  # fmt: skip
+    return [load_metrics(work / f"{number:03d}") for number in range(len(groups))]
+
+
+def load_metrics(folder: Path) -> dict[str, Any]:
+    """Per condition, the ``metrics.json`` entry of ``folder/<experiment name>`` (a point of a search, or a
+    ``kcf reproduce`` folder); a SystemExit naming the file when one is missing or unreadable."""
+    found = {}
+    for condition, name in CONDITIONS.items():
+        path = folder / name / "metrics.json"
+        try:
+            (found[condition],) = json.loads(path.read_text(encoding="utf-8")).values()
+        except (OSError, ValueError) as err:
+            raise SystemExit(f"{path}: no metrics.json of a finished run ({type(err).__name__})") from None
     return found
 
 
@@ -271,7 +282,26 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         "--table", type=Path, nargs="+", help="print a markdown table of recorded points, exit"
     )
     parser.add_argument("--only", action="append", help="with --table: only these stages")
+    parser.add_argument("--score", type=Path, help="score a finished `kcf reproduce` folder instead, exit")
     return parser.parse_args(argv)
+
+
+def score(folder: Path, out: Path | None) -> int:
+    """The 16 levels of a finished ``kcf reproduce`` folder (``--score``), recorded as stage ``reproduce``."""
+    metrics = load_metrics(folder)
+    per_seed = seed_levels(metrics)
+    episodes, seeds = metrics["self"]["episodes"], metrics["self"]["seeds"]
+    rows, worst = summarise(per_seed, episodes)
+    label = f"{metrics['self'].get('game_preset') or 'defaults'} (kcf reproduce)"
+    if out:
+        record = {"stage": "reproduce", "candidate": label, "episodes": episodes, "seeds": seeds,
+                  "worst": worst, "rms_log2": spread(rows), "rows": rows, "per_seed": per_seed,
+                  "tool": "kcf reproduce", "run": str(folder)}  # fmt: skip
+        record_line(out, record)
+    print_rows(label, rows, worst, episodes, len(seeds))
+    within = sum(1 for row in rows if row["scored"] and max(row["ratio"], 1 / row["ratio"]) <= 1.5)
+    print(f"{within} of {sum(row['scored'] for row in rows)} levels within 1.5x")
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -279,6 +309,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.table:
         print(markdown_table(args.table, set(args.only or ())))
         return 0
+    if args.score:
+        return score(args.score, args.out)
     from kcf.errors import ConfigError
 
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))

@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from kcf.errors import ConfigError
+
 ROOT = Path(__file__).resolve().parent.parent
 RUNS = ROOT / "benchmarks" / "calibration_runs.jsonl"
 _spec = importlib.util.spec_from_file_location("calibrate", ROOT / "benchmarks" / "calibrate.py")
@@ -103,3 +105,34 @@ def test_every_recorded_point_stays_readable(tmp_path):
     bad.write_text(lines[0] + "\n{not json\n", encoding="utf-8")
     with pytest.raises(SystemExit, match="bad.jsonl:2: not a calibration record"):
         calibrate.markdown_table([bad])
+
+
+def test_a_finished_reproduce_folder_is_scored_and_recorded(tmp_path, capsys):
+    folder, out = tmp_path / "reproduce-x", tmp_path / "runs.jsonl"
+    for condition, entry in _metrics(1.0).items():
+        (folder / calibrate.CONDITIONS[condition]).mkdir(parents=True)
+        text = json.dumps({calibrate.CONDITIONS[condition]: {**entry, "game_preset": "x"}})
+        (folder / calibrate.CONDITIONS[condition] / "metrics.json").write_text(text, encoding="utf-8")
+    assert calibrate.main(["--score", str(folder), "--out", str(out)]) == 0
+    assert "16 of 16 levels within 1.5x" in capsys.readouterr().out
+    (record,) = [json.loads(line) for line in out.read_text(encoding="utf-8").splitlines()]
+    assert record["stage"] == "reproduce" and record["candidate"] == "x (kcf reproduce)"
+    assert record["worst"] == pytest.approx(1.0) and record["seeds"] == [3, 4]
+    (folder / "heterogeneous" / "metrics.json").unlink()
+    with pytest.raises(SystemExit, match="heterogeneous/metrics.json: no metrics.json of a finished run"):
+        calibrate.main(["--score", str(folder)])
+
+
+def test_a_search_point_is_the_four_experiments_with_the_overrides():
+    groups = calibrate.search_points(["episodes=100", "learning.q0=0.1"], ["learning.alpha=0.05,0.2"])
+    assert [label for label, _ in groups] == [
+        "closest-levels learning.q0=0.1 learning.alpha=0.05",
+        "closest-levels learning.q0=0.1 learning.alpha=0.2",
+    ]
+    label, points = groups[1]
+    assert list(points) == list(calibrate.CONDITIONS)
+    configs = [point.loaded.config for point in points.values()]
+    assert [c.name for c in configs] == list(calibrate.CONDITIONS.values())  # the names: kcf run's seeds
+    assert {(c.learning.alpha, c.learning.q0, c.episodes) for c in configs} == {(0.2, 0.1, 100)}
+    with pytest.raises(ConfigError, match="learning.alfa .*did you mean 'alpha'"):
+        calibrate.search_points(["learning.alfa=0.2"], [])
