@@ -184,6 +184,10 @@ def _markdown_row(record: dict[str, Any], names: list[str]) -> str:
         texts.append(first + (f" / {last}" if full else ""))
     scored = [row for row in record["rows"] if row["scored"]]
     seeds = ",".join(str(seed) for seed in record["seeds"])
+    if len(record["seeds"]) > 4 and record["seeds"] == list(
+        range(record["seeds"][0], record["seeds"][-1] + 1)
+    ):
+        seeds = f"{record['seeds'][0]}–{record['seeds'][-1]}"  # a long run of seeds: its range
     label = " ".join(record["candidate"].split()).replace("|", "\\|")  # one table cell
     return (
         f"| {label} | {record.get('stage', '')} | {record['episodes']}, {seeds} | "

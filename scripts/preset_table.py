@@ -84,7 +84,24 @@ def table(runs: list[tuple[Path, dict[str, Any]]]) -> str:
             rows.append([PAPER_TITLES.get(condition, condition), name, shown, *cells])
     seeds = sorted({len(entry["seeds"]) for _, entry in runs})
     note = f"Ours: mean [95 % CI] over {'/'.join(map(str, seeds))} seeds per run."
-    return note + "\n\n" + markdown_table(header, rows)
+    return note + "\n\n" + markdown_table(header, rows) + "\n\n" + outside_counts(runs, columns)
+
+
+def outside_counts(runs: list[tuple[Path, dict[str, Any]]], columns: dict[str, Any]) -> str:
+    """Per column (preset), how many of the paper's values lie outside our intervals (the report's count:
+    :func:`kcf.results.tables.outside_summary`, prediction interval for one run and CI of the mean)."""
+    from kcf.results.rundata import RunData
+    from kcf.results.tables import outside_summary
+
+    lines = []
+    for column, entries in columns.items():
+        data = [
+            RunData(run, run.name, entry, {})
+            for run, entry in runs
+            if any(entry is e for e in entries.values())
+        ]
+        lines.append(f"- {column}: {outside_summary(data)}")
+    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
