@@ -88,6 +88,11 @@ def spread(rows: list[dict[str, Any]]) -> float:
     return float(np.sqrt(np.mean(np.square(logs)))) if logs else 0.0
 
 
+def within(rows: list[dict[str, Any]], factor: float = 1.5) -> int:
+    """How many of ``rows`` have a ratio within ``factor`` either way."""
+    return sum(1 for row in rows if max(row["ratio"], 1 / row["ratio"]) <= factor)
+
+
 def summarise(per_seed: list[dict[str, Any]], episodes: int) -> tuple[list[dict[str, Any]], float]:
     """Rows (condition, arm, window, measured mean, per-seed values, paper, ratio) and the worst ratio."""
     rows, worst = [], 1.0
@@ -155,8 +160,8 @@ def markdown_table(paths: list[Path], stages: set[str] | None = None) -> str:
     full-length runs); ``stages``: only the records of these stages."""
     names = list(CONDITIONS)
     lines = [
-        "| candidate | stage | episodes, seeds | " + " | ".join(names) + " | worst | rms log2 |",
-        "|---" * (len(names) + 5) + "|",
+        "| candidate | stage | episodes, seeds | " + " | ".join(names) + " | worst | rms log2 | in 1.5× |",
+        "|---" * (len(names) + 6) + "|",
     ]
     for path in paths:
         for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
@@ -192,7 +197,7 @@ def _markdown_row(record: dict[str, Any], names: list[str]) -> str:
     return (
         f"| {label} | {record.get('stage', '')} | {record['episodes']}, {seeds} | "
         + " | ".join(texts)
-        + f" | {record['worst']:.2f} | {spread(scored):.2f} |"
+        + f" | {record['worst']:.2f} | {spread(scored):.2f} | {within(scored)}/{len(scored)} |"
     )
 
 
@@ -303,8 +308,8 @@ def score(folder: Path, out: Path | None) -> int:
                   "tool": "kcf reproduce", "run": str(folder)}  # fmt: skip
         record_line(out, record)
     print_rows(label, rows, worst, episodes, len(seeds))
-    within = sum(1 for row in rows if row["scored"] and max(row["ratio"], 1 / row["ratio"]) <= 1.5)
-    print(f"{within} of {sum(row['scored'] for row in rows)} levels within 1.5x")
+    scored = [row for row in rows if row["scored"]]
+    print(f"{within(scored)} of {len(scored)} levels within 1.5x")
     return 0
 
 

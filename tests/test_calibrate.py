@@ -94,7 +94,7 @@ def test_a_point_is_one_json_line_that_the_table_reads(tmp_path):
     assert len(table) == 4 and "| first point | full | 10000, 3,4 |" in table[2]
     assert table[3].startswith("| second point \\| x | full |")  # one line, its pipe escaped
     assert "| 93→39 / 30→32 |" in table[2]  # action: half of 187→78 first, 61→64 last (rounded)
-    assert table[2].endswith("| 2.00 | 1.00 |")
+    assert table[2].endswith("| 2.00 | 1.00 | 0/16 |")
 
 
 def test_every_recorded_point_stays_readable(tmp_path):
