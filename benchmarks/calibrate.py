@@ -335,7 +335,10 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(f"calibrate: {err}") from None
     started = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="kcf-calibrate-") as scratch:
-        found = run_search(groups, args.work or Path(scratch), args.jobs)
+        try:  # --work: an interrupted search continues; a folder of another search is refused
+            found = run_search(groups, args.work or Path(scratch), args.jobs)
+        except ConfigError as err:
+            raise SystemExit(f"calibrate: {err}") from None
     print(f"{len(groups)} points, {len(seeds)} seed(s): {time.perf_counter() - started:.0f} s")
     for (label, points), metrics in zip(groups, found, strict=True):
         overrides = [
