@@ -117,6 +117,21 @@ def test_a_curve_claiming_a_billion_points_is_refused_before_reading(make_repo, 
         make_repo().put(stream.getvalue(), description("hunter1", "2v1"))
 
 
+def test_verify_finds_a_bad_curve_that_hashes_to_its_id(make_repo, kb, monkeypatch):
+    """An item pushed without the push-time curve check (its blob hashes to its id): verify names it."""
+    import kcf.knowledge.blobs as blobs
+
+    repo = make_repo()
+    bad = curve_blob(kb, np.ones(3), {"curve": {"episodes": 9, "bin": 1}})
+    with monkeypatch.context() as unchecked:
+        unchecked.setattr(blobs, "read_curve", lambda path: None)
+        item = repo.put(bad, description("hunter1", "2v1")).id
+    good = publish(repo, kb, np.array([4, 3], np.int64))
+    problems = repo.verify()
+    assert len(problems) == 1 and problems[0].startswith(f"item {item}: ") and good not in problems[0]
+    assert "the curve has 3 points; 9 episodes" in problems[0]
+
+
 @pytest.fixture
 def pages(make_repo, kb):
     """A repository's pages (no SPARQL): an item with a curve, an older one without, one altered on disk."""
