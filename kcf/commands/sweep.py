@@ -11,7 +11,10 @@
 from __future__ import annotations
 
 import argparse
+import re
+import shutil
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -45,9 +48,16 @@ def register(subparsers: Any) -> None:
     summary = "rank ontology designs by the transfer an experiment gets from each"
     evaluate = _subcommand(subparsers, "evaluate", summary, "variant")
     evaluate.add_argument(
-        "--ontology", action="append", type=Path, required=True, metavar="FOLDER",
-        help="an ontology folder (repeat: two or more)",
+        "--ontology", action="append", type=Path, default=[], metavar="FOLDER",
+        help="an ontology folder (repeat; two or more variants in all, with --git)",
     )  # fmt: skip
+    evaluate.add_argument(
+        "--git", action="append", default=[], metavar="REV",
+        help="the ontology folder (--path) at a git revision of the working directory's repository (repeat)",
+    )  # fmt: skip
+    evaluate.add_argument(
+        "--path", type=Path, default=Path("ontologies"), help="the ontology folder in the repository (--git)"
+    )
     evaluate.add_argument(
         "--data-mapping", action="store_true",
         help="one more variant: the first folder with its action mappings found from learned values (MASTER)",
@@ -108,15 +118,38 @@ def sweep_command(args: argparse.Namespace) -> ExitStatus | int:
 def evaluate_command(args: argparse.Namespace) -> ExitStatus | int:
     """``kcf evaluate FILE --ontology A --ontology B ... [--data-mapping]``: the experiment on every folder
     (and with the data-found mapping), then ``evaluate.md`` and ``evaluate.html`` (ranking and the mapping
-    entries that differ) and ``points.csv``."""
+    entries that differ) and ``points.csv``; ``--git REV`` adds the ontology folder at a revision."""
     from kcf.experiment import evaluate as ev
-    from kcf.experiment.sweep import points_csv
-    from kcf.fileio import atomic_write_text
 
     _check_options(args)
     if args.data_episodes is not None and args.data_episodes < 1:
         raise ConfigError("give a whole number of episodes >= 1", element="--data-episodes")
-    points = ev.variant_points(args.file, args.ontology, args.overrides)
+    with tempfile.TemporaryDirectory(prefix="kcf-evaluate-") as scratch:
+        folders = [*args.ontology, *(_revision_folder(rev, args.path, Path(scratch)) for rev in args.git)]
+        points = ev.variant_points(args.file, folders, args.overrides)
+        if args.git and not args.dry_run:  # the revisions' folders kept beside the runs, for --resume
+            out = args.out or Path("runs") / f"evaluate-{points[0].loaded.config.name}"
+            folders = [*args.ontology, *(_revision_folder(rev, args.path, out) for rev in args.git)]
+            points = ev.variant_points(args.file, folders, args.overrides)
+        return _evaluate(points, args)
+
+
+def _revision_folder(revision: str, path: Path, out: Path) -> Path:
+    """The ontology folder at ``revision``, written anew into ``OUT/revisions/git-REV`` (its name the
+    variant's: characters other than letters, digits, ``.``, ``_`` and ``-`` become ``_``)."""
+    from kcf.validate.diff import git_folder
+
+    target = out / "revisions" / ("git-" + re.sub(r"[^A-Za-z0-9._-]", "_", revision))
+    shutil.rmtree(target, ignore_errors=True)  # kcf wrote it: a --resume writes the revision again
+    return git_folder(revision, path, target)
+
+
+def _evaluate(points: list[Any], args: argparse.Namespace) -> ExitStatus | int:
+    """Run (or, with --dry-run, list) the variants and write the evaluation's report."""
+    from kcf.experiment import evaluate as ev
+    from kcf.experiment.sweep import points_csv
+    from kcf.fileio import atomic_write_text
+
     name = points[0].loaded.config.name
     out = args.out or Path("runs") / f"evaluate-{name}"
     if args.dry_run:

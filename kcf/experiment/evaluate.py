@@ -35,7 +35,10 @@ SHOWN = (*RANKED, PAIRED)
 def variant_points(path: Path, variants: list[Path], singles: list[str]) -> list[SweepPoint]:
     """One point per ontology folder (named by the folder), every experiment checked before any runs."""
     if len(variants) < 2:
-        raise ConfigError("give two or more ontology folders to compare", element="--ontology")
+        raise ConfigError(
+            "give two or more ontology folders to compare (--ontology FOLDER, --git REV)",
+            element="--ontology",
+        )
     for folder in variants:
         if not folder.is_dir():
             raise ConfigError(f"no ontology folder {folder}", element="--ontology")

@@ -256,18 +256,27 @@ def git_folders(revisions: str, path: Path, into: Path, repository: Path | None 
     first, _, second = revisions.partition("..")
     if not first:
         raise KcfError(f"--git wants REV1..REV2 (or REV1.. for the working tree), got {revisions!r}")
-    repository = Path(_git(["rev-parse", "--show-toplevel"], repository or Path.cwd()).strip())
-    relative = path.resolve().relative_to(repository) if path.is_absolute() else path
     folders = []
     for label, revision in (("old", first), ("new", second)):
-        if not revision:
-            folders.append(repository / relative)
-            continue
-        target = into / label
-        target.mkdir(parents=True, exist_ok=True)
-        _checkout_folder(repository, revision, relative, target)
-        folders.append(target)
+        folders.append(git_folder(revision, path, into / label, repository) if revision else None)
+    if folders[1] is None:
+        top = Path(_git(["rev-parse", "--show-toplevel"], repository or Path.cwd()).strip())
+        folders[1] = top / (path.resolve().relative_to(top) if path.is_absolute() else path)
     return folders[0], folders[1]
+
+
+def git_folder(revision: str, path: Path, target: Path, repository: Path | None = None) -> Path:
+    """The ontology folder ``path`` (relative to the repository of ``repository`` or the working directory)
+    as git holds it at ``revision``, written into ``target`` (created); returns ``target``.
+
+    Raises:
+        KcfError: as :func:`git_folders`.
+    """
+    top = Path(_git(["rev-parse", "--show-toplevel"], repository or Path.cwd()).strip())
+    relative = path.resolve().relative_to(top) if path.is_absolute() else path
+    target.mkdir(parents=True, exist_ok=True)
+    _checkout_folder(top, revision, relative, target)
+    return target
 
 
 def _checkout_folder(repository: Path, revision: str, folder: Path, target: Path) -> None:

@@ -177,3 +177,40 @@ def test_evaluate_dry_run_lists_the_variants_and_runs_nothing(tmp_path: Path, ca
     assert lines[0] == f"evaluation of self_transfer: 3 variants into {out}"
     assert lines[1:] == ["  00-ontologies", "  01-flat", "  02-data-mapping"]
     assert not out.exists()
+
+
+@pytest.mark.slow  # a git repository of two commits and two tiny experiments
+def test_evaluate_two_git_revisions_of_the_ontology_folder(tmp_path: Path, capsys, monkeypatch) -> None:
+    import subprocess
+
+    from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR
+
+    repository = tmp_path / "repo"
+    shutil.copytree(ONTOLOGY_DIR, repository / "ontologies")
+    git = ["git", "-c", "user.name=t", "-c", "user.email=t@127.0.0.1", "-c", "commit.gpgsign=false"]
+
+    def commit(message: str) -> None:
+        subprocess.run([*git, "add", "-A"], cwd=repository, check=True)
+        subprocess.run([*git, "commit", "-qm", message], cwd=repository, check=True)
+
+    subprocess.run(["git", "init", "-q"], cwd=repository, check=True)
+    commit("shipped")
+    flat = EXPERIMENT_DIR / "ontology_variants" / "flat" / "actions.ttl"
+    shutil.copyfile(flat, repository / "ontologies" / "actions.ttl")  # the flat design: no diagonal classes
+    commit("flat")
+    monkeypatch.chdir(repository)
+    experiment, out = str(EXPERIMENT_DIR / "different_action_space.yaml"), tmp_path / "evaluate"
+    revisions = ["--git", "HEAD~1", "--git", "HEAD", "--out", str(out)]
+    assert main(["evaluate", experiment, *revisions, "--dry-run"]) == 0
+    assert capsys.readouterr().out.splitlines()[1:] == ["  00-git-HEAD_1", "  01-git-HEAD"]
+    assert not out.exists()
+    assert main(["evaluate", experiment, *revisions, *BUDGET, "--quiet"]) == 0
+    page = (out / "evaluate.html").read_text()
+    # the flat design's entry (experiments/ontology_variants/flat/README.md): three source moves, not one
+    entry = "hunter3 &lt;- hunter2, hunter3_lower_right: git-HEAD_1 maps it to {hunter2_lower_right}; "
+    assert entry + "git-HEAD maps it to {hunter2_" in page
+    assert sorted(p.name for p in (out / "revisions").iterdir()) == ["git-HEAD", "git-HEAD_1"]
+    capsys.readouterr()
+    assert main(["evaluate", experiment, "--git", "HEAD", "--git", "no-such-rev", "--dry-run"]) == 2
+    err = capsys.readouterr().err
+    assert "no-such-rev" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
