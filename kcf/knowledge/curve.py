@@ -29,10 +29,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from kcf.errors import KnowledgeError
-from kcf.sim.qtable import METADATA, OPTIONAL_MEMBERS, ArraySpec, read_npz
+from kcf.sim.qtable import CURVE_MEMBER, METADATA, OPTIONAL_MEMBERS, ArraySpec, read_npz
 from kcf.vocabulary import CURVE_POINTS
 
-MEMBER = "curve"
+MEMBER = CURVE_MEMBER
 SPEC = ArraySpec(("f8",), None, max_bytes=CURVE_POINTS * 8)
 """The stored curve: float64, one dimension, at most :data:`CURVE_POINTS` values (checked before reading)."""
 

@@ -189,7 +189,7 @@ class Repository:
         )
         if fingerprint and self.graphs.has_quad(handle, marker):
             return
-        from kcf.semantic.cache import closed_graph_ntriples
+        from kcf.semantic.rules import closed_graph_ntriples
 
         triples = pyoxigraph.parse(
             closed_graph_ntriples(self.kb.graph), format=pyoxigraph.RdfFormat.N_TRIPLES

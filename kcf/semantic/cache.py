@@ -230,13 +230,11 @@ def mapping_rows(graph: Graph) -> dict[str, list[Row]]:
     shipped ontologies under every reasoner); terms become plain strings (IRIs, lexical forms). Triples
     Oxigraph cannot hold (owlrl's literal subjects) are left out: no mapping query reads them.
     """
-    import pyoxigraph
-
+    from kcf.semantic.rules import rule_store
     from kcf.semantic.sandbox import enforce, reach_of_text
     from kcf.semantic.sparql import prefix_block, resolve_query_path
 
-    store = pyoxigraph.Store()
-    store.load(closed_graph_ntriples(graph), format=pyoxigraph.RdfFormat.N_TRIPLES)
+    store = rule_store(graph)
     answers: dict[str, list[Row]] = {}
     for name in MAPPING_QUERIES:
         path = resolve_query_path(name)
@@ -246,17 +244,6 @@ def mapping_rows(graph: Graph) -> dict[str, list[Row]]:
         variables = [variable.value for variable in solutions.variables]
         answers[name] = [{var: _plain(solution[var]) for var in variables} for solution in solutions]
     return answers
-
-
-def closed_graph_ntriples(graph: Graph) -> bytes:
-    """``graph`` as N-Triples for Oxigraph, without the triples it cannot hold (owlrl's literal subjects)."""
-    from rdflib import Graph, Literal
-
-    plain = Graph()
-    for triple in graph:
-        if not isinstance(triple[0], Literal):
-            plain.add(triple)
-    return plain.serialize(format="nt", encoding="utf-8")
 
 
 def _plain(term: Any) -> str | None:

@@ -161,17 +161,23 @@ def _evaluate_rdflib(path: Path, text: str, graph: Graph, prefixes: str) -> bool
 
 
 def rule_store(graph: Graph) -> Any:
-    """An Oxigraph store holding ``graph`` (its triples with a literal subject, which owlrl makes, left out),
-    for :func:`run_rule`."""
+    """An Oxigraph store holding ``graph`` (:func:`closed_graph_ntriples`), for :func:`run_rule`, the readers'
+    queries (:mod:`kcf.semantic.answers`) and the mapping rows (:func:`kcf.semantic.cache.mapping_rows`)."""
     import pyoxigraph
 
     store = pyoxigraph.Store()
+    store.load(closed_graph_ntriples(graph), format=pyoxigraph.RdfFormat.N_TRIPLES)
+    return store
+
+
+def closed_graph_ntriples(graph: Graph) -> bytes:
+    """``graph`` as N-Triples for Oxigraph, without the triples it cannot hold (owlrl's literal subjects,
+    which no query of kcf reads)."""
     plain = Graph()
     for triple in graph:
         if not isinstance(triple[0], Literal):
             plain.add(triple)
-    store.load(plain.serialize(format="nt", encoding="utf-8"), format=pyoxigraph.RdfFormat.N_TRIPLES)
-    return store
+    return plain.serialize(format="nt", encoding="utf-8")
 
 
 def rdflib_term(term: Any) -> Node | None:

@@ -54,7 +54,9 @@ FORMAT = "kcf-q-table"
 VERSION = 1
 HEADER_BYTES = 65_536
 """Room for an ``.npy`` header beyond the data (numpy writes about 128 bytes and reads at most 10,000)."""
-OPTIONAL_MEMBERS = ("curve",)
+CURVE_MEMBER = "curve"
+"""The member holding the learning curve of the run that learned the table (:mod:`kcf.knowledge.curve`)."""
+OPTIONAL_MEMBERS = (CURVE_MEMBER,)
 """Members a Q-table file may hold beside ``q_table`` and ``metadata`` (a table's loading skips them)."""
 READ_ERRORS = (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, zlib.error, NotImplementedError)
 
