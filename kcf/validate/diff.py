@@ -281,6 +281,8 @@ def git_folder(revision: str, path: Path, target: Path, repository: Path | None 
 
 def _checkout_folder(repository: Path, revision: str, folder: Path, target: Path) -> None:
     """Write the regular files under ``folder`` at ``revision`` into ``target``."""
+    if revision.startswith("-"):  # git would read it as an option
+        raise KcfError(f"not a git revision: {revision!r}", file=str(repository))
     listing = _git(["ls-tree", "-r", "-z", "--full-tree", revision, "--", folder.as_posix()], repository)
     entries = [entry for entry in listing.split("\0") if entry]
     if not entries:

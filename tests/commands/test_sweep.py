@@ -214,3 +214,5 @@ def test_evaluate_two_git_revisions_of_the_ontology_folder(tmp_path: Path, capsy
     assert main(["evaluate", experiment, "--git", "HEAD", "--git", "no-such-rev", "--dry-run"]) == 2
     err = capsys.readouterr().err
     assert "no-such-rev" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert main(["evaluate", experiment, "--git", "HEAD", "--git=--output=x", "--dry-run"]) == 2
+    assert "not a git revision: '--output=x'" in capsys.readouterr().err and not Path("x").exists()
