@@ -1,9 +1,10 @@
 """Close an ontology graph under reasoning before it is queried: owlrl (default), HermiT, or none.
 
-- ``"owlrl"``: the W3C OWL 2 RL rule closure in pure Python (:mod:`owlrl`), about 0.3 s on the shipped
-  ontologies, no Java. It materialises every inferred type and subclass triple (transitive, reflexive),
-  including those of classes defined by ``owl:intersectionOf``. owlrl does not raise on an inconsistency: it
-  adds ``err:ErrorMessage`` triples, which :func:`close_graph` turns into an OntologyError.
+- ``"owlrl"``: the W3C OWL 2 RL rule closure in pure Python (:mod:`owlrl`, run the faster way of
+  :mod:`kcf.semantic.rlclosure`, the same triples), about 0.1 s on the shipped ontologies, no Java. It
+  materialises every inferred type and subclass triple (transitive, reflexive), including those of classes
+  defined by ``owl:intersectionOf``. owlrl does not raise on an inconsistency: it adds
+  ``err:ErrorMessage`` triples, which :func:`close_graph` turns into an OntologyError.
 - ``"hermit"``: the HermiT OWL 2 DL reasoner shipped with owlready2 (needs Java; about 1 s, mostly JVM start).
   Complete for OWL 2 DL, so use it when an ontology relies on constructs beyond OWL 2 RL (unions, existential
   restrictions on the class side of a definition, ...). It returns the *direct* inferred types and
@@ -38,6 +39,7 @@ from rdflib.namespace import OWL, RDF, RDFS
 from kcf.errors import OntologyError
 from kcf.semantic.answers import QueryAnswers, select_rows
 from kcf.semantic.hierarchy import ClassHierarchy
+from kcf.semantic.rlclosure import rl_closure
 from kcf.vocabulary import CLOSURE_REASONERS, SHORT_JVM_OPTIONS
 
 #: owlrl's vocabulary for the inconsistencies it finds.
@@ -83,12 +85,7 @@ def _copy(graph: Graph) -> Graph:
 
 def _close_owlrl(graph: Graph) -> Graph:
     """The OWL 2 RL closure; an inconsistency (owlrl's error triples) becomes an OntologyError."""
-    import owlrl
-
-    closed = _copy(graph)
-    owlrl.DeductiveClosure(owlrl.OWLRL_Semantics, axiomatic_triples=False, datatype_axioms=False).expand(
-        closed
-    )
+    closed = rl_closure(graph)
     messages = sorted(
         str(closed.value(node, OWLRL_ERRORS.error))
         for node in closed.subjects(RDF.type, OWLRL_ERRORS.ErrorMessage)

@@ -13,19 +13,10 @@ from __future__ import annotations
 from rdflib import Graph, URIRef
 from rdflib.namespace import OWL, RDF, RDFS
 
+from kcf.semantic.rlclosure import rl_closure
 from kcf.validate.domain import Reporter, strongly_connected
 from kcf.validate.findings import Finding
 from kcf.validate.sources import Locator
-
-
-def rl_closure(graph: Graph) -> Graph:
-    """A copy of ``graph`` expanded by the OWL RL closure (owlrl)."""
-    import owlrl
-
-    closure = Graph()
-    closure += graph
-    owlrl.DeductiveClosure(owlrl.OWLRL_Semantics).expand(closure)
-    return closure
 
 
 def groups(pairs: list[tuple[URIRef, URIRef]]) -> dict[URIRef, URIRef]:

@@ -251,7 +251,7 @@ def owlrl_findings(sources: Sources, closure: Graph | None = None) -> list[Findi
     a class below two disjoint classes (:func:`told_unsatisfiable_findings`); a DL reasoner finds more.
     ``closure``: the merged graph's OWL RL closure, if already made.
     """
-    from kcf.validate.equivalence import rl_closure
+    from kcf.semantic.rlclosure import rl_closure
 
     locator = sources.locator()
     graph = sources.merged()

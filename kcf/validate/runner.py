@@ -16,6 +16,7 @@ from pathlib import Path
 
 from kcf.errors import KcfError, QueryError
 from kcf.paths import EXPERIMENT_DIR, ONTOLOGY_DIR, QUERY_DIR
+from kcf.semantic.rlclosure import rl_closure
 from kcf.semantic.rules import query_header, rule_store
 from kcf.validate import domain, equivalence, experiments, java, logic, mapping, queries
 from kcf.validate.findings import CHECKS, Finding, ValidationReport, sort_findings
@@ -163,7 +164,7 @@ def run_semantic_checks(
     try:
         graph = sources.merged()
         locator = sources.locator()
-        closure = functools.cache(lambda: equivalence.rl_closure(graph))  # made once, if a check needs it
+        closure = functools.cache(lambda: rl_closure(graph))  # made once, if a check needs it
         python_checks: list[tuple[str, Callable[[], list[Finding]]]] = [
             ("KCF-AGENT-ACTIONS", lambda: domain.check_agent_actions(graph, locator)),
             ("KCF-SLOTS", lambda: domain.check_slots(graph, locator)),
