@@ -47,13 +47,24 @@ PRIVATE_CACHE = pytest.StashKey[Path]()
 
 def pytest_configure(config: pytest.Config) -> None:
     """Point XDG_CACHE_HOME at a fresh folder before collection imports kcf (the Java tool cache reads it
-    at import; subprocesses started by the tests inherit it), and register the session knowledge."""
+    at import; subprocesses started by the tests inherit it), let Python write bytecode, and register the
+    session knowledge."""
+    write_bytecode()
     if PRIVATE_CACHE not in config.stash:
         java_cache = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "kcf" / "java"
         config.stash[PRIVATE_CACHE] = Path(tempfile.mkdtemp(prefix="kcf-tests-cache-"))
         os.environ["XDG_CACHE_HOME"] = str(config.stash[PRIVATE_CACHE])
         share_java_cache(java_cache, config.stash[PRIVATE_CACHE] / "kcf" / "java")
         config.pluginmanager.register(SessionKnowledge(), "kcf-session-knowledge")
+
+
+def write_bytecode() -> None:
+    """Python writes the ``.pyc`` files of kcf and of the tests (in their ``__pycache__``, git-ignored), in
+    this process and in the subprocesses it starts, even where the environment sets PYTHONDONTWRITEBYTECODE
+    (this machine's does): otherwise every collection and every ``kcf`` subprocess (servers, pushers, Ray
+    workers, signal tests) compiles kcf and the tests again, about 6 s a collection and 0.3 s a process."""
+    sys.dont_write_bytecode = False
+    os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
 
 
 def share_java_cache(user_java_cache: Path, private_java_cache: Path) -> None:
