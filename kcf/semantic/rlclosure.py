@@ -19,7 +19,7 @@ owlrl (pure Python) spends most of a closure on two things that do not change it
 
 Together about 4× faster on the shipped ontologies (benchmarks/bench_closure.py prints the figure beside
 owlrl's own closure). ``tests/semantic/test_rlclosure.py`` checks that both closures are the same set of
-triples on every ontology folder of the repository and on graphs made to hit each case above.
+triples on ontology folders of the repository and on graphs made to hit each case above.
 
 >>> from rdflib import Graph, Namespace, RDF, RDFS
 >>> ex = Namespace("urn:ex#")

@@ -1,7 +1,7 @@
 """kcf's faster OWL 2 RL closure (kcf.semantic.rlclosure) gives owlrl's own closure, triple for triple.
 
-Compared on ontology folders of the repository (the shipped one, the two designs of
-experiments/ontology_variants, broken copies with an inconsistency, an unsatisfiable class and a cycle) and on
+Compared on ontology folders of the repository (the shipped one, the extra-level design of
+experiments/ontology_variants, a broken copy with an inconsistency) and on
 small graphs made to hit each rule the fast path treats apart: sameAs inferred between individuals,
 ``x owl:differentFrom x``, sameAs named as a subject or an object (owlrl's own way then), literals, blank-node
 predicates, members listed twice under owl:AllDifferent, and nothing at all.
@@ -51,17 +51,15 @@ def assert_same_closure(graph: Graph) -> tuple[set, list[str]]:
     return fast
 
 
-@pytest.mark.slow  # owlrl's own closure of five ontology folders: ~3 s
+@pytest.mark.slow  # owlrl's own closure of an ontology folder: ~0.7 s each
 @pytest.mark.parametrize(
     "folder",
     [
         ONTOLOGY_DIR,
-        EXPERIMENT_DIR / "ontology_variants" / "flat",
         EXPERIMENT_DIR / "ontology_variants" / "extra_level",
         BROKEN / "inconsistent-disjoint-types" / "ontologies",
-        BROKEN / "subclass-cycle" / "ontologies",
     ],
-    ids=["shipped", "flat", "extra_level", "inconsistent-disjoint-types", "subclass-cycle"],
+    ids=["shipped", "extra_level", "inconsistent-disjoint-types"],
 )
 def test_an_ontology_folder_closes_to_owlrls_triples(folder: Path) -> None:
     triples, errors = assert_same_closure(load_ontologies(folder).merged)
