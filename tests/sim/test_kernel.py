@@ -283,12 +283,12 @@ def test_eq8_takes_the_tau_of_the_episode():
         np.testing.assert_array_equal(out, reference)
 
 
-@pytest.mark.slow  # the pure-Python reference, 300 episodes twice per schedule
+@pytest.mark.slow  # the pure-Python reference, 120 episodes of two blending hunters per schedule
 @pytest.mark.parametrize(
     "tau",
-    [
-        {"schedule": "linear", "start": 0.9, "end": 0.05, "episodes": 150},
-        {"schedule": "exponential", "start": 0.8, "floor": 0.1, "rate": 0.99},
+    [  # each schedule reaches its end value (linear: episode 60; exponential: ~episode 69) well before 120
+        {"schedule": "linear", "start": 0.9, "end": 0.05, "episodes": 60},
+        {"schedule": "exponential", "start": 0.8, "floor": 0.1, "rate": 0.97},
     ],
 )
 def test_kernel_equals_reference_with_a_tau_schedule(source_2v1, tau):
@@ -305,8 +305,8 @@ def test_kernel_equals_reference_with_a_tau_schedule(source_2v1, tau):
         ),
     ]
     learning = LearningConfig.model_validate({"tau": tau})
-    args = (task(2), hunters, agent("prey"), SMALL, learning, 300, 5)
+    args = (task(2), hunters, agent("prey"), SMALL, learning, 120, 5)
     scheduled = learn(*args)
     assert_same(scheduled, reference_learn(*args))
-    constant = learn(*args[:4], LearningConfig(tau=0.5), 300, 5)
+    constant = learn(*args[:4], LearningConfig(tau=0.5), 120, 5)
     assert not np.array_equal(scheduled.steps, constant.steps)  # the schedule is used, not the default
