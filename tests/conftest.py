@@ -17,6 +17,11 @@
 - ``reused_jvms`` (autouse, the session): each Java tool keeps one JVM for all the validations of the session
   (:func:`kcf.validate.jvm.reused_jvms`); a JVM's start-up and class loading cost more CPU than most of
   the corpus cases' checks. Tests of the one-JVM-a-run path leave the block themselves (``one_jvm_per_run``).
+- ``ray_instance``: one local Ray instance (two CPUs) for every test that runs on Ray, started by kcf's own
+  ``RayBackend`` at the first such test and shut down after the last one (counted at collection), so Ray
+  starts once a session (about 5 s of CPU in this process and its children, as much again in the processes
+  Ray does not reap), and does not idle through the rest of the session. A backend made while it is up
+  uses it (``RayBackend`` starts no instance when Ray is initialised).
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ from __future__ import annotations
 import importlib
 import os
 import shutil
+import signal
 import sys
 import tempfile
 from collections.abc import Callable, Iterator
@@ -43,6 +49,7 @@ LOADER_LOOKUPS = (
 )
 
 PRIVATE_CACHE = pytest.StashKey[Path]()
+SHARED_RAY = pytest.StashKey["SharedRay"]()
 
 
 def pytest_configure(config: pytest.Config) -> None:
@@ -54,6 +61,7 @@ def pytest_configure(config: pytest.Config) -> None:
         os.environ["XDG_CACHE_HOME"] = str(config.stash[PRIVATE_CACHE])
         share_java_cache(java_cache, config.stash[PRIVATE_CACHE] / "kcf" / "java")
         config.pluginmanager.register(SessionKnowledge(), "kcf-session-knowledge")
+        config.stash[SHARED_RAY] = SharedRay()
 
 
 def share_java_cache(user_java_cache: Path, private_java_cache: Path) -> None:
@@ -85,7 +93,65 @@ def one_jvm_per_run(reused_jvms: Any) -> Iterator[None]:
         yield
 
 
+class SharedRay:
+    """The session's local Ray instance (``ray_instance``), up while a test that runs on Ray remains.
+
+    ``kept_sigterm``: whether the SIGTERM handler ``kcf run`` installs (Ctrl-C's) was still in place after
+    kcf started the instance (``ray.init`` replaces it with its own); None if Ray was up already."""
+
+    def __init__(self) -> None:
+        self.users = 0  # the tests left to run that ask for it
+        self.backend: Any = None
+        self.kept_sigterm: bool | None = None
+
+    def acquire(self) -> SharedRay:
+        if self.backend is None:
+            ray = pytest.importorskip("ray")
+            from kcf.experiment.backends import RayBackend
+
+            def as_kcf_run_does(signum: int, frame: Any) -> None:
+                raise KeyboardInterrupt
+
+            previous = signal.signal(signal.SIGTERM, as_kcf_run_does)
+            try:
+                fresh = not ray.is_initialized()
+                self.backend = RayBackend(jobs=2)  # ray.init with kcf's options, as `kcf run --backend ray`
+                self.kept_sigterm = signal.getsignal(signal.SIGTERM) is as_kcf_run_does if fresh else None
+            finally:
+                signal.signal(signal.SIGTERM, previous)
+        return self
+
+    def release(self) -> None:
+        self.users -= 1
+        if self.users <= 0:
+            self.stop()
+
+    def stop(self) -> None:
+        if self.backend is not None:
+            self.backend.close()  # an instance the backend started: ray.shutdown
+            self.backend = None
+
+
+def pytest_collection_finish(session: pytest.Session) -> None:
+    """Count the tests that ask for ``ray_instance`` (after -k and -m), so the last one shuts Ray down."""
+    shared = session.config.stash.get(SHARED_RAY, None)
+    if shared is not None:
+        shared.users = sum("ray_instance" in getattr(item, "fixturenames", ()) for item in session.items)
+
+
+@pytest.fixture
+def ray_instance(pytestconfig: pytest.Config) -> Iterator[SharedRay]:
+    """The session's local Ray instance (see the module docstring); skips the test without Ray."""
+    shared = pytestconfig.stash[SHARED_RAY].acquire()
+    try:
+        yield shared
+    finally:
+        shared.release()
+
+
 def pytest_unconfigure(config: pytest.Config) -> None:
+    if SHARED_RAY in config.stash:
+        config.stash[SHARED_RAY].stop()
     if PRIVATE_CACHE in config.stash:
         shutil.rmtree(config.stash[PRIVATE_CACHE], ignore_errors=True)
 

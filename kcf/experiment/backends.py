@@ -111,6 +111,8 @@ class RayBackend:
             ) from None
         os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # Ray's only switch for its usage report
         self._ray = ray
+        if address:  # refused even when this process already holds a Ray instance (it would be used instead)
+            check_reachable(address)
         self._owned = not ray.is_initialized()
         if self._owned:
             _keeping_sigterm(lambda: self._start(jobs, address))
@@ -118,7 +120,6 @@ class RayBackend:
 
     def _start(self, jobs: int, address: str | None) -> None:
         if address:
-            check_reachable(address)
             self._ray.init(address=address, log_to_driver=False)
         else:
             self._ray.init(

@@ -123,9 +123,8 @@ def test_evaluate_two_ontology_folders(tmp_path: Path, capsys) -> None:
     assert "two or more ontology folders" in capsys.readouterr().err
 
 
-@pytest.mark.slow  # starts a local Ray instance (about 10 s of CPU)
-def test_a_sweep_on_ray_gives_the_points_of_a_local_sweep(tmp_path: Path) -> None:
-    pytest.importorskip("ray")
+@pytest.mark.slow  # on Ray: the session's local instance (tests/conftest.py, ray_instance)
+def test_a_sweep_on_ray_gives_the_points_of_a_local_sweep(tmp_path: Path, ray_instance) -> None:
     axis = ["-m", "learning.tau=0.5,0.2"]
     on_ray = [*BUDGET[:-1], "2", "--backend", "ray"]  # --jobs 2: the two points spread over two workers
     assert main(["sweep", SELF, *axis, "--out", str(tmp_path / "local"), *BUDGET, "--quiet"]) == 0

@@ -27,14 +27,16 @@ def test_same_results_with_one_and_two_jobs(tmp_path: Path, kb) -> None:
     assert one == two
 
 
-@pytest.mark.slow  # Ray starts a local cluster
-def test_ray_backend_gives_the_local_results(tmp_path: Path, kb) -> None:
-    pytest.importorskip("ray")
-    plan = plan_of(kb, EXPERIMENT_DIR / "different_state_space.yaml", episodes=15, window=5)
-    (local,) = run_experiments([plan], [tmp_path / "local" / plan.name], jobs=1)
+@pytest.mark.slow  # on Ray: the session's local instance (tests/conftest.py, ray_instance)
+def test_ray_backend_gives_the_local_results(tmp_path: Path, kb, ray_instance) -> None:
     import signal
 
-    def as_kcf_run_does(signum, frame):  # kcf run handles SIGTERM like Ctrl-C; ray.init must not undo it
+    # kcf run handles SIGTERM like Ctrl-C: kcf's ray.init (of the session's instance) must not undo it
+    assert ray_instance.kept_sigterm is True
+    plan = plan_of(kb, EXPERIMENT_DIR / "different_state_space.yaml", episodes=15, window=5)
+    (local,) = run_experiments([plan], [tmp_path / "local" / plan.name], jobs=1)
+
+    def as_kcf_run_does(signum, frame):  # nor may a backend on a Ray already up
         raise KeyboardInterrupt
 
     previous = signal.signal(signal.SIGTERM, as_kcf_run_does)
@@ -46,6 +48,9 @@ def test_ray_backend_gives_the_local_results(tmp_path: Path, kb) -> None:
     finally:
         signal.signal(signal.SIGTERM, previous)
     assert curves(ray_run) == curves(local)
+    with pytest.raises(ConfigError, match="cannot reach a Ray cluster"):  # though this process holds Ray
+        run_experiments([plan], [tmp_path / "elsewhere"], backend="ray", address="127.0.0.1:1")
+    assert not (tmp_path / "elsewhere").exists()
 
 
 def test_an_unreachable_ray_address_fails_fast_before_writing(tmp_path: Path, kb) -> None:
