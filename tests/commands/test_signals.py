@@ -23,7 +23,7 @@ def test_a_killed_run_resumes_to_the_uninterrupted_results(tmp_path: Path, kb, c
 
     experiment = EXPERIMENT_DIR / "self_transfer.yaml"
     killed = tmp_path / "killed" / "self"
-    budget = ["--seeds", "2", "--episodes", "3000", "--source-episodes", "500", "--jobs", "1", "--quiet"]
+    budget = ["--seeds", "2", "--episodes", "1500", "--source-episodes", "500", "--jobs", "1", "--quiet"]
     command = [sys.executable, "-c", "from kcf.cli import run; run()", "run", str(experiment), *budget]
     process = subprocess.Popen([*command, "--out", str(killed), "--no-report"], env=subprocess_environment())
     deadline = time.monotonic() + 120
@@ -55,8 +55,8 @@ def test_sigterm_stops_the_worker_pool_and_keeps_the_written_seeds(tmp_path: Pat
     import time
 
     out = tmp_path / "run"
-    budget = ["--seeds", "4", "--episodes", "3000", "--source-episodes", "500", "--jobs", "2", "--quiet"]
-    experiment = str(EXPERIMENT_DIR / "self_transfer.yaml")  # 2v1: small tables, 8 runs of about a second
+    budget = ["--seeds", "4", "--episodes", "1500", "--source-episodes", "500", "--jobs", "2", "--quiet"]
+    experiment = str(EXPERIMENT_DIR / "self_transfer.yaml")  # 2v1: small tables, 8 short runs
     command = [sys.executable, "-c", "from kcf.cli import run; run()", "run", experiment, *budget]
     process = subprocess.Popen(
         [*command, "--out", str(out)], stderr=subprocess.PIPE, text=True, env=subprocess_environment()

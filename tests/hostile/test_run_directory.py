@@ -118,7 +118,8 @@ def test_a_second_writer_is_refused_and_told_which_process_holds_the_run(run_cop
         assert run_kcf("report", run_copy) == 2  # the report goes into the run directory: refused too
     error = capsys.readouterr().err
     assert "process 4242" in error and "hint:" in error
-    assert run_kcf("run", SELF_TRANSFER, "--out", run_copy, option) == 0  # released: the run proceeds
+    released = run_kcf("run", SELF_TRANSFER, "--out", run_copy, option, "--no-report")  # (no figures: ~1 s)
+    assert released == 0  # released: the run proceeds
 
 
 HOLDER = """

@@ -190,7 +190,7 @@ def test_a_full_disk_at_finalise_is_one_line_and_resume_finishes_the_run(
     capsys.readouterr()
 
     monkeypatch.setattr(RunDirectory, "finalize", finalize)  # space is free again
-    assert run_kcf("run", SELF_TRANSFER, "--out", out, "--resume") == 0
+    assert run_kcf("run", SELF_TRANSFER, "--out", out, "--resume", "--no-report") == 0  # (figures: ~1 s)
     assert (out / "curves.csv").read_bytes() == (finished_run / "curves.csv").read_bytes()
     metrics = json.loads((out / "metrics.json").read_text())["self_transfer"]
     expected = json.loads((finished_run / "metrics.json").read_text())["self_transfer"]

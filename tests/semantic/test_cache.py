@@ -206,13 +206,13 @@ def test_no_cache_reads_and_writes_nothing(tmp_path: Path, monkeypatch, capsys) 
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.slow  # Python subprocesses loading the ontologies
-def test_a_warm_command_line_needs_no_reasoning_and_no_sparql(tmp_path: Path) -> None:
-    environment = {**os.environ, "XDG_CACHE_HOME": str(tmp_path)}
-    agents = [sys.executable, "-m", "kcf", "agents", "--json"]
-    cold = subprocess.run(agents, env=environment, capture_output=True, text=True, timeout=300)
-    assert cold.returncode == 0, cold.stderr
+@pytest.mark.slow  # a fresh load, and a Python subprocess reading the cache
+def test_a_warm_command_line_needs_no_reasoning_and_no_sparql(tmp_path: Path, monkeypatch, capsys) -> None:
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert main(["agents", "--json"]) == 0  # cold, in this process: reasons and fills the user cache
+    cold = capsys.readouterr().out
     assert len(entries(tmp_path / "kcf")) == 1
+    environment = {**os.environ, "XDG_CACHE_HOME": str(tmp_path)}  # a process with none of them loaded
     code = (
         "import io, contextlib, json, sys\nfrom kcf.cli import main\n"
         "def loaded():\n"
@@ -229,6 +229,6 @@ def test_a_warm_command_line_needs_no_reasoning_and_no_sparql(tmp_path: Path) ->
     assert warm.returncode == 0, warm.stderr
     report = json.loads(warm.stdout)
     assert report["agents"] == [] and report["resolve"] == ["numpy"]  # the mapping's arrays
-    assert report["out"].startswith(cold.stdout)
-    resolved = json.loads(report["out"][len(cold.stdout):])
+    assert report["out"].startswith(cold)
+    resolved = json.loads(report["out"][len(cold):])
     assert resolved["state_combos"] == [[0, 1, 3], [0, 2, 3]] and resolved["reasoner"] == "owlrl"

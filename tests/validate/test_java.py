@@ -57,14 +57,14 @@ def test_concurrent_first_use_compiles_one_complete_build(tmp_path: Path) -> Non
             stderr=subprocess.PIPE,
             text=True,
         )
-        for _ in range(3)
+        for _ in range(2)  # a race needs two (each javac costs about 1.5 s of CPU)
     ]
-    time.sleep(0.5)  # let all three start and wait at the line
+    time.sleep(0.5)  # let both start and wait at the line
     go.touch()
     results = [process.communicate(timeout=120) for process in processes]
-    assert [process.returncode for process in processes] == [0, 0, 0], results
+    assert [process.returncode for process in processes] == [0, 0], results
     folders = {out.strip() for out, _ in results}
-    assert len(folders) == 1  # all three use the same build
+    assert len(folders) == 1  # both use the same build
     (build,) = folders
     assert sorted(os.listdir(cache)) == [Path(build).name]  # no scratch folder left behind
     assert sorted(os.listdir(build)) == ["Hello.class"]
