@@ -21,6 +21,14 @@ pytestmark = pytest.mark.skipif(
     not all(java.shutil.which(tool) for tool in ("java", "javac")), reason="needs a JDK"
 )
 
+@pytest.fixture(autouse=True)
+def quick_jvms(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every JVM of these tests (javac above all, here and in the builder processes) with the client JIT
+    and one GC thread: half javac's CPU on a tiny source (about 0.8 s instead of 1.6 s), the same classes."""
+    flags = [os.environ.get("JAVA_TOOL_OPTIONS"), "-XX:TieredStopAtLevel=1 -XX:+UseSerialGC"]
+    monkeypatch.setenv("JAVA_TOOL_OPTIONS", " ".join(filter(None, flags)))
+
+
 HELLO = 'public class Hello { public static void main(String[] a) { System.out.println("hello %s"); } }\n'
 
 COMPILE_WHEN_TOLD = """
