@@ -21,7 +21,8 @@
   ``RayBackend`` at the first such test and shut down after the last one (counted at collection), so Ray
   starts once a session (about 5 s of CPU in this process and its children, as much again in the processes
   Ray does not reap), and does not idle through the rest of the session. A backend made while it is up
-  uses it (``RayBackend`` starts no instance when Ray is initialised).
+  uses it (``RayBackend`` starts no instance when Ray is initialised). Under xdist, a test on Ray starts and
+  stops its own (a worker cannot know which tests it will be sent).
 """
 
 from __future__ import annotations
@@ -100,7 +101,7 @@ class SharedRay:
     kcf started the instance (``ray.init`` replaces it with its own); None if Ray was up already."""
 
     def __init__(self) -> None:
-        self.users = 0  # the tests left to run that ask for it
+        self.users = 0  # the tests left to run that ask for it (0: shut down after each)
         self.backend: Any = None
         self.kept_sigterm: bool | None = None
 
@@ -133,9 +134,12 @@ class SharedRay:
 
 
 def pytest_collection_finish(session: pytest.Session) -> None:
-    """Count the tests that ask for ``ray_instance`` (after -k and -m), so the last one shuts Ray down."""
+    """Count the tests that ask for ``ray_instance`` (after -k and -m), so the last one shuts Ray down.
+
+    An xdist worker collects every test but runs those it is sent: there each test has Ray to itself (none
+    idles in a worker until its session ends)."""
     shared = session.config.stash.get(SHARED_RAY, None)
-    if shared is not None:
+    if shared is not None and not hasattr(session.config, "workerinput"):
         shared.users = sum("ray_instance" in getattr(item, "fixturenames", ()) for item in session.items)
 
 
