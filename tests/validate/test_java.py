@@ -21,6 +21,14 @@ pytestmark = pytest.mark.skipif(
     not all(java.shutil.which(tool) for tool in ("java", "javac")), reason="needs a JDK"
 )
 
+@pytest.fixture(autouse=True)
+def quick_jvms(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every JVM of these tests (javac above all, here and in the builder processes) with the client JIT
+    and one GC thread: half javac's CPU on a tiny source (about 0.8 s instead of 1.6 s), the same classes."""
+    flags = [os.environ.get("JAVA_TOOL_OPTIONS"), "-XX:TieredStopAtLevel=1 -XX:+UseSerialGC"]
+    monkeypatch.setenv("JAVA_TOOL_OPTIONS", " ".join(filter(None, flags)))
+
+
 HELLO = 'public class Hello { public static void main(String[] a) { System.out.println("hello %s"); } }\n'
 
 COMPILE_WHEN_TOLD = """
@@ -57,14 +65,14 @@ def test_concurrent_first_use_compiles_one_complete_build(tmp_path: Path) -> Non
             stderr=subprocess.PIPE,
             text=True,
         )
-        for _ in range(3)
+        for _ in range(2)  # a race needs two (each javac costs about 1.5 s of CPU)
     ]
-    time.sleep(0.5)  # let all three start and wait at the line
+    time.sleep(0.5)  # let both start and wait at the line
     go.touch()
     results = [process.communicate(timeout=120) for process in processes]
-    assert [process.returncode for process in processes] == [0, 0, 0], results
+    assert [process.returncode for process in processes] == [0, 0], results
     folders = {out.strip() for out, _ in results}
-    assert len(folders) == 1  # all three use the same build
+    assert len(folders) == 1  # both use the same build
     (build,) = folders
     assert sorted(os.listdir(cache)) == [Path(build).name]  # no scratch folder left behind
     assert sorted(os.listdir(build)) == ["Hello.class"]
