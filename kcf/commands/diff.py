@@ -19,7 +19,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from kcf.commands import ROOT_HELP
+from kcf.commands import ROOT_HELP, add_cache_option, knowledge_cache
 from kcf.commands.oitm import print_notes
 from kcf.errors import ExitStatus, KcfError
 from kcf.vocabulary import CLOSURE_REASONERS, DEFAULT_REASONER, DIFF_FORMATS
@@ -37,7 +37,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--format", choices=DIFF_FORMATS, default="text", dest="output_format", help="format")
     parser.add_argument("--reasoner", choices=CLOSURE_REASONERS, default=DEFAULT_REASONER, help="reasoner")
-    parser.add_argument("--no-cache", action="store_true", help="load and reason afresh, without the cache")
+    add_cache_option(parser)
     parser.set_defaults(handler=diff_command)
 
     docs = subparsers.add_parser("docs", help="HTML pages of the ontologies (pyLODE) and the mapping tables")
@@ -68,11 +68,7 @@ def diff_command(args: argparse.Namespace) -> ExitStatus:
     from kcf.validate.diff import diff_folders, git_folders, temporary_folder
     from kcf.validate.diff_format import render_diff
 
-    cache_dir = None
-    if not args.no_cache:
-        from platformdirs import user_cache_path
-
-        cache_dir = user_cache_path("kcf")
+    cache_dir = knowledge_cache(args)
     with temporary_folder() as scratch:
         if args.git:
             if args.folders:

@@ -20,6 +20,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from kcf.commands import add_cache_option, knowledge_cache
 from kcf.commands.oitm import print_notes
 from kcf.config.presets import PRESET_NAMES
 from kcf.errors import ConfigError, ExitStatus
@@ -138,6 +139,7 @@ def _add_execution(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--resume", action="store_true", help="continue an interrupted run in --out")
     parser.add_argument("--force", action="store_true", help="delete a previous run in --out and start over")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_cache_option(parser)
 
 
 def register(subparsers: Any) -> None:
@@ -188,10 +190,11 @@ def _execute(
 
     for run_dir in run_dirs:
         run_dir.check()  # before the ontologies are loaded: a refusal comes at once
-    plans = prepare(load_plans(loaded, on_load=print_notes))
+    cache_dir = knowledge_cache(args)
+    plans = prepare(load_plans(loaded, on_load=print_notes, cache_dir=cache_dir))
     check_plans(plans, backend=args.backend, jobs=args.jobs)  # before the lock creates the run directory
     run_paths = [run_dir.path for run_dir in run_dirs]
-    repository = _open_repository(args.repo, plans) if getattr(args, "repo", None) else None
+    repository = _open_repository(args.repo, plans, cache_dir) if getattr(args, "repo", None) else None
     try:
         plans = select_sources(plans, repository)  # nothing to select from: before the run directory exists
         with (
@@ -217,16 +220,14 @@ def _execute(
             repository.close()
 
 
-def _open_repository(location: str, plans: list[Any]) -> Any:
+def _open_repository(location: str, plans: list[Any], cache_dir: Path | None) -> Any:
     """The knowledge repository of ``kcf run --repo``, on the ontologies of the first experiment."""
-    from platformdirs import user_cache_path
-
     from kcf.knowledge import Repository
     from kcf.knowledge.web import is_url
     from kcf.semantic.oitm import load_knowledge_base
 
     config = plans[0].config
-    kb = load_knowledge_base(config.ontology, config.reasoner, cache_dir=user_cache_path("kcf"))
+    kb = load_knowledge_base(config.ontology, config.reasoner, cache_dir=cache_dir)
     if is_url(location):
         return Repository.open(location, kb=kb, token=os.environ.get("KCF_TOKEN") or None)
     return Repository.open(Path(location), kb=kb)
@@ -308,7 +309,7 @@ def run_command(args: argparse.Namespace) -> ExitStatus | int:
     if args.dry_run:
         from kcf.experiment.budget import choose_lanes
 
-        plan = load_plans([loaded], on_load=print_notes)[0]
+        plan = load_plans([loaded], on_load=print_notes, cache_dir=knowledge_cache(args))[0]
         (choice,) = choose_lanes([plan], backend=args.backend, jobs=args.jobs, most=args.lanes)
         print(format_plan(plan))
         print(f"  lanes   {choice.lanes} runs interleaved per worker ({choice.reason})")

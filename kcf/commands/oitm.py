@@ -22,7 +22,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from kcf.commands import ROOT_HELP
+from kcf.commands import ROOT_HELP, add_cache_option, knowledge_cache
 from kcf.errors import ExitStatus
 from kcf.vocabulary import CLOSURE_REASONERS, DEFAULT_REASONER, LEVEL
 
@@ -93,11 +93,7 @@ def _common(parser: argparse.ArgumentParser) -> None:
         default=DEFAULT_REASONER,
         help=f"reasoner (default {DEFAULT_REASONER})",
     )
-    parser.add_argument(
-        "--no-cache",
-        action="store_true",
-        help="load and reason afresh, without reading or writing the cache of the closed ontologies",
-    )
+    add_cache_option(parser)
 
 
 def _load(args: argparse.Namespace) -> KnowledgeBase:
@@ -105,13 +101,8 @@ def _load(args: argparse.Namespace) -> KnowledgeBase:
     ``--no-cache``."""
     from kcf.semantic.oitm import load_knowledge_base
 
-    cache_dir = None
-    if not args.no_cache:
-        from platformdirs import user_cache_path
-
-        cache_dir = user_cache_path("kcf")
     root = {"root": args.root} if args.root is not None else {}  # without: the root the catalog gives
-    kb = load_knowledge_base(args.ontologies, args.reasoner, cache_dir=cache_dir, **root)
+    kb = load_knowledge_base(args.ontologies, args.reasoner, cache_dir=knowledge_cache(args), **root)
     print_notes(kb)
     return kb
 

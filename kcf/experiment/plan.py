@@ -20,6 +20,7 @@ from __future__ import annotations
 import zlib
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -363,10 +364,13 @@ def format_plan(plan: ExperimentPlan) -> str:
 
 
 def load_plans(
-    loaded: list[ExperimentFile], on_load: Callable[[Any], None] | None = None
+    loaded: list[ExperimentFile],
+    on_load: Callable[[Any], None] | None = None,
+    cache_dir: Path | None = None,
 ) -> list[ExperimentPlan]:
-    """Plans for several experiments, loading each (ontology dir, reasoner) knowledge base once and handing
-    each to ``on_load`` as it is loaded (the CLI prints the loader's notes)."""
+    """Plans for several experiments, loading each (ontology dir, reasoner) knowledge base once (through
+    the cache in ``cache_dir``, if given: :func:`kcf.semantic.oitm.load_knowledge_base`) and handing each to
+    ``on_load`` as it is loaded (the CLI prints the loader's notes)."""
     from kcf.semantic.oitm import load_knowledge_base
 
     bases: dict[tuple[str, str], Any] = {}
@@ -375,7 +379,7 @@ def load_plans(
         config = experiment.config
         where = (str(config.ontology or ""), config.reasoner)
         if where not in bases:
-            bases[where] = load_knowledge_base(config.ontology, reasoner=config.reasoner)
+            bases[where] = load_knowledge_base(config.ontology, config.reasoner, cache_dir=cache_dir)
             if on_load is not None:
                 on_load(bases[where])
         plans.append(build_plan(experiment, bases[where]))

@@ -232,3 +232,18 @@ def test_a_warm_command_line_needs_no_reasoning_and_no_sparql(tmp_path: Path, mo
     assert report["out"].startswith(cold)
     resolved = json.loads(report["out"][len(cold):])
     assert resolved["state_combos"] == [[0, 1, 3], [0, 2, 3]] and resolved["reasoner"] == "owlrl"
+
+
+@pytest.mark.slow  # two fresh loads of the shipped ontologies
+def test_kcf_run_loads_through_the_cache_unless_no_cache(tmp_path: Path, monkeypatch, capsys) -> None:
+    from kcf.paths import EXPERIMENT_DIR
+
+    experiment = str(EXPERIMENT_DIR / "self_transfer.yaml")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "without"))
+    assert main(["run", experiment, "--dry-run", "--no-cache"]) == 0
+    without = capsys.readouterr().out
+    assert not (tmp_path / "without").exists()
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "with"))
+    assert main(["run", experiment, "--dry-run"]) == 0  # fills the cache: a later kcf run reads it
+    assert len(entries(tmp_path / "with" / "kcf")) == 1
+    assert capsys.readouterr().out == without
