@@ -36,6 +36,8 @@ MAX_QUERY_BYTES = 64 * 1024
 DRAIN_BYTES = 8 * 2**20
 """The longest SPARQL query the endpoint reads."""
 SPARQL_JSON = "application/sparql-results+json"
+QUERY_MARGIN = 1.0
+"""The longest a /sparql request waits past its query's time limit, or for a query slot (see QueryRunner)."""
 PUSH_BODY = {
     "required": True,
     "content": {
@@ -157,13 +159,17 @@ class QueryRunner:
 
     pyoxigraph cannot cancel a query, and a query that computes for long before its first solution (a COUNT
     over a large product) does not reach the repository's between-solutions deadline: such a query is answered
-    503 at the deadline while its thread runs on, holding one slot, and when every slot is held new queries
-    are answered 503 at once. The other endpoints are not affected.
+    503 at the deadline (plus :attr:`margin`) while its thread runs on, holding one slot, and when every slot
+    is held new queries are answered 503 after waiting :attr:`margin` for one. The other endpoints are not
+    affected.
     """
 
     def __init__(self, repo: Repository, timeout: float, slots: int = 2) -> None:
         self.repo, self.timeout = repo, timeout
         self.slots = threading.BoundedSemaphore(slots)
+        #: Seconds waited past the deadline (for the repository's own time-limit error, a 400), and for a
+        #: free slot: at most 1 s, and never more than the time limit itself (a 0.3 s limit: 503 by 0.6 s).
+        self.margin = min(QUERY_MARGIN, timeout)
 
     def answer(self, query: str | None, update: str | None) -> Response:
         if update is not None:
@@ -172,12 +178,12 @@ class QueryRunner:
             raise Refused(400, "no query given")
         if len(query.encode()) > MAX_QUERY_BYTES:
             raise Refused(413, f"the query is over {MAX_QUERY_BYTES} bytes")
-        if not self.slots.acquire(timeout=1.0):
+        if not self.slots.acquire(timeout=self.margin):
             raise Refused(503, "too many queries are running; try again later")
         outcome: dict[str, Any] = {}
         worker = threading.Thread(target=self._run, args=(query, outcome), daemon=True)
         worker.start()
-        worker.join(self.timeout + 1.0)
+        worker.join(self.timeout + self.margin)
         if worker.is_alive():
             raise Refused(503, f"the query ran over its time limit ({self.timeout:g} s)")
         if "error" in outcome:

@@ -1,30 +1,19 @@
-"""Knowledge repository fixtures: Q-tables of the shipped agent types written by kcf's own writer, and
-repositories in fresh folders on the session's knowledge base."""
+"""Knowledge repository fixtures: Q-tables of the shipped agent types written by kcf's own writer,
+repositories in fresh folders on the session's knowledge base, and that base in the session's knowledge-base
+cache (``warm_kb_cache``) for the processes the tests start."""
 
 from __future__ import annotations
 
-import io
-import json
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 
-GRID = 3
-"""A 3x3 grid: a hunter 1 table in 2-vs-1 is 900 x 5 (18 KB)."""
+from tests.knowledge.payloads import GRID, description, table_bytes
 
-
-def table_bytes(kb: Any, agent: str, task: str, value: float = 0.0, grid: int = GRID) -> bytes:
-    """A Q-table file (``save_q_table``'s format) of ``agent`` in ``task``, every entry ``value``."""
-    from kcf.sim.qtable import FORMAT, VERSION, describe
-
-    spaces = describe(kb.agent(agent), kb.task(task), grid)
-    metadata = json.dumps({"format": FORMAT, "version": VERSION, **spaces, "meta": {}})
-    stream = io.BytesIO()
-    np.savez(stream, q_table=np.full(spaces["shape"], value, np.float32), metadata=np.array(metadata))
-    return stream.getvalue()
+__all__ = ["GRID", "description", "table_bytes", "table_with_curve"]
 
 
 def table_with_curve(
@@ -36,23 +25,6 @@ def table_with_curve(
     agent_type, task_spec = kb.agent(agent), kb.task(task)
     table = np.full((task_spec.n_states(grid), agent_type.n_actions), value, np.float32)
     return table_blob(table, agent_type, task_spec, grid, np.asarray(steps, np.int64))
-
-
-def description(agent: str, task: str, **fields: Any) -> dict[str, Any]:
-    """A description as a pusher sends it (JSON data)."""
-    return {
-        "agent": agent,
-        "task": task,
-        "grid_size": GRID,
-        "seed": 1,
-        "episodes": 100,
-        "mean_steps_last_100": 40.0,
-        "episodes_learned": 100,
-        "learning": {"alpha": 0.1, "gamma": 0.9},
-        "game": {"grid_size": GRID},
-        "code_fingerprint": "c0de",
-        **fields,
-    }
 
 
 @pytest.fixture
@@ -75,3 +47,33 @@ def make_repo(tmp_path: Path, kb: Any) -> Callable[..., Any]:
 @pytest.fixture
 def tables(kb: Any) -> Callable[..., bytes]:
     return lambda agent, task, value=0.0, grid=GRID: table_bytes(kb, agent, task, value, grid)
+
+
+@pytest.fixture(scope="session")
+def warm_kb_cache(kb: Any) -> Path:
+    """The session's knowledge base written to the knowledge-base cache of the session (``XDG_CACHE_HOME``,
+    which the processes started by the tests inherit), unless an entry is there: every ``kcf serve`` and
+    pusher then reads it (tens of milliseconds) instead of reasoning afresh (a second or more each, several at
+    once when four pushers start together). Returns the cache folder."""
+    from platformdirs import user_cache_path
+
+    from kcf.semantic.cache import cache_key, entry_path, mapping_rows, write_entry
+    from kcf.semantic.cache_entry import CacheEntry, graph_record
+
+    cache_dir = user_cache_path("kcf")
+    key = cache_key(Path(kb.directory), kb.reasoner)
+    if key and not entry_path(cache_dir, key).is_file():
+        parts = (kb.agent_types, kb.tasks, kb.action_hierarchy, kb.state_hierarchy)
+        entry = CacheEntry(kb.reasoner, *parts, mapping_rows(kb.graph), graph_record(kb.graph))
+        write_entry(cache_dir, key, entry)
+    return cache_dir
+
+
+@pytest.fixture(scope="session")
+def served_site(tmp_path_factory: pytest.TempPathFactory, kb: Any, warm_kb_cache: Path) -> Iterator[Any]:
+    """The small site of :mod:`tests.knowledge.website` behind one ``kcf serve --runs`` for the session:
+    test_pages and test_browser only read it, so they share the server (its start costs over a second)."""
+    from tests.knowledge.website import site
+
+    with site(tmp_path_factory.mktemp("site"), kb) as running:
+        yield running

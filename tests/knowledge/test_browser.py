@@ -15,9 +15,9 @@ from pathlib import Path
 
 import pytest
 
-from tests.knowledge.website import HOSTILE, site
+from tests.knowledge.website import HOSTILE
 
-pytestmark = pytest.mark.slow  # a server process and a browser
+pytestmark = pytest.mark.slow  # the session's site server, and a browser
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 DRIVER = shutil.which("chromedriver") or "/usr/bin/chromedriver"
 PHONE = (390, 844)
@@ -29,10 +29,9 @@ if not (Path(CHROMIUM).is_file() and Path(DRIVER).is_file()):
 selenium = pytest.importorskip("selenium", reason="needs the PyPI package selenium (pip install 'kcf[web]')")
 
 
-@pytest.fixture(scope="module")
-def served(tmp_path_factory, kb):
-    with site(tmp_path_factory.mktemp("site"), kb) as running:
-        yield running
+@pytest.fixture
+def served(served_site):
+    return served_site  # the session's site (tests/knowledge/conftest.py): these tests only read it
 
 
 @pytest.fixture

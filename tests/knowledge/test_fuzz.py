@@ -10,7 +10,8 @@ from tests.knowledge.servers import kcf_serve
 # schemathesis and hypothesis are imported by the test, not at collection: together they cost ~3 s of CPU
 # at every collection, which the edit-test loop (-m "not slow" deselects this test) pays for nothing.
 
-pytestmark = pytest.mark.slow  # a server process and a hundred requests
+# a server, a hundred requests; they read the knowledge base from the cache
+pytestmark = [pytest.mark.slow, pytest.mark.usefixtures("warm_kb_cache")]
 TOKEN = "fuzz-token"
 
 

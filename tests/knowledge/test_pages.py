@@ -11,16 +11,15 @@ import urllib.parse
 import pytest
 
 from kcf.knowledge import web
-from tests.knowledge.website import HOSTILE, LAST_CURVE, site
+from tests.knowledge.website import HOSTILE, LAST_CURVE
 
-pytestmark = pytest.mark.slow  # a server process per module (it loads the ontologies)
+pytestmark = pytest.mark.slow  # the session's site server (it loads the ontologies)
 BROWSER = "text/html,application/xhtml+xml,application/xml;q=0.9,*/*;q=0.8"
 
 
-@pytest.fixture(scope="module")
-def served(tmp_path_factory, kb):
-    with site(tmp_path_factory.mktemp("site"), kb) as running:
-        yield running
+@pytest.fixture
+def served(served_site):
+    return served_site  # the session's site (tests/knowledge/conftest.py): these tests only read it
 
 
 class Page(html.parser.HTMLParser):

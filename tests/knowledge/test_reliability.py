@@ -1,5 +1,6 @@
 """Reliability with real processes: 4 processes x 25 concurrent pushes lose nothing (embedded and served,
-every item's hash checked afterwards), and a push killed at any moment leaves the repository as it was."""
+every item's hash checked afterwards; the four start pushing at one moment, and their pushes are shown to
+overlap), and a push killed at any moment leaves the repository as it was."""
 
 from __future__ import annotations
 
@@ -17,30 +18,44 @@ from kcf.knowledge import Repository
 from tests.knowledge.conftest import table_bytes
 from tests.knowledge.servers import ROOT, kcf_serve
 
-pytestmark = pytest.mark.slow  # subprocesses, a hundred pushes
+# subprocesses, a hundred pushes; they read the knowledge base from the cache
+pytestmark = [pytest.mark.slow, pytest.mark.usefixtures("warm_kb_cache")]
+PUSHER = ROOT / "tests" / "knowledge" / "pusher.py"
 PROCESSES, PUSHES = 4, 25
 TOKEN = "reliability-token"
 
 
 def pusher(location: str, first: int, count: int) -> subprocess.Popen:
-    command = [sys.executable, "-m", "tests.knowledge.pusher", location, str(first), str(count), TOKEN]
-    return subprocess.Popen(
+    """A pusher process (tests/knowledge/pusher.py), its repository open: it pushes once it reads a line."""
+    command = [sys.executable, str(PUSHER), location, str(first), str(count), TOKEN]
+    process = subprocess.Popen(
         command,
+        stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
         env={**os.environ, "PYTHONPATH": str(ROOT)},
         cwd=ROOT,
     )
+    assert process.stdout.readline().strip() == "ready", process.communicate(timeout=60)[1][-2000:]
+    return process
 
 
 def push_concurrently(location: str) -> set[str]:
+    """The ids the pushers report; all of them start pushing at once, and their pushes overlap in time."""
     processes = [pusher(location, number * PUSHES, PUSHES) for number in range(PROCESSES)]
-    reported = set()
+    for process in processes:
+        process.stdin.write("go\n")
+        process.stdin.flush()
+    reported, spans = set(), []
     for process in processes:
         out, err = process.communicate(timeout=900)
         assert process.returncode == 0, err[-2000:]
-        reported |= set(out.split()[1:])
+        *ids, span = out.split("\n")[:-1]
+        assert len(ids) == PUSHES and span.startswith("span ")
+        reported |= set(ids)
+        spans.append([float(moment) for moment in span.split()[1:]])
+    assert max(start for start, _ in spans) < min(end for _, end in spans)  # every pusher was pushing then
     return reported
 
 
@@ -79,15 +94,16 @@ def test_a_push_killed_at_any_moment_leaves_the_repository_as_it_was(tmp_path, k
     chance = random.Random(8)
     for round_number in range(4):
         process = pusher(location, 1000 * round_number, 200)
-        assert process.stdout.readline().strip() == "ready"
+        process.stdin.write("go\n")
+        process.stdin.flush()
         for _ in range(1 + round_number):
             process.stdout.readline()  # at least one push done
         os.kill(process.pid, 0)
         time.sleep(chance.uniform(0.0, 0.4))
         process.send_signal(signal.SIGKILL)
         process.wait()
-        process.stdout.close()
-        process.stderr.close()
+        for stream in (process.stdin, process.stdout, process.stderr):
+            stream.close()
     with Repository(tmp_path / "repo", kb=kb) as repo:
         assert repo.verify() == []  # recovers first: no blob without its description, no staged file
         items = repo.list()

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import time
 import urllib.parse
 
 import pytest
@@ -13,7 +14,8 @@ from kcf.knowledge import Repository, mapping_hash, web
 from tests.knowledge.conftest import GRID, description
 from tests.knowledge.servers import kcf_serve
 
-pytestmark = pytest.mark.slow  # a server process per module (it loads the ontologies)
+# a server process per module; they read the knowledge base from the cache
+pytestmark = [pytest.mark.slow, pytest.mark.usefixtures("warm_kb_cache")]
 TOKEN = "a-test-token-0123456789"
 LIMIT = 200_000
 
@@ -186,14 +188,15 @@ def test_a_runaway_query_is_answered_503_at_its_deadline_and_the_rest_keeps_work
     runaway = "SELECT (COUNT(*) AS ?n) { ?a ?b ?c . ?d ?e ?f . ?g ?h ?i }"
     (tmp_path / "token").write_text(TOKEN)
     # a short deadline, and the server killed at the end: its threads compute the runaway queries until then
+    timeout = 0.1
     with kcf_serve(
         tmp_path / "repo", tmp_path / "log", "--token-file", str(tmp_path / "token"), "--query-timeout",
-        "0.3", grace=0,
+        str(timeout), grace=0,
     ) as url:
         Repository.open(url, token=TOKEN).put(tables("hunter1", "2v1"), description("hunter1", "2v1"))
-        for _ in range(2):  # both query slots end up held by a runaway query
-            answer = sparql_get(url, query=runaway)
-            assert answer.status == 503 and "time limit" in answer.json()["error"]
-        answer = sparql_get(url, query="ASK {}")
-        assert answer.status == 503 and "too many queries" in answer.json()["error"]
+        for query, refusal in ((runaway, "time limit"), (runaway, "time limit"), ("ASK {}", "too many")):
+            start = time.monotonic()  # both query slots end up held by a runaway query, then none is free
+            answer = sparql_get(url, query=query)
+            assert answer.status == 503 and refusal in answer.json()["error"]
+            assert time.monotonic() - start < 2 * timeout + 0.4  # within twice the limit (and an HTTP trip)
         assert len(Repository.open(url).list()) == 1  # the REST endpoints still answer

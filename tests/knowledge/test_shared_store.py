@@ -10,7 +10,8 @@ from kcf.knowledge import Repository, mapping_hash
 from tests.knowledge.conftest import GRID, description
 from tests.knowledge.servers import kcf_serve, oxigraph_serve
 
-pytestmark = pytest.mark.slow  # an oxigraph server process
+# server processes; they read the knowledge base from the cache
+pytestmark = [pytest.mark.slow, pytest.mark.usefixtures("warm_kb_cache")]
 
 
 @pytest.fixture
