@@ -3,6 +3,10 @@ gets a 5xx. Bounded: a few examples per operation, no deadline (the machine is s
 
 from __future__ import annotations
 
+import contextlib
+import sys
+from collections.abc import Iterator
+
 import pytest
 
 from tests.knowledge.servers import kcf_serve
@@ -15,9 +19,31 @@ pytestmark = [pytest.mark.slow, pytest.mark.usefixtures("warm_kb_cache")]
 TOKEN = "fuzz-token"
 
 
+@contextlib.contextmanager
+def without_assertion_rewriting() -> Iterator[None]:
+    """Imports in the block skip pytest's assertion rewriting. pytest rewrites every package of a distribution
+    that declares a pytest plugin (schemathesis, hypothesis: ~300 modules), even with the plugin disabled
+    (``-p no:schemathesis``), and with PYTHONDONTWRITEBYTECODE it caches nothing: 2.0 s of CPU for the
+    import instead of 0.35 s. Their own asserts keep working; only their failure messages would differ."""
+    hooks = [
+        (at, finder)
+        for at, finder in enumerate(sys.meta_path)
+        if type(finder).__name__ == "AssertionRewritingHook"
+    ]
+    for _, finder in hooks:
+        sys.meta_path.remove(finder)
+    try:
+        yield
+    finally:
+        for at, finder in hooks:
+            sys.meta_path.insert(at, finder)
+
+
 @pytest.fixture(scope="module")
 def api_schema(tmp_path_factory):
-    schemathesis = pytest.importorskip("schemathesis")
+    with without_assertion_rewriting():
+        schemathesis = pytest.importorskip("schemathesis")
+        pytest.importorskip("hypothesis")
     folder = tmp_path_factory.mktemp("fuzz")
     (folder / "token").write_text(TOKEN)
     with kcf_serve(
