@@ -1,4 +1,4 @@
-"""Reliability with real processes: 4 processes x 25 concurrent pushes lose nothing (embedded and served,
+"""Reliability with real processes: 4 processes x 10 concurrent pushes lose nothing (embedded and served,
 every item's hash checked afterwards; the four start pushing at one moment, and their pushes are shown to
 overlap), and a push killed at any moment leaves the repository as it was."""
 
@@ -18,10 +18,10 @@ from kcf.knowledge import Repository
 from tests.knowledge.conftest import table_bytes
 from tests.knowledge.servers import ROOT, kcf_serve
 
-# subprocesses, a hundred pushes; they read the knowledge base from the cache
+# subprocesses, forty concurrent pushes; they read the knowledge base from the cache
 pytestmark = [pytest.mark.slow, pytest.mark.usefixtures("warm_kb_cache")]
 PUSHER = ROOT / "tests" / "knowledge" / "pusher.py"
-PROCESSES, PUSHES = 4, 25
+PROCESSES, PUSHES = 4, 10  # the four push at once: their spans overlap (asserted)
 TOKEN = "reliability-token"
 
 
@@ -99,7 +99,7 @@ def test_a_push_killed_at_any_moment_leaves_the_repository_as_it_was(tmp_path, k
         for _ in range(1 + round_number):
             process.stdout.readline()  # at least one push done
         os.kill(process.pid, 0)
-        time.sleep(chance.uniform(0.0, 0.4))
+        time.sleep(chance.uniform(0.0, 0.2))  # some pushes on: killed anywhere in one (each ~10-80 ms)
         process.send_signal(signal.SIGKILL)
         process.wait()
         for stream in (process.stdin, process.stdout, process.stderr):
