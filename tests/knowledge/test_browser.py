@@ -4,7 +4,8 @@ Debian's chromium-driver (``scripts/setup.sh`` installs both; nothing is downloa
 The server is a real ``kcf serve --runs`` on 127.0.0.1 over the small repository of
 ``tests/knowledge/website.py`` (made with the repository API). Each test opens pages as a reader would and
 asserts what is on the screen; screenshots go to ``$KCF_TEST_ARTIFACTS/browser`` (else the test's tmp_path).
-One test runs with JavaScript disabled and gets everywhere by links and GET forms alone.
+One test runs with JavaScript disabled and gets everywhere by links and GET forms alone. The tests share one
+Chromium (and the session's server), each setting up its screen and JavaScript through the DevTools protocol.
 """
 
 from __future__ import annotations
@@ -21,6 +22,8 @@ pytestmark = pytest.mark.slow  # the session's site server, and a browser
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 DRIVER = shutil.which("chromedriver") or "/usr/bin/chromedriver"
 PHONE = (390, 844)
+PROBE = "data:text/html,<p id=ran>no</p><script>document.getElementById('ran').textContent='yes'</script>"
+"""A page whose script, when it runs, says so."""
 if not (Path(CHROMIUM).is_file() and Path(DRIVER).is_file()):
     pytestmark = [
         pytestmark,
@@ -45,7 +48,9 @@ def artifacts(tmp_path):
     return folder
 
 
-def browser(javascript: bool, size: tuple[int, int] = (1280, 900)):
+def browser():
+    """One headless Chromium for the module (its start costs about a second of CPU): each test sets what it
+    needs through the DevTools protocol (no JavaScript, a phone's screen) and puts it back."""
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
 
@@ -56,33 +61,51 @@ def browser(javascript: bool, size: tuple[int, int] = (1280, 900)):
         "--no-sandbox",
         "--disable-gpu",
         "--disable-dev-shm-usage",
-        f"--window-size={size[0]},{size[1]}",
+        "--window-size=1280,900",
         "--no-first-run",
         "--disable-extensions",
     ):
         options.add_argument(argument)
-    if size == PHONE:  # a window is at least 500 pixels wide: emulate the phone's screen instead
-        metrics = {"width": size[0], "height": size[1], "pixelRatio": 1}
-        options.add_experimental_option("mobileEmulation", {"deviceMetrics": metrics})
-    if not javascript:
-        options.add_experimental_option("prefs", {"profile.managed_default_content_settings.javascript": 2})
     driver = webdriver.Chrome(service=Service(DRIVER), options=options)
     driver.set_page_load_timeout(60)
     return driver
 
 
-@pytest.fixture
-def chrome():
-    driver = browser(javascript=True)
+@pytest.fixture(scope="module")
+def chromium():
+    driver = browser()
     yield driver
     driver.quit()
 
 
 @pytest.fixture
-def chrome_without_script():
-    driver = browser(javascript=False)
-    yield driver
-    driver.quit()
+def chrome(chromium):
+    """The module's Chromium with JavaScript (checked: a page's script runs), in a desktop window."""
+    chromium.set_window_size(1280, 900)
+    chromium.get(PROBE)
+    assert css(chromium, "#ran")[0].text == "yes"
+    return chromium
+
+
+@pytest.fixture
+def chrome_without_script(chrome):
+    """The same with JavaScript disabled for the pages (checked: a page's script does not run)."""
+    chrome.execute_cdp_cmd("Emulation.setScriptExecutionDisabled", {"value": True})
+    chrome.get(PROBE)
+    assert css(chrome, "#ran")[0].text == "no"
+    yield chrome
+    chrome.execute_cdp_cmd("Emulation.setScriptExecutionDisabled", {"value": False})
+
+
+@pytest.fixture
+def phone(chrome):
+    """The same on a phone's screen: a window is at least 500 pixels wide, so the screen is emulated."""
+    metrics = {"width": PHONE[0], "height": PHONE[1], "deviceScaleFactor": 1, "mobile": True}
+    chrome.execute_cdp_cmd("Emulation.setDeviceMetricsOverride", metrics)
+    chrome.execute_cdp_cmd("Emulation.setTouchEmulationEnabled", {"enabled": True})
+    yield chrome
+    chrome.execute_cdp_cmd("Emulation.setTouchEmulationEnabled", {"enabled": False})
+    chrome.execute_cdp_cmd("Emulation.clearDeviceMetricsOverride", {})
 
 
 def shot(driver, folder: Path, name: str) -> None:
@@ -175,29 +198,26 @@ def test_every_page_in_chromium(served, chrome, artifacts):
     shot(chrome, artifacts, "report")
 
 
-def test_the_pages_fit_a_phone(served, artifacts):
-    driver = browser(javascript=True, size=PHONE)
-    try:
-        pages = (
-            ("phone-items", "/"),
-            ("phone-item", f"/items/{served.last}"),
-            ("phone-select", "/select?agent=hunter2&task=3v1&grid_size=3"),
+def test_the_pages_fit_a_phone(served, phone, artifacts):
+    driver = phone
+    pages = (
+        ("phone-items", "/"),
+        ("phone-item", f"/items/{served.last}"),
+        ("phone-select", "/select?agent=hunter2&task=3v1&grid_size=3"),
+    )
+    for name, path in pages:
+        driver.get(served.url + path)
+        assert driver.execute_script("return window.innerWidth") == PHONE[0]
+        overflow = driver.execute_script(
+            "return document.documentElement.scrollWidth - document.documentElement.clientWidth"
         )
-        for name, path in pages:
-            driver.get(served.url + path)
-            assert driver.execute_script("return window.innerWidth") == PHONE[0]
-            overflow = driver.execute_script(
-                "return document.documentElement.scrollWidth - document.documentElement.clientWidth"
-            )
-            assert overflow <= 1, (path, overflow)  # wide tables and the graph scroll inside their box
-            if name == "phone-item":  # the learning curve scales down to the screen
-                (curve,) = css(driver, "#curve")
-                assert curve.is_displayed() and 300 <= curve.size["width"] <= PHONE[0]
-                driver.execute_script("arguments[0].scrollIntoView()", curve)
-                assert curve.screenshot(str(artifacts / "phone-curve.png"))
-            shot(driver, artifacts, name)
-    finally:
-        driver.quit()
+        assert overflow <= 1, (path, overflow)  # wide tables and the graph scroll inside their box
+        if name == "phone-item":  # the learning curve scales down to the screen
+            (curve,) = css(driver, "#curve")
+            assert curve.is_displayed() and 300 <= curve.size["width"] <= PHONE[0]
+            driver.execute_script("arguments[0].scrollIntoView()", curve)
+            assert curve.screenshot(str(artifacts / "phone-curve.png"))
+        shot(driver, artifacts, name)
 
 
 def test_the_pages_work_without_javascript(served, chrome_without_script, artifacts):
