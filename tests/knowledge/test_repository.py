@@ -96,7 +96,7 @@ def test_a_push_is_staged_and_the_next_read_from_any_process_imports_it_once(mak
     assert repo.verify() == []
 
 
-@pytest.mark.slow  # the slow query runs twice (~2 s each)
+@pytest.mark.slow  # a query thread left running, and the slow query twice (~0.2 s each, 4x its limit)
 def test_a_query_slow_before_its_first_solution_fails_at_its_timeout_while_it_runs_on(make_repo, tables):
     import threading
 
@@ -104,10 +104,10 @@ def test_a_query_slow_before_its_first_solution_fails_at_its_timeout_while_it_ru
 
     repo = make_repo()
     item = repo.put(tables("hunter1", "2v1"), description("hunter1", "2v1"))
-    # one solution, after a COUNT over the cube of the item's ~60 triples, eight times: ~1.6 million rows
+    # one solution, after a COUNT over the cube of the item's ~60 triples, four times: ~0.8 million rows
     graph = f"GRAPH <urn:kcf:item:{item.id}>"
     patterns = " . ".join(f"?s{n} ?p{n} ?o{n}" for n in range(3))
-    slow = f"SELECT (COUNT(*) AS ?n) {{ VALUES ?k {{ 1 2 3 4 5 6 7 8 }} {graph} {{ {patterns} }} }}"
+    slow = f"SELECT (COUNT(*) AS ?n) {{ VALUES ?k {{ 1 2 3 4 }} {graph} {{ {patterns} }} }}"
     with pytest.raises(QueryError, match=r"ran over its time limit \(0.05 s\); it was abandoned"):
         repo.query(slow, timeout=0.05)
     running = [thread for thread in threading.enumerate() if thread.name == "kcf-query"]
@@ -116,7 +116,7 @@ def test_a_query_slow_before_its_first_solution_fails_at_its_timeout_while_it_ru
     count = f"SELECT (COUNT(*) AS ?n) {{ {graph} {{ ?s ?p ?o }} }}"
     triples = int(repo.query(count)["results"]["bindings"][0]["n"]["value"])
     rows = repo.query(slow, timeout=600)["results"]["bindings"]  # waited for, the same query completes
-    assert int(rows[0]["n"]["value"]) == 8 * triples**3
+    assert int(rows[0]["n"]["value"]) == 4 * triples**3
 
 
 def test_lineage_of_an_item_learned_with_transfer(make_repo, tables, kb):
