@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from kcf.errors import KcfError, KnowledgeError, QueryError
-from tests.knowledge.conftest import description
+from tests.knowledge.conftest import description, table_bytes
 
 
 def npz(**arrays) -> bytes:
@@ -33,9 +33,23 @@ def assert_refused(repo, blob, desc, match):
     assert repo.blobs.ids() == []
 
 
-@pytest.fixture
-def repo(make_repo):
-    return make_repo()
+@pytest.fixture(scope="module")
+def repo(tmp_path_factory, kb):
+    """One repository for the module's refusals: each test asserts that it is still empty afterwards."""
+    from kcf.knowledge import Repository
+
+    with Repository(tmp_path_factory.mktemp("refusals") / "repo", kb=kb) as shared:
+        yield shared
+
+
+@pytest.fixture(scope="module")
+def one_item(tmp_path_factory, kb):
+    """One repository holding one item, for the query tests (each asserts that it still holds just that)."""
+    from kcf.knowledge import Repository
+
+    with Repository(tmp_path_factory.mktemp("one-item") / "repo", kb=kb) as shared:
+        item = shared.put(table_bytes(kb, "hunter1", "2v1"), description("hunter1", "2v1"))
+        yield shared, item
 
 
 def test_a_truncated_blob(repo, tables):
@@ -138,7 +152,8 @@ def test_bad_descriptions(repo, tables, changes, match):
     assert_refused(repo, tables("hunter1", "2v1"), {**description("hunter1", "2v1"), **changes}, match)
 
 
-def test_a_stored_blob_that_was_replaced_is_not_read(repo, tables):
+def test_a_stored_blob_that_was_replaced_is_not_read(make_repo, tables):
+    repo = make_repo()
     item = repo.put(tables("hunter1", "2v1", 1.0), description("hunter1", "2v1"))
     repo.blobs.path(item.id).write_bytes(tables("hunter1", "2v1", 2.0))  # a valid table, but not this one
     with pytest.raises(KnowledgeError, match="SHA-256 is not its id"):
@@ -157,21 +172,21 @@ def test_a_stored_blob_that_was_replaced_is_not_read(repo, tables):
         ("SELECT * { ?s ?p ", "query failed"),
     ],
 )
-def test_the_repository_query_is_sandboxed(repo, tables, query, match):
-    repo.put(tables("hunter1", "2v1"), description("hunter1", "2v1"))
+def test_the_repository_query_is_sandboxed(one_item, query, match):
+    repo, item = one_item
     with pytest.raises(QueryError, match=match):
         repo.query(query)
-    assert len(repo.list()) == 1
+    assert [summary.id for summary in repo.list()] == [item.id]
 
 
-def test_a_query_has_a_result_limit(repo, tables):
-    repo.put(tables("hunter1", "2v1"), description("hunter1", "2v1"))
+def test_a_query_has_a_result_limit(one_item):
+    repo, _ = one_item
     with pytest.raises(QueryError, match="more than 10 solutions"):
         repo.query("SELECT * { ?s ?p ?o }", limit=10)
 
 
-def test_from_may_name_an_item_graph(repo, tables):
-    item = repo.put(tables("hunter1", "2v1"), description("hunter1", "2v1"))
+def test_from_may_name_an_item_graph(one_item):
+    repo, item = one_item
     rows = repo.query(f"SELECT ?seed FROM <urn:kcf:item:{item.id}> {{ ?run kcf:seed ?seed }}")
     assert [row["seed"]["value"] for row in rows["results"]["bindings"]] == ["1"]
     assert json.dumps(rows)  # plain JSON data
