@@ -15,6 +15,11 @@ from tests.knowledge.payloads import GRID, description, table_bytes
 
 __all__ = ["GRID", "description", "table_bytes", "table_with_curve"]
 
+SERVER_TOKEN = "a-test-token-0123456789"
+"""The bearer token of the session's API server (:func:`api_server`)."""
+SERVER_UPLOAD_LIMIT = 200_000
+"""Its upload limit (``--max-upload``), in bytes."""
+
 
 def table_with_curve(
     kb: Any, agent: str, task: str, steps: Any, value: float = 0.0, grid: int = GRID
@@ -77,3 +82,17 @@ def served_site(tmp_path_factory: pytest.TempPathFactory, kb: Any, warm_kb_cache
 
     with site(tmp_path_factory.mktemp("site"), kb) as running:
         yield running
+
+
+@pytest.fixture(scope="session")
+def api_server(tmp_path_factory: pytest.TempPathFactory, warm_kb_cache: Path) -> Iterator[str]:
+    """One ``kcf serve`` with :data:`SERVER_TOKEN` and :data:`SERVER_UPLOAD_LIMIT` for test_service and
+    test_fuzz (its URL): their tests compare what they find before and after, or look for no 5xx, so they
+    can share it (its start costs over a second of CPU)."""
+    from tests.knowledge.servers import kcf_serve
+
+    folder = tmp_path_factory.mktemp("served")
+    (folder / "token").write_text(SERVER_TOKEN + "\n")
+    token, limit = ("--token-file", str(folder / "token")), ("--max-upload", str(SERVER_UPLOAD_LIMIT))
+    with kcf_serve(folder / "repo", folder / "server.log", *token, *limit) as url:
+        yield url

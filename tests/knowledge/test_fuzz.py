@@ -1,5 +1,6 @@
-"""schemathesis against a real ``kcf serve``, from the service's own OpenAPI document: no request it makes up
-gets a 5xx. Bounded: a few examples per operation, no deadline (the machine is shared)."""
+"""schemathesis against a real ``kcf serve`` (the session's ``api_server``, which test_service uses too), from
+the service's own OpenAPI document: no request it makes up gets a 5xx. Bounded: a few examples per operation,
+no deadline (the machine is shared)."""
 
 from __future__ import annotations
 
@@ -9,14 +10,12 @@ from collections.abc import Iterator
 
 import pytest
 
-from tests.knowledge.servers import kcf_serve
+from tests.knowledge.conftest import SERVER_TOKEN as TOKEN
 
 # schemathesis and hypothesis are imported by the test, not at collection: together they cost ~3 s of CPU
 # at every collection, which the edit-test loop (-m "not slow" deselects this test) pays for nothing.
 
-# a server, a hundred requests; they read the knowledge base from the cache
-pytestmark = [pytest.mark.slow, pytest.mark.usefixtures("warm_kb_cache")]
-TOKEN = "fuzz-token"
+pytestmark = pytest.mark.slow  # the session's API server (shared with test_service), a hundred requests
 
 
 @contextlib.contextmanager
@@ -40,16 +39,11 @@ def without_assertion_rewriting() -> Iterator[None]:
 
 
 @pytest.fixture(scope="module")
-def api_schema(tmp_path_factory):
+def api_schema(api_server):
     with without_assertion_rewriting():
         schemathesis = pytest.importorskip("schemathesis")
         pytest.importorskip("hypothesis")
-    folder = tmp_path_factory.mktemp("fuzz")
-    (folder / "token").write_text(TOKEN)
-    with kcf_serve(
-        folder / "repo", folder / "serve.log", "--token-file", str(folder / "token"), "--max-upload", "100000"
-    ) as url:
-        yield schemathesis.openapi.from_url(f"{url}/openapi.json")
+    return schemathesis.openapi.from_url(f"{api_server}/openapi.json")
 
 
 def test_no_request_gets_a_server_error(api_schema):

@@ -11,28 +11,17 @@ import pytest
 
 from kcf.errors import KnowledgeError, QueryError
 from kcf.knowledge import Repository, mapping_hash, web
-from tests.knowledge.conftest import GRID, description
+from tests.knowledge.conftest import GRID, SERVER_TOKEN, SERVER_UPLOAD_LIMIT, description
 from tests.knowledge.servers import kcf_serve
 
-# a server process per module; they read the knowledge base from the cache
+# the session's API server, and one of its own; they read the knowledge base from the cache
 pytestmark = [pytest.mark.slow, pytest.mark.usefixtures("warm_kb_cache")]
-TOKEN = "a-test-token-0123456789"
-LIMIT = 200_000
+TOKEN, LIMIT = SERVER_TOKEN, SERVER_UPLOAD_LIMIT
 
 
-@pytest.fixture(scope="module")
-def served(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("served")
-    (folder / "token").write_text(TOKEN + "\n")
-    with kcf_serve(
-        folder / "repo",
-        folder / "server.log",
-        "--token-file",
-        str(folder / "token"),
-        "--max-upload",
-        str(LIMIT),
-    ) as url:
-        yield url
+@pytest.fixture
+def served(api_server):
+    return api_server  # the session's API server (tests/knowledge/conftest.py), shared with test_fuzz
 
 
 def request(url, path, **options):
