@@ -22,8 +22,9 @@ pytestmark = pytest.mark.slow  # the session's API server (shared with test_serv
 def without_assertion_rewriting() -> Iterator[None]:
     """Imports in the block skip pytest's assertion rewriting. pytest rewrites every package of a distribution
     that declares a pytest plugin (schemathesis, hypothesis: ~300 modules), even with the plugin disabled
-    (``-p no:schemathesis``), and with PYTHONDONTWRITEBYTECODE it caches nothing: 2.0 s of CPU for the
-    import instead of 0.35 s. Their own asserts keep working; only their failure messages would differ."""
+    (``-p no:schemathesis``), and with PYTHONDONTWRITEBYTECODE it caches nothing: about 3 s of CPU at each
+    run for this test's imports. Their own asserts keep working; only their failure messages would differ.
+    The test's own asserts are outside the blocks (and this module was rewritten when it was collected)."""
     hooks = [
         (at, finder)
         for at, finder in enumerate(sys.meta_path)
@@ -40,10 +41,10 @@ def without_assertion_rewriting() -> Iterator[None]:
 
 @pytest.fixture(scope="module")
 def api_schema(api_server):
-    with without_assertion_rewriting():
+    with without_assertion_rewriting():  # schemathesis imports most of itself when it reads a schema
         schemathesis = pytest.importorskip("schemathesis")
         pytest.importorskip("hypothesis")
-    return schemathesis.openapi.from_url(f"{api_server}/openapi.json")
+        return schemathesis.openapi.from_url(f"{api_server}/openapi.json")
 
 
 def test_no_request_gets_a_server_error(api_schema):
@@ -64,4 +65,5 @@ def test_no_request_gets_a_server_error(api_schema):
                 headers={"Authorization": f"Bearer {TOKEN}"}, checks=[schemathesis.checks.not_a_server_error]
             )
 
-        no_server_error()
+        with without_assertion_rewriting():  # and more of itself, and of hypothesis, as the examples run
+            no_server_error()
