@@ -26,9 +26,9 @@ TOKEN = "reliability-token"
 
 
 def pusher(location: str, first: int, count: int) -> subprocess.Popen:
-    """A pusher process (tests/knowledge/pusher.py), its repository open: it pushes once it reads a line."""
+    """A pusher process (tests/knowledge/pusher.py): it pushes once :func:`go` tells it to."""
     command = [sys.executable, str(PUSHER), location, str(first), str(count), TOKEN]
-    process = subprocess.Popen(
+    return subprocess.Popen(
         command,
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
@@ -37,16 +37,21 @@ def pusher(location: str, first: int, count: int) -> subprocess.Popen:
         env={**os.environ, "PYTHONPATH": str(ROOT)},
         cwd=ROOT,
     )
-    assert process.stdout.readline().strip() == "ready", process.communicate(timeout=60)[1][-2000:]
-    return process
+
+
+def go(*processes: subprocess.Popen) -> None:
+    """Wait until every pusher has its repository open, then let them all push."""
+    for process in processes:
+        assert process.stdout.readline().strip() == "ready", process.communicate(timeout=60)[1][-2000:]
+    for process in processes:
+        process.stdin.write("go\n")
+        process.stdin.flush()
 
 
 def push_concurrently(location: str) -> set[str]:
     """The ids the pushers report; all of them start pushing at once, and their pushes overlap in time."""
     processes = [pusher(location, number * PUSHES, PUSHES) for number in range(PROCESSES)]
-    for process in processes:
-        process.stdin.write("go\n")
-        process.stdin.flush()
+    go(*processes)
     reported, spans = set(), []
     for process in processes:
         out, err = process.communicate(timeout=900)
@@ -94,8 +99,7 @@ def test_a_push_killed_at_any_moment_leaves_the_repository_as_it_was(tmp_path, k
     chance = random.Random(8)
     for round_number in range(4):
         process = pusher(location, 1000 * round_number, 200)
-        process.stdin.write("go\n")
-        process.stdin.flush()
+        go(process)
         for _ in range(1 + round_number):
             process.stdout.readline()  # at least one push done
         os.kill(process.pid, 0)
