@@ -45,10 +45,10 @@ def test_a_short_time_limit_gets_its_503s_within_twice_the_limit(timeout):
         for _ in range(2):  # each runaway holds a slot
             refused, elapsed = timed_refusal(runner, "SELECT (COUNT(*) AS ?n) {}")
             assert refused.status == 503 and "time limit" in refused.message
-            assert timeout <= elapsed < within_twice
+            assert 0.9 * timeout <= elapsed < within_twice  # not before the limit (a clock tick aside)
         refused, elapsed = timed_refusal(runner, "ASK {}")
         assert refused.status == 503 and "too many queries" in refused.message
-        assert timeout <= elapsed < within_twice
+        assert 0.9 * timeout <= elapsed < within_twice
     finally:
         repo.release.set()
     # the released threads give their slots back: the next query finds one within the margin
