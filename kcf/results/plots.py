@@ -15,6 +15,10 @@ Each condition gets two panels side by side:
 A PNG is written like every other file kcf writes: into a temporary file beside it, then moved into place
 (:func:`kcf.fileio.atomic_write`), so a failed write (a full disk) leaves the previous figure whole. Margins
 are fixed (no ``tight_layout``: it lays the figure out again at every save and costs more than the drawing).
+The log axes' tick labels are plain text with Unicode superscripts (``10²``, ``2×10³``: the ticks and numbers
+of matplotlib's own log formatter, without its mathtext, whose parsing and layout were a fifth of a panel's
+cost), and each title sits at the top of its axes (matplotlib's automatic title placement measures every tick
+label again only to find that the axis at the bottom cannot reach it).
 """
 
 from __future__ import annotations
@@ -27,10 +31,13 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+import re  # noqa: E402
+
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.ticker import LogFormatterSciNotation  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
 from kcf.fileio import atomic_write  # noqa: E402
@@ -45,6 +52,39 @@ SPREAD = (25.0, 75.0)
 ZOOM_WINDOWS = 3
 """The zoom panel shows the first ``ZOOM_WINDOWS`` metric windows."""
 WINDOW_SHADE = {"color": "#999999", "alpha": 0.12, "linewidth": 0}
+_SUPERSCRIPT = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")
+_MATHTEXT_LABEL = re.compile(
+    r"^\$\\mathdefault\{(?:(?P<coeff>[^\\^{}]+)\\times)?(?P<base>\d+)\^\{(?P<exp>-?\d+)\}\}\$$"
+)
+
+
+def plain_label(label: str) -> str:
+    r"""A mathtext tick label of matplotlib's log formatter as plain text, the same number; any other label
+    unchanged.
+
+    >>> plain_label(r"$\mathdefault{10^{3}}$"), plain_label(r"$\mathdefault{2\times10^{-1}}$")
+    ('10³', '2×10⁻¹')
+    >>> plain_label("")
+    ''
+    """
+    match = _MATHTEXT_LABEL.match(label)
+    if match is None:
+        return label
+    coeff = f"{match['coeff']}×" if match["coeff"] else ""
+    return f"{coeff}{match['base']}{match['exp'].translate(_SUPERSCRIPT)}"
+
+
+class PlainLogFormatter(LogFormatterSciNotation):
+    """matplotlib's log-axis tick labels (which ticks are labelled and their values) as plain text."""
+
+    def __call__(self, x: float, pos: int | None = None) -> str:
+        return plain_label(super().__call__(x, pos))
+
+
+def _log_axis(axes: Axes) -> None:
+    axes.set_yscale("log")
+    axes.yaxis.set_major_formatter(PlainLogFormatter())
+    axes.yaxis.set_minor_formatter(PlainLogFormatter(labelOnlyBase=False))
 
 
 @dataclass(frozen=True)
@@ -108,7 +148,7 @@ def draw_panel(axes: Axes, panel: CurvePanel, *, legend: bool = True) -> None:
         axes.plot(episodes, mean, color=style["color"], linewidth=1.2, label=style["label"])
         axes.fill_between(episodes, low, high, color=style["color"], alpha=0.2, linewidth=0)
         fitted += [mean, low, high]
-    axes.set_yscale("log")
+    _log_axis(axes)
     if fitted:
         total = fitted[0].size
         axes.axvspan(0.5, window + 0.5, **WINDOW_SHADE)
@@ -117,7 +157,7 @@ def draw_panel(axes: Axes, panel: CurvePanel, *, legend: bool = True) -> None:
         axes.set_xlim(1, total)
     axes.set_xlabel("episode")
     axes.set_ylabel("steps per episode")
-    axes.set_title(panel.title.replace("$", r"\$"), fontsize=10)  # a title is text, never mathtext
+    axes.set_title(panel.title.replace("$", r"\$"), fontsize=10, y=1.0)  # a title is text, never mathtext
     axes.grid(True, which="major", alpha=0.3)
     if legend:
         axes.legend(fontsize=8, loc="upper right")
@@ -139,13 +179,13 @@ def draw_zoom(axes: Axes, panel: CurvePanel) -> None:
         level = float(curves[:, :window].mean())
         axes.hlines(level, 0.5, window + 0.5, colors=color, linestyles="dashed", linewidth=1.0)
         fitted += [mean, low, high, np.array([level])]
-    axes.set_yscale("log")
+    _log_axis(axes)
     if fitted:
         axes.axvspan(0.5, window + 0.5, **WINDOW_SHADE)
         axes.set_ylim(*robust_limits(fitted, 0))
         axes.set_xlim(0.5, fitted[0].size + 0.5)
     axes.set_xlabel("episode (zoom)")
-    axes.set_title(f"first {ZOOM_WINDOWS * window} episodes", fontsize=9)
+    axes.set_title(f"first {ZOOM_WINDOWS * window} episodes", fontsize=9, y=1.0)
     axes.grid(True, which="major", alpha=0.3)
 
 

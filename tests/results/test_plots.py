@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from matplotlib.patches import Polygon, Rectangle
 
-from kcf.results.plots import CurvePanel, draw_panel, draw_zoom, robust_limits, save_panel
+from kcf.results import plots
+from kcf.results.plots import CurvePanel, draw_panel, draw_zoom, plain_label, robust_limits, save_panel
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -87,3 +88,47 @@ def test_a_panel_is_written_whole_as_a_png(tmp_path: Path) -> None:
     save_panel(path, CurvePanel("Self-transfer", curves_with_a_huge_first_episode(), smooth=20))
     assert path.read_bytes().startswith(PNG_SIGNATURE)
     assert sorted(p.name for p in path.parent.iterdir()) == ["self_transfer.png"]  # no temporary file left
+
+
+def drawn_text(panel: CurvePanel) -> list[tuple[tuple[float, float], str, list[tuple[float, str]]]]:
+    """Per axes of ``panel``'s figure, once drawn: the title's pixel position and text, and each y tick
+    (major and minor, inside the view) with its label."""
+    figure = plots._figure([panel], 9.0, 3.6, 110)
+    figure.canvas.draw()
+    drawn = []
+    for axes in figure.axes:
+        low, high = axes.get_ylim()
+        ticks = [
+            (float(tick.get_loc()), tick.label1.get_text())
+            for tick in axes.yaxis.get_major_ticks() + axes.yaxis.get_minor_ticks()
+            if low <= tick.get_loc() <= high
+        ]
+        extent = axes.title.get_window_extent()
+        drawn.append(((round(extent.x0, 3), round(extent.y0, 3)), axes.title.get_text(), sorted(ticks)))
+    plt.close(figure)
+    return drawn
+
+
+@pytest.mark.parametrize("levels", [(40, 80), (3, 50_000)], ids=["one decade", "four decades"])
+def test_plain_tick_labels_and_fixed_titles_are_what_matplotlib_draws_by_itself(levels, monkeypatch) -> None:
+    # kcf's panel against the same panel with matplotlib's own log formatter (mathtext) and automatic title
+    # placement: the same ticks labelled, the same numbers, the titles at the same pixels.
+    generator = np.random.default_rng(3)
+    curves = {
+        arm: generator.integers(*levels, size=(2, 120)) for arm in ("without_transfer", "with_transfer")
+    }
+    panel = CurvePanel("title with $ and (a)", curves, smooth=20)
+    fast = drawn_text(panel)
+    set_title = plt.Axes.set_title
+    monkeypatch.setattr(plots, "_log_axis", lambda axes: axes.set_yscale("log"))
+    monkeypatch.setattr(plt.Axes, "set_title", lambda self, text, y=None, **kw: set_title(self, text, **kw))
+    reference = drawn_text(panel)
+    labels = [label for _, _, ticks in reference for _, label in ticks if label]
+    assert labels and all(label.startswith("$") for label in labels)  # matplotlib's own are mathtext
+    assert levels[1] < 100 or any("10^" in label and "times" not in label for label in labels)
+    assert levels[1] > 100 or any("times" in label for label in labels)  # minor ticks labelled in one decade
+    assert fast == [
+        (position, title, [(loc, plain_label(label)) for loc, label in ticks])
+        for position, title, ticks in reference
+    ]
+    assert not any("$" in label for _, _, ticks in fast for _, label in ticks)
