@@ -233,8 +233,16 @@ def save_panel(path: Path, panel: CurvePanel) -> Path:
     return save_figure(path, _figure([panel], 9.0, 3.6, 110))
 
 
-def save_overview(path: Path, panels: Sequence[CurvePanel]) -> Path:
-    """All conditions, one row each, labelled (a), (b), ..."""
+def save_overview(path: Path, panels: Sequence[CurvePanel], *, drawn: Path | None = None) -> Path:
+    """All conditions, one row each, labelled (a), (b), ...; the overview of one condition is that
+    condition's own figure, so ``drawn`` (the PNG :func:`save_panel` wrote of that one panel) is copied
+    instead of drawing it again."""
+    if len(panels) == 1:
+        if drawn is None:
+            return save_panel(path, panels[0])
+        data = drawn.read_bytes()
+        atomic_write(path, lambda stream: stream.write(data), binary=True)
+        return path
     return save_figure(path, _figure(panels, 10.0, 2.9, 100))
 
 

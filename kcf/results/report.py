@@ -156,7 +156,8 @@ def _writing(path: Path, on_write: Callable[[Path], None] | None) -> Iterator[No
 def write_figures(
     runs: Sequence[RunData], out: Path, on_write: Callable[[Path], None] | None = None
 ) -> list[Path]:
-    """One PNG per condition and the overview, each written atomically; returns the paths (overview last)."""
+    """One PNG per condition and the overview, each written atomically; returns the paths (overview last).
+    The overview of one condition is a copy of its figure (the same figure, drawn once)."""
     panels = []
     paths = []
     for run in runs:
@@ -169,7 +170,7 @@ def write_figures(
             paths.append(save_panel(path, panel))
     path = out / "figures" / f"{OVERVIEW}.png"
     with _writing(path, on_write):
-        paths.append(save_overview(path, panels))
+        paths.append(save_overview(path, panels, drawn=paths[0] if len(paths) == 1 else None))
     return paths
 
 

@@ -10,7 +10,15 @@ import pytest
 from matplotlib.patches import Polygon, Rectangle
 
 from kcf.results import plots
-from kcf.results.plots import CurvePanel, draw_panel, draw_zoom, plain_label, robust_limits, save_panel
+from kcf.results.plots import (
+    CurvePanel,
+    draw_panel,
+    draw_zoom,
+    plain_label,
+    robust_limits,
+    save_overview,
+    save_panel,
+)
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -88,6 +96,16 @@ def test_a_panel_is_written_whole_as_a_png(tmp_path: Path) -> None:
     save_panel(path, CurvePanel("Self-transfer", curves_with_a_huge_first_episode(), smooth=20))
     assert path.read_bytes().startswith(PNG_SIGNATURE)
     assert sorted(p.name for p in path.parent.iterdir()) == ["self_transfer.png"]  # no temporary file left
+
+
+@pytest.mark.slow  # draws and saves two figures
+def test_the_overview_of_one_condition_is_its_own_figure_drawn_once(tmp_path: Path, monkeypatch) -> None:
+    panel = CurvePanel("Self-transfer", curves_with_a_huge_first_episode(), smooth=20)
+    drawn = save_panel(tmp_path / "self_transfer.png", panel).read_bytes()
+    assert save_overview(tmp_path / "drawn.png", [panel]).read_bytes() == drawn  # drawn: the same bytes
+    monkeypatch.setattr(plots, "save_figure", lambda path, figure: pytest.fail("drawn again"))
+    copied = save_overview(tmp_path / "overview.png", [panel], drawn=tmp_path / "self_transfer.png")
+    assert copied.read_bytes() == drawn
 
 
 def drawn_text(panel: CurvePanel) -> list[tuple[tuple[float, float], str, list[tuple[float, str]]]]:

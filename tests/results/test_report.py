@@ -28,12 +28,20 @@ def test_implied_levels_follow_from_the_papers_values() -> None:
     }
 
 
-@pytest.mark.slow  # the report's figures
-def test_report_has_table_ii_with_the_papers_values_beside_ours(finished_runs: Path, tmp_path: Path) -> None:
+@pytest.fixture(scope="module")
+def two_run_report(finished_runs: Path, tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[Path]]:
+    """The report of both finished runs, named in the order they were written (not Table II's), drawn once
+    for the tests that read it: its folder and the paths :func:`write_report` returned."""
+    out = tmp_path_factory.mktemp("two-run-report")
     both = [finished_runs / "different_state_space", finished_runs / "self_transfer"]
-    written = write_report(load_runs(both), tmp_path)
-    text = (tmp_path / "report.md").read_text()
-    assert written[0] == tmp_path / "report.md"
+    return out, write_report(load_runs(both), out)
+
+
+@pytest.mark.slow  # the report's figures
+def test_report_has_table_ii_with_the_papers_values_beside_ours(finished_runs: Path, two_run_report) -> None:
+    out, written = two_run_report
+    text = (out / "report.md").read_text()
+    assert written[0] == out / "report.md"
     # the fixture's window is 10 episodes, not the paper's 100: every column says which window it is over
     header = "| Experiment | JS (ours, w=10) | JS (paper, w=100) | RJS (ours, w=10) | RJS (paper, w=100) |"
     assert header in text
@@ -59,15 +67,19 @@ def test_report_has_table_ii_with_the_papers_values_beside_ours(finished_runs: P
 
 
 @pytest.mark.slow  # the report's figures
-def test_report_writes_readable_figures_and_html(finished_runs: Path, tmp_path: Path) -> None:
-    write_report(load_runs([finished_runs]), tmp_path)
+def test_report_writes_readable_figures_and_html(finished_runs: Path, two_run_report) -> None:
+    out, _ = two_run_report
+    # the folder holding both runs names the same runs as naming each: the report of either is this one
+    both = [finished_runs / "different_state_space", finished_runs / "self_transfer"]
+    named = sorted(run.path for run in load_runs(both))
+    assert sorted(run.path for run in load_runs([finished_runs])) == named
     for name in ("self_transfer", "different_state_space", "overview"):
-        data = (tmp_path / "figures" / f"{name}.png").read_bytes()
+        data = (out / "figures" / f"{name}.png").read_bytes()
         assert data.startswith(PNG_SIGNATURE) and len(data) > 10_000
-    page = (tmp_path / "report.html").read_text()
+    page = (out / "report.html").read_text()
     assert page.count("<table>") == 6 and 'src="figures/overview.png"' in page
     assert '<a href="figures/self_transfer.png">Self-transfer</a>' in page  # each condition's own figure
-    assert "![overview](figures/overview.png)" in (tmp_path / "report.md").read_text()
+    assert "![overview](figures/overview.png)" in (out / "report.md").read_text()
 
 
 @pytest.mark.slow  # the finished runs (learning runs)
