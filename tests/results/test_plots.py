@@ -90,28 +90,26 @@ def test_the_zoom_shows_the_first_windows_and_each_arms_level_over_the_first() -
 
 
 @pytest.mark.slow  # draws and saves a figure
-def test_a_panel_is_written_whole_as_a_png(tmp_path: Path) -> None:
+def test_a_panel_is_written_whole_as_a_png_and_is_its_overview(tmp_path: Path, monkeypatch) -> None:
     path = tmp_path / "figures" / "self_transfer.png"
     path.parent.mkdir()
-    save_panel(path, CurvePanel("Self-transfer", curves_with_a_huge_first_episode(), smooth=20))
+    panel = CurvePanel("Self-transfer", curves_with_a_huge_first_episode(), smooth=20)
+    save_panel(path, panel)
     assert path.read_bytes().startswith(PNG_SIGNATURE)
     assert sorted(p.name for p in path.parent.iterdir()) == ["self_transfer.png"]  # no temporary file left
-
-
-@pytest.mark.slow  # draws and saves two figures
-def test_the_overview_of_one_condition_is_its_own_figure_drawn_once(tmp_path: Path, monkeypatch) -> None:
-    panel = CurvePanel("Self-transfer", curves_with_a_huge_first_episode(), smooth=20)
-    drawn = save_panel(tmp_path / "self_transfer.png", panel).read_bytes()
-    assert save_overview(tmp_path / "drawn.png", [panel]).read_bytes() == drawn  # drawn: the same bytes
+    # the overview of one condition is that condition's figure: copied when drawn, else drawn as it
     monkeypatch.setattr(plots, "save_figure", lambda path, figure: pytest.fail("drawn again"))
-    copied = save_overview(tmp_path / "overview.png", [panel], drawn=tmp_path / "self_transfer.png")
-    assert copied.read_bytes() == drawn
+    copied = save_overview(path.parent / "overview.png", [panel], drawn=path)
+    assert copied.read_bytes() == path.read_bytes()
+    assert sorted(p.name for p in path.parent.iterdir()) == ["overview.png", "self_transfer.png"]
+    monkeypatch.setattr(plots, "save_panel", lambda path, drawn: (path, drawn))
+    assert save_overview(path, [panel]) == (path, panel)
 
 
-def drawn_text(panel: CurvePanel) -> list[tuple[tuple[float, float], str, list[tuple[float, str]]]]:
-    """Per axes of ``panel``'s figure, once drawn: the title's pixel position and text, and each y tick
-    (major and minor, inside the view) with its label."""
-    figure = plots._figure([panel], 9.0, 3.6, 110)
+def drawn_text(panels: list[CurvePanel]) -> list[tuple[tuple[float, float], str, list[tuple[float, str]]]]:
+    """Per axes of the overview of ``panels``, once drawn: the title's pixel position and text, and each y
+    tick (major and minor, inside the view) with its label."""
+    figure = plots._figure(panels, 10.0, 2.9, 100)
     figure.canvas.draw()
     drawn = []
     for axes in figure.axes:
@@ -127,24 +125,26 @@ def drawn_text(panel: CurvePanel) -> list[tuple[tuple[float, float], str, list[t
     return drawn
 
 
-@pytest.mark.parametrize("levels", [(40, 80), (3, 50_000)], ids=["one decade", "four decades"])
-def test_plain_tick_labels_and_fixed_titles_are_what_matplotlib_draws_by_itself(levels, monkeypatch) -> None:
-    # kcf's panel against the same panel with matplotlib's own log formatter (mathtext) and automatic title
-    # placement: the same ticks labelled, the same numbers, the titles at the same pixels.
+@pytest.mark.slow  # draws a two-row overview twice
+def test_plain_tick_labels_and_fixed_titles_are_what_matplotlib_draws_by_itself(monkeypatch) -> None:
+    # kcf's figure against the same figure with matplotlib's own log formatter (mathtext) and automatic title
+    # placement: the same ticks labelled, the same numbers, the titles at the same pixels. Row (a) spans less
+    # than a decade (minor ticks labelled too), row (b) four decades (only the decades labelled).
     generator = np.random.default_rng(3)
-    curves = {
-        arm: generator.integers(*levels, size=(2, 120)) for arm in ("without_transfer", "with_transfer")
-    }
-    panel = CurvePanel("title with $ and (a)", curves, smooth=20)
-    fast = drawn_text(panel)
+    arms = ("without_transfer", "with_transfer")
+    narrow = {arm: generator.integers(40, 80, size=(2, 120)) for arm in arms}
+    decaying = np.geomspace(30_000, 3, 120).astype(np.int64)
+    wide = {arm: np.stack([decaying, decaying + generator.integers(0, 3, 120)]) for arm in arms}
+    panels = [CurvePanel("title with $ and (a)", narrow, smooth=20), CurvePanel("wide", wide, smooth=10)]
+    fast = drawn_text(panels)
     set_title = plt.Axes.set_title
     monkeypatch.setattr(plots, "_log_axis", lambda axes: axes.set_yscale("log"))
     monkeypatch.setattr(plt.Axes, "set_title", lambda self, text, y=None, **kw: set_title(self, text, **kw))
-    reference = drawn_text(panel)
-    labels = [label for _, _, ticks in reference for _, label in ticks if label]
-    assert labels and all(label.startswith("$") for label in labels)  # matplotlib's own are mathtext
-    assert levels[1] < 100 or any("10^" in label and "times" not in label for label in labels)
-    assert levels[1] > 100 or any("times" in label for label in labels)  # minor ticks labelled in one decade
+    reference = drawn_text(panels)
+    labels = [[label for _, label in ticks if label] for _, _, ticks in reference]
+    assert all(labels) and all(label.startswith("$") for row in labels for label in row)  # mathtext
+    assert any("times" in label for label in labels[0])  # minor ticks labelled within one decade
+    assert len(labels[2]) >= 4 and not any("times" in label for label in labels[2])  # only the decades
     assert fast == [
         (position, title, [(loc, plain_label(label)) for loc, label in ticks])
         for position, title, ticks in reference
