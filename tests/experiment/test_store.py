@@ -18,7 +18,9 @@ from tests.experiment.runs import curves, mode, plan_of
 
 @pytest.mark.slow  # three tiny runs
 def test_the_source_is_learned_once_and_shared_between_conditions(tmp_path: Path, kb) -> None:
-    plans = [plan_of(kb, EXPERIMENT_DIR / f"{name}.yaml") for name in ("self_transfer", "heterogeneous")]
+    # two conditions of source_2v1.yaml; both 2v1 targets (a 3v1 target's tables cost a second more to fill)
+    names = ("self_transfer", "different_action_space")
+    plans = [plan_of(kb, EXPERIMENT_DIR / f"{name}.yaml") for name in names]
     run_experiments(plans, [tmp_path / p.name for p in plans], jobs=1)
     store = KnowledgeStore(tmp_path / "knowledge")
     entries = sorted(p for p in (tmp_path / "knowledge").glob("*/*") if (p / "meta.json").is_file())
