@@ -3,7 +3,8 @@
 The curves are synthetic, shaped like a full run (4 conditions × 2 arms × 20 seeds × 10 000 episodes, levels
 of the closest-levels preset), so no run directory is needed. The overview is also drawn with matplotlib's
 ``layout="constrained"`` and with ``tight_layout`` instead of the fixed margins kcf uses, to show what the
-choice saves. CPU time (``time.process_time``), best of ``--repeats``: wall time varies with the load.
+choice saves. A report of one condition writes its figure and the overview, which is a copy of it. CPU time
+(``time.process_time``), best of ``--repeats``: wall time varies with the load.
 
 Run: .venv/bin/python benchmarks/bench_figures.py [--repeats 2] [--json]
 """
@@ -99,9 +100,11 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as folder:
         out = Path(folder)
         overview = lambda: save_overview(out / "overview.png", drawn)  # noqa: E731
+        one = lambda: save_panel(out / "one.png", drawn[0])  # noqa: E731
         figures = {
-            "one condition (fixed margins)": best_cpu(
-                lambda: save_panel(out / "one.png", drawn[0]), args.repeats
+            "one condition (fixed margins)": best_cpu(one, args.repeats),
+            "one condition's report figures": best_cpu(
+                lambda: save_overview(out / "overview-1.png", drawn[:1], drawn=one()), args.repeats
             ),
             "overview (fixed margins)": best_cpu(overview, args.repeats),
             "overview (layout=constrained)": best_cpu(with_layout("constrained", overview), args.repeats),
