@@ -340,12 +340,11 @@ def _print_metrics(path: Path) -> None:
         print(f"  {name}: " + ", ".join(parts))
 
 
-def _write_report(runs: list[Path], out: Path | RunDirectory | None) -> list[Path]:
-    """Load the run directories, then write their report (the runner never writes one).
-
-    ``out`` is a folder, or a :class:`~kcf.experiment.rundir.RunDirectory`; a report that goes into a run
-    directory is written under its lock and recorded in its manifest (so ``--force`` deletes it later).
-    """
+def _write_report(runs: list[Path], out: Path | RunDirectory | None, drawn: dict | None = None) -> list[Path]:
+    """Load the run directories, then write their report (the runner never writes one). ``out`` is a folder,
+    or a :class:`~kcf.experiment.rundir.RunDirectory`; a report that goes into a run directory is written
+    under its lock and recorded in its manifest (so ``--force`` deletes it later). ``drawn``: the condition
+    figures earlier reports of this command drew (copied, not drawn again)."""
     from kcf.experiment import RunDirectory, load_runs
     from kcf.results import write_report
     from kcf.results.report import default_report_dir
@@ -353,9 +352,9 @@ def _write_report(runs: list[Path], out: Path | RunDirectory | None) -> list[Pat
     loaded = load_runs(runs)
     target = out if isinstance(out, RunDirectory) else RunDirectory(out or default_report_dir(loaded))
     if not target.manifest.exists():
-        return write_report(loaded, target.path)
+        return write_report(loaded, target.path, drawn=drawn)
     with target.lock():
-        return write_report(loaded, target.path, on_write=target.record)
+        return write_report(loaded, target.path, on_write=target.record, drawn=drawn)
 
 
 def report_command(args: argparse.Namespace) -> ExitStatus:
@@ -381,15 +380,16 @@ def reproduce_command(args: argparse.Namespace) -> ExitStatus | int:
     root = args.out or Path("runs") / f"reproduce-{args.preset}{'-quick' if args.quick else ''}"
     run_dirs = [RunDirectory(root / item.config.name) for item in loaded]
     started = time.perf_counter()
+    drawn: dict = {}  # each condition's figure, drawn for its own report, copied into the comparison
 
     def reports() -> None:
         for run_dir in run_dirs:
-            _write_report([run_dir.path], run_dir)
+            _write_report([run_dir.path], run_dir, drawn)
 
     paths = _execute(loaded, run_dirs, args, reports)
     if paths is None:
         return ExitStatus.INTERRUPTED
-    written = _write_report(paths, root)
+    written = _write_report(paths, root, drawn)
     print(
         f"reproduce ({args.preset}{', quick' if args.quick else ''}): {time.perf_counter() - started:.1f} s; "
         f"report {written[0]}"

@@ -238,12 +238,15 @@ def save_overview(path: Path, panels: Sequence[CurvePanel], *, drawn: Path | Non
     condition's own figure, so ``drawn`` (the PNG :func:`save_panel` wrote of that one panel) is copied
     instead of drawing it again."""
     if len(panels) == 1:
-        if drawn is None:
-            return save_panel(path, panels[0])
-        data = drawn.read_bytes()
-        atomic_write(path, lambda stream: stream.write(data), binary=True)
-        return path
+        return save_panel(path, panels[0]) if drawn is None else copy_figure(drawn, path)
     return save_figure(path, _figure(panels, 10.0, 2.9, 100))
+
+
+def copy_figure(drawn: Path, path: Path) -> Path:
+    """The PNG ``drawn`` written again as ``path``, atomically (a figure already drawn is not drawn twice)."""
+    data = drawn.read_bytes()
+    atomic_write(path, lambda stream: stream.write(data), binary=True)
+    return path
 
 
 def save_figure(path: Path, figure: Figure) -> Path:

@@ -25,7 +25,7 @@ from kcf.fileio import atomic_write_text
 from kcf.results import selection
 from kcf.results.markup import OVERVIEW, html_text, markdown_text
 from kcf.results.metrics import MIN_SEEDS_FOR_INTERVAL
-from kcf.results.plots import CurvePanel, save_overview, save_panel
+from kcf.results.plots import CurvePanel, copy_figure, save_overview, save_panel
 from kcf.results.rundata import REPORTED_KEYS, RunData
 from kcf.results.tables import (
     PAPER_WINDOW,
@@ -153,21 +153,33 @@ def _writing(path: Path, on_write: Callable[[Path], None] | None) -> Iterator[No
         raise ConfigError(message, file=str(path), hint="choose a folder you can write with --out") from None
 
 
+DrawnFigures = dict[tuple[Path, str, int, float], Path]
+"""Condition figures already drawn in this process: (run directory, title, window, confidence) -> its PNG."""
+
+
 def write_figures(
-    runs: Sequence[RunData], out: Path, on_write: Callable[[Path], None] | None = None
+    runs: Sequence[RunData],
+    out: Path,
+    on_write: Callable[[Path], None] | None = None,
+    drawn: DrawnFigures | None = None,
 ) -> list[Path]:
     """One PNG per condition and the overview, each written atomically; returns the paths (overview last).
-    The overview of one condition is a copy of its figure (the same figure, drawn once)."""
+    The overview of one condition is a copy of its figure (the same figure, drawn once). With ``drawn``, a
+    condition figure found there (the same run, title, window and confidence) is copied, not drawn again,
+    and each one drawn is added (``kcf reproduce``: each condition's report, then the comparison)."""
     panels = []
     paths = []
     for run in runs:
-        panel = CurvePanel(
-            run.title, run.curves, smooth=run.metrics["window"], confidence=run.metrics["confidence"]
-        )
+        window, confidence = run.metrics["window"], run.metrics["confidence"]
+        panel = CurvePanel(run.title, run.curves, smooth=window, confidence=confidence)
         panels.append(panel)
         path = out / "figures" / f"{run.figure_name}.png"
+        key = (run.path.resolve(), run.title, window, confidence)
+        earlier = drawn.get(key) if drawn is not None else None
         with _writing(path, on_write):
-            paths.append(save_panel(path, panel))
+            paths.append(copy_figure(earlier, path) if earlier else save_panel(path, panel))
+        if drawn is not None:
+            drawn.setdefault(key, path)
     path = out / "figures" / f"{OVERVIEW}.png"
     with _writing(path, on_write):
         paths.append(save_overview(path, panels, drawn=paths[0] if len(paths) == 1 else None))
@@ -234,19 +246,20 @@ def write_report(
     out: str | Path | None = None,
     *,
     on_write: Callable[[Path], None] | None = None,
+    drawn: DrawnFigures | None = None,
 ) -> list[Path]:
     """Write ``report.md``, ``report.html`` and the figures for the given runs into ``out``.
 
     The runs are loaded beforehand (:func:`kcf.experiment.load_runs`); ``out`` defaults to
     :func:`default_report_dir`. ``on_write`` is told each path before its file is written (a run
-    directory records it in its manifest). Returns the paths written.
+    directory records it in its manifest); ``drawn``: see :func:`write_figures`. Returns the paths written.
 
     Raises:
         ConfigError: a file cannot be written (a read-only folder, a full disk); it names the file.
     """
     runs = tag_repeated_conditions(paper_order(loaded))
     out = Path(out) if out is not None else default_report_dir(runs)
-    figures = write_figures(runs, out, on_write)
+    figures = write_figures(runs, out, on_write, drawn)
     markdown, page = report_pages(runs, [figure.relative_to(out).as_posix() for figure in figures])
     for name, text in (("report.md", markdown), ("report.html", page)):
         with _writing(out / name, on_write):

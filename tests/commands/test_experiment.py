@@ -107,9 +107,16 @@ def test_cli_report_defaults_to_the_common_parent(finished_runs: Path, tmp_path:
     assert (runs / "report.md").is_file() and "wrote" in capsys.readouterr().out
 
 
-
 @pytest.mark.slow  # four conditions and their figures
-def test_reproduce_runs_the_four_conditions_with_the_preset_and_writes_the_comparison(tmp_path: Path) -> None:
+def test_reproduce_runs_the_four_conditions_with_the_preset_and_writes_the_comparison(
+    tmp_path: Path, monkeypatch
+) -> None:
+    from kcf.results import plots
+
+    drawn, save_figure = [], plots.save_figure
+    monkeypatch.setattr(
+        plots, "save_figure", lambda path, figure: drawn.append(path) or save_figure(path, figure)
+    )
     budget = ["--seeds", "1", "--episodes", "12", "--source-episodes", "12", "--window", "4", "--jobs", "1"]
     assert main(["reproduce", "--preset", "text", "--out", str(tmp_path), *budget, "--quiet"]) == 0
     text = (tmp_path / "report.md").read_text()
@@ -124,6 +131,14 @@ def test_reproduce_runs_the_four_conditions_with_the_preset_and_writes_the_compa
     # one source learning per seed, shared by the four conditions
     assert len(list((tmp_path / "knowledge").glob("*/*/meta.json"))) == 1
     assert (tmp_path / "figures" / "overview.png").is_file()
+    # each condition's figure is drawn once, for its own report, and copied into its overview and the
+    # comparison; only the comparison's overview of the four is drawn besides
+    names = ("self_transfer", "different_action_space", "different_state_space", "heterogeneous")
+    figures = [tmp_path / name / "figures" / f"{name}.png" for name in names]
+    assert sorted(drawn) == sorted([*figures, tmp_path / "figures" / "overview.png"])
+    for name, figure in zip(names, figures, strict=True):
+        assert (tmp_path / "figures" / f"{name}.png").read_bytes() == figure.read_bytes()
+        assert (figure.parent / "overview.png").read_bytes() == figure.read_bytes()
 
 
 @pytest.fixture

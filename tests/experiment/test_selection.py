@@ -82,7 +82,8 @@ def test_the_experiment_may_name_its_repository_and_a_run_without_it_publishes_n
     text = SELECTING.replace("{select: repository}", "{select: repository, repo: knowledge}")
     text += "transfer: [{target: 1, tau: 0.3}]\n"
     out = tmp_path / "run"
-    assert main(["run", str(experiment(tmp_path, text)), "--out", str(out), *BUDGET]) == ExitStatus.OK
+    command = ["run", str(experiment(tmp_path, text)), "--out", str(out), *BUDGET]
+    assert main([*command, "--no-report"]) == ExitStatus.OK  # the report of a selection: the test above
     (pick,) = json.loads((out / "selected_source.json").read_text())["picks"]
     assert (pick["agent"], pick["positions"], pick["item"]["id"]) == ("hunter3", [1], better)
     (direction,) = json.loads((out / "plan.json").read_text())["directions"]
