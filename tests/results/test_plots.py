@@ -9,7 +9,16 @@ import numpy as np
 import pytest
 from matplotlib.patches import Polygon, Rectangle
 
-from kcf.results.plots import CurvePanel, draw_panel, draw_zoom, robust_limits, save_panel
+from kcf.results import plots
+from kcf.results.plots import (
+    CurvePanel,
+    draw_panel,
+    draw_zoom,
+    plain_label,
+    robust_limits,
+    save_overview,
+    save_panel,
+)
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -81,9 +90,63 @@ def test_the_zoom_shows_the_first_windows_and_each_arms_level_over_the_first() -
 
 
 @pytest.mark.slow  # draws and saves a figure
-def test_a_panel_is_written_whole_as_a_png(tmp_path: Path) -> None:
+def test_a_panel_is_written_whole_as_a_png_and_is_its_overview(tmp_path: Path, monkeypatch) -> None:
     path = tmp_path / "figures" / "self_transfer.png"
     path.parent.mkdir()
-    save_panel(path, CurvePanel("Self-transfer", curves_with_a_huge_first_episode(), smooth=20))
+    panel = CurvePanel("Self-transfer", curves_with_a_huge_first_episode(), smooth=20)
+    save_panel(path, panel)
     assert path.read_bytes().startswith(PNG_SIGNATURE)
     assert sorted(p.name for p in path.parent.iterdir()) == ["self_transfer.png"]  # no temporary file left
+    # the overview of one condition is that condition's figure: copied when drawn, else drawn as it
+    monkeypatch.setattr(plots, "save_figure", lambda path, figure: pytest.fail("drawn again"))
+    copied = save_overview(path.parent / "overview.png", [panel], drawn=path)
+    assert copied.read_bytes() == path.read_bytes()
+    assert sorted(p.name for p in path.parent.iterdir()) == ["overview.png", "self_transfer.png"]
+    monkeypatch.setattr(plots, "save_panel", lambda path, drawn: (path, drawn))
+    assert save_overview(path, [panel]) == (path, panel)
+
+
+def drawn_text(panels: list[CurvePanel]) -> list[tuple[tuple[float, float], str, list[tuple[float, str]]]]:
+    """Per axes of the overview of ``panels``, once drawn: the title's pixel position and text, and each y
+    tick (major and minor, inside the view) with its label."""
+    figure = plots._figure(panels, 10.0, 2.9, 100)
+    figure.canvas.draw()
+    drawn = []
+    for axes in figure.axes:
+        low, high = axes.get_ylim()
+        ticks = [
+            (float(tick.get_loc()), tick.label1.get_text())
+            for tick in axes.yaxis.get_major_ticks() + axes.yaxis.get_minor_ticks()
+            if low <= tick.get_loc() <= high
+        ]
+        extent = axes.title.get_window_extent()
+        drawn.append(((round(extent.x0, 3), round(extent.y0, 3)), axes.title.get_text(), sorted(ticks)))
+    plt.close(figure)
+    return drawn
+
+
+@pytest.mark.slow  # draws a two-row overview twice
+def test_plain_tick_labels_and_fixed_titles_are_what_matplotlib_draws_by_itself(monkeypatch) -> None:
+    # kcf's figure against the same figure with matplotlib's own log formatter (mathtext) and automatic title
+    # placement: the same ticks labelled, the same numbers, the titles at the same pixels. Row (a) spans less
+    # than a decade (minor ticks labelled too), row (b) four decades (only the decades labelled).
+    generator = np.random.default_rng(3)
+    arms = ("without_transfer", "with_transfer")
+    narrow = {arm: generator.integers(40, 80, size=(2, 120)) for arm in arms}
+    decaying = np.geomspace(30_000, 3, 120).astype(np.int64)
+    wide = {arm: np.stack([decaying, decaying + generator.integers(0, 3, 120)]) for arm in arms}
+    panels = [CurvePanel("title with $ and (a)", narrow, smooth=20), CurvePanel("wide", wide, smooth=10)]
+    fast = drawn_text(panels)
+    set_title = plt.Axes.set_title
+    monkeypatch.setattr(plots, "_log_axis", lambda axes: axes.set_yscale("log"))
+    monkeypatch.setattr(plt.Axes, "set_title", lambda self, text, y=None, **kw: set_title(self, text, **kw))
+    reference = drawn_text(panels)
+    labels = [[label for _, label in ticks if label] for _, _, ticks in reference]
+    assert all(labels) and all(label.startswith("$") for row in labels for label in row)  # mathtext
+    assert any("times" in label for label in labels[0])  # minor ticks labelled within one decade
+    assert len(labels[2]) >= 4 and not any("times" in label for label in labels[2])  # only the decades
+    assert fast == [
+        (position, title, [(loc, plain_label(label)) for loc, label in ticks])
+        for position, title, ticks in reference
+    ]
+    assert not any("$" in label for _, _, ticks in fast for _, label in ticks)
