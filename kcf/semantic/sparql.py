@@ -128,7 +128,7 @@ def parse_query_text(text: str, prefixes: str, file: str) -> Query:
 
     head = prefixes + ("\n" if prefixes and not prefixes.endswith("\n") else "")
     try:
-        return _prepare(head + text)
+        return prepare_query(head + text)
     except ParseBaseException as err:
         forms = update_forms(head + text)
         if forms:
@@ -140,9 +140,10 @@ def parse_query_text(text: str, prefixes: str, file: str) -> Query:
 
 
 @functools.lru_cache(maxsize=256)
-def _prepare(text: str) -> Query:
+def prepare_query(text: str) -> Query:
     """rdflib's parse of a full query text, cached by the text: parsing (pyparsing) costs about as much as
-    running a mapping query, and every load and resolve reads the same files (as kcf.validate does)."""
+    running a mapping query, and every load, resolve and ``kcf validate`` (its syntax check, then its run)
+    reads the same files."""
     return prepareQuery(text)
 
 

@@ -10,7 +10,6 @@ No file over ``Sources.max_file_size`` is read (:func:`check_size`, a KcfError n
 
 from __future__ import annotations
 
-import functools
 import re
 import time
 from collections.abc import Callable
@@ -20,11 +19,10 @@ from pathlib import Path
 import yaml
 from rdflib import Graph, URIRef
 from rdflib.namespace import OWL, RDF
-from rdflib.plugins.sparql import prepareQuery
-from rdflib.plugins.sparql.sparql import Query
 
 from kcf.config.yamlfile import load_bounded
 from kcf.errors import KcfError, OntologyError
+from kcf.semantic.sparql import prepare_query
 from kcf.validate.findings import Finding
 from kcf.vocabulary import PREFIX_FILE, VALIDATE_MAX_FILE_SIZE
 
@@ -305,13 +303,6 @@ def prefix_file_for(query: Path) -> Path | None:
         if candidate.is_file():
             return candidate
     return None
-
-
-@functools.lru_cache(maxsize=256)
-def prepare_query(text: str) -> Query:
-    """rdflib's parse of a full query text, cached: the parser (pyparsing) is the slow part of a query check,
-    and a query is parsed for the syntax check and again to run it."""
-    return prepareQuery(text)
 
 
 def query_with_prefixes(path: Path, text: str) -> tuple[str, int]:
