@@ -63,5 +63,18 @@ def save_sensitivity(path: Path, key: str, rows: Sequence[dict[str, Any]], keys:
     if others:
         axes[0].legend(fontsize="small")
     figure.suptitle(f"Sensitivity to {key} (mean over seeds, interval band)")
-    figure.tight_layout()
+    longest = 0 if numeric else max(len(_tick(json.loads(v))) for v in values)
+    figure.subplots_adjust(**_margins(longest, 4 * len(METRIC_NAMES), 3.4))
     return save_figure(path, figure)
+
+
+def _margins(longest_tick: int, width: float, height: float) -> dict[str, float]:
+    """Fixed margins (matplotlib's tight_layout draws the figure once more to measure it: half the cost):
+    room at the bottom for the axis label and the tick labels, rotated 20° when they are names of up to
+    ``longest_tick`` characters (7 pt: ~3.9 pt a character; the last one reaches right of its tick), and at
+    the top for the title."""
+    span = longest_tick * 3.9 / 72  # inches
+    rotated = span * math.sin(math.radians(20)) + 0.1 if longest_tick else 0.15
+    reach = span * math.cos(math.radians(20)) / 2
+    return {"left": 0.05, "right": 1 - (0.12 + reach) / width, "top": 1 - 0.55 / height, "wspace": 0.3,
+            "bottom": (0.45 + rotated) / height}  # fmt: skip
