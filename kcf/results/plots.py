@@ -23,6 +23,7 @@ label again only to find that the axis at the bottom cannot reach it).
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,8 +31,6 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-
-import re  # noqa: E402
 
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402

@@ -102,8 +102,7 @@ def load_cached(
     entry = read_entry(cache_dir, key) if key else None
     if entry is None:
         base = build(directory, reasoner, root)
-        parts = (base.agent_types, base.tasks, base.action_hierarchy, base.state_hierarchy)
-        entry = CacheEntry(reasoner, *parts, mapping_rows(base.graph), graph_record(base.graph))
+        entry = entry_of(base)
         if key:
             write_entry(cache_dir, key, entry)
     else:
@@ -112,6 +111,13 @@ def load_cached(
         base = restore(ontologies, entry.graph, reasoner, *parts, directory)
     base.use_mapping_rows(entry.mapping_rows)
     return base
+
+
+def entry_of(base: Any) -> CacheEntry:
+    """What the cache keeps of a knowledge base built without it: what its readers derived, every pair's
+    mapping rows and its closed graph."""
+    parts = (base.agent_types, base.tasks, base.action_hierarchy, base.state_hierarchy)
+    return CacheEntry(base.reasoner, *parts, mapping_rows(base.graph), graph_record(base.graph))
 
 
 def _load_ontologies(directory: Path, root: str | None) -> OntologySet:

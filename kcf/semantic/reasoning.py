@@ -39,7 +39,7 @@ from rdflib.namespace import OWL, RDF, RDFS
 from kcf.errors import OntologyError
 from kcf.semantic.answers import QueryAnswers, select_rows
 from kcf.semantic.hierarchy import ClassHierarchy
-from kcf.semantic.rlclosure import rl_closure
+from kcf.semantic.rlclosure import copy_graph, rl_closure
 from kcf.vocabulary import CLOSURE_REASONERS, SHORT_JVM_OPTIONS
 
 #: owlrl's vocabulary for the inconsistencies it finds.
@@ -71,16 +71,7 @@ def close_graph(graph: Graph, reasoner: str = "owlrl") -> Graph:
         return _close_owlrl(graph)
     if reasoner == "hermit":
         return _close_hermit(graph)
-    return _copy(graph)
-
-
-def _copy(graph: Graph) -> Graph:
-    """A new graph with the triples and prefixes of ``graph``."""
-    copy = Graph()
-    copy += graph
-    for prefix, namespace in graph.namespaces():
-        copy.bind(prefix, namespace, override=False)
-    return copy
+    return copy_graph(graph)
 
 
 def _close_owlrl(graph: Graph) -> Graph:
@@ -125,7 +116,7 @@ def _close_hermit(graph: Graph) -> Graph:
         raise OntologyError(f"HermiT failed: {err}", hint="try --reasoner owlrl") from err
     # Keep what HermiT infers that the queries need: class assertions and subclass/equivalence axioms between
     # named entities (owlready2 re-types literals and renames blank nodes, so the rest stays as asserted).
-    closed = _copy(graph)
+    closed = copy_graph(graph)
     for subject, predicate, obj in world.as_rdflib_graph():
         if predicate in INFERRED_PREDICATES and isinstance(subject, URIRef) and isinstance(obj, URIRef):
             closed.add((subject, predicate, obj))

@@ -74,10 +74,7 @@ def _names_same_as(graph: Graph) -> bool:
 def _expand(graph: Graph, fast: bool) -> Graph:
     import owlrl
 
-    closed = Graph()
-    closed += graph
-    for prefix, namespace in graph.namespaces():
-        closed.bind(prefix, namespace, override=False)
+    closed = copy_graph(graph)
     closure = owlrl.DeductiveClosure(_semantics() if fast else owlrl.OWLRL_Semantics)
     if fast:
         with _plain_namespaces():
@@ -85,6 +82,15 @@ def _expand(graph: Graph, fast: bool) -> Graph:
     else:
         closure.expand(closed)
     return closed
+
+
+def copy_graph(graph: Graph) -> Graph:
+    """A new graph with the triples and prefixes of ``graph``."""
+    copy = Graph()
+    copy += graph
+    for prefix, namespace in graph.namespaces():
+        copy.bind(prefix, namespace, override=False)
+    return copy
 
 
 @contextlib.contextmanager

@@ -62,15 +62,12 @@ def warm_kb_cache(kb: Any) -> Path:
     once when four pushers start together). Returns the cache folder."""
     from platformdirs import user_cache_path
 
-    from kcf.semantic.cache import cache_key, entry_path, mapping_rows, write_entry
-    from kcf.semantic.cache_entry import CacheEntry, graph_record
+    from kcf.semantic.cache import cache_key, entry_of, entry_path, write_entry
 
     cache_dir = user_cache_path("kcf")
     key = cache_key(Path(kb.directory), kb.reasoner)
     if key and not entry_path(cache_dir, key).is_file():
-        parts = (kb.agent_types, kb.tasks, kb.action_hierarchy, kb.state_hierarchy)
-        entry = CacheEntry(kb.reasoner, *parts, mapping_rows(kb.graph), graph_record(kb.graph))
-        write_entry(cache_dir, key, entry)
+        write_entry(cache_dir, key, entry_of(kb))
     return cache_dir
 
 
