@@ -46,6 +46,21 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+_PARSERS: dict[object, argparse.ArgumentParser] = {}
+
+
+def shared_parser() -> argparse.ArgumentParser:
+    """:func:`build_parser`'s parser, built once a process (about 20 ms: every command's options), for the
+    many :func:`main` calls of one process (a notebook, a script, the tests). It is only read: argparse keeps
+    nothing of a parse in it, and :func:`_main` copies the list values of the result (a default list is the
+    parser's own object)."""
+    builder = build_parser  # looked up at each call: a build_parser put in its place gets its own parser
+    if builder not in _PARSERS:
+        _PARSERS.clear()
+        _PARSERS[builder] = builder()
+    return _PARSERS[builder]
+
+
 class ClosedPipeGuard:
     """A standard stream whose reader may leave: once a write or flush meets a closed pipe
     (BrokenPipeError), everything after is dropped, and the stream's file descriptor is pointed at
@@ -109,9 +124,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _main(argv: Sequence[str] | None) -> int:
-    parser = build_parser()
+    parser = shared_parser()
     try:
         args, extra = parser.parse_known_args(argv)
+        for name, value in vars(args).items():
+            if isinstance(value, list):
+                setattr(args, name, list(value))  # never the parser's default list itself
         if extra and (not hasattr(args, "overrides") or any(item.startswith("-") for item in extra)):
             parser.error(f"unrecognized arguments: {' '.join(extra)}")
         if extra:  # ``kcf sweep``: key=value overrides may follow its options, as in Hydra

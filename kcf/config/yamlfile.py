@@ -41,9 +41,11 @@ MAX_FLOW_DEPTH = 50
 FLOW_BRACKET = re.compile(r"[\[\]{}]")
 
 
-class Loader(yaml.SafeLoader):
-    """The one YAML loader of kcf: PyYAML's safe loader (no Python objects are ever built); the bounds and
-    the duplicate-key check of :func:`load_bounded` run on its node tree before anything is constructed."""
+class Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore[misc]
+    """The one YAML loader of kcf: PyYAML's safe loader (no Python objects are ever built), on libyaml's
+    parser where PyYAML has it (its wheels do: five times faster than the pure-Python scanner); the
+    bounds and the duplicate-key check of :func:`load_bounded` run on its node tree before anything is
+    constructed."""
 
 
 class YamlLimitError(yaml.MarkedYAMLError):
@@ -90,6 +92,10 @@ def load_bounded(text: str) -> Any:
         return loader.construct_document(root)
     except RecursionError:
         raise YamlLimitError("the document is nested too deeply") from None
+    except yaml.MarkedYAMLError as err:
+        if "maximum nesting depth" in str(err.problem):  # libyaml's own bound on nesting (1,000 levels)
+            raise YamlLimitError("the document is nested too deeply", err.problem_mark) from None
+        raise
     except (ValueError, OverflowError) as err:  # an integer of over 4,300 digits, a date like 2001-02-30
         raise YamlLimitError(f"a value cannot be read: {str(err)[:200]}") from None
     finally:

@@ -18,6 +18,7 @@ from __future__ import annotations
 import ast
 import functools
 import hashlib
+import os
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -29,22 +30,37 @@ LEARNING_ROOTS = ("kcf.sim.learner",)
 
 def source_path(module: str) -> Path | None:
     """The ``.py`` file of a kcf module (a package: its ``__init__.py``), found on disk, not imported."""
-    parts = module.split(".")
-    if parts[0] != "kcf":
-        return None
-    base = PACKAGE_ROOT.joinpath(*parts[1:])
-    for candidate in (base.with_suffix(".py"), base / "__init__.py"):
-        if candidate.is_file():
-            return candidate
-    return None
+    return package_modules().get(module)
 
 
-def module_imports(path: Path, module: str) -> set[str]:
+def package_modules(root: Path | None = None) -> dict[str, Path]:
+    """Every kcf module on disk under ``root`` (by default :data:`PACKAGE_ROOT`) by name (``kcf.sim.game``),
+    read in one walk of the folder: a package is its ``__init__.py``, and a module ``a/b.py`` wins over a
+    package ``a/b/`` (as for :func:`source_path`). A fingerprint takes one walk, not two ``stat`` calls per
+    imported name."""
+    modules: dict[str, Path] = {}
+    top = str(PACKAGE_ROOT if root is None else root)
+    for folder, subfolders, files in os.walk(top):
+        subfolders[:] = sorted(name for name in subfolders if name != "__pycache__")
+        relative = os.path.relpath(folder, top)
+        parts = () if relative == os.curdir else tuple(relative.split(os.sep))
+        for name in sorted(files):
+            if name.endswith(".py"):
+                stem = parts if name == "__init__.py" else (*parts, name[:-3])
+                module = ".".join(("kcf", *stem))
+                if name != "__init__.py" or module not in modules:
+                    modules[module] = Path(folder, name)
+    return modules
+
+
+def module_imports(path: Path, module: str, modules: dict[str, Path] | None = None) -> set[str]:
     """Every kcf module the file ``path`` (the module named ``module``) imports, anywhere in its body.
 
-    ``from kcf.sim import kernel`` counts as the module ``kcf.sim.kernel`` when that is a module, else as the
-    package ``kcf.sim``; relative imports are resolved against ``module``.
+    ``from kcf.sim import kernel`` counts as the module ``kcf.sim.kernel`` when that is a module (of
+    ``modules``, by default :func:`package_modules`), else as the package ``kcf.sim``; relative imports are
+    resolved against ``module``.
     """
+    modules = package_modules() if modules is None else modules
     package = module if path.name == "__init__.py" else module.rpartition(".")[0]
     found: set[str] = set()
     for base, names in _import_statements(path.read_text(encoding="utf-8"), package):
@@ -53,7 +69,7 @@ def module_imports(path: Path, module: str) -> set[str]:
             continue
         for name in names:
             candidate = f"{base}.{name}"
-            found.add(candidate if source_path(candidate) is not None else base)
+            found.add(candidate if candidate in modules else base)
     found.discard(module)
     return found
 
@@ -79,26 +95,27 @@ def _import_statements(text: str, package: str) -> tuple[tuple[str, tuple[str, .
 
 def import_closure(roots: Iterable[str]) -> list[str]:
     """The kcf modules ``roots`` import, transitively (with the roots and the packages on the way), sorted."""
+    modules = package_modules()
     seen: set[str] = set()
     todo = list(roots)
     while todo:
         module = todo.pop()
         if module in seen:
             continue
-        path = source_path(module)
+        path = modules.get(module)
         if path is None:
             continue
         seen.add(module)
         parents = [".".join(module.split(".")[:i]) for i in range(1, module.count(".") + 1)]
-        todo += [*module_imports(path, module), *parents]  # importing a.b.c runs a and a.b first
+        todo += [*module_imports(path, module, modules), *parents]  # importing a.b.c runs a and a.b first
     return sorted(seen)
 
 
 def code_fingerprint(roots: tuple[str, ...] = LEARNING_ROOTS) -> str:
     """SHA-256 over the names and source texts of the import closure of ``roots``."""
     digest = hashlib.sha256()
+    modules = package_modules()
     for module in import_closure(roots):
-        path = source_path(module)
-        assert path is not None
+        path = modules[module]
         digest.update(module.encode() + b"\0" + path.read_bytes() + b"\0")
     return digest.hexdigest()

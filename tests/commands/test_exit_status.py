@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from kcf.cli import build_parser, main
+from kcf.commands.sweep import sweep_command
 from kcf.errors import ExitStatus
 
 PACKAGE = Path(__file__).resolve().parents[2] / "kcf"
@@ -46,10 +47,10 @@ def test_usage_errors_and_help_map_to_members(capsys):
 def test_interrupt_is_status_130(monkeypatch, capsys):
     from kcf.commands import experiment
 
-    def interrupted(args):
+    def interrupted(*args):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(experiment, "report_command", interrupted)  # registered when main() builds the parser
+    monkeypatch.setattr(experiment, "_write_report", interrupted)  # what report_command calls when it runs
     assert main(["report", "somewhere"]) == ExitStatus.INTERRUPTED == 130
     assert "interrupted" in capsys.readouterr().err
 
@@ -60,3 +61,26 @@ def test_python_dash_m_kcf_is_the_command():
     done = subprocess.run(command, capture_output=True, text=True, check=False)
     assert done.returncode == 0 and done.stdout.strip().startswith("kcf ")
     assert (PACKAGE / "py.typed").is_file()
+
+
+def test_one_parser_serves_every_call_and_no_call_sees_anothers_lists():
+    """main() builds the parser once a process; a handler that changes a list option's value (a default
+    list is the parser's own object) changes nothing for the next call."""
+    import kcf.cli
+
+    seen = []
+
+    def handler(args):
+        seen.append(list(args.multi))
+        args.multi.append("learning.alpha=0.1")  # a handler may change what it was given
+        return ExitStatus.OK
+
+    parser = kcf.cli.shared_parser()
+    assert kcf.cli.shared_parser() is parser
+    (sub,) = [action for action in parser._actions if action.dest == "command"]
+    sub.choices["sweep"].set_defaults(handler=handler)
+    try:
+        assert main(["sweep", "x.yaml"]) == main(["sweep", "x.yaml"]) == ExitStatus.OK
+    finally:
+        sub.choices["sweep"].set_defaults(handler=sweep_command)
+    assert seen == [[], []]  # the second call saw no value left by the first

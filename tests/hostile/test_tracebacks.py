@@ -198,10 +198,10 @@ def test_a_full_disk_at_finalise_is_one_line_and_resume_finishes_the_run(
 
 
 def test_an_os_error_no_check_foresaw_is_one_line(monkeypatch: pytest.MonkeyPatch, capsys) -> None:
-    def full_disk(args: object) -> int:
+    def full_disk(*args: object) -> int:
         raise OSError(errno.ENOSPC, "No space left on device", "runs/x/report.md")
 
-    monkeypatch.setattr("kcf.commands.experiment.report_command", full_disk)
+    monkeypatch.setattr("kcf.commands.experiment._write_report", full_disk)
     assert main(["report", "runs/x"]) == 2
     assert one_line_error(capsys, "report") == "kcf report: error: No space left on device: runs/x/report.md"
 
