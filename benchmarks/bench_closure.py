@@ -19,7 +19,7 @@ from rdflib import Graph
 
 from kcf.paths import ONTOLOGY_DIR
 from kcf.semantic.ontology import load_ontologies
-from kcf.semantic.rlclosure import rl_closure
+from kcf.semantic.rlclosure import fresh_rl_closure
 
 
 def owlrl_closure(graph: Graph) -> Graph:
@@ -46,7 +46,7 @@ def main() -> int:
     for _ in range(max(1, options.repeats)):
         seconds, reference = cpu_seconds(owlrl_closure, graph)
         times["owlrl"].append(seconds)
-        seconds, fast = cpu_seconds(rl_closure, graph)
+        seconds, fast = cpu_seconds(fresh_rl_closure, graph)
         times["kcf"].append(seconds)
     same = set(reference) == set(fast)
     best = {name: min(values) for name, values in times.items()}

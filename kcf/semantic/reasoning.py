@@ -39,7 +39,8 @@ from rdflib.namespace import OWL, RDF, RDFS
 from kcf.errors import OntologyError
 from kcf.semantic.answers import QueryAnswers, select_rows
 from kcf.semantic.hierarchy import ClassHierarchy
-from kcf.semantic.rlclosure import copy_graph, rl_closure
+from kcf.semantic.memo import TripleMemo, closed_once, copy_graph
+from kcf.semantic.rlclosure import rl_closure
 from kcf.vocabulary import CLOSURE_REASONERS, SHORT_JVM_OPTIONS
 
 #: owlrl's vocabulary for the inconsistencies it finds.
@@ -70,8 +71,12 @@ def close_graph(graph: Graph, reasoner: str = "owlrl") -> Graph:
     if reasoner == "owlrl":
         return _close_owlrl(graph)
     if reasoner == "hermit":
-        return _close_hermit(graph)
+        return closed_once(_HERMIT_CLOSED, graph, _close_hermit)
     return copy_graph(graph)
+
+
+_HERMIT_CLOSED: TripleMemo[Graph] = TripleMemo()
+"""HermiT's closures of this process (:mod:`kcf.semantic.memo`): a JVM run and about 1 s each."""
 
 
 def _close_owlrl(graph: Graph) -> Graph:

@@ -42,6 +42,8 @@ from typing import Any
 from rdflib import Graph
 from rdflib.namespace import OWL, RDF, RDFS
 
+from kcf.semantic.memo import TripleMemo, closed_once, copy_graph
+
 SAME_AS = OWL.sameAs
 
 #: owlrl's message for rule eq-diff1 (OWLRL.py, ``_equality``), kept word for word.
@@ -53,7 +55,18 @@ _SWAP_LOCK = threading.Lock()
 def rl_closure(graph: Graph) -> Graph:
     """A new graph: ``graph`` (left unchanged) with its prefixes, expanded by owlrl's OWL 2 RL closure
     (``OWLRL_Semantics``, no axiomatic or datatype axiom triples: what ``owlrl.DeductiveClosure`` does by
-    default). Inconsistencies are owlrl's ``err:ErrorMessage`` triples in the result, as with owlrl."""
+    default). Inconsistencies are owlrl's ``err:ErrorMessage`` triples in the result, as with owlrl.
+
+    A graph of the same triples and prefixes is closed once a process (:mod:`kcf.semantic.memo`); every
+    call gets a copy of the closure."""
+    return closed_once(_CLOSED, graph, fresh_rl_closure)
+
+
+_CLOSED: TripleMemo[Graph] = TripleMemo()
+
+
+def fresh_rl_closure(graph: Graph) -> Graph:
+    """:func:`rl_closure` computed now, whatever this process closed before (the benchmark's figure)."""
     closed = _expand(graph, fast=True)
     if _names_same_as(closed):
         return _expand(graph, fast=False)  # a reflexive sameAs triple may fire other rules: owlrl's way
@@ -82,15 +95,6 @@ def _expand(graph: Graph, fast: bool) -> Graph:
     else:
         closure.expand(closed)
     return closed
-
-
-def copy_graph(graph: Graph) -> Graph:
-    """A new graph with the triples and prefixes of ``graph``."""
-    copy = Graph()
-    copy += graph
-    for prefix, namespace in graph.namespaces():
-        copy.bind(prefix, namespace, override=False)
-    return copy
 
 
 @contextlib.contextmanager

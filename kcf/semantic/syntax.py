@@ -23,6 +23,7 @@ validate``) both call :func:`parse_ontology_file`.
 
 from __future__ import annotations
 
+import hashlib
 import io
 import re
 from dataclasses import dataclass
@@ -30,6 +31,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from kcf.errors import OntologyError
+from kcf.semantic.memo import TripleMemo, copy_graph
 from kcf.vocabulary import ONTOLOGY_FORMATS, SYNTAX_NAMES
 
 if TYPE_CHECKING:  # rdflib is imported where a file is parsed: sniffing (a warm cached load) needs none
@@ -123,11 +125,25 @@ def parse_ontology_file(path: Path, data: bytes | None = None) -> ParsedFile:
             data = path.read_bytes()
         except OSError as error:
             raise OntologyError(f"cannot read the file: {error.strerror or error}", file=str(path)) from error
+    base = path.resolve().as_uri()
+    key = (base, hashlib.sha256(data).digest())
+    kept = _PARSED.get(key)
+    if kept is None:
+        kept = _parse(path, data, base)
+        _PARSED.put(key, kept, len(kept.graph))
+    return ParsedFile(copy_graph(kept.graph), kept.syntax, kept.note)
+
+
+_PARSED: TripleMemo[ParsedFile] = TripleMemo()
+"""The files parsed in this process, by name and content: an unchanged file is parsed once, and every load
+gets a copy of its graph (the same triples, its blank nodes too)."""
+
+
+def _parse(path: Path, data: bytes, base: str) -> ParsedFile:
     from rdflib import Graph
 
     syntax, note = content_syntax(path, data[:SNIFF_BYTES])
     graph = Graph()
-    base = path.resolve().as_uri()
     try:
         if syntax == "owlxml":
             _parse_owl_xml(graph, data, base)

@@ -43,7 +43,7 @@ def comparable(graph: Graph) -> tuple[set, list[str]]:
 
 def assert_same_closure(graph: Graph) -> tuple[set, list[str]]:
     before = set(graph)
-    fast = comparable(rlclosure.rl_closure(graph))
+    fast = comparable(rlclosure.fresh_rl_closure(graph))
     assert set(graph) == before, "the input graph is left unchanged"
     reference = comparable(owlrl_closure(graph))
     assert fast[1] == reference[1]
@@ -128,8 +128,8 @@ def test_the_fast_path_is_taken_unless_sameAs_is_named(monkeypatch: pytest.Monke
     ways: list[bool] = []
     expand = rlclosure._expand
     monkeypatch.setattr(rlclosure, "_expand", lambda graph, fast: ways.append(fast) or expand(graph, fast))
-    rlclosure.rl_closure(CASES["functional-property-infers-sameAs"])
+    rlclosure.fresh_rl_closure(CASES["functional-property-infers-sameAs"])
     assert ways == [True]
     ways.clear()
-    rlclosure.rl_closure(CASES["sameAs-has-a-domain"])
+    rlclosure.fresh_rl_closure(CASES["sameAs-has-a-domain"])
     assert ways == [True, False]
