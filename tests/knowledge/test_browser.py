@@ -127,13 +127,29 @@ def no_alert(driver) -> bool:
 
 def follow(driver, element) -> None:
     """Click a link or a submit button and wait until the next page has replaced this one."""
-    from selenium.webdriver.support import expected_conditions
     from selenium.webdriver.support.ui import WebDriverWait
 
     page = css(driver, "html")[0]
     element.click()
-    WebDriverWait(driver, 60).until(expected_conditions.staleness_of(page))
+    WebDriverWait(driver, 60).until(lambda _: replaced(page))
     WebDriverWait(driver, 60).until(lambda d: d.execute_script("return document.readyState") == "complete")
+
+
+def replaced(page) -> bool:
+    """Whether the element ``page`` has left the document (selenium's ``staleness_of``, also when Chromium,
+    in the middle of the navigation, says so in other words: "Node with given id does not belong to the
+    document")."""
+    from selenium.common.exceptions import StaleElementReferenceException, WebDriverException
+
+    try:
+        page.is_enabled()
+    except StaleElementReferenceException:
+        return True
+    except WebDriverException as error:
+        if "does not belong to the document" in str(error):
+            return True
+        raise
+    return False
 
 
 def css(driver, selector):
