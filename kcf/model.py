@@ -20,6 +20,7 @@ from __future__ import annotations
 from collections.abc import Mapping as MappingType
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from math import gcd
 from typing import TYPE_CHECKING, Protocol
 
@@ -56,7 +57,7 @@ class ActionSpec:
     dy: int
     classes: tuple[str, ...] = ()
 
-    @property
+    @cached_property  # read at every move of the readable game: worked out once an action
     def path_steps(self) -> int:
         """Number of unit cells the move passes through when it is a straight line (1 for a 1-cell move).
 
@@ -68,7 +69,7 @@ class ActionSpec:
         ux, uy = self.dx // g, self.dy // g
         return g if max(abs(ux), abs(uy)) == 1 else 1
 
-    @property
+    @cached_property
     def unit_step(self) -> tuple[int, int]:
         """The displacement of one step of :attr:`path_steps` (the whole move for a jump)."""
         steps = self.path_steps

@@ -27,6 +27,7 @@
 
 from __future__ import annotations
 
+import gc
 import importlib
 import os
 import shutil
@@ -152,6 +153,18 @@ def pytest_collection_finish(session: pytest.Session) -> None:
     shared = session.config.stash.get(SHARED_RAY, None)
     if shared is not None and not hasattr(session.config, "workerinput"):
         shared.users = sum("ray_instance" in getattr(item, "fixturenames", ()) for item in session.items)
+    lighter_garbage_collection()
+
+
+def lighter_garbage_collection() -> None:
+    """Leave what collection made (the modules, the test items: about a million objects, alive until the
+    end) out of Python's full garbage collections, and run those a tenth as often: each one walks every
+    object the session holds, about 0.5 s late in a session, 32 of them in a serial run (16 s of CPU; 8 s
+    after this). Garbage is still collected; only its oldest generation waits longer."""
+    gc.collect()
+    gc.freeze()
+    young, middle, _ = gc.get_threshold()
+    gc.set_threshold(young, middle, 100)
 
 
 @pytest.fixture

@@ -30,8 +30,9 @@ if TYPE_CHECKING:  # rdflib is imported by the work itself: a warm command line 
 
 Value = TypeVar("Value")
 
-MEMO_TRIPLES = 200_000
-"""Most triples one memo keeps (its inputs and results counted): about 200 MB of rdflib graphs at worst."""
+MEMO_TRIPLES = 50_000
+"""Most triples one memo keeps (its inputs and results counted): tens of MB of rdflib graphs, some thirty
+closures of the shipped ontologies (every object kept is walked by Python's full garbage collections)."""
 
 
 class TripleMemo(Generic[Value]):
