@@ -106,8 +106,10 @@ def _positive(text: str) -> int:
     return value
 
 
-def available_cores() -> int:
-    """The cores this process may use (its CPU affinity: a container or batch-job limit), at least 1."""
+def jobs_of(args: argparse.Namespace) -> int:
+    """``--jobs``, or the cores this process may use now (its CPU affinity), at least 1."""
+    if args.jobs:
+        return int(args.jobs)
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except (AttributeError, OSError):  # not on Linux
@@ -122,9 +124,7 @@ def _add_execution(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--source-episodes", type=_positive, help="source-task episodes (default: the file's)"
     )
-    parser.add_argument(
-        "--jobs", type=_positive, default=available_cores(), help="parallel runs (default: usable cores)"
-    )
+    parser.add_argument("--jobs", type=_positive, help="parallel runs (default: usable cores)")
     parser.add_argument(
         "--lanes", type=_positive, help="most runs a worker interleaves (default: 2, or 1 for small tables)"
     )
@@ -192,7 +192,7 @@ def _execute(
         run_dir.check()  # before the ontologies are loaded: a refusal comes at once
     cache_dir = knowledge_cache(args)
     plans = prepare(load_plans(loaded, on_load=print_notes, cache_dir=cache_dir))
-    check_plans(plans, backend=args.backend, jobs=args.jobs)  # before the lock creates the run directory
+    check_plans(plans, backend=args.backend, jobs=jobs_of(args))  # before the lock creates the run directory
     run_paths = [run_dir.path for run_dir in run_dirs]
     repository = _open_repository(args.repo, plans, cache_dir) if getattr(args, "repo", None) else None
     try:
@@ -202,7 +202,7 @@ def _execute(
             _terminate_as_interrupt(),
             locked(run_dirs),
         ):
-            placement = {"knowledge_root": args.knowledge, "backend": args.backend, "jobs": args.jobs}
+            placement = {"knowledge_root": args.knowledge, "backend": args.backend, "jobs": jobs_of(args)}
             done = run_experiments(
                 plans, run_dirs, **placement, address=args.address, resume=args.resume, force=args.force,
                 progress=progress, repository=repository, lanes=args.lanes,
@@ -310,7 +310,7 @@ def run_command(args: argparse.Namespace) -> ExitStatus | int:
         from kcf.experiment.budget import choose_lanes
 
         plan = load_plans([loaded], on_load=print_notes, cache_dir=knowledge_cache(args))[0]
-        (choice,) = choose_lanes([plan], backend=args.backend, jobs=args.jobs, most=args.lanes)
+        (choice,) = choose_lanes([plan], backend=args.backend, jobs=jobs_of(args), most=args.lanes)
         print(format_plan(plan))
         print(f"  lanes   {choice.lanes} runs interleaved per worker ({choice.reason})")
         return ExitStatus.OK

@@ -41,11 +41,19 @@ MAX_FLOW_DEPTH = 50
 FLOW_BRACKET = re.compile(r"[\[\]{}]")
 
 
-class Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore[misc]
+_LIBYAML_LOADER = getattr(yaml, "CSafeLoader", None)
+
+
+class Loader(_LIBYAML_LOADER or yaml.SafeLoader):  # type: ignore[misc]
     """The one YAML loader of kcf: PyYAML's safe loader (no Python objects are ever built), on libyaml's
     parser where PyYAML has it (its wheels do: five times faster than the pure-Python scanner); the
     bounds and the duplicate-key check of :func:`load_bounded` run on its node tree before anything is
-    constructed."""
+    constructed. A document it refuses is read again by :class:`ExactLoader`, whose message it is."""
+
+
+class ExactLoader(yaml.SafeLoader):
+    """PyYAML's pure-Python safe loader: what a refused document's error says (its messages name the
+    character at fault and quote the line, libyaml's do not), with the same bounds."""
 
 
 class YamlLimitError(yaml.MarkedYAMLError):
@@ -82,8 +90,18 @@ def load_bounded(text: str) -> Any:
         yaml.YAMLError: malformed YAML, or :class:`YamlLimitError` for a document beyond a bound.
     """
     _check_flow_depth(text, MAX_FLOW_DEPTH)
-    loader = Loader(text)
     try:
+        return _load(Loader, text)
+    except yaml.YAMLError:
+        if _LIBYAML_LOADER is None:
+            raise
+        return _load(ExactLoader, text)  # refused by libyaml: PyYAML's own reader says why, as before
+
+
+def _load(loader_class: type[yaml.SafeLoader], text: str) -> Any:
+    loader = None
+    try:
+        loader = loader_class(text)  # libyaml's encodes the text first: a lone surrogate fails here
         root = loader.get_single_node()
         if root is None:
             return None
@@ -92,14 +110,11 @@ def load_bounded(text: str) -> Any:
         return loader.construct_document(root)
     except RecursionError:
         raise YamlLimitError("the document is nested too deeply") from None
-    except yaml.MarkedYAMLError as err:
-        if "maximum nesting depth" in str(err.problem):  # libyaml's own bound on nesting (1,000 levels)
-            raise YamlLimitError("the document is nested too deeply", err.problem_mark) from None
-        raise
     except (ValueError, OverflowError) as err:  # an integer of over 4,300 digits, a date like 2001-02-30
         raise YamlLimitError(f"a value cannot be read: {str(err)[:200]}") from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
 
 
 def _check_flow_depth(text: str, limit: int) -> None:
@@ -237,7 +252,7 @@ class YamlLocator:
     def __init__(self, text: str) -> None:
         try:
             self._root = yaml.compose(text, Loader=Loader)
-        except (yaml.YAMLError, RecursionError):
+        except (yaml.YAMLError, RecursionError, ValueError):  # ValueError: text libyaml cannot encode
             self._root = None
 
     def line(self, path: Sequence[str | int]) -> int | None:
@@ -304,7 +319,7 @@ def parse_yaml(text: str, file: str | None) -> Any:
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         line = mark.line + 1 if mark is not None else None
-        problem = getattr(err, "problem", None) or str(err)
+        problem = getattr(err, "problem", None) or (str(err).splitlines() or [""])[0]  # not "in <string>"
         context, context_mark = getattr(err, "context", None), getattr(err, "context_mark", None)
         if context and context_mark is not None and context_mark.line + 1 != line:
             problem += f" ({context} at line {context_mark.line + 1})"

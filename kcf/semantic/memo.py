@@ -9,13 +9,12 @@ changes. It is in memory only: the closure cache on disk (:mod:`kcf.semantic.cac
 processes.
 
 >>> memo = TripleMemo(max_triples=10)
->>> memo.put("a", "value of a", 6)
->>> memo.put("b", "value of b", 6)  # 12 triples: the least recently used goes
+>>> memo.put("a", "value of a", 6), memo.put("b", "value of b", 6)  # 12 triples: the least recently used goes
+(True, True)
 >>> memo.get("a") is None, memo.get("b")
 (True, 'value of b')
->>> memo.put("huge", "not kept", 11)  # larger than the whole memo
->>> memo.get("huge") is None
-True
+>>> memo.put("huge", "not kept", 11), memo.get("huge")  # larger than the whole memo
+(False, None)
 """
 
 from __future__ import annotations
@@ -31,8 +30,9 @@ if TYPE_CHECKING:  # rdflib is imported by the work itself: a warm command line 
 Value = TypeVar("Value")
 
 MEMO_TRIPLES = 50_000
-"""Most triples one memo keeps (its inputs and results counted): tens of MB of rdflib graphs, some thirty
-closures of the shipped ontologies (every object kept is walked by Python's full garbage collections)."""
+"""Most triples one memo keeps (its inputs and results counted): about 60 MB of rdflib graphs (1.2 KB a
+triple), some thirty closures of the shipped ontologies (every object kept is walked by Python's full
+garbage collections)."""
 
 
 class TripleMemo(Generic[Value]):
@@ -53,10 +53,11 @@ class TripleMemo(Generic[Value]):
             self._entries.move_to_end(key)
             return entry[0]
 
-    def put(self, key: Hashable, value: Value, triples: int) -> None:
-        """Keep ``value`` (of ``triples`` triples) for ``key``; a value larger than the memo is not kept."""
+    def put(self, key: Hashable, value: Value, triples: int) -> bool:
+        """Keep ``value`` (of ``triples`` triples) for ``key``; whether it is kept (one larger than the whole
+        memo is not)."""
         if triples > self.max_triples:
-            return
+            return False
         with self._lock:
             old = self._entries.pop(key, None)
             self._held -= old[1] if old is not None else 0
@@ -65,6 +66,7 @@ class TripleMemo(Generic[Value]):
             while self._held > self.max_triples:
                 _, (_, size) = self._entries.popitem(last=False)
                 self._held -= size
+        return True
 
     def clear(self) -> None:
         with self._lock:
@@ -79,26 +81,39 @@ def closed_once(memo: TripleMemo[Graph], graph: Graph, close: Callable[[Graph], 
     kept = memo.get(key) if key is not None else None
     if kept is None:
         kept = close(graph)
-        if key is not None:
-            memo.put(key, kept, len(graph) + len(kept))
+        if key is None or not memo.put(key, settled(kept), len(graph) + len(kept)):
+            return kept  # nobody else holds it: no copy
     return copy_graph(kept)
 
 
 def copy_graph(graph: Graph) -> Graph:
-    """A new graph with the triples and prefixes of ``graph``."""
+    """A new graph with the triples and exactly the prefixes of ``graph`` (rdflib's defaults only where
+    ``graph`` has them: a file that binds ``xs:`` keeps ``xs:``)."""
     from rdflib import Graph
 
-    copy = Graph()
+    copy = Graph(bind_namespaces="none")
     copy += graph
     for prefix, namespace in graph.namespaces():
-        copy.bind(prefix, namespace, override=False)
+        copy.bind(prefix, namespace, override=True, replace=True)
     return copy
+
+
+def settled(graph: Graph) -> Graph:
+    """``graph`` with its namespace manager made (rdflib makes it at first use, writing the default prefixes
+    into the store): a kept graph is only read after, also by threads copying it at once."""
+    _ = graph.namespace_manager
+    return graph
 
 
 def graph_key(graph: Graph) -> Hashable | None:
     """A key of ``graph``'s whole content, its triples and its prefixes (blank nodes by their labels: two
     parses of one unchanged file give the same ones, :mod:`kcf.semantic.syntax`); None for a graph too
     large to keep."""
+    from rdflib import Literal
+
     if len(graph) > MEMO_TRIPLES // 2:
         return None
-    return frozenset(graph), frozenset(graph.namespaces())
+    tagged = {term: (term, term.language) for triple in graph for term in triple
+              if isinstance(term, Literal) and term.language}  # rdflib: "x"@EN == "x"@en; not here
+    triples = frozenset(tuple(tagged.get(term, term) for term in triple) for triple in graph)
+    return triples, frozenset(graph.namespaces())

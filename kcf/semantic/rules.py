@@ -172,10 +172,13 @@ def rule_store(graph: Graph) -> Any:
 
 def closed_graph_ntriples(graph: Graph) -> bytes:
     """``graph`` as N-Triples for Oxigraph, without the triples it cannot hold (owlrl's literal subjects,
-    which no query of kcf reads). N-Triples is a triple a line, and only a literal's line starts with ``"``:
-    the graph is serialized once and those lines dropped, not copied first (a third of the time)."""
-    lines = graph.serialize(format="nt", encoding="utf-8").splitlines(keepends=True)
-    return b"".join(line for line in lines if not line.startswith(b'"'))
+    which no query of kcf reads; a literal subject is written as Turtle, a multi-line one over several
+    lines, so they are left out before serializing, not after)."""
+    plain = Graph()
+    for triple in graph:
+        if not isinstance(triple[0], Literal):
+            plain.add(triple)
+    return plain.serialize(format="nt", encoding="utf-8")
 
 
 def rdflib_term(term: Any) -> Node | None:

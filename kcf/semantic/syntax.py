@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from kcf.errors import OntologyError
-from kcf.semantic.memo import TripleMemo, copy_graph
+from kcf.semantic.memo import TripleMemo, copy_graph, settled
 from kcf.vocabulary import ONTOLOGY_FORMATS, SYNTAX_NAMES
 
 if TYPE_CHECKING:  # rdflib is imported where a file is parsed: sniffing (a warm cached load) needs none
@@ -126,11 +126,12 @@ def parse_ontology_file(path: Path, data: bytes | None = None) -> ParsedFile:
         except OSError as error:
             raise OntologyError(f"cannot read the file: {error.strerror or error}", file=str(path)) from error
     base = path.resolve().as_uri()
-    key = (base, hashlib.sha256(data).digest())
+    key = (base, path.name, hashlib.sha256(data).digest())  # the name: the suffix check and the note
     kept = _PARSED.get(key)
     if kept is None:
         kept = _parse(path, data, base)
-        _PARSED.put(key, kept, len(kept.graph))
+        if not _PARSED.put(key, ParsedFile(settled(kept.graph), kept.syntax, kept.note), len(kept.graph)):
+            return kept  # not kept: nobody else holds it
     return ParsedFile(copy_graph(kept.graph), kept.syntax, kept.note)
 
 

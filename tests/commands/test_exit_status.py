@@ -84,3 +84,13 @@ def test_one_parser_serves_every_call_and_no_call_sees_anothers_lists():
     finally:
         sub.choices["sweep"].set_defaults(handler=sweep_command)
     assert seen == [[], []]  # the second call saw no value left by the first
+
+
+def test_the_default_jobs_are_the_cores_usable_when_the_command_runs(monkeypatch):
+    import argparse
+    import os
+
+    from kcf.commands.experiment import jobs_of
+
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1, 2})  # set after the parser was built
+    assert jobs_of(argparse.Namespace(jobs=None)) == 3 and jobs_of(argparse.Namespace(jobs=5)) == 5

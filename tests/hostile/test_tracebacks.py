@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from kcf.cli import main
 from kcf.experiment.rundir import RunDirectory
@@ -99,6 +100,18 @@ def test_a_merge_key_may_be_overridden() -> None:
 
     text = "base: &b {alpha: 0.1, gamma: 0.9}\nlearning:\n  <<: *b\n  alpha: 0.2\n"
     assert load_bounded(text)["learning"] == {"alpha": 0.2, "gamma": 0.9}
+
+
+def test_a_document_libyaml_refuses_gets_pyyamls_own_message(capsys) -> None:
+    """libyaml reads the files; what it refuses is read again by PyYAML's reader, whose messages name the
+    character at fault, and text it cannot encode (a lone surrogate from a command line) is one line."""
+    from kcf.config.yamlfile import load_bounded
+
+    with pytest.raises(yaml.YAMLError, match=r"found character '\\t' that cannot start any token"):
+        load_bounded("a:\n\tb: 1\n")
+    argv = ["sweep", "experiments/heterogeneous.yaml", "--dry-run", "learning.alpha=\udcff"]
+    assert main(argv) == 2
+    assert one_line_error(capsys, "sweep").endswith("special characters are not allowed")
 
 
 def test_no_yaml_is_read_outside_the_one_loader() -> None:

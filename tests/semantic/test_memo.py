@@ -6,7 +6,7 @@ import shutil
 from pathlib import Path
 
 import pytest
-from rdflib import OWL, RDF, RDFS, Graph, Namespace
+from rdflib import OWL, RDF, RDFS, Graph, Literal, Namespace, URIRef
 
 from kcf.paths import ONTOLOGY_DIR
 from kcf.semantic import reasoning, rlclosure, syntax
@@ -107,3 +107,43 @@ def test_a_memo_keeps_at_most_its_triples_least_recently_used_out():
     assert (memo.get("a"), memo.get("b"), memo.get("c")) == ("A", None, "C")
     memo.put("a", "A again", 4)  # replacing counts its triples once
     assert memo.get("a") == "A again" and memo.get("c") == "C"
+
+
+def test_a_closure_too_large_to_keep_is_handed_out_as_made():
+    made = []
+
+    def close(graph: Graph) -> Graph:
+        made.append(rlclosure.copy_graph(graph))
+        return made[-1]
+
+    assert closed_once(TripleMemo(max_triples=1), small_graph(), close) is made[0]
+
+
+def test_language_tags_that_differ_in_case_are_other_graphs(monkeypatch):
+    monkeypatch.setattr(rlclosure, "_CLOSED", TripleMemo())
+    upper, lower = small_graph(), small_graph()
+    upper.add((EX.x, RDFS.label, Literal("x", lang="EN")))
+    lower.add((EX.x, RDFS.label, Literal("x", lang="en")))
+    rlclosure.rl_closure(upper)
+    labels = {label.language for label in rlclosure.rl_closure(lower).objects(EX.x, RDFS.label)}
+    assert labels == {"en"}
+
+
+def test_a_copy_has_exactly_the_prefixes_of_the_file():
+    graph = Graph()
+    text = "@prefix xs: <http://www.w3.org/2001/XMLSchema#> .\n<urn:a> <urn:p> 1 ."
+    graph.parse(data=text, format="turtle")
+    prefixes = dict(graph.namespaces())
+    assert prefixes["xs"] == URIRef("http://www.w3.org/2001/XMLSchema#")
+    assert dict(rlclosure.copy_graph(graph).namespaces()) == prefixes
+
+
+def test_the_closed_graph_of_a_multi_line_literal_loads_into_oxigraph():
+    """owlrl adds ``literal owl:sameAs literal`` for every literal; Oxigraph holds no literal subject, and
+    a multi-line one is written over several lines: it must not reach the store."""
+    from kcf.semantic.rules import rule_store
+
+    graph = small_graph()
+    graph.add((EX.x, RDFS.comment, Literal("first line\nsecond line")))
+    store = rule_store(rlclosure.rl_closure(graph))
+    assert any(True for _ in store.quads_for_pattern(None, None, None))
