@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import functools
 import os
 import sys
 from collections.abc import Iterator, Sequence
@@ -46,22 +47,14 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-_PARSERS: dict[object, argparse.ArgumentParser] = {}
-
-
+@functools.cache
 def shared_parser() -> argparse.ArgumentParser:
     """:func:`build_parser`'s parser, built once a process (about 20 ms: every command's options), for the
     many :func:`main` calls of one process (a notebook, a script, the tests). It is only read: argparse keeps
     nothing of a parse in it, and :func:`_main` copies the list values of the result (a default list is the
     parser's own object). Its handlers are the functions registered when it was built: replace a function a
     handler calls, not the handler; no default is computed at build time (``--jobs``: when the run starts)."""
-    builder = build_parser  # looked up at each call: a build_parser put in its place gets its own parser
-    parser = _PARSERS.get(builder)
-    if parser is None:
-        parser = builder()
-        _PARSERS.clear()
-        _PARSERS[builder] = parser
-    return parser
+    return build_parser()
 
 
 class ClosedPipeGuard:

@@ -28,15 +28,10 @@ LEARNING_ROOTS = ("kcf.sim.learner",)
 """The modules whose import closure decides what is learned."""
 
 
-def source_path(module: str) -> Path | None:
-    """The ``.py`` file of a kcf module (a package: its ``__init__.py``), found on disk, not imported."""
-    return package_modules().get(module)
-
-
 def package_modules(root: Path | None = None) -> dict[str, Path]:
     """Every kcf module on disk under ``root`` (by default :data:`PACKAGE_ROOT`) by name (``kcf.sim.game``),
     read in one walk of the folder: a package is its ``__init__.py``, and a module ``a/b.py`` wins over a
-    package ``a/b/`` (as for :func:`source_path`). A fingerprint takes one walk, not two ``stat`` calls per
+    package ``a/b/``. A fingerprint takes one walk, not two ``stat`` calls per
     imported name."""
     modules: dict[str, Path] = {}
     top = str(PACKAGE_ROOT if root is None else root)

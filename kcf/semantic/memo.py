@@ -113,7 +113,8 @@ def graph_key(graph: Graph) -> Hashable | None:
 
     if len(graph) > MEMO_TRIPLES // 2:
         return None
-    tagged = {term: (term, term.language) for triple in graph for term in triple
-              if isinstance(term, Literal) and term.language}  # rdflib: "x"@EN == "x"@en; not here
-    triples = frozenset(tuple(tagged.get(term, term) for term in triple) for triple in graph)
+    def term_key(term: object) -> object:  # rdflib: "x"@EN == "x"@en; not here
+        return (term, term.language) if isinstance(term, Literal) and term.language else term
+
+    triples = frozenset((term_key(s), p, term_key(o)) for s, p, o in graph)
     return triples, frozenset(graph.namespaces())

@@ -130,7 +130,8 @@ def parse_ontology_file(path: Path, data: bytes | None = None) -> ParsedFile:
     kept = _PARSED.get(key)
     if kept is None:
         kept = _parse(path, data, base)
-        if not _PARSED.put(key, ParsedFile(settled(kept.graph), kept.syntax, kept.note), len(kept.graph)):
+        settled(kept.graph)
+        if not _PARSED.put(key, kept, len(kept.graph)):
             return kept  # not kept: nobody else holds it
     return ParsedFile(copy_graph(kept.graph), kept.syntax, kept.note)
 

@@ -119,7 +119,7 @@ def test_a_memory_error_anywhere_is_one_line_and_exit_2(monkeypatch, capsys):
     parser = argparse.ArgumentParser(prog="kcf")
     parser.add_argument("--version", action="store_true")
     parser.add_subparsers(dest="command").add_parser("report").set_defaults(handler=exhausted)
-    monkeypatch.setattr("kcf.cli.build_parser", lambda: parser)
+    monkeypatch.setattr("kcf.cli.shared_parser", lambda: parser)
     assert main(["report"]) == ExitStatus.ERROR
     err = capsys.readouterr().err
     assert err.startswith("kcf report: error: out of memory (Unable to allocate 7.28 TiB")
